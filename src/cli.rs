@@ -1,0 +1,466 @@
+//! The `paracord` command-line program: argument definitions and the
+//! commands behind them. `src/bin/paracord.rs` only calls [`main`].
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+use anyhow::{bail, Context, Result};
+use clap::{Parser, Subcommand};
+use serde::Serialize;
+
+use crate::build::{self, BuildOptions, Built};
+use crate::progress::{Bar, Progress, Silent};
+use crate::scenario::{self, Scenario};
+use crate::select::{self, Walk};
+use crate::table::{self, TableBuf, TableView, MAGIC};
+
+/// Exit code for errors (bad input, I/O). Usage errors exit with 2 (clap).
+pub const EXIT_ERROR: i32 = 1;
+
+/// paracord: Pareto-optimal coordination of robots with independent goals.
+#[derive(Debug, Parser)]
+#[command(name = "paracord", version, about, long_about = None)]
+pub struct Cli {
+    /// What to do.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// The subcommands.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Build the table of minimal strategies from every joint state.
+    Build {
+        /// Scenario file (JSON).
+        scenario: PathBuf,
+        /// Where to write the table.
+        #[arg(short, long)]
+        output: PathBuf,
+        /// Threads for the pairwise tables (0 = all cores).
+        #[arg(long, default_value_t = 0)]
+        threads: usize,
+        /// Print a JSON summary on stdout instead of text; no progress bar.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Print the minimal strategies from the start (or another) joint state.
+    Solve {
+        /// Scenario file (JSON), or a table file built from one.
+        input: PathBuf,
+        /// Print the JSON of INTERFACE.md on stdout.
+        #[arg(long)]
+        json: bool,
+        /// Answer from this joint state, one cell per robot: `3,0,5`.
+        #[arg(long, value_name = "CELLS")]
+        from: Option<String>,
+        /// Priorities for the selected strategy: `1,2,1` (default: the scenario's).
+        #[arg(long, value_name = "BETAS")]
+        weights: Option<String>,
+        /// Threads for the pairwise tables (0 = all cores).
+        #[arg(long, default_value_t = 0)]
+        threads: usize,
+    },
+    /// Describe what a table holds.
+    Inspect {
+        /// Table file.
+        table: PathBuf,
+        /// Print JSON instead of text.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Print the JSON Schema of scenario files.
+    Schema,
+}
+
+/// Runs the program on the process's arguments; returns the exit code.
+pub fn main() -> i32 {
+    let cli = Cli::parse();
+    match run(cli) {
+        Ok(code) => code,
+        Err(e) => {
+            eprintln!("{e:#}");
+            EXIT_ERROR
+        }
+    }
+}
+
+/// Runs one parsed command; returns the exit code.
+pub fn run(cli: Cli) -> Result<i32> {
+    match cli.command {
+        Command::Build {
+            scenario,
+            output,
+            threads,
+            json,
+        } => cmd_build(&scenario, &output, threads, json),
+        Command::Solve {
+            input,
+            json,
+            from,
+            weights,
+            threads,
+        } => cmd_solve(&input, json, from.as_deref(), weights.as_deref(), threads),
+        Command::Inspect { table, json } => cmd_inspect(&table, json),
+        Command::Schema => {
+            print!("{}", scenario::json_schema_text());
+            Ok(0)
+        }
+    }
+}
+
+fn progress_for(quiet: bool) -> Box<dyn Progress> {
+    if quiet {
+        Box::new(Silent)
+    } else {
+        Box::new(Bar::new(true))
+    }
+}
+
+fn build_scenario(scenario: &Scenario, threads: usize, quiet: bool) -> Result<Built> {
+    let progress = progress_for(quiet);
+    Ok(build::build(
+        scenario,
+        BuildOptions { threads },
+        progress.as_ref(),
+    )?)
+}
+
+#[derive(Serialize)]
+struct BuildSummary<'a> {
+    scenario: &'a str,
+    table: String,
+    robots: Vec<&'a str>,
+    cells: Vec<u32>,
+    states: u64,
+    valid_states: u64,
+    entries: u64,
+    max_entries_per_state: u32,
+    bytes: u64,
+    bytes_per_state: f64,
+    collision_checks: u64,
+    distance_queries: u64,
+    cspace_seconds: f64,
+    dp_seconds: f64,
+    write_seconds: f64,
+    start_strategies: u64,
+}
+
+fn cmd_build(scenario_file: &Path, output: &Path, threads: usize, json: bool) -> Result<i32> {
+    let scenario = scenario::load(scenario_file)?;
+    let built = build_scenario(&scenario, threads, json)?;
+    let t = std::time::Instant::now();
+    let bytes = table::write_file(output, built.parts())
+        .with_context(|| format!("{}: cannot write the table", output.display()))?;
+    let write_seconds = t.elapsed().as_secs_f64();
+    let sol = &built.solution;
+    let start_strategies = (sol.offsets[1] - sol.offsets[0]) as u64;
+    let summary = BuildSummary {
+        scenario: &scenario.name,
+        table: output.display().to_string(),
+        robots: scenario.robots.iter().map(|r| r.name.as_str()).collect(),
+        cells: sol.cells.clone(),
+        states: built.meta.states,
+        valid_states: sol.valid_states,
+        entries: sol.entries(),
+        max_entries_per_state: sol.max_entries,
+        bytes,
+        bytes_per_state: bytes as f64 / built.meta.states as f64,
+        collision_checks: built.cspace.stats.collision_checks,
+        distance_queries: built.cspace.stats.geometry.distance_queries,
+        cspace_seconds: built.cspace_seconds,
+        dp_seconds: built.solve_seconds,
+        write_seconds,
+        start_strategies,
+    };
+    if json {
+        println!("{}", serde_json::to_string_pretty(&summary)?);
+    } else {
+        println!(
+            "{}: {} robots, cells {:?}, {} joint states ({} valid), {} entries, {} bytes ({:.1} per state)",
+            summary.table,
+            summary.robots.len(),
+            summary.cells,
+            summary.states,
+            summary.valid_states,
+            summary.entries,
+            summary.bytes,
+            summary.bytes_per_state
+        );
+        println!(
+            "  {} collision checks ({} distance queries) in {:.3} s, DP {:.3} s, write {:.3} s; {} minimal strategies from the start",
+            summary.collision_checks,
+            summary.distance_queries,
+            summary.cspace_seconds,
+            summary.dp_seconds,
+            summary.write_seconds,
+            summary.start_strategies
+        );
+    }
+    Ok(0)
+}
+
+/// The `solve --json` output of INTERFACE.md.
+#[derive(Debug, Serialize)]
+pub struct SolveOutput {
+    /// Scenario name.
+    pub scenario: String,
+    /// Robot names.
+    pub robots: Vec<String>,
+    /// Seconds per stage.
+    pub dt: f64,
+    /// `synchronous` or `delay_robust`.
+    pub collision_model: String,
+    /// The joint state the strategies start from.
+    pub from: Vec<u32>,
+    /// Weights used for `selected`.
+    pub weights: Vec<f64>,
+    /// Index into `strategies` of the one minimising the weighted sum (absent when there are none).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub selected: Option<usize>,
+    /// The minimal strategies, ascending by losses.
+    pub strategies: Vec<StrategyOutput>,
+}
+
+/// One minimal strategy.
+#[derive(Debug, Serialize)]
+pub struct StrategyOutput {
+    /// Stages each robot spends before it is at its goal for good.
+    pub losses: Vec<u32>,
+    /// Joint state at every stage boundary.
+    pub cells: Vec<Vec<u32>>,
+    /// `[x, y, theta]` of every robot at every stage boundary.
+    pub poses: Vec<Vec<[f64; 3]>>,
+}
+
+fn parse_cells(text: &str) -> Result<Vec<u32>> {
+    text.split(',')
+        .map(|t| {
+            t.trim()
+                .parse::<u32>()
+                .map_err(|_| anyhow::anyhow!("--from: not a cell index: {:?} (expected e.g. 3,0,5)", t))
+        })
+        .collect()
+}
+
+fn cmd_solve(
+    input: &Path,
+    json: bool,
+    from: Option<&str>,
+    weights: Option<&str>,
+    threads: usize,
+) -> Result<i32> {
+    let head = std::fs::File::open(input)
+        .and_then(|mut f| {
+            let mut b = [0u8; 8];
+            std::io::Read::read(&mut f, &mut b).map(|n| b[..n].to_vec())
+        })
+        .with_context(|| format!("{}: cannot read", input.display()))?;
+    let (bytes, scenario) = if head == MAGIC {
+        (TableBuf::load(input)?.into_bytes(), None)
+    } else {
+        let sc = scenario::load(input)?;
+        let built = build_scenario(&sc, threads, json)?;
+        (table::to_bytes(built.parts()), Some((sc, built)))
+    };
+    let view = TableView::parse(&bytes).context("the freshly built table does not parse")?;
+    let meta = view.meta();
+
+    let weights = match weights {
+        Some(t) => select::parse_weights(t)?,
+        None => meta.weights.clone(),
+    };
+    select::check_weights(&weights, view.robots())?;
+    let from_cells = match from {
+        Some(t) => parse_cells(t)?,
+        None => vec![0; view.robots()],
+    };
+    let state = view.state_index(&from_cells).context("--from")?;
+    let walks = select::all_from(&view, state)?;
+    if walks.is_empty() {
+        if let Some((sc, built)) = &scenario {
+            if let Some((a, b)) = colliding_pair(built, &from_cells) {
+                bail!(
+                    "--from {}: robots {} and {} overlap in that joint state",
+                    from.unwrap_or("start"),
+                    sc.robots[a].name,
+                    sc.robots[b].name
+                );
+            }
+        }
+    }
+    let selected = select::select(&view, state, &weights)?.map(|e| e as usize);
+    let out = SolveOutput {
+        scenario: meta.scenario.clone(),
+        robots: meta.robots.iter().map(|r| r.name.clone()).collect(),
+        dt: meta.dt,
+        collision_model: meta.collision_model.as_str().to_string(),
+        from: from_cells.clone(),
+        weights: weights.clone(),
+        selected,
+        strategies: walks.iter().map(|w| strategy_output(&view, w)).collect(),
+    };
+    if out.strategies.is_empty() {
+        eprintln!(
+            "{}: no collision-free plan takes every robot to its goal from joint state {:?}",
+            input.display(),
+            from_cells
+        );
+    }
+    let stdout = std::io::stdout();
+    let mut lock = stdout.lock();
+    if json {
+        serde_json::to_writer_pretty(&mut lock, &out)?;
+        writeln!(lock)?;
+    } else {
+        writeln!(
+            lock,
+            "{}: {} robots ({}), dt {} s, {}; {} minimal strategies from {:?}",
+            out.scenario,
+            out.robots.len(),
+            out.robots.join(", "),
+            out.dt,
+            out.collision_model,
+            out.strategies.len(),
+            out.from
+        )?;
+        for (k, s) in out.strategies.iter().enumerate() {
+            let mark = if Some(k) == selected {
+                format!("  <- selected by weights {weights:?}")
+            } else {
+                String::new()
+            };
+            writeln!(
+                lock,
+                "  {k:>3}  losses {:?}  weighted {}  stages {}{mark}",
+                s.losses,
+                crate::pareto::weighted(&s.losses, &weights),
+                s.cells.len().saturating_sub(1)
+            )?;
+        }
+    }
+    Ok(0)
+}
+
+fn colliding_pair(built: &Built, cells: &[u32]) -> Option<(usize, usize)> {
+    built.cspace.pairs.iter().find_map(|p| {
+        let bits = p.get(cells[p.i] as usize, cells[p.j] as usize);
+        (bits & crate::cspace::STATE_FREE == 0).then_some((p.i, p.j))
+    })
+}
+
+fn strategy_output(view: &TableView<'_>, w: &Walk) -> StrategyOutput {
+    let cells: Vec<Vec<u32>> = w.states.iter().map(|s| view.cells(*s)).collect();
+    let poses = cells
+        .iter()
+        .map(|c| {
+            c.iter()
+                .enumerate()
+                .map(|(i, &cell)| view.pose(i, cell))
+                .collect()
+        })
+        .collect();
+    StrategyOutput {
+        losses: w.losses.clone(),
+        cells,
+        poses,
+    }
+}
+
+#[derive(Serialize)]
+struct InspectOutput {
+    file: String,
+    format_version: u32,
+    scenario: String,
+    scenario_hash: String,
+    problem: String,
+    collision_model: String,
+    loss: String,
+    dt: f64,
+    robots: Vec<InspectRobot>,
+    weights: Vec<f64>,
+    states: u64,
+    valid_states: u64,
+    entries: u64,
+    max_entries_per_state: u32,
+    bytes: u64,
+    collision_checks: u64,
+    build_seconds: f64,
+    built_by: String,
+    start_strategies: u64,
+}
+
+#[derive(Serialize)]
+struct InspectRobot {
+    name: String,
+    cells: u32,
+    speed: f64,
+}
+
+fn cmd_inspect(file: &Path, json: bool) -> Result<i32> {
+    let buf = TableBuf::load(file)?;
+    let view = buf.view();
+    let m = view.meta();
+    let out = InspectOutput {
+        file: file.display().to_string(),
+        format_version: table::FORMAT_VERSION,
+        scenario: m.scenario.clone(),
+        scenario_hash: format!("{:016x}", m.scenario_hash),
+        problem: format!("{:?}", m.problem),
+        collision_model: m.collision_model.as_str().into(),
+        loss: format!("{:?}", m.loss),
+        dt: m.dt,
+        robots: m
+            .robots
+            .iter()
+            .map(|r| InspectRobot {
+                name: r.name.clone(),
+                cells: r.cells,
+                speed: r.speed,
+            })
+            .collect(),
+        weights: m.weights.clone(),
+        states: m.states,
+        valid_states: m.valid_states,
+        entries: m.entries,
+        max_entries_per_state: m.max_entries,
+        bytes: buf.bytes().len() as u64,
+        collision_checks: m.collision_checks,
+        build_seconds: m.build_seconds,
+        built_by: m.built_by.clone(),
+        start_strategies: view.entry_count(view.start_state())?,
+    };
+    if json {
+        println!("{}", serde_json::to_string_pretty(&out)?);
+    } else {
+        println!(
+            "{}: paracord table, format version {}",
+            out.file, out.format_version
+        );
+        println!(
+            "  scenario    {} (hash {}), {}, {}, loss {}, dt {} s",
+            out.scenario, out.scenario_hash, out.problem, out.collision_model, out.loss, out.dt
+        );
+        for r in &out.robots {
+            println!(
+                "  robot       {:<12} {:>6} cells  speed {} m/s",
+                r.name, r.cells, r.speed
+            );
+        }
+        println!("  weights     {:?}", out.weights);
+        println!(
+            "  states      {} ({} valid), {} entries (at most {} per state)",
+            out.states, out.valid_states, out.entries, out.max_entries_per_state
+        );
+        println!(
+            "  bytes       {} ({:.1} per state)",
+            out.bytes,
+            out.bytes as f64 / out.states as f64
+        );
+        println!(
+            "  built       in {:.3} s by {}, {} collision checks",
+            out.build_seconds, out.built_by, out.collision_checks
+        );
+        println!("  from start  {} minimal strategies", out.start_strategies);
+    }
+    Ok(0)
+}

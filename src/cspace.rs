@@ -1,0 +1,323 @@
+//! The coordination space of robots on fixed paths: the cells of each robot
+//! along its path, and the pairwise validity tables that exploit its
+//! cylindrical structure (DESIGN.md §1): N(N−1)/2 two-dimensional tables,
+//! built once with continuous checks, so the DP never calls geometry.
+
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::Mutex;
+
+use crate::geometry::{self, CheckStats, Motion, Pose};
+use crate::math::Real;
+use crate::progress::Progress;
+use crate::scenario::{CollisionModel, Scenario};
+
+/// Pair bit: the two robots are clear of each other at cells (ci, cj).
+pub const STATE_FREE: u8 = 1;
+/// Pair bit: robot i may advance ci → ci+1 while robot j holds at cj.
+pub const I_MOVES: u8 = 2;
+/// Pair bit: robot j may advance cj → cj+1 while robot i holds at ci.
+pub const J_MOVES: u8 = 4;
+/// Pair bit: both may advance in the same stage.
+pub const BOTH_MOVE: u8 = 8;
+
+/// Index of the last cell of a path of `length` metres at `speed` and `dt`:
+/// `ceil(length / (speed * dt))`, guarding exact multiples against rounding up.
+pub fn cell_count(length: Real, speed: Real, dt: Real) -> u64 {
+    let steps = length / (speed * dt);
+    ((steps - 1e-9).ceil().max(1.0)) as u64
+}
+
+/// The cells of one robot along its path.
+#[derive(Clone, Debug)]
+pub struct RobotCells {
+    /// Index of the goal cell; cells run 0..=last.
+    pub last: u32,
+    /// Arc length of each cell.
+    pub arc: Vec<Real>,
+    /// Pose at each cell.
+    pub poses: Vec<Pose>,
+    /// Motion of each step c → c+1 (index c).
+    pub steps: Vec<Motion>,
+}
+
+impl RobotCells {
+    /// Lays out the cells of `robot` for stages of `dt` seconds.
+    pub fn new(robot: &crate::scenario::Robot, dt: Real) -> RobotCells {
+        let len = robot.path.length();
+        let per_stage = robot.speed * dt;
+        let last = cell_count(len, robot.speed, dt) as u32;
+        let arc: Vec<Real> = (0..=last)
+            .map(|c| {
+                if c == last {
+                    len
+                } else {
+                    (c as Real * per_stage).min(len)
+                }
+            })
+            .collect();
+        let poses = arc.iter().map(|s| robot.path.pose_at(*s)).collect();
+        let steps = (0..last as usize)
+            .map(|c| Motion::along(&robot.path, arc[c], arc[c + 1], per_stage))
+            .collect();
+        RobotCells {
+            last,
+            arc,
+            poses,
+            steps,
+        }
+    }
+
+    /// Number of cells (last + 1).
+    pub fn len(&self) -> usize {
+        self.last as usize + 1
+    }
+
+    /// Always false: a path has at least two cells.
+    pub fn is_empty(&self) -> bool {
+        false
+    }
+}
+
+/// Validity of every cell pair and stage transition of robots i < j.
+#[derive(Clone, Debug)]
+pub struct PairTable {
+    /// First robot.
+    pub i: usize,
+    /// Second robot.
+    pub j: usize,
+    /// Cells of robot j (row length).
+    pub cols: usize,
+    /// Bits per (ci, cj) at `ci * cols + cj`: [`STATE_FREE`], [`I_MOVES`], [`J_MOVES`], [`BOTH_MOVE`].
+    pub bits: Vec<u8>,
+}
+
+impl PairTable {
+    /// The bits at cells (ci, cj).
+    #[inline]
+    pub fn get(&self, ci: usize, cj: usize) -> u8 {
+        self.bits[ci * self.cols + cj]
+    }
+}
+
+/// Counts reported by a coordination-space build.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct CspaceStats {
+    /// Pairwise validity decisions: one per cell pair and one per possible transition.
+    pub collision_checks: u64,
+    /// Geometric work behind them.
+    pub geometry: CheckStats,
+}
+
+/// The coordination space: every robot's cells and every pair's table.
+#[derive(Clone, Debug)]
+pub struct CSpace {
+    /// Collision model the tables were built for.
+    pub model: CollisionModel,
+    /// Cells per robot, in scenario order.
+    pub robots: Vec<RobotCells>,
+    /// One table per pair i < j, in order (0,1), (0,2), .., (1,2), ..
+    pub pairs: Vec<PairTable>,
+    /// What the build counted.
+    pub stats: CspaceStats,
+}
+
+impl CSpace {
+    /// Joint states: the product of the robots' cell counts.
+    pub fn states(&self) -> u64 {
+        self.robots.iter().map(|r| r.len() as u64).product()
+    }
+
+    /// The table of pair (i, j), i < j.
+    pub fn pair(&self, i: usize, j: usize) -> &PairTable {
+        let n = self.robots.len();
+        // Pairs are stored row by row of the upper triangle.
+        let idx = i * (2 * n - i - 1) / 2 + (j - i - 1);
+        &self.pairs[idx]
+    }
+}
+
+/// Builds the cells and pairwise tables of a scenario, on `threads` threads
+/// (0 = all cores), reporting rows done to `progress`.
+pub fn build(scenario: &Scenario, threads: usize, progress: &dyn Progress) -> CSpace {
+    let robots: Vec<RobotCells> = scenario
+        .robots
+        .iter()
+        .map(|r| RobotCells::new(r, scenario.dt))
+        .collect();
+    let n = robots.len();
+    let mut pairs = Vec::new();
+    for i in 0..n {
+        for j in i + 1..n {
+            pairs.push(PairTable {
+                i,
+                j,
+                cols: robots[j].len(),
+                bits: vec![0; robots[i].len() * robots[j].len()],
+            });
+        }
+    }
+    let threads = if threads == 0 {
+        std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1)
+    } else {
+        threads
+    };
+    let rows: u64 = pairs.iter().map(|p| 2 * robots[p.i].len() as u64).sum();
+    progress.start("pairwise tables", rows);
+    let shapes: Vec<&geometry::Shape> = scenario.robots.iter().map(|r| &r.shape).collect();
+    let ids: Vec<(usize, usize)> = pairs.iter().map(|p| (p.i, p.j)).collect();
+    let model = scenario.collision_model;
+    let mut stats = CspaceStats::default();
+
+    // Phase 1: which cell pairs are free.
+    let mut free: Vec<Vec<u8>> = pairs.iter().map(|p| vec![0; p.bits.len()]).collect();
+    {
+        let work = rows_of(&mut free, &pairs);
+        let (c, g) = parallel_rows(threads, work, progress, |p, ci, row, _geo| {
+            let (i, j) = ids[p];
+            for (cj, cell) in row.iter_mut().enumerate() {
+                let clear =
+                    geometry::static_clear(shapes[i], &robots[i].poses[ci], shapes[j], &robots[j].poses[cj]);
+                *cell = clear as u8;
+            }
+            row.len() as u64
+        });
+        stats.collision_checks += c;
+        stats.geometry.add(&g);
+        stats.geometry.distance_queries += c;
+    }
+
+    // Phase 2: which transitions are, reading phase 1.
+    {
+        let free = &free;
+        let cols: Vec<usize> = pairs.iter().map(|p| p.cols).collect();
+        let mut bits: Vec<Vec<u8>> = pairs.iter_mut().map(|p| std::mem::take(&mut p.bits)).collect();
+        let work = rows_of(&mut bits, &pairs);
+        let (c, g) = parallel_rows(threads, work, progress, |p, ci, row, geo| {
+            let (i, j) = ids[p];
+            let (ri, rj) = (&robots[i], &robots[j]);
+            let f = |a: usize, b: usize| free[p][a * cols[p] + b] != 0;
+            let mut checks = 0u64;
+            for (cj, cell) in row.iter_mut().enumerate() {
+                if !f(ci, cj) {
+                    *cell = 0;
+                    continue;
+                }
+                let mut b = STATE_FREE;
+                let i_can = ci < ri.last as usize;
+                let j_can = cj < rj.last as usize;
+                if i_can {
+                    checks += 1;
+                    if f(ci + 1, cj)
+                        && geometry::sync_clear(
+                            shapes[i],
+                            &ri.steps[ci],
+                            shapes[j],
+                            &Motion::stationary(rj.poses[cj]),
+                            geo,
+                        )
+                    {
+                        b |= I_MOVES;
+                    }
+                }
+                if j_can {
+                    checks += 1;
+                    if f(ci, cj + 1)
+                        && geometry::sync_clear(
+                            shapes[i],
+                            &Motion::stationary(ri.poses[ci]),
+                            shapes[j],
+                            &rj.steps[cj],
+                            geo,
+                        )
+                    {
+                        b |= J_MOVES;
+                    }
+                }
+                if i_can && j_can {
+                    checks += 1;
+                    let ends_free = f(ci + 1, cj + 1);
+                    let clear = ends_free
+                        && match model {
+                            CollisionModel::Synchronous => {
+                                geometry::sync_clear(shapes[i], &ri.steps[ci], shapes[j], &rj.steps[cj], geo)
+                            }
+                            CollisionModel::DelayRobust => {
+                                // Either robot may finish first: both single moves must be
+                                // valid, and the swept regions must not meet.
+                                b & (I_MOVES | J_MOVES) == (I_MOVES | J_MOVES)
+                                    && geometry::swept_clear(
+                                        shapes[i],
+                                        &ri.steps[ci],
+                                        shapes[j],
+                                        &rj.steps[cj],
+                                        geo,
+                                    )
+                            }
+                        };
+                    if clear {
+                        b |= BOTH_MOVE;
+                    }
+                }
+                *cell = b;
+            }
+            checks
+        });
+        stats.collision_checks += c;
+        stats.geometry.add(&g);
+        for (pair, b) in pairs.iter_mut().zip(bits) {
+            pair.bits = b;
+        }
+    }
+    progress.finish();
+    CSpace {
+        model,
+        robots,
+        pairs,
+        stats,
+    }
+}
+
+type Row<'a> = (usize, usize, &'a mut [u8]);
+
+fn rows_of<'a>(arrays: &'a mut [Vec<u8>], pairs: &[PairTable]) -> Vec<Row<'a>> {
+    let mut work = Vec::new();
+    for (p, arr) in arrays.iter_mut().enumerate() {
+        for (ci, row) in arr.chunks_mut(pairs[p].cols).enumerate() {
+            work.push((p, ci, row));
+        }
+    }
+    work
+}
+
+/// Runs `f(pair, ci, row, stats)` over every row on `threads` threads; returns
+/// the sum of what `f` returned and the merged geometry counts.
+fn parallel_rows<F>(threads: usize, work: Vec<Row<'_>>, progress: &dyn Progress, f: F) -> (u64, CheckStats)
+where
+    F: Fn(usize, usize, &mut [u8], &mut CheckStats) -> u64 + Sync,
+{
+    let queue = Mutex::new(work.into_iter());
+    let total = AtomicU64::new(0);
+    let geo = Mutex::new(CheckStats::default());
+    std::thread::scope(|s| {
+        for _ in 0..threads.max(1) {
+            s.spawn(|| {
+                let mut local = CheckStats::default();
+                let mut sum = 0u64;
+                loop {
+                    let item = match queue.lock() {
+                        Ok(mut q) => q.next(),
+                        Err(_) => None,
+                    };
+                    let Some((p, ci, row)) = item else { break };
+                    sum += f(p, ci, row, &mut local);
+                    progress.inc(1);
+                }
+                total.fetch_add(sum, Ordering::Relaxed);
+                if let Ok(mut g) = geo.lock() {
+                    g.add(&local);
+                }
+            });
+        }
+    });
+    (total.into_inner(), geo.into_inner().unwrap_or_default())
+}

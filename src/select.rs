@@ -1,0 +1,120 @@
+//! Choosing among the minimal strategies: by weights β (paper Prop. 2) and by
+//! walking a chosen entry's continuation to the goal.
+//!
+//! Rule: from a state, the entry with the smallest Σ βᵢ·Lᵢ; among equal sums
+//! the one listed first, i.e. the lexicographically smallest loss vector
+//! (entries are sorted that way). Every executor applies the same rule to
+//! the same table, so all agree without talking.
+
+use crate::table::{TableLookupError, TableView};
+
+/// Why weights were rejected.
+#[derive(Debug, PartialEq, thiserror::Error)]
+pub enum WeightsError {
+    /// Not one weight per robot.
+    #[error("weights: needs one weight per robot ({robots}), got {got}")]
+    WrongCount {
+        /// Robots in the table.
+        robots: usize,
+        /// Weights given.
+        got: usize,
+    },
+    /// A weight that is not a positive finite number.
+    #[error("weights[{index}]: must be > 0, got {value}")]
+    NotPositive {
+        /// Which weight.
+        index: usize,
+        /// Its value.
+        value: f64,
+    },
+    /// Text that is not a number.
+    #[error("weights[{index}]: not a number: {text:?}")]
+    NotANumber {
+        /// Which weight.
+        index: usize,
+        /// The text.
+        text: String,
+    },
+}
+
+/// Checks that `weights` are one positive finite number per robot.
+pub fn check_weights(weights: &[f64], robots: usize) -> Result<(), WeightsError> {
+    if weights.len() != robots {
+        return Err(WeightsError::WrongCount {
+            robots,
+            got: weights.len(),
+        });
+    }
+    for (index, &value) in weights.iter().enumerate() {
+        if !(value.is_finite() && value > 0.0) {
+            return Err(WeightsError::NotPositive { index, value });
+        }
+    }
+    Ok(())
+}
+
+/// Parses `1,2,1` into weights (count and sign are checked by [`check_weights`]).
+pub fn parse_weights(text: &str) -> Result<Vec<f64>, WeightsError> {
+    text.split(',')
+        .enumerate()
+        .map(|(index, t)| {
+            t.trim().parse::<f64>().map_err(|_| WeightsError::NotANumber {
+                index,
+                text: t.to_string(),
+            })
+        })
+        .collect()
+}
+
+/// The entry of M(state) that minimises Σ βᵢ·Lᵢ, or `None` when the state has
+/// no strategy. Allocates nothing.
+pub fn select(view: &TableView<'_>, state: u64, weights: &[f64]) -> Result<Option<u64>, TableLookupError> {
+    let range = view.entry_range(state)?;
+    let mut best: Option<(f64, u64)> = None;
+    for g in range.clone() {
+        let mut sum = 0.0;
+        for (i, w) in weights.iter().enumerate().take(view.robots()) {
+            sum += view.loss(g, i) as f64 * w;
+        }
+        if best.is_none_or(|(b, _)| sum < b) {
+            best = Some((sum, g - range.start));
+        }
+    }
+    Ok(best.map(|(_, e)| e))
+}
+
+/// One strategy walked out: its losses and the joint states it visits.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Walk {
+    /// Loss vector.
+    pub losses: Vec<u32>,
+    /// State indices from the start of the walk to the goal.
+    pub states: Vec<u64>,
+}
+
+/// Walks entry `entry` of M(state) to the goal.
+pub fn walk(view: &TableView<'_>, state: u64, entry: u64) -> Result<Walk, TableLookupError> {
+    let g = view.entry_index(state, entry)?;
+    let losses = view.losses(g);
+    let limit = losses.iter().copied().max().unwrap_or(0) as usize + 1;
+    let mut states = vec![state];
+    let (mut s, mut e) = (state, entry);
+    while let Some((s2, e2)) = view.follow(s, e)? {
+        states.push(s2);
+        if states.len() > limit {
+            return Err(TableLookupError::Corrupt {
+                state,
+                what: format!("entry {entry} takes more than the {limit} stages its losses allow"),
+            });
+        }
+        (s, e) = (s2, e2);
+    }
+    Ok(Walk { losses, states })
+}
+
+/// Every minimal strategy from `state`, in ascending lexicographic order of losses.
+pub fn all_from(view: &TableView<'_>, state: u64) -> Result<Vec<Walk>, TableLookupError> {
+    (0..view.entry_count(state)?)
+        .map(|e| walk(view, state, e))
+        .collect()
+}

@@ -1,0 +1,71 @@
+//! Solvers: from a coordination space to the minimal strategies M(s) of every
+//! joint state, laid out as the table's arrays.
+//!
+//! `fixed_path` is the paper's §III dynamic program. Roadmap and free-motion
+//! solvers will sit beside it and produce the same [`Solution`] shape.
+
+pub mod fixed_path;
+
+/// `next` value of an entry that has no continuation (the goal's halt-all entry).
+pub const NO_NEXT: u16 = u16::MAX;
+
+/// The minimal strategies of every joint state, as flat arrays.
+///
+/// Entry `e` of state `s` (state index: lexicographic over the robots'
+/// cells, robot 0 most significant) lies at `offsets[s] + e`, for
+/// `e < offsets[s+1] - offsets[s]`; its loss vector is
+/// `losses[(offsets[s]+e)*N ..][..N]`, its per-robot action bytes
+/// `actions[(offsets[s]+e)*N ..][..N]` (0 halt, 1 advance), and `next` is the
+/// index of the continuing entry in the successor state. Each state's entries
+/// are sorted by loss vector, ascending lexicographically.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Solution {
+    /// Number of robots N.
+    pub robots: usize,
+    /// Cells per robot.
+    pub cells: Vec<u32>,
+    /// States + 1 entry offsets.
+    pub offsets: Vec<u32>,
+    /// N losses per entry.
+    pub losses: Vec<u32>,
+    /// Continuation index per entry.
+    pub next: Vec<u16>,
+    /// N action bytes per entry.
+    pub actions: Vec<u8>,
+    /// States whose robots are clear of each other.
+    pub valid_states: u64,
+    /// Largest number of minimal strategies at one state.
+    pub max_entries: u32,
+}
+
+impl Solution {
+    /// Number of entries (minimal strategies summed over all states).
+    pub fn entries(&self) -> u64 {
+        self.next.len() as u64
+    }
+}
+
+/// Why a solve could not finish.
+#[derive(Debug, thiserror::Error)]
+pub enum SolveError {
+    /// More robots than the solver handles.
+    #[error("the fixed-path solver handles 1 to 8 robots, got {robots}")]
+    TooManyRobots {
+        /// Robots in the scenario.
+        robots: usize,
+    },
+    /// More entries than a table can index.
+    #[error("the table would hold more than {entries} entries, more than a table can index")]
+    TooManyEntries {
+        /// Entries reached.
+        entries: u64,
+    },
+    /// One state has more minimal strategies than an entry index can hold.
+    #[error("joint state {state:?} has {count} minimal strategies, more than a table can index")]
+    TooManyStrategies {
+        /// The state.
+        state: Vec<u32>,
+        /// Its strategy count.
+        count: usize,
+    },
+}
