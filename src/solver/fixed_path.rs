@@ -121,7 +121,6 @@ fn kernel<const N: usize, const W: usize>(
     let mut losses: Vec<u32> = Vec::with_capacity(guess * N);
     let mut next: Vec<u16> = Vec::with_capacity(guess);
     let mut actions: Vec<u8> = Vec::with_capacity(guess * N);
-    let mut cands: Vec<Candidate<N>> = Vec::with_capacity(64);
     let mut kept: Vec<Candidate<N>> = Vec::with_capacity(16);
     let mut valid_states = 0u64;
     let mut max_entries = 0usize;
@@ -167,7 +166,8 @@ fn kernel<const N: usize, const W: usize>(
                 next.push(NO_NEXT);
                 max_entries = max_entries.max(1);
             } else {
-                cands.clear();
+                // Insert every successor entry into the running minimal set.
+                kept.clear();
                 for (w, word) in allow.iter().enumerate() {
                     let mut bitsleft = *word;
                     while bitsleft != 0 {
@@ -182,30 +182,22 @@ fn kernel<const N: usize, const W: usize>(
                                 // Stored entries hold their losses reversed.
                                 *li = losses[k * N + (N - 1 - i)];
                             }
-                            cands.push(Candidate {
+                            let cand = Candidate {
                                 losses: l,
                                 mask: m as u16,
                                 // Stored blocks are reversed: position k is sorted index end-1-k.
                                 next: (end - 1 - k) as u16,
-                            });
+                            };
+                            insert_minimal(&mut kept, cand);
                         }
                     }
                 }
-                // Insertion sort: candidate lists are short.
-                for a in 1..cands.len() {
+                // Sort by loss vector (all distinct now); lists are short.
+                for a in 1..kept.len() {
                     let mut b = a;
-                    while b > 0 && precedes(&cands[b], &cands[b - 1]) {
-                        cands.swap(b, b - 1);
+                    while b > 0 && kept[b].losses < kept[b - 1].losses {
+                        kept.swap(b, b - 1);
                         b -= 1;
-                    }
-                }
-                kept.clear();
-                for cand in &cands {
-                    let dominated = kept
-                        .iter()
-                        .any(|k| k.losses.iter().zip(&cand.losses).all(|(x, y)| x <= y));
-                    if !dominated {
-                        kept.push(*cand);
                     }
                 }
                 if kept.len() >= NO_NEXT as usize {
@@ -266,6 +258,31 @@ fn kernel<const N: usize, const W: usize>(
         valid_states,
         max_entries: max_entries as u32,
     })
+}
+
+/// Adds `cand` to the set of mutually non-dominated, distinct-loss candidates
+/// `kept`: dropped if some kept one is no worse (on equal losses the one that
+/// [`precedes`] stays), otherwise added and everything it dominates removed.
+#[inline]
+fn insert_minimal<const N: usize>(kept: &mut Vec<Candidate<N>>, cand: Candidate<N>) {
+    let mut k = 0;
+    while k < kept.len() {
+        let other = &kept[k];
+        let other_no_worse = other.losses.iter().zip(&cand.losses).all(|(x, y)| x <= y);
+        if other_no_worse {
+            if other.losses == cand.losses && precedes(&cand, other) {
+                kept[k] = cand;
+            }
+            return;
+        }
+        let cand_no_worse = cand.losses.iter().zip(&other.losses).all(|(x, y)| x <= y);
+        if cand_no_worse {
+            kept.swap_remove(k);
+        } else {
+            k += 1;
+        }
+    }
+    kept.push(cand);
 }
 
 fn coords<const N: usize>(c: &[usize; N]) -> Vec<u32> {
