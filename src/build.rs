@@ -6,7 +6,7 @@ use crate::cspace::{self, CSpace, CspaceStats};
 use crate::progress::Progress;
 use crate::scenario::Scenario;
 use crate::solver::{self, Solution, SolveError};
-use crate::table::{LossKind, ProblemKind, RobotMeta, TableMeta, TableParts};
+use crate::table::{LossKind, ProblemKind, RobotMeta, ShapeMeta, TableMeta, TableParts};
 
 /// How to run a build.
 #[derive(Clone, Copy, Debug, Default)]
@@ -77,6 +77,11 @@ pub fn build(
                 name: r.name.clone(),
                 cells: c.len() as u32,
                 speed: r.speed,
+                shape: match r.shape.disc_radius() {
+                    Some(radius) => ShapeMeta::Disc(radius),
+                    None => ShapeMeta::Polygon(r.shape.polygon_vertices()),
+                },
+                path: r.path.waypoints(),
             })
             .collect(),
         weights: scenario.weights.clone(),

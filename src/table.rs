@@ -30,6 +30,7 @@
 //! next-index is checked again when a lookup follows it. The body checksum is
 //! verified by [`TableView::verify_body`] (done when loading a file).
 
+use std::borrow::Cow;
 use std::io::{Seek, SeekFrom, Write};
 use std::ops::Range;
 use std::path::Path as FsPath;
@@ -71,6 +72,19 @@ pub struct RobotMeta {
     pub cells: u32,
     /// Metres per second.
     pub speed: f64,
+    /// Body, for trackers and run reports.
+    pub shape: ShapeMeta,
+    /// Waypoints `[x, y, theta]` of the fixed path.
+    pub path: Vec<[f64; 3]>,
+}
+
+/// A robot body as recorded in a table.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub enum ShapeMeta {
+    /// Disc of this radius.
+    Disc(f64),
+    /// Convex polygon, counter-clockwise vertices in the robot frame.
+    Polygon(Vec<[f64; 2]>),
 }
 
 /// Where one named section of the body lies, relative to the body's start.
@@ -242,12 +256,14 @@ pub enum TableLookupError {
     },
 }
 
-/// A validated, zero-copy view of table bytes. Cheap to create: only the
-/// header and metadata are read.
+/// Everything learnt from a table's header and metadata: owned, so it can
+/// live beside the bytes it describes (a file buffer or a shared-memory
+/// sample) and hand out views of them without allocating.
 #[derive(Clone, Debug)]
-pub struct TableView<'a> {
+pub struct TableLayout {
     meta: TableMeta,
-    body: &'a [u8],
+    total_len: usize,
+    body_offset: usize,
     body_crc: u32,
     strides: Vec<u64>,
     offsets: Range<usize>,
@@ -256,6 +272,52 @@ pub struct TableView<'a> {
     actions: Range<usize>,
     poses: Range<usize>,
     pose_base: Vec<usize>,
+}
+
+/// A validated, zero-copy view of table bytes for lookups.
+#[derive(Clone, Debug)]
+pub struct TableView<'a> {
+    layout: Cow<'a, TableLayout>,
+    body: &'a [u8],
+}
+
+impl TableLayout {
+    /// Checks the header, metadata and section bounds of `bytes`, in time
+    /// independent of the table's size (the body is not read).
+    pub fn parse(bytes: &[u8]) -> Result<TableLayout, TableLoadError> {
+        parse_layout(bytes)
+    }
+
+    /// A view of `bytes`, which must be the bytes this layout was parsed from
+    /// (or a copy of them). Allocates nothing.
+    pub fn view<'a>(&'a self, bytes: &'a [u8]) -> Result<TableView<'a>, TableLoadError> {
+        if bytes.len() != self.total_len {
+            return Err(TableLoadError::Inconsistent(format!(
+                "{} bytes given for a table of {} bytes",
+                bytes.len(),
+                self.total_len
+            )));
+        }
+        Ok(TableView {
+            layout: Cow::Borrowed(self),
+            body: &bytes[self.body_offset..],
+        })
+    }
+
+    /// The table's self-description.
+    pub fn meta(&self) -> &TableMeta {
+        &self.meta
+    }
+
+    /// Total length in bytes.
+    pub fn len(&self) -> usize {
+        self.total_len
+    }
+
+    /// Never true: a table has at least its header.
+    pub fn is_empty(&self) -> bool {
+        false
+    }
 }
 
 fn u32_at(b: &[u8], at: usize) -> u32 {
@@ -274,10 +336,8 @@ fn pad8(x: u64) -> u64 {
     x.div_ceil(8) * 8
 }
 
-impl<'a> TableView<'a> {
-    /// Checks the header, metadata and section bounds of `bytes` and returns a
-    /// view for lookups. Does not read the body.
-    pub fn parse(bytes: &'a [u8]) -> Result<TableView<'a>, TableLoadError> {
+fn parse_layout(bytes: &[u8]) -> Result<TableLayout, TableLoadError> {
+    {
         let len = bytes.len() as u64;
         if bytes.len() < 8 || bytes[..8] != MAGIC {
             return Err(TableLoadError::BadMagic {
@@ -354,10 +414,17 @@ impl<'a> TableView<'a> {
             )));
         }
         let body = &bytes[body_offset as usize..];
-        Self::from_parts(meta, body, body_crc)
+        layout_from_parts(meta, body, body_offset as usize, body_crc)
     }
+}
 
-    fn from_parts(meta: TableMeta, body: &'a [u8], body_crc: u32) -> Result<TableView<'a>, TableLoadError> {
+fn layout_from_parts(
+    meta: TableMeta,
+    body: &[u8],
+    body_offset: usize,
+    body_crc: u32,
+) -> Result<TableLayout, TableLoadError> {
+    {
         let bad = |s: String| Err(TableLoadError::Inconsistent(s));
         let n = meta.robots.len();
         if n == 0 || n > crate::scenario::MAX_ROBOTS {
@@ -436,9 +503,10 @@ impl<'a> TableView<'a> {
             pose_base.push(acc);
             acc += r.cells as usize;
         }
-        Ok(TableView {
+        Ok(TableLayout {
             meta,
-            body,
+            total_len: body_offset + body.len(),
+            body_offset,
             body_crc,
             strides,
             offsets,
@@ -449,14 +517,27 @@ impl<'a> TableView<'a> {
             pose_base,
         })
     }
+}
+
+impl<'a> TableView<'a> {
+    /// Checks the header, metadata and section bounds of `bytes` and returns a
+    /// view for lookups. Does not read the body. (Executors that keep a view
+    /// per stage hold a [`TableLayout`] instead and call [`TableLayout::view`].)
+    pub fn parse(bytes: &'a [u8]) -> Result<TableView<'a>, TableLoadError> {
+        let layout = parse_layout(bytes)?;
+        Ok(TableView {
+            body: &bytes[layout.body_offset..],
+            layout: Cow::Owned(layout),
+        })
+    }
 
     /// Recomputes the body checksum: proof that no byte changed since the build.
     pub fn verify_body(&self) -> Result<(), TableLoadError> {
         let computed = crc32fast::hash(self.body);
-        if computed != self.body_crc {
+        if computed != self.layout.body_crc {
             return Err(TableLoadError::Checksum {
                 part: "body",
-                stored: self.body_crc,
+                stored: self.layout.body_crc,
                 computed,
             });
         }
@@ -465,17 +546,17 @@ impl<'a> TableView<'a> {
 
     /// The table's self-description.
     pub fn meta(&self) -> &TableMeta {
-        &self.meta
+        &self.layout.meta
     }
 
     /// Number of robots.
     pub fn robots(&self) -> usize {
-        self.meta.robots.len()
+        self.layout.meta.robots.len()
     }
 
     /// Number of joint states.
     pub fn states(&self) -> u64 {
-        self.meta.states
+        self.layout.meta.states
     }
 
     /// The start state (every robot at cell 0).
@@ -485,7 +566,7 @@ impl<'a> TableView<'a> {
 
     /// The goal state (every robot at its last cell).
     pub fn goal_state(&self) -> u64 {
-        self.meta.states - 1
+        self.layout.meta.states - 1
     }
 
     /// Index of the joint state with these cells.
@@ -497,7 +578,7 @@ impl<'a> TableView<'a> {
             });
         }
         let mut s = 0u64;
-        for (i, (&c, r)) in cells.iter().zip(&self.meta.robots).enumerate() {
+        for (i, (&c, r)) in cells.iter().zip(&self.layout.meta.robots).enumerate() {
             if c >= r.cells {
                 return Err(TableLookupError::CellOutOfRange {
                     robot: i,
@@ -506,14 +587,14 @@ impl<'a> TableView<'a> {
                     cell: c,
                 });
             }
-            s += c as u64 * self.strides[i];
+            s += c as u64 * self.layout.strides[i];
         }
         Ok(s)
     }
 
     /// Cell of robot `robot` in state `state` (state must be in range).
     pub fn cell_of(&self, state: u64, robot: usize) -> u32 {
-        ((state / self.strides[robot]) % self.meta.robots[robot].cells as u64) as u32
+        ((state / self.layout.strides[robot]) % self.layout.meta.robots[robot].cells as u64) as u32
     }
 
     /// Writes the cells of `state` into `out` (one per robot).
@@ -531,10 +612,10 @@ impl<'a> TableView<'a> {
     }
 
     fn check_state(&self, state: u64) -> Result<(), TableLookupError> {
-        if state >= self.meta.states {
+        if state >= self.layout.meta.states {
             return Err(TableLookupError::StateOutOfRange {
                 state,
-                states: self.meta.states,
+                states: self.layout.meta.states,
             });
         }
         Ok(())
@@ -543,13 +624,16 @@ impl<'a> TableView<'a> {
     /// The global entry indices of M(state), validated against the table.
     pub fn entry_range(&self, state: u64) -> Result<Range<u64>, TableLookupError> {
         self.check_state(state)?;
-        let at = self.offsets.start + state as usize * 4;
+        let at = self.layout.offsets.start + state as usize * 4;
         let a = u32_at(self.body, at) as u64;
         let b = u32_at(self.body, at + 4) as u64;
-        if a > b || b > self.meta.entries || b - a > self.meta.max_entries as u64 {
+        if a > b || b > self.layout.meta.entries || b - a > self.layout.meta.max_entries as u64 {
             return Err(TableLookupError::Corrupt {
                 state,
-                what: format!("entry range {a}..{b} (table has {} entries)", self.meta.entries),
+                what: format!(
+                    "entry range {a}..{b} (table has {} entries)",
+                    self.layout.meta.entries
+                ),
             });
         }
         Ok(a..b)
@@ -579,7 +663,7 @@ impl<'a> TableView<'a> {
     pub fn loss(&self, g: u64, robot: usize) -> u32 {
         u32_at(
             self.body,
-            self.losses.start + (g as usize * self.robots() + robot) * 4,
+            self.layout.losses.start + (g as usize * self.robots() + robot) * 4,
         )
     }
 
@@ -600,13 +684,13 @@ impl<'a> TableView<'a> {
     /// Action byte of robot `robot` in global entry `g`: 0 halt, 1 advance.
     #[inline]
     pub fn action(&self, g: u64, robot: usize) -> u8 {
-        self.body[self.actions.start + g as usize * self.robots() + robot]
+        self.body[self.layout.actions.start + g as usize * self.robots() + robot]
     }
 
     /// Raw continuation index of global entry `g` ([`NO_NEXT`] at the goal).
     #[inline]
     pub fn next_raw(&self, g: u64) -> u16 {
-        let at = self.next.start + g as usize * 2;
+        let at = self.layout.next.start + g as usize * 2;
         u16::from_le_bytes([self.body[at], self.body[at + 1]])
     }
 
@@ -623,13 +707,13 @@ impl<'a> TableView<'a> {
                 0 => {}
                 1 => {
                     let c = self.cell_of(state, i);
-                    if c + 1 >= self.meta.robots[i].cells {
+                    if c + 1 >= self.layout.meta.robots[i].cells {
                         return Err(TableLookupError::Corrupt {
                             state,
                             what: format!("entry {entry} moves robot {i} past its goal"),
                         });
                     }
-                    succ += self.strides[i];
+                    succ += self.layout.strides[i];
                     moves = true;
                 }
                 a => {
@@ -661,7 +745,7 @@ impl<'a> TableView<'a> {
 
     /// `[x, y, theta]` of robot `robot` at cell `cell` (both must be in range).
     pub fn pose(&self, robot: usize, cell: u32) -> [f64; 3] {
-        let at = self.poses.start + (self.pose_base[robot] + cell as usize) * 24;
+        let at = self.layout.poses.start + (self.layout.pose_base[robot] + cell as usize) * 24;
         let f = |k: usize| f64::from_bits(u64_at(self.body, at + 8 * k));
         [f(0), f(1), f(2)]
     }
@@ -671,13 +755,15 @@ impl<'a> TableView<'a> {
 #[derive(Clone, Debug)]
 pub struct TableBuf {
     bytes: Vec<u8>,
+    layout: TableLayout,
 }
 
 impl TableBuf {
     /// Verifies `bytes` (header, metadata, sections and body checksum).
     pub fn from_bytes(bytes: Vec<u8>) -> Result<TableBuf, TableLoadError> {
-        TableView::parse(&bytes)?.verify_body()?;
-        Ok(TableBuf { bytes })
+        let layout = TableLayout::parse(&bytes)?;
+        layout.view(&bytes)?.verify_body()?;
+        Ok(TableBuf { bytes, layout })
     }
 
     /// Reads and verifies a table file.
@@ -692,11 +778,15 @@ impl TableBuf {
 
     /// A view for lookups (cheap: the bytes were verified when loaded).
     pub fn view(&self) -> TableView<'_> {
-        match TableView::parse(&self.bytes) {
-            Ok(v) => v,
-            // Unreachable: the bytes parsed when this buffer was made and are immutable.
-            Err(e) => panic!("verified table bytes no longer parse: {e}"),
+        TableView {
+            layout: Cow::Borrowed(&self.layout),
+            body: &self.bytes[self.layout.body_offset..],
         }
+    }
+
+    /// The parsed header and metadata.
+    pub fn layout(&self) -> &TableLayout {
+        &self.layout
     }
 
     /// The raw bytes.
