@@ -1,0 +1,763 @@
+//! Bad input through the real `paracord` binary (INTERFACE.md, "Errors"):
+//! every case exits non-zero, never panics or prints a backtrace, and says on
+//! one stderr line which file, which field and which value is wrong.
+//!
+//! Scenario fixtures live in `tests/data/bad/`; the binary runs with
+//! `tests/data` as its working directory so messages name them
+//! `bad/<fixture>.json`. Tables are built at test time into a private
+//! temporary directory and then damaged.
+
+use std::io::Read;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+use paracord::table::{TableLoadError, TableView, FORMAT_VERSION, HEADER_LEN, MAGIC};
+
+const BIN: &str = env!("CARGO_BIN_EXE_paracord");
+
+/// Generous deadline for one run of the binary: a watchdog against hangs, not
+/// a performance assertion.
+const WATCHDOG: Duration = Duration::from_secs(120);
+
+fn data_dir() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests").join("data")
+}
+
+fn scenarios_dir() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios")
+}
+
+/// What one run of the binary did.
+struct Outcome {
+    args: Vec<String>,
+    code: Option<i32>,
+    stdout: String,
+    stderr: String,
+}
+
+/// Runs the binary with `args` in `cwd`, with backtraces enabled so that any
+/// panic would show one; kills it and fails the test after [`WATCHDOG`].
+fn run_in(cwd: &Path, args: &[&str]) -> Outcome {
+    let mut child = Command::new(BIN)
+        .args(args)
+        .current_dir(cwd)
+        .env("RUST_BACKTRACE", "1")
+        .stdin(Stdio::null())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap_or_else(|e| panic!("cannot start {BIN}: {e}"));
+    let mut out = child.stdout.take().expect("stdout is piped");
+    let mut err = child.stderr.take().expect("stderr is piped");
+    let out_reader = std::thread::spawn(move || {
+        let mut s = Vec::new();
+        let _ = out.read_to_end(&mut s);
+        s
+    });
+    let err_reader = std::thread::spawn(move || {
+        let mut s = Vec::new();
+        let _ = err.read_to_end(&mut s);
+        s
+    });
+    let started = Instant::now();
+    let status = loop {
+        match child.try_wait() {
+            Ok(Some(status)) => break status,
+            Ok(None) if started.elapsed() > WATCHDOG => {
+                let _ = child.kill();
+                let _ = child.wait();
+                panic!(
+                    "watchdog: `paracord {}` still running after {WATCHDOG:?}",
+                    args.join(" ")
+                );
+            }
+            Ok(None) => std::thread::sleep(Duration::from_millis(10)),
+            Err(e) => panic!("cannot wait for `paracord {}`: {e}", args.join(" ")),
+        }
+    };
+    let stdout = String::from_utf8_lossy(&out_reader.join().expect("stdout reader")).into_owned();
+    let stderr = String::from_utf8_lossy(&err_reader.join().expect("stderr reader")).into_owned();
+    Outcome {
+        args: args.iter().map(|s| s.to_string()).collect(),
+        code: status.code(),
+        stdout,
+        stderr,
+    }
+}
+
+/// Runs the binary in `tests/data`.
+fn run(args: &[&str]) -> Outcome {
+    run_in(&data_dir(), args)
+}
+
+impl Outcome {
+    fn describe(&self) -> String {
+        format!(
+            "`paracord {}` exited with {:?}\n--- stderr ---\n{}--- stdout ---\n{}",
+            self.args.join(" "),
+            self.code,
+            self.stderr,
+            self.stdout
+        )
+    }
+
+    /// Asserts a clean rejection: a normal non-zero exit, no panic and no
+    /// backtrace, and one stderr line containing every one of `needles`.
+    fn assert_rejected(&self, needles: &[&str]) -> &Self {
+        match self.code {
+            Some(0) => panic!("bad input was accepted:\n{}", self.describe()),
+            None => panic!("killed by a signal instead of exiting:\n{}", self.describe()),
+            Some(_) => {}
+        }
+        for marker in ["panicked", "RUST_BACKTRACE", "stack backtrace", "backtrace:"] {
+            assert!(
+                !self.stderr.contains(marker),
+                "stderr shows a panic or backtrace ({marker:?}):\n{}",
+                self.describe()
+            );
+        }
+        self.assert_line(needles)
+    }
+
+    /// Asserts that one stderr line contains every one of `needles`.
+    fn assert_line(&self, needles: &[&str]) -> &Self {
+        assert!(
+            self.stderr
+                .lines()
+                .any(|line| needles.iter().all(|n| line.contains(n))),
+            "no stderr line contains all of {needles:?}:\n{}",
+            self.describe()
+        );
+        self
+    }
+}
+
+/// `paracord solve bad/<fixture> --json` must be rejected with a line that
+/// starts with the file name and contains `needles`.
+fn solve_fixture_is_rejected(fixture: &str, needles: &[&str]) {
+    let file = format!("bad/{fixture}");
+    assert!(data_dir().join(&file).is_file(), "fixture {file} is missing");
+    let out = run(&["solve", &file, "--json"]);
+    let prefix = format!("{file}: ");
+    let mut all = vec![prefix.as_str()];
+    all.extend_from_slice(needles);
+    out.assert_rejected(&all);
+    assert!(
+        out.stderr.lines().any(|l| l.starts_with(&prefix)),
+        "no stderr line starts with the file name {prefix:?}:\n{}",
+        out.describe()
+    );
+}
+
+/// A fresh, private scratch directory for one test.
+fn scratch(test: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("paracord-bad-input-{test}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap_or_else(|e| panic!("cannot create {}: {e}", dir.display()));
+    dir
+}
+
+/// Builds `scenarios/crossing.json` into `dir/name` and returns its bytes.
+fn build_crossing(dir: &Path, name: &str) -> Vec<u8> {
+    let scenario = scenarios_dir().join("crossing.json");
+    let out = run_in(
+        dir,
+        &[
+            "build",
+            scenario.to_str().expect("utf-8 path"),
+            "-o",
+            name,
+            "--json",
+        ],
+    );
+    assert_eq!(
+        out.code,
+        Some(0),
+        "building the table failed:\n{}",
+        out.describe()
+    );
+    std::fs::read(dir.join(name)).expect("the built table is readable")
+}
+
+fn u32_at(bytes: &[u8], at: usize) -> u32 {
+    u32::from_le_bytes(bytes[at..at + 4].try_into().expect("four bytes"))
+}
+
+/// CRC-32 (IEEE 802.3, reflected, the one `crc32fast` computes), bit by bit.
+fn crc32(bytes: &[u8]) -> u32 {
+    let mut crc = !0u32;
+    for &b in bytes {
+        crc ^= b as u32;
+        for _ in 0..8 {
+            crc = if crc & 1 != 0 {
+                (crc >> 1) ^ 0xEDB8_8320
+            } else {
+                crc >> 1
+            };
+        }
+    }
+    !crc
+}
+
+/// Writes a damaged table and checks `inspect`, `inspect --json` and `solve`
+/// all reject it with a line naming the file and containing `needles`.
+fn damaged_table_is_rejected(dir: &Path, name: &str, bytes: &[u8], needles: &[&str]) {
+    std::fs::write(dir.join(name), bytes).expect("write the damaged table");
+    let prefix = format!("{name}: ");
+    let mut all = vec![prefix.as_str()];
+    all.extend_from_slice(needles);
+    for args in [
+        vec!["inspect", name],
+        vec!["inspect", name, "--json"],
+        vec!["solve", name, "--json"],
+    ] {
+        let out = run_in(dir, &args);
+        out.assert_rejected(&all);
+        assert!(
+            out.stdout.is_empty(),
+            "a rejected table printed output:\n{}",
+            out.describe()
+        );
+    }
+}
+
+// ---------------------------------------------------------------- numbers
+
+#[test]
+fn negative_speed_is_rejected_naming_the_robot_and_value() {
+    solve_fixture_is_rejected(
+        "negative-speed.json",
+        &["robots[1].speed", "must be > 0", "got -1"],
+    );
+}
+
+#[test]
+fn zero_dt_is_rejected_naming_dt_and_its_value() {
+    solve_fixture_is_rejected("zero-dt.json", &["dt: ", "must be > 0", "got 0"]);
+}
+
+#[test]
+fn nan_dt_written_as_a_string_is_a_type_error_naming_dt() {
+    solve_fixture_is_rejected("nan-dt.json", &["dt: ", "invalid type", "\"NaN\""]);
+}
+
+#[test]
+fn zero_disc_radius_is_rejected_naming_the_radius() {
+    solve_fixture_is_rejected(
+        "zero-radius.json",
+        &["robots[1].shape.disc.radius", "must be > 0", "got 0"],
+    );
+}
+
+#[test]
+fn negative_disc_radius_is_rejected_naming_the_radius() {
+    solve_fixture_is_rejected(
+        "negative-radius.json",
+        &["robots[1].shape.disc.radius", "got -0.5"],
+    );
+}
+
+// ---------------------------------------------------------------- paths
+
+#[test]
+fn empty_path_is_rejected_with_its_waypoint_count() {
+    solve_fixture_is_rejected(
+        "empty-path.json",
+        &["robots[1].path: ", "at least two waypoints", "got 0"],
+    );
+}
+
+#[test]
+fn one_point_path_is_rejected_with_its_waypoint_count() {
+    solve_fixture_is_rejected(
+        "one-point-path.json",
+        &["robots[1].path: ", "at least two waypoints", "got 1"],
+    );
+}
+
+#[test]
+fn waypoint_with_four_numbers_is_rejected_naming_the_waypoint() {
+    solve_fixture_is_rejected(
+        "waypoint-with-four-numbers.json",
+        &["robots[1].path[1]", "got 4 numbers"],
+    );
+}
+
+#[test]
+fn repeated_waypoint_is_rejected_as_a_zero_length_segment() {
+    solve_fixture_is_rejected(
+        "repeated-waypoint.json",
+        &["robots[1].path[2]", "repeats waypoint 1", "zero-length segment"],
+    );
+}
+
+// ---------------------------------------------------------------- shapes
+
+#[test]
+fn clockwise_polygon_is_rejected_naming_its_vertices() {
+    solve_fixture_is_rejected(
+        "clockwise-polygon.json",
+        &["robots[1].shape.polygon.vertices", "clockwise"],
+    );
+}
+
+#[test]
+fn non_convex_polygon_is_rejected_naming_the_reflex_vertex() {
+    solve_fixture_is_rejected(
+        "non-convex-polygon.json",
+        &[
+            "robots[1].shape.polygon.vertices",
+            "not convex",
+            "vertex 2",
+            "[0.0, 0.0]",
+        ],
+    );
+}
+
+#[test]
+#[ignore = "reason: bug: a self-intersecting (star) polygon passes the local convexity check and is accepted"]
+fn self_intersecting_star_polygon_is_rejected_as_non_convex() {
+    solve_fixture_is_rejected(
+        "star-polygon.json",
+        &["robots[1].shape.polygon.vertices", "convex"],
+    );
+}
+
+#[test]
+fn polygon_with_two_vertices_is_rejected_with_its_vertex_count() {
+    solve_fixture_is_rejected(
+        "two-vertex-polygon.json",
+        &["robots[1].shape.polygon.vertices", "at least 3 vertices", "got 2"],
+    );
+}
+
+#[test]
+fn unknown_shape_kind_is_rejected_naming_the_shape_and_kind() {
+    solve_fixture_is_rejected("unknown-shape.json", &["robots[1].shape", "`square`"]);
+}
+
+// ---------------------------------------------------------------- robots
+
+#[test]
+fn duplicate_robot_names_are_rejected_naming_both_robots() {
+    solve_fixture_is_rejected(
+        "duplicate-robot-names.json",
+        &["robots[1].name", "duplicate robot name \"r0\"", "robots[0]"],
+    );
+}
+
+#[test]
+fn overlapping_starts_are_rejected_naming_both_robots() {
+    solve_fixture_is_rejected(
+        "overlapping-starts.json",
+        &["robots r0 and r1", "overlap", "start"],
+    );
+}
+
+#[test]
+fn overlapping_goals_are_rejected_naming_both_robots() {
+    solve_fixture_is_rejected("overlapping-goals.json", &["robots r0 and r1", "overlap", "goal"]);
+}
+
+#[test]
+fn empty_robot_list_is_rejected_naming_robots() {
+    solve_fixture_is_rejected("empty-robots.json", &["robots: ", "at least one robot"]);
+}
+
+// ---------------------------------------------------------------- structure
+
+#[test]
+fn unknown_top_level_field_is_rejected_naming_the_field() {
+    solve_fixture_is_rejected(
+        "unknown-top-level-field.json",
+        &["horizon: ", "unknown field `horizon`"],
+    );
+}
+
+#[test]
+fn unknown_robot_field_is_rejected_naming_the_robot_and_field() {
+    solve_fixture_is_rejected(
+        "unknown-robot-field.json",
+        &["robots[1].colour", "unknown field `colour`"],
+    );
+}
+
+#[test]
+fn speed_of_the_wrong_type_is_rejected_naming_the_field_and_value() {
+    solve_fixture_is_rejected(
+        "speed-wrong-type.json",
+        &["robots[1].speed", "invalid type", "\"fast\""],
+    );
+}
+
+#[test]
+fn unknown_collision_model_is_rejected_naming_the_value() {
+    solve_fixture_is_rejected(
+        "unknown-collision-model.json",
+        &["collision_model", "`optimistic`"],
+    );
+}
+
+#[test]
+fn missing_robot_speed_is_rejected_naming_the_robot_and_field() {
+    solve_fixture_is_rejected("missing-speed.json", &["robots[1]", "missing field `speed`"]);
+}
+
+#[test]
+fn missing_scenario_name_is_rejected_naming_the_field() {
+    solve_fixture_is_rejected("missing-name.json", &["missing field `name`"]);
+}
+
+#[test]
+fn invalid_json_syntax_is_rejected_with_its_line_and_column() {
+    solve_fixture_is_rejected("invalid-json-syntax.json", &["line 6 column 3"]);
+}
+
+#[test]
+#[ignore = "reason: bug: text after the closing brace is ignored (the JSON deserializer is never ended)"]
+fn trailing_text_after_the_json_is_rejected() {
+    solve_fixture_is_rejected("trailing-text.json", &["trailing characters"]);
+}
+
+#[test]
+#[ignore = "reason: bug: a scenario written as a JSON array (serde's sequence form of a struct) is accepted"]
+fn scenario_written_as_an_array_is_rejected() {
+    solve_fixture_is_rejected("scenario-as-array.json", &["invalid type"]);
+}
+
+#[test]
+fn nonexistent_scenario_is_rejected_by_every_command_naming_the_file() {
+    for args in [
+        vec!["solve", "bad/no-such-scenario.json", "--json"],
+        vec!["build", "bad/no-such-scenario.json", "-o", "never-written.tbl"],
+    ] {
+        run(&args).assert_rejected(&["bad/no-such-scenario.json: ", "cannot read"]);
+    }
+    assert!(!data_dir().join("never-written.tbl").exists());
+    run(&["inspect", "bad/no-such-table.tbl"]).assert_rejected(&["bad/no-such-table.tbl: ", "cannot read"]);
+}
+
+#[test]
+#[ignore = "reason: bug: `build`/`inspect` print the OS error twice (thiserror `{source}` plus anyhow's cause chain)"]
+fn nonexistent_file_error_states_the_os_error_once() {
+    for args in [
+        vec!["solve", "bad/no-such-scenario.json", "--json"],
+        vec!["build", "bad/no-such-scenario.json", "-o", "never-written.tbl"],
+        vec!["inspect", "bad/no-such-table.tbl"],
+    ] {
+        let out = run(&args);
+        out.assert_rejected(&["cannot read"]);
+        let line = out
+            .stderr
+            .lines()
+            .find(|l| l.contains("cannot read"))
+            .unwrap_or_default();
+        assert_eq!(line.matches("(os error").count(), 1, "{}", out.describe());
+    }
+}
+
+#[test]
+fn every_bad_fixture_is_rejected_by_build_without_writing_a_table() {
+    let dir = scratch("every-bad-fixture");
+    let ignored = [
+        "star-polygon.json",
+        "trailing-text.json",
+        "scenario-as-array.json",
+    ];
+    let mut fixtures: Vec<PathBuf> = std::fs::read_dir(data_dir().join("bad"))
+        .expect("tests/data/bad exists")
+        .map(|e| e.expect("directory entry").path())
+        .filter(|p| p.extension().is_some_and(|x| x == "json"))
+        .filter(|p| !ignored.iter().any(|i| p.ends_with(i)))
+        .collect();
+    fixtures.sort();
+    assert!(
+        fixtures.len() >= 20,
+        "expected the bad fixtures, found {fixtures:?}"
+    );
+    for fixture in fixtures {
+        let name = fixture.file_name().and_then(|n| n.to_str()).expect("utf-8 name");
+        let file = format!("bad/{name}");
+        let table = dir.join("out.tbl");
+        let out = run(&["build", &file, "-o", table.to_str().expect("utf-8 path")]);
+        out.assert_rejected(&[&format!("{file}: ")]);
+        assert!(!table.exists(), "build wrote a table for {file}");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+// ---------------------------------------------------------------- weights
+
+#[test]
+fn scenario_weights_of_the_wrong_length_are_rejected_with_both_counts() {
+    solve_fixture_is_rejected(
+        "weights-wrong-length.json",
+        &["weights: ", "one weight per robot (2)", "got 3"],
+    );
+}
+
+#[test]
+fn negative_scenario_weight_is_rejected_naming_its_index_and_value() {
+    solve_fixture_is_rejected(
+        "weights-non-positive.json",
+        &["weights[1]", "must be > 0", "got -2"],
+    );
+}
+
+#[test]
+fn zero_scenario_weight_is_rejected_naming_its_index_and_value() {
+    solve_fixture_is_rejected("weights-zero.json", &["weights[0]", "must be > 0", "got 0"]);
+}
+
+#[test]
+fn weights_flag_with_the_wrong_count_is_rejected_with_both_counts() {
+    let out = run(&[
+        "solve",
+        "../../scenarios/crossing.json",
+        "--json",
+        "--weights",
+        "1,2,3",
+    ]);
+    out.assert_rejected(&["weights", "(2)", "got 3"]);
+}
+
+#[test]
+fn weights_flag_with_a_non_number_is_rejected_naming_the_text() {
+    let out = run(&[
+        "solve",
+        "../../scenarios/crossing.json",
+        "--json",
+        "--weights",
+        "1,abc",
+    ]);
+    out.assert_rejected(&["weights[1]", "not a number", "\"abc\""]);
+}
+
+#[test]
+fn weights_flag_with_a_zero_is_rejected_naming_its_index() {
+    let out = run(&[
+        "solve",
+        "../../scenarios/crossing.json",
+        "--json",
+        "--weights",
+        "1,0",
+    ]);
+    out.assert_rejected(&["weights[1]", "must be > 0", "got 0"]);
+}
+
+#[test]
+#[ignore = "reason: bug (unclear message): --weights errors say `weights: ...`, indistinguishable from the scenario's `weights` field"]
+fn weights_flag_errors_name_the_flag() {
+    let out = run(&[
+        "solve",
+        "../../scenarios/crossing.json",
+        "--json",
+        "--weights",
+        "1,2,3",
+    ]);
+    out.assert_rejected(&["--weights", "got 3"]);
+}
+
+// ---------------------------------------------------------------- --from
+
+#[test]
+fn from_flag_with_the_wrong_arity_is_rejected_with_both_counts() {
+    for (cells, got) in [("1", "got 1"), ("0,0,0", "got 3")] {
+        let out = run(&[
+            "solve",
+            "../../scenarios/crossing.json",
+            "--json",
+            "--from",
+            cells,
+        ]);
+        out.assert_rejected(&["--from", "has 2 cells", got]);
+    }
+}
+
+#[test]
+fn from_flag_with_an_out_of_range_cell_is_rejected_naming_the_robot_and_cell() {
+    let out = run(&[
+        "solve",
+        "../../scenarios/crossing.json",
+        "--json",
+        "--from",
+        "0,999",
+    ]);
+    out.assert_rejected(&["--from", "robot 1 (r1)", "0..=10", "got 999"]);
+}
+
+#[test]
+fn from_flag_with_a_non_number_is_rejected_naming_the_text() {
+    for (cells, text) in [("0,x", "\"x\""), ("0,-1", "\"-1\""), ("", "\"\"")] {
+        let arg = format!("--from={cells}");
+        let out = run(&["solve", "../../scenarios/crossing.json", "--json", &arg]);
+        out.assert_rejected(&["--from", "not a cell index", text]);
+    }
+}
+
+#[test]
+fn from_flag_in_a_colliding_state_is_rejected_naming_both_robots() {
+    // two-discs: east runs y = 0, north runs x = 0; at cell 8 both are at the origin.
+    let out = run(&[
+        "solve",
+        "../../scenarios/two-discs.json",
+        "--json",
+        "--from",
+        "8,8",
+    ]);
+    out.assert_rejected(&["--from 8,8", "robots east and north overlap"]);
+}
+
+#[test]
+#[ignore = "reason: bug: `solve TABLE --from` a colliding state exits 0 with no strategies (the table cannot tell a collision from a dead end)"]
+fn from_flag_in_a_colliding_state_of_a_table_is_rejected() {
+    let dir = scratch("colliding-from-table");
+    let scenario = scenarios_dir().join("two-discs.json");
+    let built = run_in(
+        &dir,
+        &[
+            "build",
+            scenario.to_str().expect("utf-8 path"),
+            "-o",
+            "t.tbl",
+            "--json",
+        ],
+    );
+    assert_eq!(built.code, Some(0), "{}", built.describe());
+    run_in(&dir, &["solve", "t.tbl", "--json", "--from", "8,8"]).assert_rejected(&["--from", "overlap"]);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+// ---------------------------------------------------------------- tables
+
+#[test]
+fn truncated_table_is_rejected_with_its_length() {
+    let dir = scratch("truncated-table");
+    let bytes = build_crossing(&dir, "good.tbl");
+    let cut = bytes.len() - 100;
+    let have = cut.to_string();
+    let need = bytes.len().to_string();
+    damaged_table_is_rejected(&dir, "truncated.tbl", &bytes[..cut], &["truncated", &have, &need]);
+    damaged_table_is_rejected(&dir, "header-only.tbl", &bytes[..40], &["truncated", "40", "64"]);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn table_with_trailing_bytes_is_rejected_with_their_count() {
+    let dir = scratch("trailing-bytes");
+    let mut bytes = build_crossing(&dir, "good.tbl");
+    bytes.extend_from_slice(&[0u8; 8]);
+    damaged_table_is_rejected(&dir, "trailing.tbl", &bytes, &["8 unexpected bytes"]);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn bit_flipped_in_the_body_is_reported_as_a_body_checksum_mismatch() {
+    let dir = scratch("body-bit-flip");
+    let mut bytes = build_crossing(&dir, "good.tbl");
+    let at = bytes.len() - 5; // inside the last section ("poses")
+    bytes[at] ^= 0x10;
+    damaged_table_is_rejected(
+        &dir,
+        "body-flip.tbl",
+        &bytes,
+        &["body checksum mismatch", "corrupted"],
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn bit_flipped_in_the_metadata_is_reported_as_a_metadata_checksum_mismatch() {
+    let dir = scratch("meta-bit-flip");
+    let mut bytes = build_crossing(&dir, "good.tbl");
+    bytes[HEADER_LEN + 6] ^= 0x01;
+    damaged_table_is_rejected(&dir, "meta-flip.tbl", &bytes, &["metadata checksum mismatch"]);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn bit_flipped_in_the_header_is_reported_as_a_header_checksum_mismatch() {
+    let dir = scratch("header-bit-flip");
+    let mut bytes = build_crossing(&dir, "good.tbl");
+    bytes[20] ^= 0x04; // metadata length, covered by the header CRC
+    damaged_table_is_rejected(&dir, "header-flip.tbl", &bytes, &["header checksum mismatch"]);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn table_of_another_format_version_is_rejected_naming_both_versions() {
+    let dir = scratch("format-version");
+    let mut bytes = build_crossing(&dir, "good.tbl");
+    assert_eq!(
+        crc32(&bytes[..60]),
+        u32_at(&bytes, 60),
+        "the test's CRC-32 disagrees with the table's header CRC"
+    );
+    let other = FORMAT_VERSION + 1;
+    bytes[8..12].copy_from_slice(&other.to_le_bytes());
+    let crc = crc32(&bytes[..60]);
+    bytes[60..64].copy_from_slice(&crc.to_le_bytes());
+    let found = format!("version {other}");
+    let supported = format!("reads version {FORMAT_VERSION}");
+    damaged_table_is_rejected(&dir, "version.tbl", &bytes, &[&found, &supported]);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn format_version_is_checked_before_the_header_checksum() {
+    let dir = scratch("version-before-crc");
+    let mut bytes = build_crossing(&dir, "good.tbl");
+    bytes[8..12].copy_from_slice(&7u32.to_le_bytes()); // header CRC left stale
+    assert_eq!(
+        TableView::parse(&bytes).err(),
+        Some(TableLoadError::UnsupportedVersion {
+            found: 7,
+            supported: FORMAT_VERSION
+        })
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn file_that_is_not_a_table_is_rejected_by_inspect() {
+    let dir = scratch("not-a-table");
+    let text = b"hello, this is plain text and certainly not a paracord table\n".repeat(4);
+    std::fs::write(dir.join("text.tbl"), &text).expect("write");
+    for args in [vec!["inspect", "text.tbl"], vec!["inspect", "text.tbl", "--json"]] {
+        run_in(&dir, &args).assert_rejected(&["text.tbl: ", "not a paracord table"]);
+    }
+    // `solve` takes anything without the magic bytes for a scenario.
+    run_in(&dir, &["solve", "text.tbl", "--json"]).assert_rejected(&["text.tbl: ", "line 1 column 1"]);
+    // The magic alone is not enough.
+    let mut fake = MAGIC.to_vec();
+    fake.extend_from_slice(&[0xAB; 100]);
+    damaged_table_is_rejected(&dir, "fake.tbl", &fake, &["version"]);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn empty_file_is_rejected_as_a_table_and_as_a_scenario() {
+    let dir = scratch("empty-file");
+    std::fs::write(dir.join("empty.tbl"), b"").expect("write");
+    for args in [
+        vec!["inspect", "empty.tbl"],
+        vec!["inspect", "empty.tbl", "--json"],
+    ] {
+        run_in(&dir, &args).assert_rejected(&["empty.tbl: ", "not a paracord table"]);
+    }
+    run_in(&dir, &["solve", "empty.tbl", "--json"]).assert_rejected(&["empty.tbl: ", "EOF"]);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+#[ignore = "reason: bug: every table error is printed twice (`{file}: {source}` plus anyhow's cause chain repeats the source)"]
+fn table_errors_are_stated_once() {
+    let dir = scratch("stated-once");
+    let bytes = build_crossing(&dir, "good.tbl");
+    std::fs::write(dir.join("cut.tbl"), &bytes[..bytes.len() - 1]).expect("write");
+    let out = run_in(&dir, &["inspect", "cut.tbl"]);
+    out.assert_rejected(&["truncated"]);
+    assert_eq!(out.stderr.matches("truncated").count(), 1, "{}", out.describe());
+    let _ = std::fs::remove_dir_all(&dir);
+}
