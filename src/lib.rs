@@ -19,4 +19,5 @@ pub mod progress;
 pub mod scenario;
 pub mod select;
 pub mod solver;
+pub mod synthetic;
 pub mod table;

@@ -1,0 +1,189 @@
+//! Seeded synthetic scenarios for benchmarks and property tests: robots on
+//! straight paths that all cross a common centre, like the spokes of a star.
+//!
+//! Every generator promises:
+//!
+//! - the same arguments give the same [`ScenarioFile`], bit for bit, on every
+//!   machine (a self-contained splitmix64 generator, no global state);
+//! - every robot has exactly `cells_per_robot` steps, so the coordination space
+//!   has `(cells_per_robot + 1)^robots` joint states;
+//! - the robots really interact: every pair of paths crosses near the centre
+//!   and the bodies are large enough that each pairwise table has obstacles;
+//! - starts and goals are clear of each other, so the file validates for 1 to
+//!   [`MAX_ROBOTS`](crate::scenario::MAX_ROBOTS) robots whenever the joint
+//!   states fit in [`MAX_STATES`](crate::scenario::MAX_STATES).
+//!
+//! The geometry is fixed in metres (paths about [`PATH_LENGTH`] long, bodies
+//! about a metre across) and `dt` shrinks as `cells_per_robot` grows, so a
+//! finer discretisation of the same scene is what a larger size measures.
+//!
+//! ```
+//! use paracord::cspace::{self, STATE_FREE};
+//! use paracord::progress::Silent;
+//! use paracord::scenario::CollisionModel;
+//! use paracord::synthetic;
+//!
+//! let file = synthetic::crossing_star(3, 40, 7, CollisionModel::Synchronous);
+//! let scenario = synthetic::validated(&file)?;
+//! let cs = cspace::build(&scenario, 1, &Silent);
+//! assert_eq!(cs.states(), 41 * 41 * 41);
+//! assert!(cs.robots.iter().all(|r| r.last == 40));
+//! // Every pair has cell pairs where the robots overlap.
+//! assert!(cs.pairs.iter().all(|p| p.bits.iter().any(|b| b & STATE_FREE == 0)));
+//! # Ok::<(), paracord::scenario::ScenarioError>(())
+//! ```
+
+use std::f64::consts::{FRAC_PI_2, PI};
+
+use crate::scenario::{
+    self, CollisionModel, DiscFile, PolygonFile, RobotFile, Scenario, ScenarioError, ScenarioFile, ShapeFile,
+};
+
+/// Nominal path length in metres; each robot's path is this long scaled by
+/// its speed relative to [`NOMINAL_SPEED`].
+pub const PATH_LENGTH: f64 = 10.0;
+
+/// Nominal speed in metres per second; robots' speeds vary by ±10 % around it.
+pub const NOMINAL_SPEED: f64 = 1.0;
+
+/// Nominal disc radius in metres (varies by ±10 % per robot).
+const DISC_RADIUS: f64 = 0.5;
+/// Half-length and half-width of the nominal rectangle of [`rotating_star`].
+const BAR_HALF: [f64; 2] = [0.5, 0.2];
+/// Paths are shortened by this fraction of a step so that rounding can never
+/// add a cell: `ceil(length / (speed * dt))` is exactly the cell count asked for.
+const SHORTEN: f64 = 1e-6;
+
+/// `robots` discs on straight paths through the centre at evenly spread
+/// angles, each angle, offset from the centre, speed and radius perturbed by
+/// `seed`; every robot has exactly `cells_per_robot` steps (at least 1).
+pub fn crossing_star(robots: usize, cells_per_robot: u32, seed: u64, model: CollisionModel) -> ScenarioFile {
+    star(robots, cells_per_robot, seed, model, Body::Disc)
+}
+
+/// Like [`crossing_star`], but the robots are rectangles (1 m × 0.4 m,
+/// scaled ±10 %) that turn a quarter turn along their path, so every stage
+/// motion rotates and the pairwise tables need the rotating-body checks.
+pub fn rotating_star(robots: usize, cells_per_robot: u32, seed: u64, model: CollisionModel) -> ScenarioFile {
+    star(robots, cells_per_robot, seed, model, Body::RotatingBar)
+}
+
+/// Validates a generated file into a [`Scenario`], labelled by its name.
+///
+/// Fails only when the coordination space is too large
+/// ([`MAX_STATES`](crate::scenario::MAX_STATES)) or there are no robots or too
+/// many ([`MAX_ROBOTS`](crate::scenario::MAX_ROBOTS)).
+pub fn validated(file: &ScenarioFile) -> Result<Scenario, ScenarioError> {
+    scenario::validate(&file.name, file)
+}
+
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Body {
+    Disc,
+    RotatingBar,
+}
+
+fn star(robots: usize, cells_per_robot: u32, seed: u64, model: CollisionModel, body: Body) -> ScenarioFile {
+    let cells = cells_per_robot.max(1);
+    let dt = PATH_LENGTH / (cells as f64 * NOMINAL_SPEED);
+    let mut rng = SplitMix64::new(seed);
+    let spacing = PI / robots.max(1) as f64;
+    let robots_out = (0..robots)
+        .map(|k| {
+            // Draw order is part of the promise that a seed names one scenario.
+            let angle = k as f64 * spacing + 0.2 * spacing * rng.centred();
+            let size = 1.0 + 0.2 * rng.centred();
+            let offset = 0.5 * DISC_RADIUS * rng.centred();
+            let speed = NOMINAL_SPEED * (1.0 + 0.2 * rng.centred());
+            let length = cells as f64 * speed * dt * (1.0 - SHORTEN);
+            let (dir_x, dir_y) = (angle.cos(), angle.sin());
+            // The line runs through the point `offset` metres off the centre, across the path.
+            let (mid_x, mid_y) = (-dir_y * offset, dir_x * offset);
+            let half = 0.5 * length;
+            let start = [mid_x - dir_x * half, mid_y - dir_y * half];
+            let goal = [mid_x + dir_x * half, mid_y + dir_y * half];
+            let (shape, path) = match body {
+                Body::Disc => (
+                    ShapeFile::Disc(DiscFile {
+                        radius: DISC_RADIUS * size,
+                    }),
+                    vec![start.to_vec(), goal.to_vec()],
+                ),
+                Body::RotatingBar => {
+                    let (a, b) = (BAR_HALF[0] * size, BAR_HALF[1] * size);
+                    (
+                        ShapeFile::Polygon(PolygonFile {
+                            vertices: vec![[-a, -b], [a, -b], [a, b], [-a, b]],
+                        }),
+                        vec![
+                            vec![start[0], start[1], angle],
+                            vec![goal[0], goal[1], angle + FRAC_PI_2],
+                        ],
+                    )
+                }
+            };
+            RobotFile {
+                name: format!("r{k}"),
+                shape,
+                speed,
+                path,
+            }
+        })
+        .collect();
+    let kind = match body {
+        Body::Disc => "crossing-star",
+        Body::RotatingBar => "rotating-star",
+    };
+    ScenarioFile {
+        name: format!("{kind}-{robots}x{cells}-seed{seed}"),
+        dt,
+        collision_model: model,
+        robots: robots_out,
+        weights: None,
+    }
+}
+
+/// Steele, Lea and Flood's splitmix64: tiny, fast, and good enough to perturb
+/// geometry reproducibly.
+struct SplitMix64 {
+    state: u64,
+}
+
+impl SplitMix64 {
+    fn new(seed: u64) -> SplitMix64 {
+        SplitMix64 { state: seed }
+    }
+
+    fn next_u64(&mut self) -> u64 {
+        self.state = self.state.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.state;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+
+    /// Uniform in [-0.5, 0.5).
+    fn centred(&mut self) -> f64 {
+        (self.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64) - 0.5
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::SplitMix64;
+
+    #[test]
+    fn splitmix64_matches_the_reference_sequence_for_seed_zero() {
+        let mut rng = SplitMix64::new(0);
+        assert_eq!(rng.next_u64(), 0xE220_A839_7B1D_CDAF);
+        assert_eq!(rng.next_u64(), 0x6E78_9E6A_A1B9_65F4);
+    }
+
+    #[test]
+    fn centred_draws_stay_in_half_open_unit_interval() {
+        let mut rng = SplitMix64::new(42);
+        assert!((0..10_000)
+            .map(|_| rng.centred())
+            .all(|u| (-0.5..0.5).contains(&u)));
+    }
+}
