@@ -78,6 +78,14 @@ pub fn main() -> i32 {
     match run(cli) {
         Ok(code) => code,
         Err(e) => {
+            // A reader that closed the pipe (`paracord solve ... | head`) is not an error.
+            let broken_pipe = e.chain().any(|c| {
+                c.downcast_ref::<std::io::Error>()
+                    .is_some_and(|io| io.kind() == std::io::ErrorKind::BrokenPipe)
+            });
+            if broken_pipe {
+                return 0;
+            }
             eprintln!("{e:#}");
             EXIT_ERROR
         }
@@ -255,21 +263,24 @@ fn cmd_solve(
             std::io::Read::read(&mut f, &mut b).map(|n| b[..n].to_vec())
         })
         .with_context(|| format!("{}: cannot read", input.display()))?;
-    let (bytes, scenario) = if head == MAGIC {
-        (TableBuf::load(input)?.into_bytes(), None)
+    let bytes = if head == MAGIC {
+        TableBuf::load(input)?.into_bytes()
     } else {
         let sc = scenario::load(input)?;
         let built = build_scenario(&sc, threads, json)?;
-        (table::to_bytes(built.parts()), Some((sc, built)))
+        table::to_bytes(built.parts())
     };
     let view = TableView::parse(&bytes).context("the freshly built table does not parse")?;
     let meta = view.meta();
 
     let weights = match weights {
-        Some(t) => select::parse_weights(t)?,
+        Some(t) => {
+            let w = select::parse_weights(t).map_err(|e| anyhow::anyhow!("--weights {t}: {e}"))?;
+            select::check_weights(&w, view.robots()).map_err(|e| anyhow::anyhow!("--weights {t}: {e}"))?;
+            w
+        }
         None => meta.weights.clone(),
     };
-    select::check_weights(&weights, view.robots())?;
     let from_cells = match from {
         Some(t) => parse_cells(t)?,
         None => vec![0; view.robots()],
@@ -277,15 +288,13 @@ fn cmd_solve(
     let state = view.state_index(&from_cells).context("--from")?;
     let walks = select::all_from(&view, state)?;
     if walks.is_empty() {
-        if let Some((sc, built)) = &scenario {
-            if let Some((a, b)) = colliding_pair(built, &from_cells) {
-                bail!(
-                    "--from {}: robots {} and {} overlap in that joint state",
-                    from.unwrap_or("start"),
-                    sc.robots[a].name,
-                    sc.robots[b].name
-                );
-            }
+        if let Some((a, b)) = colliding_pair(&view, &from_cells) {
+            bail!(
+                "--from {}: robots {} and {} overlap in that joint state",
+                from.unwrap_or("start"),
+                meta.robots[a].name,
+                meta.robots[b].name
+            );
         }
     }
     let selected = select::select(&view, state, &weights)?.map(|e| e as usize);
@@ -341,11 +350,25 @@ fn cmd_solve(
     Ok(0)
 }
 
-fn colliding_pair(built: &Built, cells: &[u32]) -> Option<(usize, usize)> {
-    built.cspace.pairs.iter().find_map(|p| {
-        let bits = p.get(cells[p.i] as usize, cells[p.j] as usize);
-        (bits & crate::cspace::STATE_FREE == 0).then_some((p.i, p.j))
-    })
+/// The first pair of robots whose bodies overlap at these cells, from the
+/// shapes and poses the table records.
+fn colliding_pair(view: &TableView<'_>, cells: &[u32]) -> Option<(usize, usize)> {
+    let robots = &view.meta().robots;
+    let shapes: Vec<_> = robots.iter().map(|r| r.shape.shape().ok()).collect();
+    let pose = |i: usize| {
+        let [x, y, theta] = view.pose(i, cells[i]);
+        crate::geometry::Pose { x, y, theta }
+    };
+    for a in 0..robots.len() {
+        for b in a + 1..robots.len() {
+            if let (Some(sa), Some(sb)) = (&shapes[a], &shapes[b]) {
+                if !crate::geometry::static_clear(sa, &pose(a), sb, &pose(b)) {
+                    return Some((a, b));
+                }
+            }
+        }
+    }
+    None
 }
 
 fn strategy_output(view: &TableView<'_>, w: &Walk) -> StrategyOutput {

@@ -27,6 +27,16 @@ pub fn cell_count(length: Real, speed: Real, dt: Real) -> u64 {
     ((steps - 1e-9).ceil().max(1.0)) as u64
 }
 
+/// Arc length of cell `c` of a robot whose last cell is `last`, on a path of
+/// `length` metres covering `per_stage` metres per stage.
+pub fn cell_arc(c: u32, last: u32, length: Real, per_stage: Real) -> Real {
+    if c >= last {
+        length
+    } else {
+        (c as Real * per_stage).min(length)
+    }
+}
+
 /// The cells of one robot along its path.
 #[derive(Clone, Debug)]
 pub struct RobotCells {
@@ -46,15 +56,7 @@ impl RobotCells {
         let len = robot.path.length();
         let per_stage = robot.speed * dt;
         let last = cell_count(len, robot.speed, dt) as u32;
-        let arc: Vec<Real> = (0..=last)
-            .map(|c| {
-                if c == last {
-                    len
-                } else {
-                    (c as Real * per_stage).min(len)
-                }
-            })
-            .collect();
+        let arc: Vec<Real> = (0..=last).map(|c| cell_arc(c, last, len, per_stage)).collect();
         let poses = arc.iter().map(|s| robot.path.pose_at(*s)).collect();
         let steps = (0..last as usize)
             .map(|c| Motion::along(&robot.path, arc[c], arc[c + 1], per_stage))

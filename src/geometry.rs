@@ -86,6 +86,19 @@ impl Shape {
                 ));
             }
         }
+        // Left turns everywhere are not enough: a star turns left at every
+        // vertex too, but winds around more than once.
+        let mut turning = 0.0;
+        for k in 0..n {
+            let a = vertices[(k + n - 1) % n];
+            let b = vertices[k];
+            let c = vertices[(k + 1) % n];
+            let (e1, e2) = ((b[0] - a[0], b[1] - a[1]), (c[0] - b[0], c[1] - b[1]));
+            turning += (e1.0 * e2.1 - e1.1 * e2.0).atan2(e1.0 * e2.0 + e1.1 * e2.1);
+        }
+        if turning > 2.0 * std::f64::consts::PI + 1e-6 {
+            return Err("the polygon crosses itself (its edges wind around more than once)".into());
+        }
         let points: Vec<Point> = vertices.iter().map(|v| Point::new(v[0], v[1])).collect();
         let poly = ConvexPolygon::from_convex_polyline(points)
             .ok_or_else(|| "the polygon is degenerate".to_string())?;
@@ -229,6 +242,10 @@ impl Path {
             points.push(p);
             headings.push(w.get(2).copied().unwrap_or(0.0));
             arc.push(s);
+        }
+        let length = arc[arc.len() - 1];
+        if !length.is_finite() {
+            return Err((None, format!("its length is not a finite number ({length})")));
         }
         Ok(Path {
             points,

@@ -13,6 +13,7 @@ pub mod build;
 pub mod cli;
 pub mod cspace;
 pub mod geometry;
+pub mod ipc;
 pub mod math;
 pub mod pareto;
 pub mod progress;

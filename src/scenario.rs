@@ -155,12 +155,12 @@ pub struct Problem {
 #[derive(Debug, thiserror::Error)]
 pub enum ScenarioError {
     /// The file could not be read.
-    #[error("{file}: cannot read the scenario: {source}")]
+    #[error("{file}: cannot read the scenario: {error}")]
     Read {
         /// File name as given.
         file: String,
         /// The I/O error.
-        source: std::io::Error,
+        error: std::io::Error,
     },
     /// The JSON is malformed, has an unknown field or a value of the wrong type.
     #[error("{file}: {}{message}", if path.is_empty() || path == "." { String::new() } else { format!("{path}: ") })]
@@ -195,21 +195,38 @@ impl ScenarioError {
 /// Reads and validates a scenario file.
 pub fn load(file: &FsPath) -> Result<Scenario, ScenarioError> {
     let label = file.display().to_string();
-    let text = std::fs::read_to_string(file).map_err(|source| ScenarioError::Read {
+    let text = std::fs::read_to_string(file).map_err(|error| ScenarioError::Read {
         file: label.clone(),
-        source,
+        error,
     })?;
     parse(&label, &text)
 }
 
 /// Parses and validates scenario JSON; `label` names the source in errors.
 pub fn parse(label: &str, text: &str) -> Result<Scenario, ScenarioError> {
-    let de = &mut serde_json::Deserializer::from_str(text);
-    let raw: ScenarioFile = serde_path_to_error::deserialize(de).map_err(|e| ScenarioError::Parse {
+    let parse_error = |path: String, message: String| ScenarioError::Parse {
         file: label.to_string(),
-        path: e.path().to_string(),
-        message: e.inner().to_string(),
+        path,
+        message,
+    };
+    match text.trim_start().chars().next() {
+        Some('{') => {}
+        Some(_) => {
+            return Err(parse_error(
+                String::new(),
+                "a scenario is a JSON object ({ \"name\": ..., \"dt\": ..., \"robots\": [...] })".into(),
+            ))
+        }
+        None => return Err(parse_error(String::new(), "the file is empty".into())),
+    }
+    let mut de = serde_json::Deserializer::from_str(text);
+    let raw: ScenarioFile = serde_path_to_error::deserialize(&mut de).map_err(|e| {
+        // serde_path_to_error marks a position it cannot name with `?`.
+        let path = e.path().to_string().replace(".?", "").replace('?', "");
+        parse_error(path, e.inner().to_string())
     })?;
+    de.end()
+        .map_err(|e| parse_error(String::new(), format!("unexpected text after the scenario: {e}")))?;
     validate(label, &raw)
 }
 

@@ -2,8 +2,11 @@
 //! walking a chosen entry's continuation to the goal.
 //!
 //! Rule: from a state, the entry with the smallest Σ βᵢ·Lᵢ; among equal sums
-//! the one listed first, i.e. the lexicographically smallest loss vector
-//! (entries are sorted that way). Every executor applies the same rule to
+//! (equal to a relative 1e-9, so rounding cannot split a tie differently at
+//! different states) the one listed first, i.e. the lexicographically
+//! smallest loss vector (entries are sorted that way). Following a selected
+//! strategy's continuation and re-selecting at the next state give the same
+//! entry, so an executor that restarts mid-run agrees with the others. Every executor applies the same rule to
 //! the same table, so all agree without talking.
 
 use crate::table::{TableLookupError, TableView};
@@ -12,7 +15,7 @@ use crate::table::{TableLookupError, TableView};
 #[derive(Debug, PartialEq, thiserror::Error)]
 pub enum WeightsError {
     /// Not one weight per robot.
-    #[error("weights: needs one weight per robot ({robots}), got {got}")]
+    #[error("needs one weight per robot ({robots}), got {got}")]
     WrongCount {
         /// Robots in the table.
         robots: usize,
@@ -20,7 +23,7 @@ pub enum WeightsError {
         got: usize,
     },
     /// A weight that is not a positive finite number.
-    #[error("weights[{index}]: must be > 0, got {value}")]
+    #[error("weight {index} must be > 0, got {value}")]
     NotPositive {
         /// Which weight.
         index: usize,
@@ -28,7 +31,7 @@ pub enum WeightsError {
         value: f64,
     },
     /// Text that is not a number.
-    #[error("weights[{index}]: not a number: {text:?}")]
+    #[error("weight {index} is not a number: {text:?}")]
     NotANumber {
         /// Which weight.
         index: usize,
@@ -76,7 +79,7 @@ pub fn select(view: &TableView<'_>, state: u64, weights: &[f64]) -> Result<Optio
         for (i, w) in weights.iter().enumerate().take(view.robots()) {
             sum += view.loss(g, i) as f64 * w;
         }
-        if best.is_none_or(|(b, _)| sum < b) {
+        if best.is_none_or(|(b, _)| sum < b - 1e-9 * b.abs().max(1.0)) {
             best = Some((sum, g - range.start));
         }
     }

@@ -87,6 +87,17 @@ pub enum ShapeMeta {
     Polygon(Vec<[f64; 2]>),
 }
 
+impl ShapeMeta {
+    /// The body as a geometry shape, or why the recorded shape is unusable.
+    pub fn shape(&self) -> Result<crate::geometry::Shape, String> {
+        match self {
+            ShapeMeta::Disc(r) if r.is_finite() && *r > 0.0 => Ok(crate::geometry::Shape::disc(*r)),
+            ShapeMeta::Disc(r) => Err(format!("disc radius {r}")),
+            ShapeMeta::Polygon(v) => crate::geometry::Shape::convex_polygon(v),
+        }
+    }
+}
+
 /// Where one named section of the body lies, relative to the body's start.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Section {
@@ -187,20 +198,20 @@ pub enum TableLoadError {
 #[derive(Debug, thiserror::Error)]
 pub enum TableFileError {
     /// The file could not be read.
-    #[error("{file}: cannot read the table: {source}")]
+    #[error("{file}: cannot read the table: {error}")]
     Read {
         /// File name.
         file: String,
         /// I/O error.
-        source: std::io::Error,
+        error: std::io::Error,
     },
     /// The bytes are not a valid table.
-    #[error("{file}: {source}")]
+    #[error("{file}: {error}")]
     Invalid {
         /// File name.
         file: String,
         /// What is wrong.
-        source: TableLoadError,
+        error: TableLoadError,
     },
 }
 
@@ -769,11 +780,11 @@ impl TableBuf {
     /// Reads and verifies a table file.
     pub fn load(file: &FsPath) -> Result<TableBuf, TableFileError> {
         let label = file.display().to_string();
-        let bytes = std::fs::read(file).map_err(|source| TableFileError::Read {
+        let bytes = std::fs::read(file).map_err(|error| TableFileError::Read {
             file: label.clone(),
-            source,
+            error,
         })?;
-        TableBuf::from_bytes(bytes).map_err(|source| TableFileError::Invalid { file: label, source })
+        TableBuf::from_bytes(bytes).map_err(|error| TableFileError::Invalid { file: label, error })
     }
 
     /// A view for lookups (cheap: the bytes were verified when loaded).

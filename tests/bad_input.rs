@@ -316,11 +316,10 @@ fn non_convex_polygon_is_rejected_naming_the_reflex_vertex() {
 }
 
 #[test]
-#[ignore = "reason: bug: a self-intersecting (star) polygon passes the local convexity check and is accepted"]
 fn self_intersecting_star_polygon_is_rejected_as_non_convex() {
     solve_fixture_is_rejected(
         "star-polygon.json",
-        &["robots[1].shape.polygon.vertices", "convex"],
+        &["robots[1].shape.polygon.vertices", "crosses itself"],
     );
 }
 
@@ -415,15 +414,13 @@ fn invalid_json_syntax_is_rejected_with_its_line_and_column() {
 }
 
 #[test]
-#[ignore = "reason: bug: text after the closing brace is ignored (the JSON deserializer is never ended)"]
 fn trailing_text_after_the_json_is_rejected() {
     solve_fixture_is_rejected("trailing-text.json", &["trailing characters"]);
 }
 
 #[test]
-#[ignore = "reason: bug: a scenario written as a JSON array (serde's sequence form of a struct) is accepted"]
 fn scenario_written_as_an_array_is_rejected() {
-    solve_fixture_is_rejected("scenario-as-array.json", &["invalid type"]);
+    solve_fixture_is_rejected("scenario-as-array.json", &["a scenario is a JSON object"]);
 }
 
 #[test]
@@ -439,7 +436,6 @@ fn nonexistent_scenario_is_rejected_by_every_command_naming_the_file() {
 }
 
 #[test]
-#[ignore = "reason: bug: `build`/`inspect` print the OS error twice (thiserror `{source}` plus anyhow's cause chain)"]
 fn nonexistent_file_error_states_the_os_error_once() {
     for args in [
         vec!["solve", "bad/no-such-scenario.json", "--json"],
@@ -531,7 +527,7 @@ fn weights_flag_with_a_non_number_is_rejected_naming_the_text() {
         "--weights",
         "1,abc",
     ]);
-    out.assert_rejected(&["weights[1]", "not a number", "\"abc\""]);
+    out.assert_rejected(&["--weights 1,abc", "weight 1", "not a number", "\"abc\""]);
 }
 
 #[test]
@@ -543,11 +539,10 @@ fn weights_flag_with_a_zero_is_rejected_naming_its_index() {
         "--weights",
         "1,0",
     ]);
-    out.assert_rejected(&["weights[1]", "must be > 0", "got 0"]);
+    out.assert_rejected(&["--weights 1,0", "weight 1", "must be > 0", "got 0"]);
 }
 
 #[test]
-#[ignore = "reason: bug (unclear message): --weights errors say `weights: ...`, indistinguishable from the scenario's `weights` field"]
 fn weights_flag_errors_name_the_flag() {
     let out = run(&[
         "solve",
@@ -610,7 +605,6 @@ fn from_flag_in_a_colliding_state_is_rejected_naming_both_robots() {
 }
 
 #[test]
-#[ignore = "reason: bug: `solve TABLE --from` a colliding state exits 0 with no strategies (the table cannot tell a collision from a dead end)"]
 fn from_flag_in_a_colliding_state_of_a_table_is_rejected() {
     let dir = scratch("colliding-from-table");
     let scenario = scenarios_dir().join("two-discs.json");
@@ -728,7 +722,8 @@ fn file_that_is_not_a_table_is_rejected_by_inspect() {
         run_in(&dir, &args).assert_rejected(&["text.tbl: ", "not a paracord table"]);
     }
     // `solve` takes anything without the magic bytes for a scenario.
-    run_in(&dir, &["solve", "text.tbl", "--json"]).assert_rejected(&["text.tbl: ", "line 1 column 1"]);
+    run_in(&dir, &["solve", "text.tbl", "--json"])
+        .assert_rejected(&["text.tbl: ", "a scenario is a JSON object"]);
     // The magic alone is not enough.
     let mut fake = MAGIC.to_vec();
     fake.extend_from_slice(&[0xAB; 100]);
@@ -746,12 +741,11 @@ fn empty_file_is_rejected_as_a_table_and_as_a_scenario() {
     ] {
         run_in(&dir, &args).assert_rejected(&["empty.tbl: ", "not a paracord table"]);
     }
-    run_in(&dir, &["solve", "empty.tbl", "--json"]).assert_rejected(&["empty.tbl: ", "EOF"]);
+    run_in(&dir, &["solve", "empty.tbl", "--json"]).assert_rejected(&["empty.tbl: ", "the file is empty"]);
     let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]
-#[ignore = "reason: bug: every table error is printed twice (`{file}: {source}` plus anyhow's cause chain repeats the source)"]
 fn table_errors_are_stated_once() {
     let dir = scratch("stated-once");
     let bytes = build_crossing(&dir, "good.tbl");

@@ -1,0 +1,596 @@
+//! Shared-memory plumbing of the executive: the message types every process
+//! exchanges, the fleet's service names, and one function per service that
+//! opens it with the same settings from every process (iceoryx2 checks them).
+//!
+//! Services of fleet `F` (all names start with `paracord/F/`):
+//!
+//! | service | pattern | payload | who writes | who reads |
+//! |---|---|---|---|---|
+//! | `table` | pub/sub, history 1 | `[u8]` + [`TableHeader`] | publisher | executors, trackers, demo |
+//! | `control` | pub/sub, history 8 | [`Control`] | set-weights, demo | executors, trackers, publisher |
+//! | `robot/R/command` | pub/sub, history 1 | [`Command`] | executor of R | tracker of R, demo |
+//! | `robot/R/progress` | pub/sub, history 1 | [`Progress`] | tracker of R | executors, demo |
+//! | `robot/R/pose` | pub/sub | [`PoseReport`] | tracker of R | demo |
+//! | `events` | event | ids below | everyone | everyone |
+//!
+//! Every process waits on one listener of the fleet's `events` service;
+//! whoever sends anything notifies it, and every wake-up drains every
+//! subscriber, so no wake-up can be lost to a race.
+
+use std::fmt::Debug;
+use std::time::Duration;
+
+use iceoryx2::port::listener::Listener;
+use iceoryx2::port::notifier::Notifier;
+use iceoryx2::port::publisher::Publisher;
+use iceoryx2::port::subscriber::Subscriber;
+use iceoryx2::prelude::*;
+use iceoryx2::service::port_factory::{event, publish_subscribe};
+
+/// The iceoryx2 service flavour used by every paracord process.
+pub type Svc = ipc::Service;
+
+/// Most robots a fleet may have (fixed-size messages carry one weight per robot).
+pub const MAX_FLEET_ROBOTS: usize = crate::scenario::MAX_ROBOTS;
+
+/// A new table version was published.
+pub const EV_TABLE: EventId = EventId::new(1);
+/// A process just opened its subscribers and wants the services' history.
+pub const EV_HELLO: EventId = EventId::new(2);
+/// A control message was sent.
+pub const EV_CONTROL: EventId = EventId::new(3);
+/// A tracker sent progress.
+pub const EV_PROGRESS: EventId = EventId::new(4);
+/// An executor sent a command.
+pub const EV_COMMAND: EventId = EventId::new(5);
+/// A notifier's process died and its resources were cleaned up.
+pub const EV_PEER_DEAD: EventId = EventId::new(12);
+
+/// Why an iceoryx2 operation failed, with what was being done.
+#[derive(Debug, thiserror::Error)]
+#[error("{what}: {detail}")]
+pub struct IpcError {
+    /// What paracord was doing.
+    pub what: String,
+    /// iceoryx2's error.
+    pub detail: String,
+}
+
+/// Wraps an iceoryx2 error with a description of the operation.
+pub fn iox<E: Debug>(what: impl Into<String>) -> impl FnOnce(E) -> IpcError {
+    let what = what.into();
+    move |e| IpcError {
+        what,
+        detail: format!("{e:?}"),
+    }
+}
+
+/// Header of the table sample.
+#[derive(Debug, Default, Clone, Copy, ZeroCopySend)]
+#[repr(C)]
+#[type_name("paracord::TableHeader")]
+pub struct TableHeader {
+    /// Version, counting from 1; a replacement gets the next number.
+    pub version: u64,
+    /// Bytes of table in the payload.
+    pub len: u64,
+    /// Scenario hash of the table (also inside it).
+    pub scenario_hash: u64,
+    /// Wall-clock time of publication, ns since the Unix epoch.
+    pub published_ns: u64,
+}
+
+/// Command kinds.
+pub mod command_kind {
+    /// Stay at the current cell for this stage.
+    pub const HALT: u32 = 0;
+    /// Move to `target_cell` during this stage.
+    pub const MOVE: u32 = 1;
+    /// Halt now, wherever the robot is (its executor is stopping or gave up on it).
+    pub const HALT_NOW: u32 = 2;
+}
+
+/// What an executor tells its robot's tracker to do in one stage.
+#[derive(Debug, Default, Clone, Copy, ZeroCopySend)]
+#[repr(C)]
+#[type_name("paracord::Command")]
+pub struct Command {
+    /// The stage this command is for (1 = the first stage).
+    pub stage: u64,
+    /// Joint state index the decision was made at.
+    pub state: u64,
+    /// Robot index in the table.
+    pub robot: u32,
+    /// One of [`command_kind`].
+    pub kind: u32,
+    /// Cell the robot is at when the stage begins.
+    pub from_cell: u32,
+    /// Cell the robot must be at when the stage ends.
+    pub target_cell: u32,
+    /// Pose at `target_cell`.
+    pub x: f64,
+    /// Pose at `target_cell`.
+    pub y: f64,
+    /// Pose at `target_cell`.
+    pub theta: f64,
+    /// Metres per second to move at.
+    pub speed: f64,
+    /// Stage length in seconds.
+    pub dt: f64,
+    /// Version of the table the decision came from.
+    pub table_version: u64,
+    /// Sequence number of the weights in force (0 = the table's defaults).
+    pub weights_seq: u64,
+    /// Nanoseconds from receiving the last progress report needed to sending this.
+    pub decision_ns: u64,
+    /// Wall-clock send time, ns since the Unix epoch.
+    pub sent_ns: u64,
+}
+
+/// Progress status values.
+pub mod progress_status {
+    /// At a cell, the stage's command done.
+    pub const DONE: u32 = 0;
+    /// Executing a command.
+    pub const MOVING: u32 = 1;
+    /// Halted by a HALT_NOW command between cells.
+    pub const HALTED: u32 = 2;
+}
+
+/// What a tracker reports when a stage ends (and when it starts up).
+#[derive(Debug, Default, Clone, Copy, ZeroCopySend)]
+#[repr(C)]
+#[type_name("paracord::Progress")]
+pub struct Progress {
+    /// Last stage completed (0 = none yet).
+    pub stage_done: u64,
+    /// Robot index in the table.
+    pub robot: u32,
+    /// Cell reached at the end of `stage_done`.
+    pub cell: u32,
+    /// Cell the robot was at when `stage_done` began.
+    pub prev_cell: u32,
+    /// One of [`progress_status`].
+    pub status: u32,
+    /// Arc length along the path.
+    pub arc: f64,
+    /// Pose.
+    pub x: f64,
+    /// Pose.
+    pub y: f64,
+    /// Pose.
+    pub theta: f64,
+    /// Wall-clock send time, ns since the Unix epoch.
+    pub sent_ns: u64,
+}
+
+/// A tracker's pose telemetry, sent while it moves.
+#[derive(Debug, Default, Clone, Copy, ZeroCopySend)]
+#[repr(C)]
+#[type_name("paracord::PoseReport")]
+pub struct PoseReport {
+    /// Stage being executed.
+    pub stage: u64,
+    /// Robot index.
+    pub robot: u32,
+    /// Padding, always 0.
+    pub reserved: u32,
+    /// Arc length along the path.
+    pub arc: f64,
+    /// Pose.
+    pub x: f64,
+    /// Pose.
+    pub y: f64,
+    /// Pose.
+    pub theta: f64,
+    /// Wall-clock time of the pose, ns since the Unix epoch.
+    pub t_ns: u64,
+}
+
+/// Control message kinds.
+pub mod control_kind {
+    /// New priorities, from stage `apply_at_stage` on.
+    pub const WEIGHTS: u32 = 1;
+    /// Halt every robot and exit.
+    pub const STOP: u32 = 2;
+    /// The publisher should load `path` and publish it as a new version.
+    pub const REPLACE_TABLE: u32 = 3;
+}
+
+/// Longest table path a REPLACE_TABLE message carries.
+pub const MAX_PATH: usize = 512;
+
+/// A fleet-wide control message.
+#[derive(Debug, Clone, Copy, ZeroCopySend)]
+#[repr(C)]
+#[type_name("paracord::Control")]
+pub struct Control {
+    /// Increases with every message from one sender; weights messages are
+    /// ordered by (`apply_at_stage`, `seq`).
+    pub seq: u64,
+    /// First stage the new weights decide.
+    pub apply_at_stage: u64,
+    /// One of [`control_kind`].
+    pub kind: u32,
+    /// Number of weights used.
+    pub count: u32,
+    /// The weights, one per robot.
+    pub weights: [f64; MAX_FLEET_ROBOTS],
+    /// Bytes of `path` used.
+    pub path_len: u32,
+    /// Padding, always 0.
+    pub reserved: u32,
+    /// UTF-8 path of a table file (REPLACE_TABLE).
+    pub path: [u8; MAX_PATH],
+}
+
+impl Default for Control {
+    fn default() -> Control {
+        Control {
+            seq: 0,
+            apply_at_stage: 0,
+            kind: 0,
+            count: 0,
+            weights: [0.0; MAX_FLEET_ROBOTS],
+            path_len: 0,
+            reserved: 0,
+            path: [0; MAX_PATH],
+        }
+    }
+}
+
+/// Wall-clock nanoseconds since the Unix epoch (comparable across processes).
+pub fn now_ns() -> u64 {
+    std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map(|d| d.as_nanos() as u64)
+        .unwrap_or(0)
+}
+
+/// Checks a fleet name: 1 to 48 of `A-Z a-z 0-9 _ -`.
+pub fn check_fleet_name(fleet: &str) -> Result<(), String> {
+    if fleet.is_empty() || fleet.len() > 48 {
+        return Err(format!("--fleet: must be 1 to 48 characters, got {:?}", fleet));
+    }
+    if let Some(c) = fleet
+        .chars()
+        .find(|c| !(c.is_ascii_alphanumeric() || *c == '_' || *c == '-'))
+    {
+        return Err(format!(
+            "--fleet: {fleet:?} has {c:?}; use letters, digits, '_' and '-'"
+        ));
+    }
+    Ok(())
+}
+
+/// The iceoryx2 configuration every paracord process uses: the defaults,
+/// never a config file looked up from the working directory.
+pub fn config() -> Config {
+    Config::default()
+}
+
+/// Creates this process's node, named `paracord.FLEET.ROLE`, with
+/// termination signals handled from the start.
+pub fn node(fleet: &str, role: &str) -> Result<Node<Svc>, IpcError> {
+    let name = format!("paracord.{fleet}.{role}");
+    let node = NodeBuilder::new()
+        .name(&NodeName::new(&name).map_err(iox(format!("node name {name:?}")))?)
+        .config(&config())
+        .create::<Svc>()
+        .map_err(iox(format!("creating node {name}")))?;
+    // iceoryx2 installs its SIGINT/SIGTERM handler on the first wait; a zero
+    // wait installs it now, so a signal during start-up exits cleanly too.
+    node.wait(Duration::ZERO)
+        .map_err(iox("termination requested during start-up"))?;
+    Ok(node)
+}
+
+fn service_name(fleet: &str, rest: &str) -> Result<ServiceName, IpcError> {
+    let name = format!("paracord/{fleet}/{rest}");
+    ServiceName::new(&name).map_err(iox(format!("service name {name:?}")))
+}
+
+/// The fleet's wake-up service.
+pub fn events(node: &Node<Svc>, fleet: &str) -> Result<event::PortFactory<Svc>, IpcError> {
+    node.service_builder(&service_name(fleet, "events")?)
+        .event()
+        .max_listeners(64)
+        .max_notifiers(64)
+        .max_nodes(64)
+        .notifier_dead_event(EV_PEER_DEAD)
+        .open_or_create()
+        .map_err(iox(format!("opening paracord/{fleet}/events")))
+}
+
+/// The table service.
+pub type TableService = publish_subscribe::PortFactory<Svc, [u8], TableHeader>;
+
+/// Opens (or creates) the fleet's table service.
+pub fn table_service(node: &Node<Svc>, fleet: &str) -> Result<TableService, IpcError> {
+    node.service_builder(&service_name(fleet, "table")?)
+        .publish_subscribe::<[u8]>()
+        .user_header::<TableHeader>()
+        .history_size(1)
+        .subscriber_max_buffer_size(1)
+        .subscriber_max_borrowed_samples(2)
+        .max_publishers(2)
+        .max_subscribers(24)
+        .max_nodes(64)
+        .open_or_create()
+        .map_err(iox(format!("opening paracord/{fleet}/table")))
+}
+
+fn message_service<T: Debug + ZeroCopySend + 'static>(
+    node: &Node<Svc>,
+    fleet: &str,
+    rest: &str,
+    history: usize,
+    buffer: usize,
+) -> Result<publish_subscribe::PortFactory<Svc, T, ()>, IpcError> {
+    node.service_builder(&service_name(fleet, rest)?)
+        .publish_subscribe::<T>()
+        .history_size(history)
+        .subscriber_max_buffer_size(buffer)
+        .subscriber_max_borrowed_samples(2)
+        .max_publishers(4)
+        .max_subscribers(24)
+        .max_nodes(64)
+        .open_or_create()
+        .map_err(iox(format!("opening paracord/{fleet}/{rest}")))
+}
+
+/// Opens the fleet's control service.
+pub fn control_service(
+    node: &Node<Svc>,
+    fleet: &str,
+) -> Result<publish_subscribe::PortFactory<Svc, Control, ()>, IpcError> {
+    message_service(node, fleet, "control", 8, 16)
+}
+
+/// Opens robot `robot`'s command service.
+pub fn command_service(
+    node: &Node<Svc>,
+    fleet: &str,
+    robot: &str,
+) -> Result<publish_subscribe::PortFactory<Svc, Command, ()>, IpcError> {
+    message_service(node, fleet, &format!("robot/{robot}/command"), 1, 16)
+}
+
+/// Opens robot `robot`'s progress service.
+pub fn progress_service(
+    node: &Node<Svc>,
+    fleet: &str,
+    robot: &str,
+) -> Result<publish_subscribe::PortFactory<Svc, Progress, ()>, IpcError> {
+    message_service(node, fleet, &format!("robot/{robot}/progress"), 1, 16)
+}
+
+/// Opens robot `robot`'s pose telemetry service.
+pub fn pose_service(
+    node: &Node<Svc>,
+    fleet: &str,
+    robot: &str,
+) -> Result<publish_subscribe::PortFactory<Svc, PoseReport, ()>, IpcError> {
+    message_service(node, fleet, &format!("robot/{robot}/pose"), 0, 256)
+}
+
+/// A publisher of one message type with the fleet notifier beside it.
+pub struct Sender<T: Debug + ZeroCopySend + Copy + 'static> {
+    _service: publish_subscribe::PortFactory<Svc, T, ()>,
+    publisher: Publisher<Svc, T, ()>,
+    what: &'static str,
+}
+
+impl<T: Debug + ZeroCopySend + Copy + 'static> Sender<T> {
+    /// A publisher on `service`.
+    pub fn new(
+        service: publish_subscribe::PortFactory<Svc, T, ()>,
+        what: &'static str,
+    ) -> Result<Self, IpcError> {
+        let publisher = service
+            .publisher_builder()
+            .create()
+            .map_err(iox(format!("creating the {what} publisher")))?;
+        Ok(Sender {
+            _service: service,
+            publisher,
+            what,
+        })
+    }
+
+    /// Sends one message (copied into shared memory).
+    pub fn send(&self, msg: T) -> Result<(), IpcError> {
+        self.publisher
+            .send_copy(msg)
+            .map(|_| ())
+            .map_err(iox(format!("sending {}", self.what)))
+    }
+
+    /// Delivers history to subscribers that joined since the last send.
+    pub fn update_connections(&self) -> Result<(), IpcError> {
+        use iceoryx2::port::update_connections::UpdateConnections;
+        self.publisher
+            .update_connections()
+            .map_err(iox(format!("updating {} connections", self.what)))
+    }
+}
+
+/// A subscriber of one message type.
+pub struct Receiver<T: Debug + ZeroCopySend + Copy + 'static> {
+    _service: publish_subscribe::PortFactory<Svc, T, ()>,
+    subscriber: Subscriber<Svc, T, ()>,
+    what: &'static str,
+}
+
+impl<T: Debug + ZeroCopySend + Copy + 'static> Receiver<T> {
+    /// A subscriber on `service`.
+    pub fn new(
+        service: publish_subscribe::PortFactory<Svc, T, ()>,
+        what: &'static str,
+    ) -> Result<Self, IpcError> {
+        let subscriber = service
+            .subscriber_builder()
+            .create()
+            .map_err(iox(format!("creating the {what} subscriber")))?;
+        Ok(Receiver {
+            _service: service,
+            subscriber,
+            what,
+        })
+    }
+
+    /// Hands every waiting message to `f`, oldest first.
+    pub fn drain(&self, mut f: impl FnMut(T)) -> Result<(), IpcError> {
+        loop {
+            match self.subscriber.receive() {
+                Ok(Some(s)) => f(*s.payload()),
+                Ok(None) => return Ok(()),
+                Err(e) => return Err(iox(format!("receiving {}", self.what))(e)),
+            }
+        }
+    }
+}
+
+/// The fleet's wake-up service: one listener to wait on, one notifier to wake others.
+pub struct Wakeup {
+    _service: event::PortFactory<Svc>,
+    /// What this process waits on.
+    pub listener: Listener<Svc>,
+    notifier: Notifier<Svc>,
+}
+
+impl Wakeup {
+    /// Opens the fleet's events service with a listener and a notifier.
+    pub fn new(node: &Node<Svc>, fleet: &str) -> Result<Wakeup, IpcError> {
+        let service = events(node, fleet)?;
+        let listener = service
+            .listener_builder()
+            .create()
+            .map_err(iox("creating the event listener"))?;
+        let notifier = service
+            .notifier_builder()
+            .create()
+            .map_err(iox("creating the event notifier"))?;
+        Ok(Wakeup {
+            _service: service,
+            listener,
+            notifier,
+        })
+    }
+
+    /// Wakes every process of the fleet with `id`.
+    pub fn notify(&self, id: EventId) -> Result<(), IpcError> {
+        self.notifier
+            .notify_with_custom_event_id(id)
+            .map(|_| ())
+            .map_err(iox("notifying the fleet"))
+    }
+
+    /// Consumes pending wake-ups; returns whether one of them was `id`.
+    pub fn drain(&self, id: EventId) -> Result<bool, IpcError> {
+        let mut seen = false;
+        self.listener
+            .try_wait(|a| seen |= a.id == id)
+            .map_err(iox("reading fleet events"))?;
+        Ok(seen)
+    }
+}
+
+/// Removes the resources of dead paracord processes (any node iceoryx2 sees
+/// as dead); returns how many were cleaned.
+pub fn clean_dead_nodes(node: &Node<Svc>) -> usize {
+    node.try_cleanup_dead_nodes().cleanups as usize
+}
+
+/// Whether a node named `paracord.FLEET.ROLE` is alive.
+pub fn node_alive(fleet: &str, role: &str) -> bool {
+    let want = format!("paracord.{fleet}.{role}");
+    let mut alive = false;
+    let _ = Node::<Svc>::list(&config(), |state| {
+        if let NodeState::Alive(view) = state {
+            if let Some(d) = iceoryx2::node::NodeView::details(&view) {
+                if d.name().as_str() == want {
+                    alive = true;
+                }
+            }
+        }
+        CallbackProgression::Continue
+    });
+    alive
+}
+
+/// A table received over shared memory and held in place: the sample keeps
+/// the bytes mapped, the layout describes them.
+pub struct AttachedTable {
+    sample: iceoryx2::sample::Sample<Svc, [u8], TableHeader>,
+    layout: crate::table::TableLayout,
+}
+
+impl AttachedTable {
+    /// The version number the publisher gave it.
+    pub fn version(&self) -> u64 {
+        self.sample.user_header().version
+    }
+
+    /// The parsed header and metadata.
+    pub fn layout(&self) -> &crate::table::TableLayout {
+        &self.layout
+    }
+
+    /// A lookup view of the bytes in shared memory. Allocates nothing.
+    pub fn view(&self) -> Result<crate::table::TableView<'_>, crate::table::TableLoadError> {
+        self.layout.view(self.sample.payload())
+    }
+
+    /// The raw bytes in shared memory.
+    pub fn bytes(&self) -> &[u8] {
+        self.sample.payload()
+    }
+}
+
+/// Why a received table sample was refused.
+#[derive(Debug, thiserror::Error)]
+#[error("table version {version} refused: {source}")]
+pub struct RefusedTable {
+    /// Version in the sample header.
+    pub version: u64,
+    /// What was wrong with it.
+    pub source: crate::table::TableLoadError,
+}
+
+/// A subscriber to the fleet's table.
+pub struct TableReceiver {
+    _service: TableService,
+    subscriber: Subscriber<Svc, [u8], TableHeader>,
+}
+
+impl TableReceiver {
+    /// Subscribes to the table of `fleet`.
+    pub fn new(node: &Node<Svc>, fleet: &str) -> Result<TableReceiver, IpcError> {
+        let service = table_service(node, fleet)?;
+        let subscriber = service
+            .subscriber_builder()
+            .buffer_size(1)
+            .create()
+            .map_err(iox("creating the table subscriber"))?;
+        Ok(TableReceiver {
+            _service: service,
+            subscriber,
+        })
+    }
+
+    /// The newest table sample that arrived since the last call, checked in
+    /// time independent of its size (header, metadata, section bounds).
+    pub fn poll(&self) -> Result<Option<Result<AttachedTable, RefusedTable>>, IpcError> {
+        let mut newest = None;
+        while let Some(sample) = self.subscriber.receive().map_err(iox("receiving the table"))? {
+            newest = Some(sample);
+        }
+        Ok(newest.map(|sample| {
+            let version = sample.user_header().version;
+            crate::table::TableLayout::parse(sample.payload())
+                .map(|layout| AttachedTable { sample, layout })
+                .map_err(|source| RefusedTable { version, source })
+        }))
+    }
+}
