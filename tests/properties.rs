@@ -858,6 +858,13 @@ fn convoy_is_free_synchronously_but_not_delay_robust() {
     full_check(&sync);
     full_check(&dr);
     assert_eq!(dp_list(&sync.view(), 0), vec![vec![8, 8]]);
+    // The lateness check has teeth: judged with independent clocks, the
+    // synchronous convoy collides (b done with its step while a has not started).
+    let mut late = sync.spec.clone();
+    late.model = Model::DelayRobust;
+    let geo = Geo::new(&late, &sync.scen);
+    let err = geo.check_stage(&[0, 0], 0b11, 64, 64).unwrap_err();
+    assert!(err.contains("overlap"), "{err}");
     let l = dp_list(&dr.view(), 0);
     assert!(
         !l.is_empty() && l.iter().all(|v| v != &vec![8, 8] && no_worse(&[8, 8], v)),
@@ -945,32 +952,4 @@ fn sampled_agreement_rate_is_reported() {
     }
     eprintln!("sampled brute force equals DP in {eq} of {total} comparisons");
     assert!(total > 0);
-}
-
-#[test]
-#[ignore]
-fn zz_diag() {
-    let mut hist = std::collections::BTreeMap::new();
-    let mut valid = 0.0;
-    let mut polys = 0;
-    let mut turning = 0;
-    for seed in 0..200u64 {
-        let three = seed % 2 == 0;
-        let case = Case::random(seed, if three { 3 } else { 2 }, model_of(seed % 4 < 2), 8);
-        let v = case.view();
-        *hist.entry((three, v.entry_count(0).unwrap())).or_insert(0) += 1;
-        valid += case.built.solution.valid_states as f64 / v.states() as f64;
-        for r in &case.spec.robots {
-            if matches!(r.body, Body::Polygon(_)) {
-                polys += 1;
-                if r.waypoints.windows(2).any(|w| w[0][2] != w[1][2]) {
-                    turning += 1;
-                }
-            }
-        }
-    }
-    eprintln!(
-        "{hist:?} valid {:.2} polys {polys} turning {turning}",
-        valid / 200.0
-    );
 }
