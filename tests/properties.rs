@@ -20,6 +20,7 @@
 mod support;
 
 use paracord::build::{build, BuildOptions, Built};
+use paracord::cspace::{BOTH_MOVE, I_MOVES, J_MOVES, STATE_FREE};
 use paracord::progress::Silent;
 use paracord::scenario::{self, Scenario};
 use paracord::select;
@@ -28,7 +29,7 @@ use proptest::prelude::*;
 use proptest::test_runner::RngSeed;
 use support::{
     brute_pareto, obstacle_components, random_polygon, random_spec, signature, table_ok, Body, GenOptions,
-    Geo, Model, Rng, RobotSpec, Sampled, Spec,
+    Geo, Model, Rng, RobotSpec, Sampled, Spec, PEN_TOL,
 };
 
 // ---------------------------------------------------------------------------
@@ -37,7 +38,8 @@ use support::{
 
 macro_rules! ensure {
     ($cond:expr, $($fmt:tt)+) => {
-        if !$cond {
+        let ok: bool = $cond;
+        if !ok {
             return Err(format!($($fmt)+));
         }
     };
@@ -213,6 +215,50 @@ fn check_layout(case: &Case) -> Result<(), String> {
     Ok(())
 }
 
+/// The pairwise tables against dense own sampling, bit by bit: a bit that is
+/// set must have no sample penetrating deeper than [`PEN_TOL`] (soundness);
+/// a bit whose samples all clear the Lipschitz margin must be set
+/// (completeness: the transition is certainly free, so rejecting it would
+/// lose plans). Returns how many bits the completeness side decided.
+fn check_pairs_against_sampling(case: &Case, k: usize) -> Result<usize, String> {
+    let geo = case.geo();
+    let lasts = geo.lasts();
+    let mut decided = 0;
+    for p in &case.built.cspace.pairs {
+        let (i, j) = (p.i, p.j);
+        for ci in 0..=lasts[i] {
+            for cj in 0..=lasts[j] {
+                let bits = p.get(ci as usize, cj as usize);
+                for (mi, mj, bit) in [
+                    (false, false, STATE_FREE),
+                    (true, false, I_MOVES),
+                    (false, true, J_MOVES),
+                    (true, true, BOTH_MOVE),
+                ] {
+                    if (mi && ci == lasts[i]) || (mj && cj == lasts[j]) {
+                        ensure!(
+                            bits & bit == 0,
+                            "pair ({i}, {j}) cells ({ci}, {cj}): bit {bit} set past a goal"
+                        );
+                        continue;
+                    }
+                    let (min, margin) = geo.sample_pair(i, j, ci, cj, mi, mj, k);
+                    let what = format!(
+                        "pair ({i}, {j}) cells ({ci}, {cj}) moves ({mi}, {mj}): bits {bits:04b}, sampled min sd {min:e}, margin {margin:e}"
+                    );
+                    if bits & bit != 0 {
+                        ensure!(min >= -PEN_TOL, "{what}: allowed but samples collide");
+                    } else if min > margin + 1e-7 {
+                        return Err(format!("{what}: rejected but certainly free"));
+                    }
+                    decided += (min > margin + 1e-7) as usize;
+                }
+            }
+        }
+    }
+    Ok(decided)
+}
+
 /// Property 1 (pairwise tables): DP's Pareto set equals the brute force's,
 /// from the start and from random other states (`--from`).
 fn check_dp_equals_table_brute_force(case: &Case, rng: &mut Rng) -> Result<(), String> {
@@ -220,7 +266,12 @@ fn check_dp_equals_table_brute_force(case: &Case, rng: &mut Rng) -> Result<(), S
     let view = case.view();
     let n = case.spec.n();
     let mut froms = vec![vec![0u32; n]];
-    froms.extend(random_states(case, rng, 6));
+    if n == 2 {
+        // Every state: a table is complete only if it answers from anywhere.
+        froms.extend((1..view.states()).map(|s| view.cells(s)));
+    } else {
+        froms.extend(random_states(case, rng, 8));
+    }
     for from in froms {
         let s = view.state_index(&from).map_err(|e| e.to_string())?;
         let dp = dp_list(&view, s);
@@ -403,6 +454,17 @@ fn check_weighted_selection(case: &Case, rng: &mut Rng) -> Result<(), String> {
                     "from {from:?}, weights {w:?}: an earlier entry ties with the picked one"
                 );
             }
+            // Re-selecting at every state of the walk picks the continuation.
+            let (mut st, mut en) = (s, e);
+            while let Some((s2, e2)) = view.follow(st, en).map_err(|x| x.to_string())? {
+                let again = select::select(&view, s2, &w).map_err(|x| x.to_string())?;
+                ensure!(
+                    again == Some(e2),
+                    "from {from:?}, weights {w:?}: at {:?} the walk continues with entry {e2}, select picks {again:?}",
+                    view.cells(s2)
+                );
+                (st, en) = (s2, e2);
+            }
         }
     }
     Ok(())
@@ -577,9 +639,30 @@ proptest! {
         seed in any::<u64>(), three in any::<bool>(), dr in any::<bool>()
     ) {
         let robots = if three { 3 } else { 2 };
-        let case = Case::random(seed, robots, model_of(dr), if three { 6 } else { 8 });
+        let case = Case::random(seed, robots, model_of(dr), 8);
         let mut rng = Rng::new(seed ^ 1);
         let r = case.run(|c| check_dp_equals_table_brute_force(c, &mut rng));
+        prop_assert!(r.is_ok(), "{}", r.unwrap_err());
+    }
+
+    /// 1a, four robots (other DP monomorphisation and pair indexing), 3–4 cells each.
+    #[test]
+    fn dp_pareto_sets_equal_brute_force_with_four_robots(seed in any::<u64>(), dr in any::<bool>()) {
+        let case = Case::random(seed, 4, model_of(dr), 4);
+        let mut rng = Rng::new(seed ^ 6);
+        let r = case.run(|c| check_dp_equals_table_brute_force(c, &mut rng));
+        prop_assert!(r.is_ok(), "{}", r.unwrap_err());
+    }
+
+    /// 1c. The pairwise tables the DP reads are sound and complete against
+    /// dense own sampling with a Lipschitz margin.
+    #[test]
+    fn pairwise_tables_agree_with_dense_sampling(
+        seed in any::<u64>(), three in any::<bool>(), dr in any::<bool>()
+    ) {
+        let robots = if three { 3 } else { 2 };
+        let case = Case::random(seed, robots, model_of(dr), 8);
+        let r = case.run(|c| check_pairs_against_sampling(c, 64).map(|_| ()));
         prop_assert!(r.is_ok(), "{}", r.unwrap_err());
     }
 
@@ -591,7 +674,7 @@ proptest! {
         seed in any::<u64>(), three in any::<bool>(), dr in any::<bool>()
     ) {
         let robots = if three { 3 } else { 2 };
-        let case = Case::random(seed, robots, model_of(dr), if three { 5 } else { 8 });
+        let case = Case::random(seed, robots, model_of(dr), if three { 6 } else { 8 });
         let mut rng = Rng::new(seed ^ 2);
         let r = case.run(|c| check_dp_achievable_under_sampling(c, &mut rng).map(|_| ()));
         prop_assert!(r.is_ok(), "{}", r.unwrap_err());
@@ -604,7 +687,7 @@ proptest! {
         seed in any::<u64>(), three in any::<bool>(), dr in any::<bool>()
     ) {
         let robots = if three { 3 } else { 2 };
-        let case = Case::random(seed, robots, model_of(dr), if three { 6 } else { 8 });
+        let case = Case::random(seed, robots, model_of(dr), 8);
         let mut rng = Rng::new(seed ^ 3);
         let mut froms = vec![0u64];
         froms.extend(states_with_entries(&case, &mut rng, 2));
@@ -621,7 +704,7 @@ proptest! {
         seed in any::<u64>(), three in any::<bool>(), dr in any::<bool>()
     ) {
         let robots = if three { 3 } else { 2 };
-        let case = Case::random(seed, robots, model_of(dr), if three { 6 } else { 8 });
+        let case = Case::random(seed, robots, model_of(dr), 8);
         let mut rng = Rng::new(seed ^ 4);
         let r = case.run(|c| check_weighted_selection(c, &mut rng));
         prop_assert!(r.is_ok(), "{}", r.unwrap_err());
@@ -633,7 +716,7 @@ proptest! {
     #[test]
     fn delay_robust_strategies_survive_late_robots(seed in any::<u64>(), three in any::<bool>()) {
         let robots = if three { 3 } else { 2 };
-        let case = Case::random(seed, robots, Model::DelayRobust, if three { 6 } else { 8 });
+        let case = Case::random(seed, robots, Model::DelayRobust, 8);
         let mut rng = Rng::new(seed ^ 5);
         let mut froms = vec![0u64];
         froms.extend(states_with_entries(&case, &mut rng, 1));
@@ -649,7 +732,7 @@ proptest! {
     #[test]
     fn delay_robust_never_beats_synchronous(seed in any::<u64>(), three in any::<bool>()) {
         let robots = if three { 3 } else { 2 };
-        let dr = Case::random(seed, robots, Model::DelayRobust, if three { 6 } else { 8 });
+        let dr = Case::random(seed, robots, Model::DelayRobust, 8);
         let mut spec = dr.spec.clone();
         spec.model = Model::Synchronous;
         let scen = spec.scenario().expect("same geometry");
@@ -817,6 +900,42 @@ fn far_apart_robots_have_one_strategy() {
     let l = dp_list(&case.view(), 0);
     let lasts = case.lasts();
     assert_eq!(l, vec![lasts.clone()]);
+}
+
+/// Touching is not a collision: discs on parallel lines exactly one sum of
+/// radii apart, and squares whose edges slide along each other, pass at full
+/// speed in both models.
+#[test]
+fn touching_robots_pass_at_full_speed() {
+    let square = r#"{ "polygon": { "vertices": [[-0.3, -0.3], [0.3, -0.3], [0.3, 0.3], [-0.3, 0.3]] } }"#;
+    let disc = r#"{ "disc": { "radius": 0.3 } }"#;
+    for shape in [disc, square] {
+        for model in ["synchronous", "delay_robust"] {
+            let case = Case::from_json(&format!(
+                r#"{{
+  "name": "touch", "dt": 0.5, "collision_model": "{model}",
+  "robots": [
+    {{ "name": "a", "shape": {shape}, "speed": 1.0, "path": [[-2, 0], [2, 0]] }},
+    {{ "name": "b", "shape": {shape}, "speed": 1.0, "path": [[2, 0.6], [-2, 0.6]] }}
+  ]
+}}"#
+            ));
+            full_check(&case);
+            assert_eq!(dp_list(&case.view(), 0), vec![vec![8, 8]], "{model} {shape}");
+        }
+    }
+}
+
+/// One robot alone: one strategy, straight to the goal, even with a short last step.
+#[test]
+fn a_single_robot_goes_straight_to_its_goal() {
+    let case = Case::from_json(
+        r#"{ "name": "solo", "dt": 0.3, "robots": [
+    { "name": "a", "shape": { "disc": { "radius": 0.3 } }, "speed": 1.0, "path": [[0, 0], [1, 0], [1, 1]] } ] }"#,
+    );
+    full_check(&case);
+    // 2 m at 0.3 m per stage: 6 full steps and a short one.
+    assert_eq!(dp_list(&case.view(), 0), vec![vec![7]]);
 }
 
 /// Head-on on one line: neither can pass the other, so no plan exists from

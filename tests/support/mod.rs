@@ -351,6 +351,62 @@ impl<'a> Geo<'a> {
         self.spec.pose(i, s)
     }
 
+    /// A bound on how fast any point of robot i's body moves while it steps
+    /// (metres per unit of stage time): arc speed plus turn rate times reach.
+    pub fn point_speed(&self, i: usize) -> f64 {
+        let w = &self.spec.robots[i].waypoints;
+        let mut rate: f64 = 0.0;
+        for k in 1..w.len() {
+            let len = (w[k][0] - w[k - 1][0]).hypot(w[k][1] - w[k - 1][1]);
+            rate = rate.max((w[k][2] - w[k - 1][2]).abs() / len);
+        }
+        self.layouts[i].step * (1.0 + rate * self.spec.robots[i].body.reach())
+    }
+
+    /// The smallest own signed distance of robots i and j over samples of the
+    /// stage from cells (ci, cj) in which they advance as `(mi, mj)` says,
+    /// and the margin that makes it conclusive: if the minimum exceeds the
+    /// margin, no instant of the stage (of any timing, in the delay-robust
+    /// model) has them overlapping or even touching. Shared clock: `k + 1`
+    /// instants; both moving in the delay-robust model: `(k + 1)^2` pairs.
+    #[allow(clippy::too_many_arguments)]
+    pub fn sample_pair(
+        &self,
+        i: usize,
+        j: usize,
+        ci: u32,
+        cj: u32,
+        mi: bool,
+        mj: bool,
+        k: usize,
+    ) -> (f64, f64) {
+        let sd = |ti: f64, tj: f64| {
+            self.own_sd(
+                i,
+                self.stage_pose(i, ci, mi, ti),
+                j,
+                self.stage_pose(j, cj, mj, tj),
+            )
+        };
+        let half = 0.5 / k as f64;
+        let vi = if mi { self.point_speed(i) } else { 0.0 };
+        let vj = if mj { self.point_speed(j) } else { 0.0 };
+        let mut min = f64::INFINITY;
+        if mi && mj && self.spec.model == Model::DelayRobust {
+            for a in 0..=k {
+                for b in 0..=k {
+                    min = min.min(sd(a as f64 / k as f64, b as f64 / k as f64));
+                }
+            }
+        } else {
+            for a in 0..=k {
+                let t = a as f64 / k as f64;
+                min = min.min(sd(t, t));
+            }
+        }
+        (min, (vi + vj) * half)
+    }
+
     /// Own signed distance (SAT) of robots i and j at these poses.
     pub fn own_sd(&self, i: usize, pi: [f64; 3], j: usize, pj: [f64; 3]) -> f64 {
         own_signed_distance(&self.spec.robots[i].body, pi, &self.spec.robots[j].body, pj)
