@@ -8,7 +8,7 @@
 //! it does not read the body.
 
 use std::hint::black_box;
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, SamplingMode, Throughput};
 use paracord::build::{self, BuildOptions, Built};
@@ -26,6 +26,8 @@ struct Table {
     label: String,
     built: Built,
     bytes: Vec<u8>,
+    /// How long one untimed `to_bytes` took, to size the measurement.
+    write_time: Duration,
 }
 
 fn tables() -> Vec<Table> {
@@ -41,11 +43,14 @@ fn tables() -> Vec<Table> {
                 Ok(b) => b,
                 Err(e) => panic!("{}: the build failed: {e}", file.name),
             };
+            let t0 = Instant::now();
             let bytes = table::to_bytes(built.parts());
+            let write_time = t0.elapsed();
             Table {
                 label: format!("{robots}x{cells}"),
                 built,
                 bytes,
+                write_time,
             }
         })
         .collect()
@@ -65,9 +70,10 @@ fn table_write(c: &mut Criterion) {
     group
         .sample_size(10)
         .sampling_mode(SamplingMode::Flat)
-        .warm_up_time(Duration::from_millis(500))
-        .measurement_time(Duration::from_secs(3));
+        .warm_up_time(Duration::from_millis(500));
     for t in &tables {
+        // Ten samples of at least one write each must fit.
+        group.measurement_time(Duration::from_secs(3).max(t.write_time.mul_f64(12.0)));
         group.throughput(Throughput::Bytes(t.bytes.len() as u64));
         group.bench_with_input(BenchmarkId::from_parameter(&t.label), t, |b, t| {
             b.iter(|| table::to_bytes(black_box(&t.built).parts()))
