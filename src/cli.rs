@@ -70,6 +70,84 @@ pub enum Command {
     },
     /// Print the JSON Schema of scenario files.
     Schema,
+    /// Publish a table to a fleet over shared memory (daemon).
+    Publish {
+        /// Table file.
+        table: PathBuf,
+        /// Fleet name.
+        #[arg(long)]
+        fleet: String,
+        /// Hand the table to the fleet's running publisher as a new version.
+        #[arg(long)]
+        replace: bool,
+    },
+    /// The executor daemon of one robot.
+    Exec {
+        /// Fleet name.
+        #[arg(long)]
+        fleet: String,
+        /// Robot name.
+        #[arg(long)]
+        robot: String,
+        /// Seconds the tracker may be silent on a command before the robot is halted.
+        #[arg(long)]
+        silence: Option<f64>,
+    },
+    /// A simulated tracker for one robot (daemon).
+    TrackSim {
+        /// Fleet name.
+        #[arg(long)]
+        fleet: String,
+        /// Robot name.
+        #[arg(long)]
+        robot: String,
+        /// `STAGE:MS`: take MS milliseconds longer over that stage (repeatable).
+        #[arg(long = "delay", value_name = "STAGE:MS")]
+        delays: Vec<String>,
+        /// Stop moving and reporting from this stage on.
+        #[arg(long, value_name = "STAGE")]
+        stall: Option<u64>,
+        /// Pose telemetry per second while moving.
+        #[arg(long, default_value_t = 50.0)]
+        pose_hz: f64,
+    },
+    /// Change the priorities of a running fleet.
+    SetWeights {
+        /// Fleet name.
+        #[arg(long)]
+        fleet: String,
+        /// New weights: `1,3,1`.
+        weights: String,
+        /// First stage to decide with them (default: two stages from now).
+        #[arg(long)]
+        at_stage: Option<u64>,
+    },
+    /// Halt every robot of a fleet and stop its processes.
+    Stop {
+        /// Fleet name.
+        #[arg(long)]
+        fleet: String,
+    },
+    /// Run the whole system on a scenario and report (the bundled one by default).
+    Demo {
+        /// Scenario file (default: the bundled three-robot crossing).
+        scenario: Option<PathBuf>,
+        /// Print the report as JSON.
+        #[arg(long)]
+        json: bool,
+        /// `ROBOT:STAGE:MS`: that robot's tracker takes MS ms longer over that stage (repeatable).
+        #[arg(long = "delay", value_name = "ROBOT:STAGE:MS")]
+        delays: Vec<String>,
+        /// `ROBOT:STAGE`: that robot's tracker stalls from that stage on (repeatable).
+        #[arg(long = "stall", value_name = "ROBOT:STAGE")]
+        stalls: Vec<String>,
+        /// Fleet name (default demo-PID).
+        #[arg(long)]
+        fleet: Option<String>,
+        /// Seconds after which a robot that has not arrived counts as lost.
+        #[arg(long)]
+        deadline: Option<f64>,
+    },
 }
 
 /// Runs the program on the process's arguments; returns the exit code.
@@ -112,6 +190,127 @@ pub fn run(cli: Cli) -> Result<i32> {
         Command::Schema => {
             print!("{}", scenario::json_schema_text());
             Ok(0)
+        }
+        Command::Publish {
+            table,
+            fleet,
+            replace,
+        } => {
+            if replace {
+                let v = crate::publisher::replace(&table, &fleet)?;
+                println!(
+                    "fleet {fleet}: table version {v} published from {}",
+                    table.display()
+                );
+            } else {
+                crate::publisher::run(&table, &fleet)?;
+            }
+            Ok(0)
+        }
+        Command::Exec {
+            fleet,
+            robot,
+            silence,
+        } => {
+            if let Some(s) = silence {
+                if !(s.is_finite() && s > 0.0) {
+                    bail!("--silence: must be > 0 seconds, got {s}");
+                }
+            }
+            crate::executor::run(&crate::executor::ExecOptions {
+                fleet,
+                robot,
+                silence: silence.map(std::time::Duration::from_secs_f64),
+            })?;
+            Ok(0)
+        }
+        Command::TrackSim {
+            fleet,
+            robot,
+            delays,
+            stall,
+            pose_hz,
+        } => {
+            let delays = delays
+                .iter()
+                .map(|d| {
+                    let (s, ms) = d
+                        .split_once(':')
+                        .ok_or_else(|| anyhow::anyhow!("--delay {d}: expected STAGE:MS, e.g. 3:400"))?;
+                    Ok((
+                        s.parse()
+                            .map_err(|_| anyhow::anyhow!("--delay {d}: stage {s:?} is not a whole number"))?,
+                        ms.parse().map_err(|_| {
+                            anyhow::anyhow!("--delay {d}: milliseconds {ms:?} is not a whole number")
+                        })?,
+                    ))
+                })
+                .collect::<Result<Vec<(u64, u64)>>>()?;
+            if !(pose_hz.is_finite() && pose_hz > 0.0) {
+                bail!("--pose-hz: must be > 0, got {pose_hz}");
+            }
+            crate::tracker::run(&crate::tracker::TrackOptions {
+                fleet,
+                robot,
+                delays,
+                stall,
+                pose_hz,
+            })?;
+            Ok(0)
+        }
+        Command::SetWeights {
+            fleet,
+            weights,
+            at_stage,
+        } => {
+            let w =
+                select::parse_weights(&weights).map_err(|e| anyhow::anyhow!("--weights {weights}: {e}"))?;
+            let change = crate::control::set_weights(&fleet, &w, at_stage)?;
+            println!(
+                "fleet {fleet}: weights {w:?} from stage {} (the fleet had finished stage {})",
+                change.apply_at_stage, change.fleet_stage
+            );
+            Ok(0)
+        }
+        Command::Stop { fleet } => {
+            crate::control::stop(&fleet)?;
+            Ok(0)
+        }
+        Command::Demo {
+            scenario,
+            json,
+            delays,
+            stalls,
+            fleet,
+            deadline,
+        } => {
+            let delays = delays
+                .iter()
+                .map(|d| crate::demo::parse_delay(d).map_err(anyhow::Error::msg))
+                .collect::<Result<Vec<_>>>()?;
+            let stalls = stalls
+                .iter()
+                .map(|d| crate::demo::parse_stall(d).map_err(anyhow::Error::msg))
+                .collect::<Result<Vec<_>>>()?;
+            if let Some(d) = deadline {
+                if !(d.is_finite() && d > 0.0) {
+                    bail!("--deadline: must be > 0 seconds, got {d}");
+                }
+            }
+            let report = crate::demo::run(&crate::demo::DemoOptions {
+                scenario,
+                fleet,
+                delays,
+                stalls,
+                deadline,
+                verbose: !json,
+            })?;
+            if json {
+                println!("{}", serde_json::to_string_pretty(&report)?);
+            } else {
+                print!("{}", report.to_text());
+            }
+            Ok(report.exit_code)
         }
     }
 }

@@ -11,14 +11,20 @@
 
 pub mod build;
 pub mod cli;
+pub mod control;
 pub mod cspace;
+pub mod demo;
+pub mod executor;
 pub mod geometry;
 pub mod ipc;
 pub mod math;
 pub mod pareto;
 pub mod progress;
+pub mod publisher;
+pub mod report;
 pub mod scenario;
 pub mod select;
 pub mod solver;
 pub mod synthetic;
 pub mod table;
+pub mod tracker;

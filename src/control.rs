@@ -1,0 +1,139 @@
+//! Fleet-wide control from outside the fleet: priority changes while running
+//! and stopping every process.
+
+use std::time::{Duration, Instant};
+
+use crate::ipc::{self, control_kind, Control, IpcError, Progress, Receiver, Sender, TableReceiver, Wakeup};
+use crate::select::{check_weights, WeightsError};
+
+/// Why a control request failed.
+#[derive(Debug, thiserror::Error)]
+pub enum ControlError {
+    /// Shared-memory failure.
+    #[error(transparent)]
+    Ipc(#[from] IpcError),
+    /// Weights that do not fit the fleet.
+    #[error("weights: {0}")]
+    Weights(#[from] WeightsError),
+    /// No table is being published for the fleet.
+    #[error("fleet {0:?} has no table published (is `paracord publish` running?)")]
+    NoFleet(String),
+    /// The fleet name is unusable.
+    #[error("{0}")]
+    BadFleet(String),
+}
+
+/// Where the weight change takes effect.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct WeightsChange {
+    /// Highest stage any robot had finished when the change was sent.
+    pub fleet_stage: u64,
+    /// First stage decided with the new weights.
+    pub apply_at_stage: u64,
+}
+
+/// Stages between the fleet's current stage and the first stage the new
+/// weights decide, so every executor has the message before that boundary.
+pub const WEIGHTS_MARGIN: u64 = 2;
+
+/// Sends new weights to a running fleet; every executor switches at the same
+/// stage boundary (`apply_at`, default two stages after the current one).
+pub fn set_weights(
+    fleet: &str,
+    weights: &[f64],
+    apply_at: Option<u64>,
+) -> Result<WeightsChange, ControlError> {
+    ipc::check_fleet_name(fleet).map_err(ControlError::BadFleet)?;
+    let node = ipc::node(fleet, &format!("set-weights.{}", std::process::id()))?;
+    let wake = Wakeup::new(&node, fleet)?;
+    let tables = TableReceiver::new(&node, fleet)?;
+    let waitset = ipc::waitset()?;
+    let _guard = waitset
+        .attach_notification(&wake.listener)
+        .map_err(ipc::iox("attaching the fleet listener"))?;
+    wake.notify(ipc::EV_HELLO)?;
+    let deadline = Instant::now() + Duration::from_secs(5);
+    let table = loop {
+        if let Some(Ok(t)) = tables.poll()? {
+            break t;
+        }
+        if Instant::now() > deadline || ipc::wait(&waitset, Duration::from_millis(100))? {
+            return Err(ControlError::NoFleet(fleet.into()));
+        }
+        wake.drain_all()?;
+    };
+    let names: Vec<String> = table
+        .layout()
+        .meta()
+        .robots
+        .iter()
+        .map(|r| r.name.clone())
+        .collect();
+    drop(table);
+    check_weights(weights, names.len())?;
+    let mut progress = Vec::new();
+    for n in &names {
+        progress.push(Receiver::<Progress>::new(
+            ipc::progress_service(&node, fleet, n)?,
+            "progress",
+        )?);
+    }
+    wake.notify(ipc::EV_HELLO)?;
+    // Give trackers a moment to deliver their latest progress.
+    let mut stage = 0u64;
+    let settle = Instant::now() + Duration::from_millis(200);
+    while Instant::now() < settle {
+        for rx in &progress {
+            rx.drain(|p| stage = stage.max(p.stage_done))?;
+        }
+        if ipc::wait(&waitset, Duration::from_millis(20))? {
+            break;
+        }
+        wake.drain_all()?;
+    }
+    let apply = apply_at.unwrap_or(stage + WEIGHTS_MARGIN);
+    let mut msg = Control {
+        seq: ipc::now_ns(),
+        apply_at_stage: apply,
+        kind: control_kind::WEIGHTS,
+        count: weights.len() as u32,
+        ..Control::default()
+    };
+    msg.weights[..weights.len()].copy_from_slice(weights);
+    let rx = Receiver::<Control>::new(ipc::control_service(&node, fleet)?, "control")?;
+    let tx = Sender::new(ipc::control_service(&node, fleet)?, "control")?;
+    tx.send(msg)?;
+    wake.notify(ipc::EV_CONTROL)?;
+    // Wait until the publisher has relayed it (our own copy arrives too), so
+    // the change outlives this process in the fleet's control history.
+    let deadline = Instant::now() + Duration::from_secs(2);
+    let mut copies = 0;
+    while copies < 2 && Instant::now() < deadline {
+        rx.drain(|c| copies += (c.seq == msg.seq) as usize)?;
+        if copies >= 2 || ipc::wait(&waitset, Duration::from_millis(50))? {
+            break;
+        }
+        wake.drain_all()?;
+    }
+    Ok(WeightsChange {
+        fleet_stage: stage,
+        apply_at_stage: apply,
+    })
+}
+
+/// Tells every process of the fleet to halt its robot and exit.
+pub fn stop(fleet: &str) -> Result<(), ControlError> {
+    ipc::check_fleet_name(fleet).map_err(ControlError::BadFleet)?;
+    let node = ipc::node(fleet, &format!("stop.{}", std::process::id()))?;
+    let wake = Wakeup::new(&node, fleet)?;
+    let tx = Sender::new(ipc::control_service(&node, fleet)?, "control")?;
+    tx.send(Control {
+        seq: ipc::now_ns(),
+        kind: control_kind::STOP,
+        ..Control::default()
+    })?;
+    wake.notify(ipc::EV_CONTROL)?;
+    // Keep the message available a moment for subscribers that drain late.
+    std::thread::sleep(Duration::from_millis(200));
+    Ok(())
+}

@@ -1,0 +1,395 @@
+//! `paracord demo`: the whole system on one scenario. Builds the table,
+//! starts the publisher, one simulated tracker and one executor process per
+//! robot, records the run over shared memory, stops everything and reports.
+
+use std::fs::File;
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command as Process, Stdio};
+use std::time::{Duration, Instant};
+
+use crate::build::{self, BuildOptions};
+use crate::ipc::{self, control_kind, Control, IpcError, Receiver, Sender, Wakeup};
+use crate::progress::Silent;
+use crate::report::{self, Recording, RunReport};
+use crate::scenario::{self, ScenarioError};
+use crate::select;
+use crate::table::{self, TableView};
+
+/// The scenario `paracord demo` runs when given none.
+pub const DEFAULT_SCENARIO: &str = include_str!("../scenarios/fig5-three-crossing.json");
+
+/// How a demo is run.
+#[derive(Clone, Debug, Default)]
+pub struct DemoOptions {
+    /// Scenario file; the bundled default when `None`.
+    pub scenario: Option<PathBuf>,
+    /// Fleet name (default `demo-PID`).
+    pub fleet: Option<String>,
+    /// `(robot, stage, ms)`: that robot's tracker takes `ms` longer over that stage.
+    pub delays: Vec<(String, u64, u64)>,
+    /// `(robot, stage)`: that robot's tracker stalls from that stage on.
+    pub stalls: Vec<(String, u64)>,
+    /// Seconds after which a robot that has not arrived counts as lost
+    /// (default: twice the planned time plus the injected delays plus 5 s).
+    pub deadline: Option<f64>,
+    /// Print progress lines while running.
+    pub verbose: bool,
+}
+
+/// Why a demo could not run.
+#[derive(Debug, thiserror::Error)]
+pub enum DemoError {
+    /// Bad scenario.
+    #[error(transparent)]
+    Scenario(#[from] ScenarioError),
+    /// The build failed.
+    #[error(transparent)]
+    Solve(#[from] crate::solver::SolveError),
+    /// Shared-memory failure.
+    #[error(transparent)]
+    Ipc(#[from] IpcError),
+    /// A file or process could not be handled.
+    #[error("{what}: {error}")]
+    Io {
+        /// What was being done.
+        what: String,
+        /// The error.
+        error: std::io::Error,
+    },
+    /// A `--delay`/`--stall` robot that is not in the scenario.
+    #[error("{flag}: no robot named {robot:?} in scenario {scenario:?} (robots: {known})")]
+    UnknownRobot {
+        /// Which flag.
+        flag: &'static str,
+        /// The name given.
+        robot: String,
+        /// Scenario.
+        scenario: String,
+        /// Robot names.
+        known: String,
+    },
+    /// The start state has no plan.
+    #[error("scenario {0:?}: no collision-free plan from the start; nothing to run")]
+    NoPlan(String),
+    /// A process of the fleet exited early.
+    #[error("{role} exited early with {status}; its log: {log}")]
+    ChildFailed {
+        /// Which process.
+        role: String,
+        /// Exit status.
+        status: String,
+        /// Path of its log.
+        log: String,
+    },
+    /// The table could not be read back.
+    #[error("{0}")]
+    Table(String),
+}
+
+fn io(what: impl Into<String>) -> impl FnOnce(std::io::Error) -> DemoError {
+    let what = what.into();
+    move |error| DemoError::Io { what, error }
+}
+
+struct Fleet {
+    children: Vec<(String, Child, PathBuf)>,
+}
+
+impl Fleet {
+    fn spawn(&mut self, exe: &Path, dir: &Path, role: &str, args: &[String]) -> Result<(), DemoError> {
+        let log = dir.join(format!("{role}.log"));
+        let file = File::create(&log).map_err(io(format!("creating {}", log.display())))?;
+        let child = Process::new(exe)
+            .args(args)
+            .stdin(Stdio::null())
+            .stdout(Stdio::null())
+            .stderr(file)
+            .spawn()
+            .map_err(io(format!("starting {role}")))?;
+        self.children.push((role.to_string(), child, log));
+        Ok(())
+    }
+
+    fn check(&mut self) -> Result<(), DemoError> {
+        for (role, child, log) in &mut self.children {
+            if let Ok(Some(status)) = child.try_wait() {
+                return Err(DemoError::ChildFailed {
+                    role: role.clone(),
+                    status: status.to_string(),
+                    log: log.display().to_string(),
+                });
+            }
+        }
+        Ok(())
+    }
+
+    /// Waits for every child to exit, killing those still running after `grace`.
+    fn reap(&mut self, grace: Duration) -> Vec<String> {
+        let deadline = Instant::now() + grace;
+        let mut killed = Vec::new();
+        for (role, child, _) in &mut self.children {
+            loop {
+                match child.try_wait() {
+                    Ok(Some(_)) => break,
+                    Ok(None) if Instant::now() < deadline => std::thread::sleep(Duration::from_millis(20)),
+                    _ => {
+                        let _ = child.kill();
+                        let _ = child.wait();
+                        killed.push(role.clone());
+                        break;
+                    }
+                }
+            }
+        }
+        self.children.clear();
+        killed
+    }
+}
+
+impl Drop for Fleet {
+    fn drop(&mut self) {
+        for (_, child, _) in &mut self.children {
+            let _ = child.kill();
+            let _ = child.wait();
+        }
+    }
+}
+
+/// Runs the demo; returns the report (its `exit_code` is the program's).
+pub fn run(opts: &DemoOptions) -> Result<RunReport, DemoError> {
+    let (label, text) = match &opts.scenario {
+        Some(p) => (
+            p.display().to_string(),
+            std::fs::read_to_string(p).map_err(|error| ScenarioError::Read {
+                file: p.display().to_string(),
+                error,
+            })?,
+        ),
+        None => (
+            "fig5-three-crossing.json (bundled)".to_string(),
+            DEFAULT_SCENARIO.to_string(),
+        ),
+    };
+    let scenario = scenario::parse(&label, &text)?;
+    let names: Vec<String> = scenario.robots.iter().map(|r| r.name.clone()).collect();
+    let known = names.join(", ");
+    for (flag, robot) in opts
+        .delays
+        .iter()
+        .map(|d| ("--delay", &d.0))
+        .chain(opts.stalls.iter().map(|s| ("--stall", &s.0)))
+    {
+        if !names.contains(robot) {
+            return Err(DemoError::UnknownRobot {
+                flag,
+                robot: robot.clone(),
+                scenario: scenario.name.clone(),
+                known,
+            });
+        }
+    }
+
+    let fleet_name = opts
+        .fleet
+        .clone()
+        .unwrap_or_else(|| format!("demo-{}", std::process::id()));
+    ipc::check_fleet_name(&fleet_name).map_err(DemoError::Table)?;
+    let dir = std::env::temp_dir().join(format!("paracord-{fleet_name}"));
+    std::fs::create_dir_all(&dir).map_err(io(format!("creating {}", dir.display())))?;
+    let table_path = dir.join("table.paracord");
+    let built = build::build(&scenario, BuildOptions::default(), &Silent)?;
+    table::write_file(&table_path, built.parts()).map_err(io(format!("writing {}", table_path.display())))?;
+    let bytes = table::to_bytes(built.parts());
+    drop(built);
+    let view = TableView::parse(&bytes).map_err(|e| DemoError::Table(e.to_string()))?;
+    let start = view.start_state();
+    let planned: Vec<u32> = match select::select(&view, start, &scenario.weights) {
+        Ok(Some(e)) => view
+            .entry_index(start, e)
+            .map(|g| view.losses(g))
+            .map_err(|e| DemoError::Table(e.to_string()))?,
+        _ => return Err(DemoError::NoPlan(scenario.name.clone())),
+    };
+    let meta = view.meta().clone();
+    drop(view);
+
+    let exe = std::env::current_exe().map_err(io("finding the paracord executable"))?;
+    let mut fleet = Fleet { children: Vec::new() };
+    let f = fleet_name.clone();
+    let table_arg = table_path.display().to_string();
+    fleet.spawn(
+        &exe,
+        &dir,
+        "publisher",
+        &["publish".into(), table_arg, "--fleet".into(), f.clone()],
+    )?;
+    for name in &names {
+        let mut args = vec![
+            "track-sim".to_string(),
+            "--fleet".into(),
+            f.clone(),
+            "--robot".into(),
+            name.clone(),
+        ];
+        for (r, stage, ms) in &opts.delays {
+            if r == name {
+                args.push("--delay".into());
+                args.push(format!("{stage}:{ms}"));
+            }
+        }
+        for (r, stage) in &opts.stalls {
+            if r == name {
+                args.push("--stall".into());
+                args.push(stage.to_string());
+            }
+        }
+        fleet.spawn(&exe, &dir, &format!("track-{name}"), &args)?;
+    }
+    for name in &names {
+        fleet.spawn(
+            &exe,
+            &dir,
+            &format!("exec-{name}"),
+            &[
+                "exec".into(),
+                "--fleet".into(),
+                f.clone(),
+                "--robot".into(),
+                name.clone(),
+            ],
+        )?;
+    }
+
+    // Record the run.
+    let node = ipc::node(&fleet_name, "demo")?;
+    let wake = Wakeup::new(&node, &fleet_name)?;
+    let waitset = ipc::waitset()?;
+    let _guard = waitset
+        .attach_notification(&wake.listener)
+        .map_err(ipc::iox("attaching the fleet listener"))?;
+    let mut progress = Vec::new();
+    let mut poses = Vec::new();
+    let mut commands = Vec::new();
+    for name in &names {
+        progress.push(Receiver::new(
+            ipc::progress_service(&node, &fleet_name, name)?,
+            "progress",
+        )?);
+        poses.push(Receiver::new(
+            ipc::pose_service(&node, &fleet_name, name)?,
+            "pose",
+        )?);
+        commands.push(Receiver::new(
+            ipc::command_service(&node, &fleet_name, name)?,
+            "command",
+        )?);
+    }
+    let control = Sender::new(ipc::control_service(&node, &fleet_name)?, "control")?;
+    wake.notify(ipc::EV_HELLO)?;
+
+    let max_planned = planned.iter().copied().max().unwrap_or(0) as f64;
+    let injected: f64 = opts.delays.iter().map(|d| d.2 as f64 / 1000.0).sum();
+    let deadline_s = opts
+        .deadline
+        .unwrap_or(2.0 * max_planned * scenario.dt + injected + 5.0);
+    let mut rec = Recording {
+        start_ns: ipc::now_ns(),
+        ..Recording::default()
+    };
+    let started = Instant::now();
+    let goal: Vec<u32> = meta.robots.iter().map(|r| r.cells - 1).collect();
+    let mut latest_cells: Vec<Option<(u32, u32)>> = vec![None; names.len()];
+    let mut last_line = Instant::now();
+    let mut interrupted = false;
+    loop {
+        if ipc::wait(&waitset, Duration::from_millis(100))? {
+            interrupted = true;
+            break;
+        }
+        wake.drain_all()?;
+        for (i, rx) in progress.iter().enumerate() {
+            rx.drain(|p| {
+                latest_cells[i] = Some((p.cell, p.status));
+                rec.progress.push(p);
+            })?;
+        }
+        for rx in &poses {
+            rx.drain(|p| rec.poses.push(p))?;
+        }
+        for rx in &commands {
+            rx.drain(|c| rec.commands.push(c))?;
+        }
+        let arrived = latest_cells
+            .iter()
+            .zip(&goal)
+            .all(|(c, g)| c.is_some_and(|(cell, status)| cell == *g && status == ipc::progress_status::DONE));
+        if arrived {
+            break;
+        }
+        if started.elapsed().as_secs_f64() > deadline_s {
+            break;
+        }
+        if opts.verbose && last_line.elapsed() > Duration::from_secs(1) {
+            let stage = rec.progress.iter().map(|p| p.stage_done).max().unwrap_or(0);
+            eprintln!(
+                "paracord demo: {:.0} s, stage {stage}",
+                started.elapsed().as_secs_f64()
+            );
+            last_line = Instant::now();
+        }
+        fleet.check()?;
+    }
+    rec.end_ns = ipc::now_ns();
+
+    // Stop everything: a STOP for the fleet, then wait for every process.
+    control.send(Control {
+        seq: ipc::now_ns(),
+        kind: control_kind::STOP,
+        ..Control::default()
+    })?;
+    wake.notify(ipc::EV_CONTROL)?;
+    let killed = fleet.reap(Duration::from_secs(5));
+    if !killed.is_empty() {
+        eprintln!(
+            "paracord demo: had to kill {} (did not stop in 5 s)",
+            killed.join(", ")
+        );
+        ipc::clean_dead_nodes(&node);
+    }
+    for rx in &poses {
+        rx.drain(|p| rec.poses.push(p))?;
+    }
+    if interrupted {
+        eprintln!("paracord demo: interrupted; every robot was halted");
+    }
+    let report = report::build(&meta, &fleet_name, &planned, &rec);
+    let _ = std::fs::remove_file(&table_path);
+    Ok(report)
+}
+
+/// Parses `ROBOT:STAGE:MS`.
+pub fn parse_delay(text: &str) -> Result<(String, u64, u64), String> {
+    let parts: Vec<&str> = text.split(':').collect();
+    match parts.as_slice() {
+        [r, s, ms] if !r.is_empty() => Ok((
+            r.to_string(),
+            s.parse()
+                .map_err(|_| format!("--delay {text}: stage {s:?} is not a whole number"))?,
+            ms.parse()
+                .map_err(|_| format!("--delay {text}: milliseconds {ms:?} is not a whole number"))?,
+        )),
+        _ => Err(format!("--delay {text}: expected ROBOT:STAGE:MS, e.g. r0:3:400")),
+    }
+}
+
+/// Parses `ROBOT:STAGE`.
+pub fn parse_stall(text: &str) -> Result<(String, u64), String> {
+    match text.split_once(':') {
+        Some((r, s)) if !r.is_empty() => Ok((
+            r.to_string(),
+            s.parse()
+                .map_err(|_| format!("--stall {text}: stage {s:?} is not a whole number"))?,
+        )),
+        _ => Err(format!("--stall {text}: expected ROBOT:STAGE, e.g. r1:4")),
+    }
+}

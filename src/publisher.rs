@@ -1,0 +1,282 @@
+//! The table publisher daemon: loads a verified table file into one
+//! shared-memory sample, keeps it available to executors that start later,
+//! publishes replacement versions on request, and keeps the fleet's control
+//! history alive (it relays weight changes, so a restarted executor still
+//! learns them).
+
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+use iceoryx2::port::update_connections::UpdateConnections;
+use iceoryx2::prelude::*;
+
+use crate::ipc::{self, control_kind, Control, IpcError, Receiver, Sender, TableHeader, Wakeup};
+use crate::table::{TableBuf, TableFileError};
+
+/// Why publishing failed.
+#[derive(Debug, thiserror::Error)]
+pub enum PublishError {
+    /// Shared-memory failure.
+    #[error(transparent)]
+    Ipc(#[from] IpcError),
+    /// The table file is unusable.
+    #[error(transparent)]
+    Table(#[from] TableFileError),
+    /// The fleet name is unusable.
+    #[error("{0}")]
+    BadFleet(String),
+    /// Another publisher already serves the fleet.
+    #[error("fleet {fleet:?} already has a table publisher; use --replace to publish a new version to it")]
+    AlreadyPublished {
+        /// Fleet name.
+        fleet: String,
+    },
+    /// `--replace` with no publisher running.
+    #[error("fleet {fleet:?} has no running table publisher to replace the table of")]
+    NothingToReplace {
+        /// Fleet name.
+        fleet: String,
+    },
+    /// A replacement from another scenario.
+    #[error("{file}: built from scenario {found:?} (hash {found_hash:016x}), but fleet {fleet:?} runs {running:?} (hash {running_hash:016x})")]
+    ForeignTable {
+        /// The file.
+        file: String,
+        /// Fleet name.
+        fleet: String,
+        /// Scenario of the file.
+        found: String,
+        /// Its hash.
+        found_hash: u64,
+        /// Scenario of the running table.
+        running: String,
+        /// Its hash.
+        running_hash: u64,
+    },
+    /// A path the control message cannot carry.
+    #[error("{file}: path too long to send ({len} bytes, at most {max})")]
+    PathTooLong {
+        /// The file.
+        file: String,
+        /// Its length.
+        len: usize,
+        /// The limit.
+        max: usize,
+    },
+    /// The running publisher did not publish the replacement.
+    #[error("the running publisher of fleet {fleet:?} did not publish {file} within {secs} s (see its log)")]
+    ReplaceTimedOut {
+        /// Fleet name.
+        fleet: String,
+        /// The file.
+        file: String,
+        /// Seconds waited.
+        secs: u64,
+    },
+}
+
+const ROLE: &str = "publisher";
+
+/// Publishes `table` for `fleet` until STOP or a termination signal.
+pub fn run(table: &Path, fleet: &str) -> Result<(), PublishError> {
+    ipc::check_fleet_name(fleet).map_err(PublishError::BadFleet)?;
+    if ipc::node_alive(fleet, ROLE) {
+        return Err(PublishError::AlreadyPublished { fleet: fleet.into() });
+    }
+    let buf = TableBuf::load(table)?;
+    let node = ipc::node(fleet, ROLE)?;
+    let wake = Wakeup::new(&node, fleet)?;
+    let service = ipc::table_service(&node, fleet)?;
+    let publisher = service
+        .publisher_builder()
+        .initial_max_slice_len(buf.bytes().len())
+        .allocation_strategy(AllocationStrategy::PowerOfTwo)
+        .max_loaned_samples(1)
+        .create()
+        .map_err(ipc::iox("creating the table publisher"))?;
+    let control_rx = Receiver::new(ipc::control_service(&node, fleet)?, "control")?;
+    let control_tx = Sender::new(ipc::control_service(&node, fleet)?, "control")?;
+    let waitset = ipc::waitset()?;
+    let _guard = waitset
+        .attach_notification(&wake.listener)
+        .map_err(ipc::iox("attaching the fleet listener"))?;
+
+    let running_meta = buf.layout().meta().clone();
+    let mut version = 0u64;
+    let publish = |bytes: &[u8], version: u64, hash: u64| -> Result<(), IpcError> {
+        let sample = publisher
+            .loan_slice_uninit(bytes.len())
+            .map_err(ipc::iox("loaning shared memory for the table"))?;
+        let mut sample = sample.write_from_slice(bytes);
+        *sample.user_header_mut() = TableHeader {
+            version,
+            len: bytes.len() as u64,
+            scenario_hash: hash,
+            published_ns: ipc::now_ns(),
+        };
+        sample.send().map_err(ipc::iox("sending the table"))?;
+        wake.notify(ipc::EV_TABLE)
+    };
+    version += 1;
+    publish(buf.bytes(), version, running_meta.scenario_hash)?;
+    eprintln!(
+        "paracord publish: fleet {fleet:?}: table version {version} of scenario {:?} ({} bytes) from {}",
+        running_meta.scenario,
+        buf.bytes().len(),
+        table.display()
+    );
+    drop(buf);
+
+    let mut relayed: Vec<u64> = Vec::new();
+    let mut last_tick = Instant::now();
+    loop {
+        if ipc::wait(&waitset, Duration::from_millis(200))? {
+            eprintln!("paracord publish: fleet {fleet:?}: signal received, exiting");
+            return Ok(());
+        }
+        let hello = wake.drain(ipc::EV_HELLO)?;
+        let mut stop = false;
+        let mut requests: Vec<Control> = Vec::new();
+        control_rx.drain(|c| match c.kind {
+            control_kind::STOP => stop = true,
+            control_kind::WEIGHTS | control_kind::REPLACE_TABLE => requests.push(c),
+            _ => {}
+        })?;
+        if stop {
+            eprintln!("paracord publish: fleet {fleet:?}: stop requested, exiting");
+            return Ok(());
+        }
+        for c in requests {
+            if relayed.contains(&c.seq) {
+                continue;
+            }
+            relayed.push(c.seq);
+            if c.kind == control_kind::WEIGHTS {
+                // Republished from this long-lived process, it stays in the
+                // control history for executors that start later.
+                control_tx.send(c)?;
+                wake.notify(ipc::EV_CONTROL)?;
+                continue;
+            }
+            let path =
+                String::from_utf8_lossy(&c.path[..(c.path_len as usize).min(ipc::MAX_PATH)]).to_string();
+            match TableBuf::load(Path::new(&path)) {
+                Err(e) => eprintln!("paracord publish: fleet {fleet:?}: replacement refused: {e}"),
+                Ok(new) => {
+                    let m = new.layout().meta();
+                    if m.scenario_hash != running_meta.scenario_hash {
+                        eprintln!(
+                            "paracord publish: fleet {fleet:?}: replacement {path} refused: scenario {:?} (hash {:016x}) is not the fleet's {:?} (hash {:016x})",
+                            m.scenario, m.scenario_hash, running_meta.scenario, running_meta.scenario_hash
+                        );
+                        continue;
+                    }
+                    version += 1;
+                    publish(new.bytes(), version, m.scenario_hash)?;
+                    eprintln!("paracord publish: fleet {fleet:?}: table version {version} from {path}");
+                }
+            }
+        }
+        if hello || last_tick.elapsed() > Duration::from_millis(500) {
+            publisher
+                .update_connections()
+                .map_err(ipc::iox("updating table connections"))?;
+            control_tx.update_connections()?;
+            if hello {
+                wake.notify(ipc::EV_TABLE)?;
+            }
+        }
+        if last_tick.elapsed() > Duration::from_millis(500) {
+            let cleaned = ipc::clean_dead_nodes(&node);
+            if cleaned > 0 {
+                eprintln!(
+                    "paracord publish: fleet {fleet:?}: removed the resources of {cleaned} dead process(es)"
+                );
+            }
+            last_tick = Instant::now();
+        }
+    }
+}
+
+/// Asks the running publisher of `fleet` to publish `table` as a new
+/// version, after checking the file here; waits until it is published.
+pub fn replace(table: &Path, fleet: &str) -> Result<u64, PublishError> {
+    ipc::check_fleet_name(fleet).map_err(PublishError::BadFleet)?;
+    if !ipc::node_alive(fleet, ROLE) {
+        return Err(PublishError::NothingToReplace { fleet: fleet.into() });
+    }
+    let buf = TableBuf::load(table)?;
+    let abs: PathBuf = std::fs::canonicalize(table).unwrap_or_else(|_| table.to_path_buf());
+    let text = abs.display().to_string();
+    if text.len() > ipc::MAX_PATH {
+        return Err(PublishError::PathTooLong {
+            file: text.clone(),
+            len: text.len(),
+            max: ipc::MAX_PATH,
+        });
+    }
+    let node = ipc::node(fleet, &format!("replace.{}", std::process::id()))?;
+    let wake = Wakeup::new(&node, fleet)?;
+    let tables = ipc::TableReceiver::new(&node, fleet)?;
+    let waitset = ipc::waitset()?;
+    let _guard = waitset
+        .attach_notification(&wake.listener)
+        .map_err(ipc::iox("attaching the fleet listener"))?;
+    wake.notify(ipc::EV_HELLO)?;
+    // The running table, to compare scenarios and learn its version.
+    let deadline = Instant::now() + Duration::from_secs(5);
+    let running = loop {
+        if let Some(Ok(t)) = tables.poll()? {
+            break t;
+        }
+        if Instant::now() > deadline {
+            return Err(PublishError::NothingToReplace { fleet: fleet.into() });
+        }
+        if ipc::wait(&waitset, Duration::from_millis(100))? {
+            return Ok(0);
+        }
+        wake.drain_all()?;
+    };
+    let (rm, nm) = (running.layout().meta(), buf.layout().meta());
+    if rm.scenario_hash != nm.scenario_hash {
+        return Err(PublishError::ForeignTable {
+            file: table.display().to_string(),
+            fleet: fleet.into(),
+            found: nm.scenario.clone(),
+            found_hash: nm.scenario_hash,
+            running: rm.scenario.clone(),
+            running_hash: rm.scenario_hash,
+        });
+    }
+    let old = running.version();
+    drop(running);
+    let mut msg = Control {
+        seq: ipc::now_ns(),
+        kind: control_kind::REPLACE_TABLE,
+        path_len: text.len() as u32,
+        ..Control::default()
+    };
+    msg.path[..text.len()].copy_from_slice(text.as_bytes());
+    let tx = Sender::new(ipc::control_service(&node, fleet)?, "control")?;
+    tx.send(msg)?;
+    wake.notify(ipc::EV_CONTROL)?;
+    let deadline = Instant::now() + Duration::from_secs(30);
+    loop {
+        if let Some(Ok(t)) = tables.poll()? {
+            if t.version() > old {
+                return Ok(t.version());
+            }
+        }
+        if Instant::now() > deadline {
+            return Err(PublishError::ReplaceTimedOut {
+                fleet: fleet.into(),
+                file: text,
+                secs: 30,
+            });
+        }
+        if ipc::wait(&waitset, Duration::from_millis(100))? {
+            return Ok(0);
+        }
+        wake.drain_all()?;
+    }
+}

@@ -1,0 +1,371 @@
+//! The report of a run of the executive: what each robot planned and
+//! achieved, how close robots came (computed geometrically from the poses the
+//! trackers reported, between reports too), collisions, and decision latency.
+
+use serde::Serialize;
+
+use crate::geometry::{self, Path, Shape};
+use crate::ipc::{Command, PoseReport, Progress};
+use crate::table::TableMeta;
+
+/// Overlap deeper than this (metres) counts as a collision in a run report.
+pub const COLLISION_DEPTH: f64 = 1e-6;
+
+/// Everything recorded during a run.
+#[derive(Clone, Debug, Default)]
+pub struct Recording {
+    /// Progress reports, in arrival order.
+    pub progress: Vec<Progress>,
+    /// Pose telemetry, in arrival order.
+    pub poses: Vec<PoseReport>,
+    /// Commands sent by executors, in arrival order.
+    pub commands: Vec<Command>,
+    /// Wall-clock start of the run, ns since the Unix epoch.
+    pub start_ns: u64,
+    /// Wall-clock end of the run.
+    pub end_ns: u64,
+}
+
+/// One robot's part of the report.
+#[derive(Clone, Debug, Serialize)]
+pub struct RobotReport {
+    /// Name.
+    pub name: String,
+    /// Loss of the strategy selected at the start, in stages.
+    pub planned_loss: u32,
+    /// Stage at which the robot reached its goal for good (its achieved loss), if it did.
+    pub achieved_loss: Option<u32>,
+    /// Seconds from the start of the run to its arrival.
+    pub arrival_seconds: Option<f64>,
+    /// Stages it was commanded to halt before arriving (planned waits).
+    pub stages_held: u32,
+    /// Seconds it stood at stage boundaries waiting for the rest of the fleet.
+    pub barrier_wait_seconds: f64,
+    /// Last stage it reported finished.
+    pub last_stage: u64,
+    /// Last cell it reported, and its goal cell.
+    pub last_cell: u32,
+    /// Its goal cell.
+    pub goal_cell: u32,
+    /// Last reported position `[x, y, theta]`.
+    pub last_pose: [f64; 3],
+    /// Whether it failed to arrive.
+    pub lost: bool,
+}
+
+/// Percentiles of decision latency in microseconds.
+#[derive(Clone, Debug, Default, Serialize)]
+pub struct Latency {
+    /// Decisions measured.
+    pub count: usize,
+    /// Median.
+    pub p50_us: f64,
+    /// 99th percentile.
+    pub p99_us: f64,
+    /// Largest.
+    pub max_us: f64,
+}
+
+/// The whole report of a run.
+#[derive(Clone, Debug, Serialize)]
+pub struct RunReport {
+    /// Scenario name.
+    pub scenario: String,
+    /// Fleet name.
+    pub fleet: String,
+    /// Collision model of the table.
+    pub collision_model: String,
+    /// Seconds per stage.
+    pub dt: f64,
+    /// Per robot.
+    pub robots: Vec<RobotReport>,
+    /// Smallest signed distance between any two robots over the run (metres; negative = overlap).
+    pub min_clearance: f64,
+    /// The pair at the smallest clearance.
+    pub closest_pair: [String; 2],
+    /// Separate episodes of overlap deeper than [`COLLISION_DEPTH`].
+    pub collisions: u64,
+    /// Decision latency: last progress report received → command sent.
+    pub decision_latency: Latency,
+    /// Wall-clock seconds of the run.
+    pub wall_seconds: f64,
+    /// `arrived`, `lost` or `collision`.
+    pub outcome: String,
+    /// 0 arrived, 3 lost without collision, 1 collision.
+    pub exit_code: i32,
+}
+
+struct Track {
+    t: Vec<u64>,
+    arc: Vec<f64>,
+}
+
+impl Track {
+    fn arc_at(&self, t: u64) -> f64 {
+        let k = self.t.partition_point(|x| *x <= t);
+        if k == 0 {
+            return self.arc[0];
+        }
+        if k >= self.t.len() {
+            return self.arc[self.arc.len() - 1];
+        }
+        let (t0, t1) = (self.t[k - 1], self.t[k]);
+        let (a0, a1) = (self.arc[k - 1], self.arc[k]);
+        if t1 == t0 {
+            return a1;
+        }
+        a0 + (a1 - a0) * ((t - t0) as f64 / (t1 - t0) as f64)
+    }
+}
+
+/// Builds the report of a recorded run of the fleet described by `meta`,
+/// whose selected strategy at the start had losses `planned`.
+pub fn build(meta: &TableMeta, fleet: &str, planned: &[u32], rec: &Recording) -> RunReport {
+    let n = meta.robots.len();
+    let shapes: Vec<Option<Shape>> = meta.robots.iter().map(|r| r.shape.shape().ok()).collect();
+    let paths: Vec<Option<Path>> = meta
+        .robots
+        .iter()
+        .map(|r| Path::from_waypoints(&r.path.iter().map(|w| w.to_vec()).collect::<Vec<_>>()).ok())
+        .collect();
+
+    let mut robots = Vec::with_capacity(n);
+    for (i, rm) in meta.robots.iter().enumerate() {
+        let goal = rm.cells - 1;
+        let mine: Vec<&Progress> = rec.progress.iter().filter(|p| p.robot as usize == i).collect();
+        let arrival = mine
+            .iter()
+            .filter(|p| p.cell == goal && p.status == crate::ipc::progress_status::DONE)
+            .min_by_key(|p| p.stage_done);
+        let last = mine.iter().max_by_key(|p| (p.stage_done, p.sent_ns));
+        let mut cmds: Vec<&Command> = rec.commands.iter().filter(|c| c.robot as usize == i).collect();
+        cmds.sort_by_key(|c| c.stage);
+        cmds.dedup_by_key(|c| c.stage);
+        let arrived_stage = arrival.map(|p| p.stage_done).unwrap_or(u64::MAX);
+        let stages_held = cmds
+            .iter()
+            .filter(|c| {
+                c.kind == crate::ipc::command_kind::HALT && c.stage <= arrived_stage && c.from_cell != goal
+            })
+            .count() as u32;
+        // Waiting at a boundary: from our report of stage k to our command for k+1.
+        let mut wait_ns = 0u64;
+        for c in &cmds {
+            if let Some(p) = mine
+                .iter()
+                .filter(|p| p.stage_done + 1 == c.stage && p.status == crate::ipc::progress_status::DONE)
+                .min_by_key(|p| p.sent_ns)
+            {
+                let waited = c.sent_ns.saturating_sub(p.sent_ns);
+                if c.stage <= arrived_stage {
+                    wait_ns += waited;
+                }
+            }
+        }
+        robots.push(RobotReport {
+            name: rm.name.clone(),
+            planned_loss: planned.get(i).copied().unwrap_or(0),
+            achieved_loss: arrival.map(|p| p.stage_done as u32),
+            arrival_seconds: arrival.map(|p| p.sent_ns.saturating_sub(rec.start_ns) as f64 * 1e-9),
+            stages_held,
+            barrier_wait_seconds: wait_ns as f64 * 1e-9,
+            last_stage: last.map(|p| p.stage_done).unwrap_or(0),
+            last_cell: last.map(|p| p.cell).unwrap_or(0),
+            goal_cell: goal,
+            last_pose: last.map(|p| [p.x, p.y, p.theta]).unwrap_or([0.0; 3]),
+            lost: arrival.is_none(),
+        });
+    }
+
+    // Clearance: every robot's arc length over time, from its pose and
+    // progress reports, interpolated between reports.
+    let mut tracks: Vec<Track> = Vec::with_capacity(n);
+    for i in 0..n {
+        let mut pts: Vec<(u64, f64)> = rec
+            .poses
+            .iter()
+            .filter(|p| p.robot as usize == i)
+            .map(|p| (p.t_ns, p.arc))
+            .chain(
+                rec.progress
+                    .iter()
+                    .filter(|p| p.robot as usize == i)
+                    .map(|p| (p.sent_ns, p.arc)),
+            )
+            .collect();
+        pts.sort_by_key(|p| p.0);
+        if pts.is_empty() {
+            pts.push((rec.start_ns, 0.0));
+        }
+        tracks.push(Track {
+            t: pts.iter().map(|p| p.0).collect(),
+            arc: pts.iter().map(|p| p.1).collect(),
+        });
+    }
+    let mut times: Vec<u64> = tracks.iter().flat_map(|t| t.t.iter().copied()).collect();
+    let (lo, hi) = (
+        times.iter().copied().min().unwrap_or(rec.start_ns),
+        times.iter().copied().max().unwrap_or(rec.start_ns),
+    );
+    let step = 2_000_000u64; // 2 ms between reports
+    let mut t = lo;
+    while t < hi && times.len() < 4_000_000 {
+        times.push(t);
+        t += step;
+    }
+    times.sort_unstable();
+    times.dedup();
+
+    let mut min_clearance = f64::INFINITY;
+    let mut closest = [String::new(), String::new()];
+    let mut collisions = 0u64;
+    for a in 0..n {
+        for b in a + 1..n {
+            let (Some(sa), Some(sb), Some(pa), Some(pb)) = (&shapes[a], &shapes[b], &paths[a], &paths[b])
+            else {
+                continue;
+            };
+            let mut inside = false;
+            for &t in &times {
+                let d = geometry::signed_distance(
+                    sa,
+                    &pa.pose_at(tracks[a].arc_at(t)),
+                    sb,
+                    &pb.pose_at(tracks[b].arc_at(t)),
+                );
+                if d < min_clearance {
+                    min_clearance = d;
+                    closest = [meta.robots[a].name.clone(), meta.robots[b].name.clone()];
+                }
+                let now_inside = d < -COLLISION_DEPTH;
+                if now_inside && !inside {
+                    collisions += 1;
+                }
+                inside = now_inside;
+            }
+        }
+    }
+
+    let mut lat: Vec<u64> = {
+        let mut seen = std::collections::BTreeMap::new();
+        for c in &rec.commands {
+            if c.kind != crate::ipc::command_kind::HALT_NOW {
+                seen.entry((c.robot, c.stage)).or_insert(c.decision_ns);
+            }
+        }
+        seen.into_values().collect()
+    };
+    lat.sort_unstable();
+    let pct = |q: f64| -> f64 {
+        if lat.is_empty() {
+            return 0.0;
+        }
+        let k = ((q * lat.len() as f64).ceil() as usize).clamp(1, lat.len()) - 1;
+        lat[k] as f64 / 1e3
+    };
+    let decision_latency = Latency {
+        count: lat.len(),
+        p50_us: pct(0.50),
+        p99_us: pct(0.99),
+        max_us: lat.last().map(|x| *x as f64 / 1e3).unwrap_or(0.0),
+    };
+
+    let any_lost = robots.iter().any(|r| r.lost);
+    let (outcome, exit_code) = if collisions > 0 {
+        ("collision", 1)
+    } else if any_lost {
+        ("lost", 3)
+    } else {
+        ("arrived", 0)
+    };
+    RunReport {
+        scenario: meta.scenario.clone(),
+        fleet: fleet.to_string(),
+        collision_model: meta.collision_model.as_str().to_string(),
+        dt: meta.dt,
+        robots,
+        min_clearance: if min_clearance.is_finite() {
+            min_clearance
+        } else {
+            0.0
+        },
+        closest_pair: closest,
+        collisions,
+        decision_latency,
+        wall_seconds: rec.end_ns.saturating_sub(rec.start_ns) as f64 * 1e-9,
+        outcome: outcome.to_string(),
+        exit_code,
+    }
+}
+
+impl RunReport {
+    /// A short table for people.
+    pub fn to_text(&self) -> String {
+        use std::fmt::Write;
+        let mut s = String::new();
+        let _ = writeln!(
+            s,
+            "paracord demo: scenario {}, {} robots, {}, dt {} s, fleet {}",
+            self.scenario,
+            self.robots.len(),
+            self.collision_model,
+            self.dt,
+            self.fleet
+        );
+        let _ = writeln!(
+            s,
+            "  {:<10} {:>8} {:>9} {:>9} {:>6} {:>10}  status",
+            "robot", "planned", "achieved", "arrival", "held", "waited"
+        );
+        for r in &self.robots {
+            let status = if r.lost {
+                format!(
+                    "LOST at cell {}/{} after stage {} ({:.2}, {:.2})",
+                    r.last_cell, r.goal_cell, r.last_stage, r.last_pose[0], r.last_pose[1]
+                )
+            } else {
+                "arrived".to_string()
+            };
+            let _ = writeln!(
+                s,
+                "  {:<10} {:>8} {:>9} {:>8} {:>6} {:>9.2}s  {}",
+                r.name,
+                r.planned_loss,
+                r.achieved_loss
+                    .map(|x| x.to_string())
+                    .unwrap_or_else(|| "-".into()),
+                r.arrival_seconds
+                    .map(|x| format!("{x:.1}s"))
+                    .unwrap_or_else(|| "-".into()),
+                r.stages_held,
+                r.barrier_wait_seconds,
+                status
+            );
+        }
+        let _ = writeln!(
+            s,
+            "  closest approach {:.3} m ({} and {}), collisions: {}",
+            self.min_clearance, self.closest_pair[0], self.closest_pair[1], self.collisions
+        );
+        let _ = writeln!(
+            s,
+            "  decision latency (progress received -> command sent): p50 {:.0} us, p99 {:.0} us, max {:.0} us over {} decisions",
+            self.decision_latency.p50_us,
+            self.decision_latency.p99_us,
+            self.decision_latency.max_us,
+            self.decision_latency.count
+        );
+        let _ = writeln!(
+            s,
+            "  result: {} in {:.1} s (exit {})",
+            match self.outcome.as_str() {
+                "arrived" => "every robot arrived",
+                "lost" => "a robot did not arrive; nothing collided",
+                _ => "COLLISION",
+            },
+            self.wall_seconds,
+            self.exit_code
+        );
+        s
+    }
+}

@@ -1,0 +1,293 @@
+//! The simulated tracker: a robot's motion controller for demos and tests.
+//! It moves its robot along its path in real time at the commanded speed,
+//! reports pose telemetry while moving and progress at the end of every
+//! stage, and can be told to be late on a stage or to stall.
+//!
+//! A real robot's tracker speaks the same two message types: [`Command`] in,
+//! [`Progress`] (and optionally [`PoseReport`]) out.
+
+use std::time::{Duration, Instant};
+
+use crate::cspace::cell_arc;
+use crate::geometry::Path;
+use crate::ipc::{
+    self, command_kind, control_kind, progress_status, Command, IpcError, PoseReport, Progress, Receiver,
+    Sender, TableReceiver, Wakeup,
+};
+
+/// How a simulated tracker is started.
+#[derive(Clone, Debug, Default)]
+pub struct TrackOptions {
+    /// Fleet name.
+    pub fleet: String,
+    /// Robot name.
+    pub robot: String,
+    /// `(stage, extra milliseconds)`: that stage takes this much longer.
+    pub delays: Vec<(u64, u64)>,
+    /// From this stage on the robot stops moving and reporting.
+    pub stall: Option<u64>,
+    /// Pose telemetry rate while moving.
+    pub pose_hz: f64,
+}
+
+/// Why a tracker could not run.
+#[derive(Debug, thiserror::Error)]
+pub enum TrackerError {
+    /// Shared-memory failure.
+    #[error(transparent)]
+    Ipc(#[from] IpcError),
+    /// The robot is not in the table, or its path there is unusable.
+    #[error("{0}")]
+    Robot(String),
+}
+
+struct Motion {
+    cmd: Command,
+    started: Instant,
+    from_arc: f64,
+    to_arc: f64,
+    /// Seconds the move takes.
+    travel: f64,
+    /// Seconds the whole stage takes.
+    stage: f64,
+}
+
+fn say(robot: &str, msg: std::fmt::Arguments<'_>) {
+    eprintln!("paracord track-sim {robot}: {msg}");
+}
+
+/// Runs the simulated tracker until STOP or a termination signal.
+pub fn run(opts: &TrackOptions) -> Result<(), TrackerError> {
+    ipc::check_fleet_name(&opts.fleet).map_err(TrackerError::Robot)?;
+    let node = ipc::node(&opts.fleet, &format!("track.{}", opts.robot))?;
+    let wake = Wakeup::new(&node, &opts.fleet)?;
+    let tables = TableReceiver::new(&node, &opts.fleet)?;
+    let control = Receiver::new(ipc::control_service(&node, &opts.fleet)?, "control")?;
+    let waitset = ipc::waitset()?;
+    let _guard = waitset
+        .attach_notification(&wake.listener)
+        .map_err(ipc::iox("attaching the fleet listener"))?;
+    wake.notify(ipc::EV_HELLO)?;
+
+    // The robot's geometry, from the table.
+    let mut told = Instant::now() - Duration::from_secs(3600);
+    let table = loop {
+        if let Some(Ok(t)) = tables.poll()? {
+            break t;
+        }
+        if told.elapsed() > Duration::from_secs(10) {
+            say(
+                &opts.robot,
+                format_args!("waiting for the table of fleet {:?}", opts.fleet),
+            );
+            told = Instant::now();
+        }
+        if ipc::wait(&waitset, Duration::from_millis(500))? {
+            return Ok(());
+        }
+        let mut stop = false;
+        control.drain(|c| stop |= c.kind == control_kind::STOP)?;
+        if stop {
+            return Ok(());
+        }
+        wake.drain_all()?;
+        wake.notify(ipc::EV_HELLO)?;
+    };
+    let meta = table.layout().meta().clone();
+    drop(table);
+    let me = meta
+        .robots
+        .iter()
+        .position(|r| r.name == opts.robot)
+        .ok_or_else(|| TrackerError::Robot(format!("robot {:?} is not in the fleet's table", opts.robot)))?;
+    let rm = &meta.robots[me];
+    let waypoints: Vec<Vec<f64>> = rm.path.iter().map(|w| w.to_vec()).collect();
+    let path = Path::from_waypoints(&waypoints)
+        .map_err(|(_, e)| TrackerError::Robot(format!("robot {:?}: path in the table: {e}", opts.robot)))?;
+    let last = rm.cells - 1;
+    let per_stage = rm.speed * meta.dt;
+    let arc_of = |c: u32| cell_arc(c, last, path.length(), per_stage);
+
+    let commands = Receiver::new(ipc::command_service(&node, &opts.fleet, &opts.robot)?, "command")?;
+    let progress = Sender::new(
+        ipc::progress_service(&node, &opts.fleet, &opts.robot)?,
+        "progress",
+    )?;
+    let poses = Sender::new(ipc::pose_service(&node, &opts.fleet, &opts.robot)?, "pose")?;
+    wake.notify(ipc::EV_HELLO)?;
+
+    // Where the robot is. A restarted tracker resumes from its last command:
+    // at that command's start cell, about to execute it again.
+    let mut stage_done = 0u64;
+    let mut cell = 0u32;
+    let mut prev_cell = 0u32;
+    let settle = Instant::now() + Duration::from_millis(300);
+    let mut pending: Option<Command> = None;
+    loop {
+        commands.drain(|c| {
+            if c.kind != command_kind::HALT_NOW && pending.is_none_or(|p| c.stage >= p.stage) {
+                pending = Some(c);
+            }
+        })?;
+        if Instant::now() > settle {
+            break;
+        }
+        if ipc::wait(&waitset, Duration::from_millis(50))? {
+            return Ok(());
+        }
+        wake.drain_all()?;
+    }
+    if let Some(c) = pending {
+        stage_done = c.stage.saturating_sub(1);
+        cell = c.from_cell.min(last);
+        prev_cell = cell;
+        say(
+            &opts.robot,
+            format_args!(
+                "resuming at cell {cell}, before stage {} (from the last command)",
+                c.stage
+            ),
+        );
+    }
+    let mut arc = arc_of(cell);
+    let report = |stage_done: u64, cell: u32, prev: u32, status: u32, arc: f64| -> Result<(), IpcError> {
+        let p = path.pose_at(arc);
+        progress.send(Progress {
+            stage_done,
+            robot: me as u32,
+            cell,
+            prev_cell: prev,
+            status,
+            arc,
+            x: p.x,
+            y: p.y,
+            theta: p.theta,
+            sent_ns: ipc::now_ns(),
+        })?;
+        wake.notify(ipc::EV_PROGRESS)
+    };
+    let telemetry = |stage: u64, arc: f64| -> Result<(), IpcError> {
+        let p = path.pose_at(arc);
+        poses.send(PoseReport {
+            stage,
+            robot: me as u32,
+            reserved: 0,
+            arc,
+            x: p.x,
+            y: p.y,
+            theta: p.theta,
+            t_ns: ipc::now_ns(),
+        })
+    };
+    report(stage_done, cell, prev_cell, progress_status::DONE, arc)?;
+    telemetry(stage_done, arc)?;
+
+    let tick = Duration::from_secs_f64(1.0 / opts.pose_hz.clamp(1.0, 1000.0));
+    let mut motion: Option<Motion> = None;
+    let mut stalled = false;
+    loop {
+        let timeout = match &motion {
+            Some(m) => {
+                let end = m.started + Duration::from_secs_f64(m.stage);
+                tick.min(end.saturating_duration_since(Instant::now()))
+            }
+            None => Duration::from_millis(500),
+        };
+        if ipc::wait(&waitset, timeout)? {
+            say(
+                &opts.robot,
+                format_args!("signal received; robot halted, exiting"),
+            );
+            return Ok(());
+        }
+        if wake.drain(ipc::EV_HELLO)? {
+            progress.update_connections()?;
+        }
+        let mut stop = false;
+        control.drain(|c| stop |= c.kind == control_kind::STOP)?;
+        if stop {
+            return Ok(());
+        }
+        let mut newest: Option<Command> = None;
+        let mut halt_now = false;
+        commands.drain(|c| {
+            if c.kind == command_kind::HALT_NOW {
+                halt_now = true;
+            } else if c.stage == stage_done + 1 {
+                newest = Some(c);
+            }
+        })?;
+        if stalled {
+            continue;
+        }
+        if halt_now {
+            if let Some(m) = motion.take() {
+                arc = current_arc(&m);
+                say(
+                    &opts.robot,
+                    format_args!("halted now on stage {} at arc {:.3} m", m.cmd.stage, arc),
+                );
+                report(stage_done, cell, prev_cell, progress_status::HALTED, arc)?;
+            }
+        }
+        if motion.is_none() {
+            if let Some(c) = newest {
+                if opts.stall.is_some_and(|s| c.stage >= s) {
+                    say(
+                        &opts.robot,
+                        format_args!("stalling at stage {} (as told)", c.stage),
+                    );
+                    stalled = true;
+                    continue;
+                }
+                let extra = opts
+                    .delays
+                    .iter()
+                    .filter(|(s, _)| *s == c.stage)
+                    .map(|(_, ms)| *ms as f64 / 1000.0)
+                    .sum::<f64>();
+                let to_arc = if c.kind == command_kind::MOVE {
+                    arc_of(c.target_cell.min(last))
+                } else {
+                    arc
+                };
+                let dist = (to_arc - arc).abs();
+                let speed = if c.speed > 0.0 { c.speed } else { rm.speed };
+                let travel = dist / speed + if dist > 0.0 { extra } else { 0.0 };
+                let stage = (meta.dt + extra).max(travel);
+                motion = Some(Motion {
+                    cmd: c,
+                    started: Instant::now(),
+                    from_arc: arc,
+                    to_arc,
+                    travel,
+                    stage,
+                });
+                report(stage_done, cell, prev_cell, progress_status::MOVING, arc)?;
+            }
+        }
+        if let Some(m) = &motion {
+            let now_arc = current_arc(m);
+            telemetry(m.cmd.stage, now_arc)?;
+            if m.started.elapsed().as_secs_f64() >= m.stage {
+                arc = m.to_arc;
+                prev_cell = cell;
+                if m.cmd.kind == command_kind::MOVE {
+                    cell = m.cmd.target_cell.min(last);
+                }
+                stage_done = m.cmd.stage;
+                motion = None;
+                report(stage_done, cell, prev_cell, progress_status::DONE, arc)?;
+            }
+        }
+    }
+}
+
+fn current_arc(m: &Motion) -> f64 {
+    let t = m.started.elapsed().as_secs_f64();
+    if m.travel <= 0.0 || t >= m.travel {
+        m.to_arc
+    } else {
+        m.from_arc + (m.to_arc - m.from_arc) * (t / m.travel)
+    }
+}
