@@ -130,7 +130,7 @@ pub enum Command {
     },
     /// Run the whole system on a scenario and report (the bundled one by default).
     Demo {
-        /// Scenario file (default: the bundled three-robot crossing).
+        /// Scenario file (default: the bundled three-robot crossing, delay-robust).
         scenario: Option<PathBuf>,
         /// Print the report as JSON.
         #[arg(long)]

@@ -16,7 +16,7 @@ use crate::select;
 use crate::table::{self, TableView};
 
 /// The scenario `paracord demo` runs when given none.
-pub const DEFAULT_SCENARIO: &str = include_str!("../scenarios/fig5-three-crossing.json");
+pub const DEFAULT_SCENARIO: &str = include_str!("../scenarios/demo-three-crossing.json");
 
 /// How a demo is run.
 #[derive(Clone, Debug, Default)]
@@ -166,7 +166,7 @@ pub fn run(opts: &DemoOptions) -> Result<RunReport, DemoError> {
             })?,
         ),
         None => (
-            "fig5-three-crossing.json (bundled)".to_string(),
+            "demo-three-crossing.json (bundled)".to_string(),
             DEFAULT_SCENARIO.to_string(),
         ),
     };

@@ -51,6 +51,8 @@ pub struct RobotReport {
     pub last_pose: [f64; 3],
     /// Whether it failed to arrive.
     pub lost: bool,
+    /// Whether it had gone silent (no report for three stages or more) when the run ended.
+    pub silent: bool,
 }
 
 /// Percentiles of decision latency in microseconds.
@@ -174,6 +176,10 @@ pub fn build(meta: &TableMeta, fleet: &str, planned: &[u32], rec: &Recording) ->
             goal_cell: goal,
             last_pose: last.map(|p| [p.x, p.y, p.theta]).unwrap_or([0.0; 3]),
             lost: arrival.is_none(),
+            silent: arrival.is_none()
+                && last.is_none_or(|p| {
+                    rec.end_ns.saturating_sub(p.sent_ns) as f64 * 1e-9 > (3.0 * meta.dt).max(1.0)
+                }),
         });
     }
 
@@ -318,9 +324,14 @@ impl RunReport {
             "robot", "planned", "achieved", "arrival", "held", "waited"
         );
         for r in &self.robots {
-            let status = if r.lost {
+            let status = if r.lost && r.silent {
                 format!(
-                    "LOST at cell {}/{} after stage {} ({:.2}, {:.2})",
+                    "SILENT since stage {} at cell {}/{} ({:.2}, {:.2})",
+                    r.last_stage, r.last_cell, r.goal_cell, r.last_pose[0], r.last_pose[1]
+                )
+            } else if r.lost {
+                format!(
+                    "HELD at cell {}/{} after stage {} ({:.2}, {:.2})",
                     r.last_cell, r.goal_cell, r.last_stage, r.last_pose[0], r.last_pose[1]
                 )
             } else {
