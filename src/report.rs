@@ -51,7 +51,7 @@ pub struct RobotReport {
     pub last_pose: [f64; 3],
     /// Whether it failed to arrive.
     pub lost: bool,
-    /// Whether it had gone silent (no report for three stages or more) when the run ended.
+    /// Whether it went silent: it was commanded a stage it never reported on.
     pub silent: bool,
 }
 
@@ -176,10 +176,11 @@ pub fn build(meta: &TableMeta, fleet: &str, planned: &[u32], rec: &Recording) ->
             goal_cell: goal,
             last_pose: last.map(|p| [p.x, p.y, p.theta]).unwrap_or([0.0; 3]),
             lost: arrival.is_none(),
-            silent: arrival.is_none()
-                && last.is_none_or(|p| {
-                    rec.end_ns.saturating_sub(p.sent_ns) as f64 * 1e-9 > (3.0 * meta.dt).max(1.0)
-                }),
+            // Silent: it was given a stage it never reported on.
+            silent: arrival.is_none() && {
+                let done = last.map(|p| p.stage_done).unwrap_or(0);
+                cmds.iter().any(|c| c.stage > done)
+            },
         });
     }
 
