@@ -28,8 +28,8 @@ use paracord::table::{self, TableView};
 use proptest::prelude::*;
 use proptest::test_runner::RngSeed;
 use support::{
-    brute_pareto, obstacle_components, random_polygon, random_spec, signature, table_ok, Body, GenOptions,
-    Geo, Model, Rng, RobotSpec, Sampled, Spec, PEN_TOL,
+    brute_pareto, obstacle_components, random_spec, signature, table_ok, Body, GenOptions, Geo, Model, Rng,
+    RobotSpec, Sampled, Spec, PEN_TOL,
 };
 
 // ---------------------------------------------------------------------------
@@ -503,7 +503,9 @@ fn class_signatures(case: &Case, state: u64) -> Result<Vec<Vec<Option<bool>>>, S
 // ---------------------------------------------------------------------------
 
 fn class_body(rng: &mut Rng) -> (Body, bool, f64) {
-    // Translating bodies only: the obstacle of two straight paths is then convex.
+    // Translating bodies only: the obstacle of two straight paths is then
+    // convex. Bodies contain their reference point, so two robots whose
+    // reference points meet do collide.
     if rng.chance(0.5) {
         (Body::Disc(rng.range(0.2, 0.4)), false, 0.0)
     } else {
@@ -512,7 +514,17 @@ fn class_body(rng: &mut Rng) -> (Body, bool, f64) {
         } else {
             0.0
         };
-        (Body::Polygon(random_polygon(rng)), true, th)
+        let k = rng.int(3, 6);
+        let rho = rng.range(0.2, 0.4);
+        let aspect = rng.range(0.7, 1.3);
+        let phase = rng.range(0.0, std::f64::consts::TAU);
+        let verts = (0..k)
+            .map(|m| {
+                let a = phase + m as f64 * std::f64::consts::TAU / k as f64;
+                [rho * aspect * a.cos(), rho / aspect * a.sin()]
+            })
+            .collect();
+        (Body::Polygon(verts), true, th)
     }
 }
 
@@ -802,7 +814,9 @@ proptest! {
     /// crosses it twice far apart. Two obstacle components, so at most 2^2 = 4
     /// classes; the conflict at the first crossing forces at least 2 (robot 0
     /// never waiting and robot 1 never waiting cannot both hold). Signatures
-    /// must be distinct, and both pure-priority classes present.
+    /// must be distinct, from the start and from every other state, and the
+    /// two lexicographic minima present, each passing first at the first
+    /// crossing.
     #[test]
     fn prop3_double_crossing_has_two_to_four_classes(seed in any::<u64>(), dr in any::<bool>()) {
         let mut rng = Rng::new(seed);
@@ -828,6 +842,11 @@ proptest! {
                 "no strategy where robot 1 never waits and passes first: {losses:?} {sigs:?}"
             );
             ensure!(losses == c.table_brute(&[0, 0]), "DP differs from brute force");
+            for s in 0..view.states() {
+                if view.entry_count(s).unwrap_or(0) > 1 {
+                    class_signatures(c, s)?;
+                }
+            }
             Ok(())
         });
         prop_assert!(r.is_ok(), "{}", r.unwrap_err());

@@ -597,7 +597,9 @@ pub fn random_polygon(rng: &mut Rng) -> Vec<[f64; 2]> {
     let k = rng.int(3, 6);
     let rho = rng.range(0.2, 0.42);
     let aspect = rng.range(0.6, 1.4);
-    let (ox, oy) = (rng.range(-0.08, 0.08), rng.range(-0.08, 0.08));
+    // Now and then the reference point lies far off the body's middle, even outside it.
+    let off = if rng.chance(0.2) { 0.45 } else { 0.08 };
+    let (ox, oy) = (rng.range(-off, off), rng.range(-off, off));
     let gaps: Vec<f64> = (0..k).map(|_| rng.range(0.5, 1.5)).collect();
     let total: f64 = gaps.iter().sum();
     let mut ang = rng.range(0.0, std::f64::consts::TAU);
@@ -614,7 +616,11 @@ fn random_robot(rng: &mut Rng, dt: f64, max_cells: usize) -> Option<RobotSpec> {
     let body = if rng.chance(0.5) {
         Body::Polygon(random_polygon(rng))
     } else {
-        Body::Disc(rng.range(0.2, 0.45))
+        Body::Disc(if rng.chance(0.1) {
+            rng.range(0.03, 0.1)
+        } else {
+            rng.range(0.2, 0.45)
+        })
     };
     // From one side of the workspace to roughly the other, through the middle.
     let phi = rng.range(0.0, 2.0 * PI);
@@ -627,7 +633,13 @@ fn random_robot(rng: &mut Rng, dt: f64, max_cells: usize) -> Option<RobotSpec> {
     let mut pts = vec![a];
     let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
     let len = dx.hypot(dy);
+    let wild = rng.chance(0.15);
     for k in 0..extra {
+        if wild {
+            // Anywhere: sharp turns, U-turns and self-crossing paths.
+            pts.push([rng.range(-2.0, 2.0), rng.range(-2.0, 2.0)]);
+            continue;
+        }
         let u = (k as f64 + 1.0) / (extra as f64 + 1.0) + rng.range(-0.1, 0.1);
         let off = rng.range(-0.9, 0.9);
         pts.push([a[0] + u * dx - off * dy / len, a[1] + u * dy + off * dx / len]);
