@@ -1,9 +1,9 @@
 //! Correctness properties of the fixed-path table (issue 2, "Correct").
 //!
-//! Random small instances (2–3 robots, discs and convex polygons, polylines of
-//! 2–4 waypoints, optional headings so polygons turn, both collision models,
-//! 3–8 cells per robot) are built with paracord and judged against
-//! independent references in `tests/support`:
+//! Random small instances (2–3 robots, and 4 with 3–4 cells; discs and convex
+//! polygons, polylines of 2–4 waypoints, optional headings so polygons turn,
+//! both collision models, 3–8 cells per robot) are built with paracord and
+//! judged against independent references in `tests/support`:
 //!
 //! - a forward multi-objective label-correcting brute force over joint states
 //!   that never calls paracord's solver, fed either by paracord's pairwise
@@ -11,6 +11,9 @@
 //!   (one-sided comparison: sampling can only miss collisions);
 //! - an own geometry (polyline poses, cell layout, SAT signed distances) plus
 //!   parry2d-f64 queried directly, to check every returned schedule;
+//! - the pairwise tables bit by bit against dense sampling with a Lipschitz
+//!   margin (sound: no allowed bit collides; complete: no certainly-free bit
+//!   is rejected);
 //! - path-class signatures in the 2-D coordination space (Prop. 3).
 //!
 //! Random cases come from a fixed proptest seed (set `PROPTEST_RNG_SEED` to
@@ -1072,11 +1075,13 @@ fn double_crossing_with_a_fast_u_robot_has_three_classes() {
     }
 }
 
-/// Summary statistic, not a property: how often the sampled brute force and
-/// the DP agree exactly (they may differ where sampling misses a collision
-/// the continuous checks catch). Printed with `--nocapture`.
+/// How often the sampled brute force and the DP agree exactly (printed with
+/// `--nocapture`). They may differ only where sampling misses a collision the
+/// continuous checks catch, which is rare; a DP that threw plans away would
+/// show up here as a low rate. Deterministic seeds; at the time of writing
+/// every comparison agrees.
 #[test]
-fn sampled_agreement_rate_is_reported() {
+fn sampled_brute_force_mostly_equals_dp() {
     let mut eq = 0;
     let mut total = 0;
     for seed in 0..8u64 {
@@ -1089,5 +1094,5 @@ fn sampled_agreement_rate_is_reported() {
         total += t;
     }
     eprintln!("sampled brute force equals DP in {eq} of {total} comparisons");
-    assert!(total > 0);
+    assert!(total >= 8 && 4 * eq >= 3 * total, "only {eq} of {total} agree");
 }
