@@ -478,7 +478,9 @@ pub fn run(opts: &ExecOptions) -> Result<ExecExit, ExecutorError> {
             }
         }
 
-        if last_clean.elapsed() > Duration::from_millis(500) {
+        // Dead-node cleanup lists directories and allocates; the publisher does
+        // it every second, executors only as a fallback.
+        if last_clean.elapsed() > Duration::from_secs(5) {
             let cleaned = ipc::clean_dead_nodes(&node);
             if cleaned > 0 {
                 say(

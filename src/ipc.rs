@@ -56,11 +56,20 @@ pub struct IpcError {
     pub detail: String,
 }
 
-/// Wraps an iceoryx2 error with a description of the operation.
-pub fn iox<E: Debug>(what: impl Into<String>) -> impl FnOnce(E) -> IpcError {
-    let what = what.into();
+/// Wraps an iceoryx2 error with a description of the operation. The
+/// description is turned into a `String` only when there is an error, so a
+/// `&'static str` costs nothing on the success path.
+pub fn iox<W: Into<String>, E: Debug>(what: W) -> impl FnOnce(E) -> IpcError {
     move |e| IpcError {
-        what,
+        what: what.into(),
+        detail: format!("{e:?}"),
+    }
+}
+
+/// Like [`iox`] for "`action` `what`" (`sending command`), formatted only on error.
+fn iox2<E: Debug>(action: &'static str, what: &'static str) -> impl FnOnce(E) -> IpcError {
+    move |e| IpcError {
+        what: format!("{action} {what}"),
         detail: format!("{e:?}"),
     }
 }
@@ -403,7 +412,7 @@ impl<T: Debug + ZeroCopySend + Copy + 'static> Sender<T> {
         self.publisher
             .send_copy(msg)
             .map(|_| ())
-            .map_err(iox(format!("sending {}", self.what)))
+            .map_err(iox2("sending", self.what))
     }
 
     /// Delivers history to subscribers that joined since the last send.
@@ -411,7 +420,7 @@ impl<T: Debug + ZeroCopySend + Copy + 'static> Sender<T> {
         use iceoryx2::port::update_connections::UpdateConnections;
         self.publisher
             .update_connections()
-            .map_err(iox(format!("updating {} connections", self.what)))
+            .map_err(iox2("updating the connections of", self.what))
     }
 }
 
@@ -445,7 +454,7 @@ impl<T: Debug + ZeroCopySend + Copy + 'static> Receiver<T> {
             match self.subscriber.receive() {
                 Ok(Some(s)) => f(*s.payload()),
                 Ok(None) => return Ok(()),
-                Err(e) => return Err(iox(format!("receiving {}", self.what))(e)),
+                Err(e) => return Err(iox2("receiving", self.what)(e)),
             }
         }
     }

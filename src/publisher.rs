@@ -186,7 +186,7 @@ pub fn run(table: &Path, fleet: &str) -> Result<(), PublishError> {
                 wake.notify(ipc::EV_TABLE)?;
             }
         }
-        if last_tick.elapsed() > Duration::from_millis(500) {
+        if last_tick.elapsed() > Duration::from_secs(1) {
             let cleaned = ipc::clean_dead_nodes(&node);
             if cleaned > 0 {
                 eprintln!(
