@@ -1,0 +1,1199 @@
+//! The executive of DESIGN.md §5 as separate OS processes over real iceoryx2
+//! shared memory: `paracord demo` runs, fleets started by hand in any order,
+//! executors and trackers killed and restarted, a weight change mid-run,
+//! refused tables, and clean exits on SIGTERM.
+//!
+//! Every test has its own fleet name (`t-NAME-PID`), so no two tests share a
+//! service. Tests that start fleets take [`FLEET`] first and so run one fleet
+//! at a time (the machines have two cores; timing is what the executive is
+//! about). Every process runs under a watchdog: a deadline after which it is
+//! killed and the test fails with the fleet's logs
+//! (`$TMPDIR/paracord-FLEET/ROLE.log`), and a guard that kills whatever is
+//! left when a test ends.
+//!
+//! The fixtures under `tests/data/fleet/` are short (1.5–4 m paths, 2–4 s
+//! runs); `paracord solve FILE` shows their minimal strategies:
+//! - `cross-sync.json`: two discs crossing, synchronous; losses [8, 11] or
+//!   [11, 8].
+//! - `three-robust.json`: three discs crossing, delay_robust; selected
+//!   [10, 14, 18].
+//! - `cross-weights.json`: two discs crossing after a long approach, so the
+//!   choice of who yields is made late (stage 9): [14, 17] with weights 1,1,
+//!   [17, 14] with 1,10.
+
+use std::fs::{self, File, OpenOptions};
+use std::os::unix::process::CommandExt;
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command as Process, ExitStatus, Stdio};
+use std::sync::{mpsc, Arc, Mutex, MutexGuard};
+use std::thread::JoinHandle;
+use std::time::{Duration, Instant};
+
+use iceoryx2::node::NodeView;
+use iceoryx2::prelude::*;
+use paracord::ipc::{self, command_kind, progress_status, Command, Progress, Receiver, Wakeup};
+use serde_json::Value;
+
+const BIN: &str = env!("CARGO_BIN_EXE_paracord");
+
+/// Whole-fleet tests hold this, so only one fleet runs at a time.
+static FLEET: Mutex<()> = Mutex::new(());
+
+fn one_fleet_at_a_time() -> MutexGuard<'static, ()> {
+    FLEET.lock().unwrap_or_else(|e| e.into_inner())
+}
+
+/// Backstop for everything a fleet starts: after this its processes are killed.
+const FLEET_WATCHDOG: Duration = Duration::from_secs(240);
+/// A `paracord demo` run (its own deadline is a few seconds; this is against hangs).
+const DEMO_WATCHDOG: Duration = Duration::from_secs(90);
+/// A short command (`build`, `stop`, `set-weights`, a refused `publish`).
+const TOOL_WATCHDOG: Duration = Duration::from_secs(30);
+/// A fleet run started by hand reaching its goal.
+const RUN_WATCHDOG: Duration = Duration::from_secs(40);
+/// A daemon exiting after STOP or SIGTERM.
+const EXIT_WATCHDOG: Duration = Duration::from_secs(15);
+
+fn fixture(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/data/fleet")
+        .join(name)
+}
+
+fn fleet_name(test: &str) -> String {
+    let name = format!("t-{test}-{}", std::process::id());
+    assert!(name.len() <= 48, "fleet name {name:?} is too long");
+    name
+}
+
+fn kill_group(pid: u32, signal: &str) {
+    // Every child leads its own process group, so this also reaches the
+    // processes a `paracord demo` started.
+    let _ = Process::new("kill")
+        .args([format!("-{signal}"), "--".into(), format!("-{pid}")])
+        .stderr(Stdio::null())
+        .status();
+}
+
+// ---------------------------------------------------------------------------
+// Watchdog
+// ---------------------------------------------------------------------------
+
+/// Pids (process-group leaders) of a fleet that are running and not yet reaped.
+type Pids = Arc<Mutex<Vec<u32>>>;
+
+/// Kills every registered process group when `limit` passes before it is dropped.
+struct Watchdog {
+    disarm: Option<mpsc::Sender<()>>,
+    thread: Option<JoinHandle<()>>,
+}
+
+impl Watchdog {
+    fn new(fleet: &str, pids: Pids, limit: Duration) -> Watchdog {
+        let (tx, rx) = mpsc::channel::<()>();
+        let fleet = fleet.to_string();
+        let thread = std::thread::spawn(move || {
+            if let Err(mpsc::RecvTimeoutError::Timeout) = rx.recv_timeout(limit) {
+                let pids = pids.lock().unwrap_or_else(|e| e.into_inner());
+                eprintln!(
+                    "watchdog: fleet {fleet} ran longer than {limit:?}; killing {} process(es)",
+                    pids.len()
+                );
+                for &pid in pids.iter() {
+                    kill_group(pid, "KILL");
+                }
+            }
+        });
+        Watchdog {
+            disarm: Some(tx),
+            thread: Some(thread),
+        }
+    }
+}
+
+impl Drop for Watchdog {
+    fn drop(&mut self) {
+        drop(self.disarm.take());
+        if let Some(t) = self.thread.take() {
+            let _ = t.join();
+        }
+    }
+}
+
+// ---------------------------------------------------------------------------
+// A fleet of processes
+// ---------------------------------------------------------------------------
+
+struct Proc {
+    role: String,
+    args: Vec<String>,
+    child: Child,
+    exited: Option<ExitStatus>,
+}
+
+/// What a finished command printed.
+struct Output {
+    status: ExitStatus,
+    stdout: String,
+    stderr: String,
+}
+
+/// The processes of one fleet, with their logs in `$TMPDIR/paracord-FLEET/`.
+struct Fleet {
+    name: String,
+    dir: PathBuf,
+    procs: Vec<Proc>,
+    pids: Pids,
+    _watchdog: Watchdog,
+}
+
+impl Fleet {
+    fn new(test: &str) -> Fleet {
+        let name = fleet_name(test);
+        let dir = std::env::temp_dir().join(format!("paracord-{name}"));
+        let _ = fs::remove_dir_all(&dir);
+        fs::create_dir_all(&dir).unwrap_or_else(|e| panic!("creating {}: {e}", dir.display()));
+        let pids: Pids = Arc::default();
+        let watchdog = Watchdog::new(&name, pids.clone(), FLEET_WATCHDOG);
+        Fleet {
+            name,
+            dir,
+            procs: Vec::new(),
+            pids,
+            _watchdog: watchdog,
+        }
+    }
+
+    fn log_path(&self, role: &str) -> PathBuf {
+        self.dir.join(format!("{role}.log"))
+    }
+
+    /// The last lines of every log in the fleet's directory.
+    fn logs(&self) -> String {
+        let mut files: Vec<PathBuf> = fs::read_dir(&self.dir)
+            .map(|d| d.flatten().map(|e| e.path()).collect())
+            .unwrap_or_default();
+        files.retain(|p| p.extension().is_some_and(|e| e == "log"));
+        files.sort();
+        let mut s = String::new();
+        for f in files {
+            let text = fs::read_to_string(&f).unwrap_or_default();
+            let lines: Vec<&str> = text.lines().collect();
+            let tail = &lines[lines.len().saturating_sub(40)..];
+            s += &format!("--- {} ---\n{}\n", f.display(), tail.join("\n"));
+        }
+        s
+    }
+
+    /// Fails the test with `msg` and every log of the fleet (Drop kills the rest).
+    fn fail(&self, msg: &str) -> ! {
+        let states: Vec<String> = self
+            .procs
+            .iter()
+            .map(|p| match p.exited {
+                Some(s) => format!("{} exited with {s}", p.role),
+                None => format!("{} running", p.role),
+            })
+            .collect();
+        panic!(
+            "fleet {}: {msg}\nprocesses: {}\n{}",
+            self.name,
+            states.join(", "),
+            self.logs()
+        );
+    }
+
+    fn command(&self, args: &[String], stdout: Stdio, stderr: File) -> Child {
+        let mut cmd = Process::new(BIN);
+        cmd.args(args)
+            .stdin(Stdio::null())
+            .stdout(stdout)
+            .stderr(stderr)
+            .process_group(0);
+        let mut pids = self.pids.lock().unwrap_or_else(|e| e.into_inner());
+        let child = cmd
+            .spawn()
+            .unwrap_or_else(|e| panic!("starting paracord {}: {e}", args.join(" ")));
+        pids.push(child.id());
+        child
+    }
+
+    /// Starts a daemon; its stderr goes (appended) to `ROLE.log`.
+    fn spawn(&mut self, role: &str, args: &[&str]) {
+        let args: Vec<String> = args.iter().map(|s| s.to_string()).collect();
+        let log = OpenOptions::new()
+            .create(true)
+            .append(true)
+            .open(self.log_path(role))
+            .expect("opening a log");
+        let child = self.command(&args, Stdio::null(), log);
+        self.procs.push(Proc {
+            role: role.to_string(),
+            args,
+            child,
+            exited: None,
+        });
+    }
+
+    fn publisher(&mut self, table: &Path) {
+        let (t, f) = (table.display().to_string(), self.name.clone());
+        self.spawn("publisher", &["publish", &t, "--fleet", &f]);
+    }
+
+    fn tracker(&mut self, robot: &str) {
+        let f = self.name.clone();
+        self.spawn(
+            &format!("track-{robot}"),
+            &["track-sim", "--fleet", &f, "--robot", robot],
+        );
+    }
+
+    fn executor(&mut self, robot: &str) {
+        let f = self.name.clone();
+        self.spawn(
+            &format!("exec-{robot}"),
+            &["exec", "--fleet", &f, "--robot", robot],
+        );
+    }
+
+    /// Runs a command to its end (killed after `limit`); output in `ROLE.log` and returned.
+    fn run(&mut self, role: &str, args: &[&str], limit: Duration) -> Output {
+        let args: Vec<String> = args.iter().map(|s| s.to_string()).collect();
+        let out_path = self.dir.join(format!("{role}.stdout"));
+        let out = File::create(&out_path).expect("creating a stdout file");
+        let err = File::create(self.log_path(role)).expect("creating a log");
+        let mut child = self.command(&args, Stdio::from(out), err);
+        let deadline = Instant::now() + limit;
+        let status = loop {
+            match self.try_reap(&mut child) {
+                Some(s) => break s,
+                None if Instant::now() < deadline => std::thread::sleep(Duration::from_millis(20)),
+                None => {
+                    self.kill_reap(&mut child);
+                    self.fail(&format!(
+                        "watchdog: `paracord {}` did not finish within {limit:?}; killed",
+                        args.join(" ")
+                    ));
+                }
+            }
+        };
+        Output {
+            status,
+            stdout: fs::read_to_string(&out_path).unwrap_or_default(),
+            stderr: fs::read_to_string(self.log_path(role)).unwrap_or_default(),
+        }
+    }
+
+    /// Runs a command that must succeed; returns its stdout.
+    fn run_ok(&mut self, role: &str, args: &[&str]) -> String {
+        let out = self.run(role, args, TOOL_WATCHDOG);
+        if !out.status.success() {
+            self.fail(&format!(
+                "`paracord {}` failed with {}:\n{}",
+                args.join(" "),
+                out.status,
+                out.stderr
+            ));
+        }
+        out.stdout
+    }
+
+    fn try_reap(&self, child: &mut Child) -> Option<ExitStatus> {
+        try_reap(&self.pids, child)
+    }
+
+    fn kill_reap(&self, child: &mut Child) -> ExitStatus {
+        kill_reap(&self.pids, child)
+    }
+
+    fn index(&self, role: &str) -> usize {
+        self.procs
+            .iter()
+            .rposition(|p| p.role == role && p.exited.is_none())
+            .unwrap_or_else(|| self.fail(&format!("no running process {role}")))
+    }
+
+    fn pid(&self, role: &str) -> u32 {
+        self.procs[self.index(role)].child.id()
+    }
+
+    /// SIGKILLs a daemon and reaps it.
+    fn kill(&mut self, role: &str) {
+        let i = self.index(role);
+        let status = kill_reap(&self.pids, &mut self.procs[i].child);
+        self.procs[i].exited = Some(status);
+    }
+
+    /// Sends SIGTERM to one daemon (not its group).
+    fn terminate(&self, role: &str) {
+        let pid = self.pid(role);
+        let ok = Process::new("kill")
+            .args(["-TERM", &pid.to_string()])
+            .status()
+            .is_ok_and(|s| s.success());
+        if !ok {
+            self.fail(&format!("kill -TERM {pid} ({role}) failed"));
+        }
+    }
+
+    /// Starts a daemon again with the arguments it had.
+    fn restart(&mut self, role: &str) {
+        let p = self
+            .procs
+            .iter()
+            .rev()
+            .find(|p| p.role == role)
+            .unwrap_or_else(|| self.fail(&format!("no process {role} to restart")));
+        let args: Vec<String> = p.args.clone();
+        let args: Vec<&str> = args.iter().map(String::as_str).collect();
+        self.spawn(role, &args);
+    }
+
+    /// Fails if a daemon that should be running has exited.
+    fn check_running(&mut self) {
+        for i in 0..self.procs.len() {
+            if self.procs[i].exited.is_none() {
+                if let Some(s) = try_reap(&self.pids, &mut self.procs[i].child) {
+                    self.procs[i].exited = Some(s);
+                    let role = self.procs[i].role.clone();
+                    self.fail(&format!("{role} exited unexpectedly with {s}"));
+                }
+            }
+        }
+    }
+
+    /// Waits until the daemon `role` exits; its status.
+    fn wait_exit(&mut self, role: &str, limit: Duration) -> ExitStatus {
+        let i = self.index(role);
+        let deadline = Instant::now() + limit;
+        loop {
+            if let Some(s) = try_reap(&self.pids, &mut self.procs[i].child) {
+                self.procs[i].exited = Some(s);
+                return s;
+            }
+            if Instant::now() > deadline {
+                self.fail(&format!("watchdog: {role} did not exit within {limit:?}"));
+            }
+            std::thread::sleep(Duration::from_millis(20));
+        }
+    }
+
+    /// `paracord stop`, then every daemon must exit 0.
+    fn stop(&mut self) {
+        let f = self.name.clone();
+        self.run_ok("stop", &["stop", "--fleet", &f]);
+        let running: Vec<String> = self
+            .procs
+            .iter()
+            .filter(|p| p.exited.is_none())
+            .map(|p| p.role.clone())
+            .collect();
+        for role in running {
+            let s = self.wait_exit(&role, EXIT_WATCHDOG);
+            if !s.success() {
+                self.fail(&format!("{role} exited with {s} after `paracord stop`"));
+            }
+        }
+    }
+
+    /// Builds `scenario` into this fleet's directory and describes the table.
+    fn build(&mut self, scenario: &str, file: &str) -> Table {
+        let path = self.dir.join(file);
+        let (s, p) = (
+            fixture(scenario).display().to_string(),
+            path.display().to_string(),
+        );
+        self.run_ok(&format!("build-{file}"), &["build", &s, "-o", &p, "--json"]);
+        let inspect = json(&self.run_ok("inspect", &["inspect", &p, "--json"]));
+        let solve = json(&self.run_ok("solve", &["solve", &p, "--json"]));
+        let robots = inspect["robots"].as_array().expect("inspect robots");
+        let selected = solve["selected"].as_u64().expect("solve selected") as usize;
+        Table {
+            path,
+            robots: robots
+                .iter()
+                .map(|r| r["name"].as_str().expect("name").to_string())
+                .collect(),
+            goal: robots
+                .iter()
+                .map(|r| r["cells"].as_u64().expect("cells") as u32 - 1)
+                .collect(),
+            planned: u32s(&solve["strategies"][selected]["losses"]),
+        }
+    }
+
+    /// Starts publisher, trackers and executors of `table`, in that order.
+    fn start(&mut self, table: &Table) {
+        self.publisher(&table.path);
+        for r in &table.robots {
+            self.tracker(r);
+        }
+        for r in &table.robots {
+            self.executor(r);
+        }
+    }
+
+    /// Polls `obs` until `cond` holds; fails after `limit` or when a daemon dies.
+    fn wait_for(
+        &mut self,
+        obs: &mut Observer,
+        what: &str,
+        limit: Duration,
+        cond: impl Fn(&Observer) -> bool,
+    ) {
+        let deadline = Instant::now() + limit;
+        loop {
+            obs.pump();
+            if cond(obs) {
+                return;
+            }
+            self.check_running();
+            if Instant::now() > deadline {
+                self.fail(&format!(
+                    "watchdog: {what} did not happen within {limit:?}; latest progress {:?}",
+                    obs.latest
+                ));
+            }
+            std::thread::sleep(Duration::from_millis(10));
+        }
+    }
+
+    /// Polls until no node of this fleet (alive or dead) other than `except` remains.
+    fn wait_nodes_gone(&self, what: &str, dead_only: bool) {
+        let deadline = Instant::now() + Duration::from_secs(10);
+        loop {
+            let nodes: Vec<(String, bool)> = fleet_nodes(&self.name)
+                .into_iter()
+                .filter(|(_, alive)| !dead_only || !alive)
+                .collect();
+            if nodes.is_empty() {
+                return;
+            }
+            if Instant::now() > deadline {
+                self.fail(&format!("{what}: nodes still there after 10 s: {nodes:?}"));
+            }
+            std::thread::sleep(Duration::from_millis(50));
+        }
+    }
+
+    /// Runs `paracord demo --json` with this fleet's name; exit status and report.
+    fn demo(&mut self, scenario: &str, extra: &[&str]) -> (ExitStatus, Value) {
+        let (s, f) = (fixture(scenario).display().to_string(), self.name.clone());
+        let mut args = vec!["demo", &s, "--json", "--fleet", &f];
+        args.extend_from_slice(extra);
+        let out = self.run("demo", &args, DEMO_WATCHDOG);
+        let report: Value = serde_json::from_str(&out.stdout).unwrap_or_else(|e| {
+            self.fail(&format!(
+                "demo exited with {} and printed no report ({e}):\n{}{}",
+                out.status, out.stdout, out.stderr
+            ))
+        });
+        (out.status, report)
+    }
+}
+
+/// The child's exit status if it has exited (then it is no longer the watchdog's).
+fn try_reap(pids: &Pids, child: &mut Child) -> Option<ExitStatus> {
+    let mut pids = pids.lock().unwrap_or_else(|e| e.into_inner());
+    let status = child.try_wait().ok().flatten();
+    if status.is_some() {
+        pids.retain(|&p| p != child.id());
+    }
+    status
+}
+
+/// Kills the child's process group and reaps it.
+fn kill_reap(pids: &Pids, child: &mut Child) -> ExitStatus {
+    let mut pids = pids.lock().unwrap_or_else(|e| e.into_inner());
+    kill_group(child.id(), "KILL");
+    let _ = child.kill();
+    let status = child.wait().expect("waiting for a killed child");
+    pids.retain(|&p| p != child.id());
+    status
+}
+
+impl Drop for Fleet {
+    fn drop(&mut self) {
+        let mut pids = self.pids.lock().unwrap_or_else(|e| e.into_inner());
+        for p in &mut self.procs {
+            if p.exited.is_none() {
+                kill_group(p.child.id(), "KILL");
+                let _ = p.child.kill();
+                let _ = p.child.wait();
+            }
+        }
+        for &pid in pids.iter() {
+            kill_group(pid, "KILL");
+        }
+        pids.clear();
+        drop(pids);
+        if !std::thread::panicking() {
+            let _ = fs::remove_dir_all(&self.dir);
+        }
+    }
+}
+
+fn json(text: &str) -> Value {
+    serde_json::from_str(text).unwrap_or_else(|e| panic!("not JSON ({e}):\n{text}"))
+}
+
+fn u32s(v: &Value) -> Vec<u32> {
+    v.as_array()
+        .unwrap_or_else(|| panic!("not an array: {v}"))
+        .iter()
+        .map(|x| x.as_u64().expect("a whole number") as u32)
+        .collect()
+}
+
+/// A table built for a test.
+struct Table {
+    path: PathBuf,
+    robots: Vec<String>,
+    goal: Vec<u32>,
+    /// Losses of the strategy the default weights select from the start.
+    planned: Vec<u32>,
+}
+
+/// Nodes of `fleet`: (name, alive).
+fn fleet_nodes(fleet: &str) -> Vec<(String, bool)> {
+    let prefix = format!("paracord.{fleet}.");
+    let mut out = Vec::new();
+    let _ = Node::<ipc::Svc>::list(&ipc::config(), |state| {
+        let (details, alive) = match &state {
+            NodeState::Alive(v) => (v.details().clone(), true),
+            NodeState::Dead(v) => (v.details().clone(), false),
+            _ => (None, false),
+        };
+        if let Some(d) = details {
+            if d.name().as_str().starts_with(&prefix) {
+                out.push((d.name().as_str().to_string(), alive));
+            }
+        }
+        CallbackProgression::Continue
+    });
+    out
+}
+
+// ---------------------------------------------------------------------------
+// An observer in the test process
+// ---------------------------------------------------------------------------
+
+/// Subscribes to every robot's progress and commands, as `paracord demo` does.
+struct Observer {
+    goal: Vec<u32>,
+    latest: Vec<Option<Progress>>,
+    progress_seen: Vec<Progress>,
+    commands_seen: Vec<Command>,
+    last_hello: Option<Instant>,
+    progress: Vec<Receiver<Progress>>,
+    commands: Vec<Receiver<Command>>,
+    wake: Wakeup,
+    _node: Node<ipc::Svc>,
+}
+
+impl Observer {
+    fn new(fleet: &str, table: &Table) -> Observer {
+        let name = format!("paracord.{fleet}.observer");
+        // Signal handling off: this is the test harness's process.
+        let node = NodeBuilder::new()
+            .name(&NodeName::new(&name).expect("node name"))
+            .config(&ipc::config())
+            .signal_handling_mode(SignalHandlingMode::Disabled)
+            .create::<ipc::Svc>()
+            .expect("creating the observer node");
+        let wake = Wakeup::new(&node, fleet).expect("fleet events");
+        let progress = table
+            .robots
+            .iter()
+            .map(|r| Receiver::new(ipc::progress_service(&node, fleet, r).unwrap(), "progress").unwrap())
+            .collect();
+        let commands = table
+            .robots
+            .iter()
+            .map(|r| Receiver::new(ipc::command_service(&node, fleet, r).unwrap(), "command").unwrap())
+            .collect();
+        Observer {
+            goal: table.goal.clone(),
+            latest: vec![None; table.robots.len()],
+            progress_seen: Vec::new(),
+            commands_seen: Vec::new(),
+            last_hello: None,
+            progress,
+            commands,
+            wake,
+            _node: node,
+        }
+    }
+
+    /// Takes in everything that arrived; now and then asks publishers for their history.
+    fn pump(&mut self) {
+        self.wake.drain_all().expect("draining fleet events");
+        for (i, rx) in self.progress.iter().enumerate() {
+            let (latest, seen) = (&mut self.latest[i], &mut self.progress_seen);
+            rx.drain(|p| {
+                if latest.is_none_or(|l| p.stage_done >= l.stage_done) {
+                    *latest = Some(p);
+                }
+                seen.push(p);
+            })
+            .expect("receiving progress");
+        }
+        for rx in &self.commands {
+            rx.drain(|c| self.commands_seen.push(c))
+                .expect("receiving commands");
+        }
+        if self
+            .last_hello
+            .is_none_or(|t| t.elapsed() > Duration::from_millis(300))
+        {
+            self.wake.notify(ipc::EV_HELLO).expect("notifying the fleet");
+            self.last_hello = Some(Instant::now());
+        }
+    }
+
+    /// Every robot reported being done at its goal cell.
+    fn all_at_goal(&self) -> bool {
+        self.latest
+            .iter()
+            .zip(&self.goal)
+            .all(|(p, &g)| p.is_some_and(|p| p.cell == g && p.status == progress_status::DONE))
+    }
+
+    /// The stage every robot has finished.
+    fn fleet_stage(&self) -> u64 {
+        self.latest
+            .iter()
+            .map(|p| p.map_or(0, |p| p.stage_done))
+            .min()
+            .unwrap_or(0)
+    }
+
+    /// The stage at which each robot first reported being done at its goal.
+    fn arrival_stages(&self) -> Vec<Option<u32>> {
+        (0..self.goal.len())
+            .map(|r| {
+                self.progress_seen
+                    .iter()
+                    .filter(|p| {
+                        p.robot as usize == r && p.cell == self.goal[r] && p.status == progress_status::DONE
+                    })
+                    .map(|p| p.stage_done as u32)
+                    .min()
+            })
+            .collect()
+    }
+
+    /// Move/halt commands of robot `r`, one per stage, first sent first.
+    fn stage_commands(&self, r: usize) -> Vec<Command> {
+        let mut out: Vec<Command> = Vec::new();
+        for c in &self.commands_seen {
+            if c.robot as usize == r
+                && c.kind != command_kind::HALT_NOW
+                && !out.iter().any(|o| o.stage == c.stage)
+            {
+                out.push(*c);
+            }
+        }
+        out.sort_by_key(|c| c.stage);
+        out
+    }
+}
+
+// ---------------------------------------------------------------------------
+// Demo reports
+// ---------------------------------------------------------------------------
+
+fn robots_of(report: &Value) -> &Vec<Value> {
+    report["robots"].as_array().expect("report robots")
+}
+
+/// Exit 0, no collision, every robot arrived with the losses planned at the start.
+fn assert_arrived_as_planned(fleet: &Fleet, status: ExitStatus, report: &Value) {
+    let ok = status.code() == Some(0)
+        && report["exit_code"] == 0
+        && report["outcome"] == "arrived"
+        && report["collisions"] == 0
+        && robots_of(report)
+            .iter()
+            .all(|r| r["lost"] == false && r["achieved_loss"] == r["planned_loss"]);
+    if !ok {
+        fleet.fail(&format!(
+            "expected exit 0, no collision and achieved == planned for every robot; exit {status}, report:\n{report:#}"
+        ));
+    }
+}
+
+fn names_of(report: &Value) -> Vec<String> {
+    robots_of(report)
+        .iter()
+        .map(|r| r["name"].as_str().unwrap_or("").to_string())
+        .collect()
+}
+
+// ---------------------------------------------------------------------------
+// Normal runs
+// ---------------------------------------------------------------------------
+
+#[test]
+fn synchronous_fleet_arrives_with_the_planned_losses_and_no_collision() {
+    let _one = one_fleet_at_a_time();
+    let mut fleet = Fleet::new("sync");
+    let (status, report) = fleet.demo("cross-sync.json", &[]);
+    assert_arrived_as_planned(&fleet, status, &report);
+    assert_eq!(report["scenario"], "cross-sync");
+    assert_eq!(names_of(&report), ["east", "north"]);
+}
+
+#[test]
+fn delay_robust_fleet_arrives_with_the_planned_losses_and_no_collision() {
+    let _one = one_fleet_at_a_time();
+    let mut fleet = Fleet::new("robust");
+    let (status, report) = fleet.demo("three-robust.json", &[]);
+    assert_arrived_as_planned(&fleet, status, &report);
+    assert_eq!(report["scenario"], "three-robust");
+    assert_eq!(names_of(&report), ["a", "b", "c"]);
+    assert!(report["min_clearance"].as_f64().unwrap() > 0.0, "{report:#}");
+}
+
+// ---------------------------------------------------------------------------
+// Random delays
+// ---------------------------------------------------------------------------
+
+/// A 64-bit linear congruential generator (Knuth's MMIX constants).
+struct Lcg(u64);
+
+impl Lcg {
+    fn below(&mut self, n: u64) -> u64 {
+        self.0 = self
+            .0
+            .wrapping_mul(6_364_136_223_846_793_005)
+            .wrapping_add(1_442_695_040_888_963_407);
+        (self.0 >> 33) % n
+    }
+}
+
+/// `--delay R:S:MS` arguments for seed `seed`: one to three delays of 0–300 ms
+/// per robot on stages 1..=`stages`.
+fn random_delays(seed: u64, robots: &[&str], stages: u64) -> Vec<String> {
+    let mut rng = Lcg(seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ 0xD1CE);
+    let mut out = Vec::new();
+    for r in robots {
+        for _ in 0..1 + rng.below(3) {
+            let stage = 1 + rng.below(stages);
+            let ms = rng.below(301);
+            out.push(format!("{r}:{stage}:{ms}"));
+        }
+    }
+    out
+}
+
+/// One `demo` run of the delay-robust fixture per seed, every robot delayed
+/// at random; each must arrive as planned without collision.
+fn delayed_runs(seeds: std::ops::Range<u64>) {
+    for seed in seeds {
+        let _one = one_fleet_at_a_time();
+        let mut fleet = Fleet::new(&format!("delay{seed}"));
+        let delays = random_delays(seed, &["a", "b", "c"], 18);
+        let mut extra: Vec<&str> = Vec::new();
+        for d in &delays {
+            extra.extend(["--delay", d.as_str()]);
+        }
+        let (status, report) = fleet.demo("three-robust.json", &extra);
+        if report["collisions"] != 0 || status.code() != Some(0) {
+            fleet.fail(&format!("seed {seed}, delays {delays:?}:\n{report:#}"));
+        }
+        assert_arrived_as_planned(&fleet, status, &report);
+    }
+}
+
+#[test]
+fn delay_robust_fleet_stays_collision_free_under_seeded_random_delays() {
+    delayed_runs(1..4);
+}
+
+/// `PARACORD_SOAK_RUNS` runs (default 200) of the random-delay test.
+#[test]
+#[ignore = "soak: ~15 minutes; run with --ignored"]
+fn delay_robust_fleet_stays_collision_free_under_many_seeded_random_delays() {
+    let runs: u64 = std::env::var("PARACORD_SOAK_RUNS")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(200);
+    delayed_runs(1000..1000 + runs);
+}
+
+// ---------------------------------------------------------------------------
+// A stalled tracker
+// ---------------------------------------------------------------------------
+
+#[test]
+fn stalled_tracker_is_reported_silent_and_the_others_hold_without_collision() {
+    let _one = one_fleet_at_a_time();
+    let mut fleet = Fleet::new("stall");
+    let (status, report) = fleet.demo("three-robust.json", &["--stall", "b:3", "--deadline", "4"]);
+    // b's tracker takes the command for stage 3 and never reports again: its
+    // last report is the end of stage 2. a and c finish stage 3 and wait at
+    // the stage-3 boundary for b, which never comes.
+    let robots = robots_of(&report);
+    let ok = status.code() == Some(3)
+        && report["exit_code"] == 3
+        && report["outcome"] == "lost"
+        && report["collisions"] == 0
+        && robots.len() == 3
+        && robots.iter().all(|r| {
+            r["lost"] == true
+                && if r["name"] == "b" {
+                    r["silent"] == true && r["last_stage"] == 2
+                } else {
+                    r["silent"] == false && r["last_stage"] == 3
+                }
+        });
+    if !ok {
+        fleet.fail(&format!(
+            "expected exit 3, b silent after stage 2, a and c held after stage 3, no collision; exit {status}:\n{report:#}"
+        ));
+    }
+}
+
+// ---------------------------------------------------------------------------
+// Fleets started by hand
+// ---------------------------------------------------------------------------
+
+fn wait_alive(fleet: &mut Fleet, role: &str) {
+    let deadline = Instant::now() + Duration::from_secs(10);
+    while !ipc::node_alive(&fleet.name, role) {
+        fleet.check_running();
+        if Instant::now() > deadline {
+            fleet.fail(&format!("node {role} did not come up within 10 s"));
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
+fn assert_arrivals_as_planned(fleet: &Fleet, obs: &Observer, table: &Table) {
+    let arrived = obs.arrival_stages();
+    let planned: Vec<Option<u32>> = table.planned.iter().map(|&l| Some(l)).collect();
+    if arrived != planned {
+        fleet.fail(&format!(
+            "robots {:?} arrived at stages {arrived:?}, planned {planned:?}",
+            table.robots
+        ));
+    }
+}
+
+#[test]
+fn fleet_started_in_reverse_order_completes_and_stops_cleanly() {
+    let _one = one_fleet_at_a_time();
+    let mut fleet = Fleet::new("reverse");
+    let table = fleet.build("cross-sync.json", "table.paracord");
+    let mut obs = Observer::new(&fleet.name.clone(), &table);
+    for r in &table.robots {
+        fleet.executor(r);
+        wait_alive(&mut fleet, &format!("exec.{r}"));
+    }
+    for r in &table.robots {
+        fleet.tracker(r);
+        wait_alive(&mut fleet, &format!("track.{r}"));
+    }
+    fleet.publisher(&table.path);
+    fleet.wait_for(
+        &mut obs,
+        "every robot at its goal",
+        RUN_WATCHDOG,
+        Observer::all_at_goal,
+    );
+    assert_arrivals_as_planned(&fleet, &obs, &table);
+    drop(obs);
+    fleet.stop();
+    fleet.wait_nodes_gone("after every process exited", false);
+}
+
+#[test]
+fn killed_and_restarted_executor_rejoins_the_plan() {
+    let _one = one_fleet_at_a_time();
+    let mut fleet = Fleet::new("killexec");
+    let table = fleet.build("cross-sync.json", "table.paracord");
+    let mut obs = Observer::new(&fleet.name.clone(), &table);
+    fleet.start(&table);
+    fleet.wait_for(&mut obs, "stage 2", RUN_WATCHDOG, |o| o.fleet_stage() >= 2);
+    fleet.kill("exec-north");
+    // The dead executor's resources are found and removed by the others.
+    fleet.wait_nodes_gone("after SIGKILL of exec-north", true);
+    fleet.restart("exec-north");
+    fleet.wait_for(
+        &mut obs,
+        "every robot at its goal",
+        RUN_WATCHDOG,
+        Observer::all_at_goal,
+    );
+    assert_arrivals_as_planned(&fleet, &obs, &table);
+    drop(obs);
+    fleet.stop();
+    fleet.wait_nodes_gone("after every process exited", false);
+}
+
+/// Bug (src/tracker.rs): a restarted tracker takes its last command from the
+/// command history during its 300 ms settle, says "resuming at cell N, before
+/// stage K (from the last command)", reports stage K-1 done, and then waits
+/// for a *new* command for stage K. The executor has already sent stage K
+/// (`last_sent.stage > k`), so it never sends it again; after the silence
+/// timeout it sends HALT_NOW, which a motionless tracker ignores. The fleet
+/// holds forever. Reproduction (shell):
+///
+/// ```text
+/// paracord build tests/data/fleet/cross-sync.json -o /tmp/rep.paracord
+/// paracord publish /tmp/rep.paracord --fleet rep &
+/// paracord track-sim --fleet rep --robot east & TE=$!
+/// paracord track-sim --fleet rep --robot north &
+/// paracord exec --fleet rep --robot east & paracord exec --fleet rep --robot north &
+/// sleep 1.2; kill -KILL $TE; sleep 1; paracord track-sim --fleet rep --robot east
+/// # "resuming at cell 3, before stage 4" and then nothing; exec east: "tracker
+/// # silent for 2.0 s on stage 4; halting the robot, the fleet holds"
+/// ```
+#[test]
+#[ignore = "bug: a restarted track-sim never executes the command it resumes from; the fleet holds forever (src/tracker.rs)"]
+fn killed_and_restarted_tracker_resumes_its_stage() {
+    let _one = one_fleet_at_a_time();
+    let mut fleet = Fleet::new("killtrack");
+    let table = fleet.build("cross-sync.json", "table.paracord");
+    let mut obs = Observer::new(&fleet.name.clone(), &table);
+    fleet.start(&table);
+    fleet.wait_for(&mut obs, "stage 2", RUN_WATCHDOG, |o| o.fleet_stage() >= 2);
+    fleet.kill("track-east");
+    fleet.wait_nodes_gone("after SIGKILL of track-east", true);
+    fleet.restart("track-east");
+    fleet.wait_for(
+        &mut obs,
+        "every robot at its goal",
+        RUN_WATCHDOG,
+        Observer::all_at_goal,
+    );
+    assert_arrivals_as_planned(&fleet, &obs, &table);
+    drop(obs);
+    fleet.stop();
+    fleet.wait_nodes_gone("after every process exited", false);
+}
+
+// ---------------------------------------------------------------------------
+// Two fleets
+// ---------------------------------------------------------------------------
+
+#[test]
+fn two_fleets_run_at_once_without_crosstalk() {
+    let _one = one_fleet_at_a_time();
+    let mut first = Fleet::new("twoA");
+    let mut second = Fleet::new("twoB");
+    let (a, b) = std::thread::scope(|s| {
+        let a = s.spawn(|| first.demo("cross-sync.json", &[]));
+        let b = s.spawn(|| second.demo("three-robust.json", &[]));
+        (a.join(), b.join())
+    });
+    let ((sa, ra), (sb, rb)) = (
+        a.unwrap_or_else(|_| panic!("the first demo failed")),
+        b.unwrap_or_else(|_| panic!("the second demo failed")),
+    );
+    assert_arrived_as_planned(&first, sa, &ra);
+    assert_arrived_as_planned(&second, sb, &rb);
+    assert_eq!(
+        (&ra["scenario"], &ra["fleet"]),
+        (&"cross-sync".into(), &first.name.clone().into())
+    );
+    assert_eq!(
+        (&rb["scenario"], &rb["fleet"]),
+        (&"three-robust".into(), &second.name.clone().into())
+    );
+    assert_eq!(names_of(&ra), ["east", "north"]);
+    assert_eq!(names_of(&rb), ["a", "b", "c"]);
+}
+
+// ---------------------------------------------------------------------------
+// Weights
+// ---------------------------------------------------------------------------
+
+#[test]
+fn weight_change_mid_run_switches_every_executor_at_the_same_stage() {
+    // cross-weights: with weights 1,1 east goes first ([14, 17]); with 1,10
+    // north does ([17, 14]). Who yields is decided at stage 9, so weights
+    // applied from stage 9 turn the run around.
+    const K: u64 = 9;
+    let _one = one_fleet_at_a_time();
+    let mut fleet = Fleet::new("weights");
+    let table = fleet.build("cross-weights.json", "table.paracord");
+    assert_eq!(table.planned, [14, 17], "the fixture's plan with weights 1,1");
+    let mut obs = Observer::new(&fleet.name.clone(), &table);
+    fleet.start(&table);
+    fleet.wait_for(&mut obs, "the first commands", RUN_WATCHDOG, |o| {
+        (0..2).all(|r| !o.stage_commands(r).is_empty())
+    });
+    let f = fleet.name.clone();
+    let k = K.to_string();
+    let said = fleet.run_ok(
+        "set-weights",
+        &["set-weights", "--fleet", &f, "1,10", "--at-stage", &k],
+    );
+    assert!(
+        said.contains(&format!("from stage {K}")),
+        "set-weights said: {said}"
+    );
+    fleet.wait_for(
+        &mut obs,
+        "every robot at its goal",
+        RUN_WATCHDOG,
+        Observer::all_at_goal,
+    );
+
+    let mut first_new = Vec::new();
+    for (r, name) in table.robots.iter().enumerate() {
+        let cmds = obs.stage_commands(r);
+        let switch = cmds.iter().find(|c| c.weights_seq != 0).map(|c| c.stage);
+        let consistent = cmds
+            .iter()
+            .all(|c| (c.weights_seq != 0) == switch.is_some_and(|s| c.stage >= s));
+        if !consistent {
+            fleet.fail(&format!(
+                "{name}: weights_seq by stage {:?}",
+                cmds.iter().map(|c| (c.stage, c.weights_seq)).collect::<Vec<_>>()
+            ));
+        }
+        first_new.push(switch);
+    }
+    if first_new != [Some(K), Some(K)] {
+        fleet.fail(&format!(
+            "first stage decided with the new weights, per robot: {first_new:?}, expected {K} for both"
+        ));
+    }
+    let arrived = obs.arrival_stages();
+    if arrived != [Some(17), Some(14)] {
+        fleet.fail(&format!(
+            "with weights 1,10 from stage {K} north should go first: arrivals {arrived:?}, planned {:?}",
+            table.planned
+        ));
+    }
+    drop(obs);
+    fleet.stop();
+}
+
+// ---------------------------------------------------------------------------
+// Refusals
+// ---------------------------------------------------------------------------
+
+#[test]
+fn corrupted_table_is_refused_by_publish_with_a_checksum_error() {
+    let mut fleet = Fleet::new("corrupt");
+    let table = fleet.build("cross-sync.json", "table.paracord");
+    let mut bytes = fs::read(&table.path).unwrap();
+    let last = bytes.len() - 1;
+    bytes[last] ^= 0x5a;
+    let bad = fleet.dir.join("corrupted.paracord");
+    fs::write(&bad, &bytes).unwrap();
+    let (b, f) = (bad.display().to_string(), fleet.name.clone());
+    let out = fleet.run(
+        "publish-corrupted",
+        &["publish", &b, "--fleet", &f],
+        TOOL_WATCHDOG,
+    );
+    if out.status.success() || !out.stderr.contains(&b) || !out.stderr.contains("checksum") {
+        fleet.fail(&format!(
+            "expected a non-zero exit naming {b} and \"checksum\"; got {}:\n{}",
+            out.status, out.stderr
+        ));
+    }
+    assert!(fleet_nodes(&f).is_empty(), "a refused publish left nodes behind");
+}
+
+#[test]
+fn foreign_replacement_table_is_refused_naming_both_scenarios() {
+    let _one = one_fleet_at_a_time();
+    let mut fleet = Fleet::new("foreign");
+    let table = fleet.build("cross-sync.json", "table.paracord");
+    let foreign = fleet.build("three-robust.json", "foreign.paracord");
+    let mut obs = Observer::new(&fleet.name.clone(), &table);
+    fleet.start(&table);
+    fleet.wait_for(&mut obs, "stage 1", RUN_WATCHDOG, |o| o.fleet_stage() >= 1);
+    let (p, f) = (foreign.path.display().to_string(), fleet.name.clone());
+    let out = fleet.run(
+        "publish-replace",
+        &["publish", &p, "--fleet", &f, "--replace"],
+        TOOL_WATCHDOG,
+    );
+    if out.status.success() || !out.stderr.contains("cross-sync") || !out.stderr.contains("three-robust") {
+        fleet.fail(&format!(
+            "expected a non-zero exit naming cross-sync and three-robust; got {}:\n{}",
+            out.status, out.stderr
+        ));
+    }
+    // The fleet carries on with its own table.
+    fleet.wait_for(
+        &mut obs,
+        "every robot at its goal",
+        RUN_WATCHDOG,
+        Observer::all_at_goal,
+    );
+    assert_arrivals_as_planned(&fleet, &obs, &table);
+    let versions: Vec<u64> = obs.commands_seen.iter().map(|c| c.table_version).collect();
+    if versions.iter().any(|&v| v != 1) {
+        fleet.fail(&format!("commands came from table versions {versions:?}"));
+    }
+    drop(obs);
+    fleet.stop();
+}
+
+#[test]
+fn executor_for_a_robot_not_in_the_table_exits_naming_the_robot() {
+    let _one = one_fleet_at_a_time();
+    let mut fleet = Fleet::new("norobot");
+    let table = fleet.build("cross-sync.json", "table.paracord");
+    fleet.publisher(&table.path);
+    let f = fleet.name.clone();
+    let out = fleet.run(
+        "exec-nobody",
+        &["exec", "--fleet", &f, "--robot", "nobody"],
+        TOOL_WATCHDOG,
+    );
+    if out.status.success() || !out.stderr.contains("\"nobody\"") {
+        fleet.fail(&format!(
+            "expected a non-zero exit naming \"nobody\"; got {}:\n{}",
+            out.status, out.stderr
+        ));
+    }
+    fleet.check_running();
+    fleet.stop();
+    fleet.wait_nodes_gone("after every process exited", false);
+}
+
+// ---------------------------------------------------------------------------
+// Signals
+// ---------------------------------------------------------------------------
+
+#[test]
+fn sigterm_stops_executor_and_tracker_cleanly_and_the_fleet_name_is_reusable() {
+    let _one = one_fleet_at_a_time();
+    let mut fleet = Fleet::new("sigterm");
+    let table = fleet.build("cross-sync.json", "table.paracord");
+    let mut obs = Observer::new(&fleet.name.clone(), &table);
+    fleet.start(&table);
+    fleet.wait_for(&mut obs, "stage 2", RUN_WATCHDOG, |o| o.fleet_stage() >= 2);
+    drop(obs);
+    fleet.terminate("exec-east");
+    fleet.terminate("track-north");
+    for role in ["exec-east", "track-north"] {
+        let s = fleet.wait_exit(role, EXIT_WATCHDOG);
+        if s.code() != Some(0) {
+            fleet.fail(&format!("{role} exited with {s} on SIGTERM"));
+        }
+    }
+    for role in ["exec.east", "track.north"] {
+        if ipc::node_alive(&fleet.name, role) {
+            fleet.fail(&format!("node {role} is still alive after its process exited"));
+        }
+    }
+    let dead: Vec<(String, bool)> = fleet_nodes(&fleet.name).into_iter().filter(|n| !n.1).collect();
+    if !dead.is_empty() {
+        fleet.fail(&format!("dead nodes left after SIGTERM: {dead:?}"));
+    }
+    fleet.stop();
+    fleet.wait_nodes_gone("after every process exited", false);
+    // The same fleet name runs a whole demo afterwards.
+    let (status, report) = fleet.demo("cross-sync.json", &[]);
+    assert_arrived_as_planned(&fleet, status, &report);
+}
