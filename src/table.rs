@@ -823,6 +823,22 @@ pub struct TableParts<'s> {
     pub poses: Vec<Vec<[f64; 3]>>,
 }
 
+trait ToLe {
+    fn put_le<W: Write>(&self, w: &mut CrcWriter<W>) -> std::io::Result<()>;
+}
+
+impl ToLe for u32 {
+    fn put_le<W: Write>(&self, w: &mut CrcWriter<W>) -> std::io::Result<()> {
+        w.put(&self.to_le_bytes())
+    }
+}
+
+impl ToLe for u16 {
+    fn put_le<W: Write>(&self, w: &mut CrcWriter<W>) -> std::io::Result<()> {
+        w.put(&self.to_le_bytes())
+    }
+}
+
 struct CrcWriter<W: Write> {
     inner: W,
     crc: crc32fast::Hasher,
@@ -831,9 +847,28 @@ struct CrcWriter<W: Write> {
 
 impl<W: Write> CrcWriter<W> {
     fn put(&mut self, bytes: &[u8]) -> std::io::Result<()> {
+        if bytes.len() >= 1 << 15 {
+            self.flush_buf()?;
+            self.crc.update(bytes);
+            return self.inner.write_all(bytes);
+        }
         self.buf.extend_from_slice(bytes);
         if self.buf.len() >= 1 << 16 {
             self.flush_buf()?;
+        }
+        Ok(())
+    }
+    /// Writes numbers as little-endian bytes: straight from memory on
+    /// little-endian machines, converted one by one elsewhere.
+    fn put_all<T: bytemuck::Pod + ToLe>(&mut self, xs: &[T]) -> std::io::Result<()> {
+        if cfg!(target_endian = "little") {
+            for chunk in xs.chunks(1 << 14) {
+                self.put(bytemuck::cast_slice(chunk))?;
+            }
+        } else {
+            for x in xs {
+                x.put_le(self)?;
+            }
         }
         Ok(())
     }
@@ -901,19 +936,13 @@ pub fn write<W: Write + Seek>(mut out: W, parts: TableParts<'_>) -> std::io::Res
         buf: Vec::with_capacity(1 << 17),
     };
     let mut written = 0u64;
-    for x in &sol.offsets {
-        w.put(&x.to_le_bytes())?;
-    }
+    w.put_all(&sol.offsets)?;
     written += sections[0].len;
     w.pad_to(&mut written, sections[1].offset)?;
-    for x in &sol.losses {
-        w.put(&x.to_le_bytes())?;
-    }
+    w.put_all(&sol.losses)?;
     written += sections[1].len;
     w.pad_to(&mut written, sections[2].offset)?;
-    for x in &sol.next {
-        w.put(&x.to_le_bytes())?;
-    }
+    w.put_all(&sol.next)?;
     written += sections[2].len;
     w.pad_to(&mut written, sections[3].offset)?;
     w.put(&sol.actions)?;

@@ -168,11 +168,14 @@ fn kernel<const N: usize, const W: usize>(
             } else {
                 // Insert every successor entry into the running minimal set.
                 kept.clear();
-                for (w, word) in allow.iter().enumerate() {
+                // Larger joint moves first: they usually dominate, so fewer
+                // kept candidates have to be removed again.
+                for (w, word) in allow.iter().enumerate().rev() {
                     let mut bitsleft = *word;
                     while bitsleft != 0 {
-                        let m = w * 64 + bitsleft.trailing_zeros() as usize;
-                        bitsleft &= bitsleft - 1;
+                        let top = 63 - bitsleft.leading_zeros() as usize;
+                        let m = w * 64 + top;
+                        bitsleft &= !(1u64 << top);
                         let s2 = s + delta[m];
                         let start = offsets[s2] as usize;
                         let end = offsets[s2 - 1] as usize;
