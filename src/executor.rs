@@ -14,8 +14,6 @@
 
 use std::time::{Duration, Instant};
 
-use iceoryx2::prelude::*;
-
 use crate::ipc::{
     self, command_kind, control_kind, AttachedTable, Command, Control, IpcError, Progress, Receiver, Sender,
     TableReceiver, Wakeup, MAX_FLEET_ROBOTS,
@@ -168,17 +166,11 @@ pub fn run(opts: &ExecOptions) -> Result<ExecExit, ExecutorError> {
     let wake = Wakeup::new(&node, &opts.fleet)?;
     let tables = TableReceiver::new(&node, &opts.fleet)?;
     let control = Receiver::new(ipc::control_service(&node, &opts.fleet)?, "control")?;
-    let waitset = WaitSetBuilder::new()
-        .create::<ipc::Svc>()
-        .map_err(ipc::iox("creating the wait set"))?;
-    let _guard = waitset
-        .attach_notification(&wake.listener)
-        .map_err(ipc::iox("attaching the fleet listener"))?;
     wake.notify(ipc::EV_HELLO)?;
 
     // 1. The table.
     let started = Instant::now();
-    let mut told = Instant::now() - Duration::from_secs(3600);
+    let mut told = Instant::now() - Duration::from_secs(8);
     let table: AttachedTable = loop {
         match tables.poll()? {
             Some(Ok(t)) => break t,
@@ -196,8 +188,8 @@ pub fn run(opts: &ExecOptions) -> Result<ExecExit, ExecutorError> {
             told = Instant::now();
         }
         let mut stop = None;
-        if let Some(exit) = wait(&waitset, Duration::from_millis(500))? {
-            return Ok(exit);
+        if wake.wait(Duration::from_millis(500))?.signal {
+            return Ok(ExecExit::Signal);
         }
         control.drain(|c| {
             if c.kind == control_kind::STOP {
@@ -276,15 +268,17 @@ pub fn run(opts: &ExecOptions) -> Result<ExecExit, ExecutorError> {
     let mut last_sent: Option<Command> = None;
     let mut waiting_since = Instant::now();
     let mut silence_reported = false;
+    let mut halted_at_ns = 0u64;
     let mut no_plan_reported = u64::MAX;
     let mut last_clean = Instant::now();
     let mut reported_wait = false;
     let mut cells = [0u32; MAX_FLEET_ROBOTS];
 
     let mut last_progress_rx = Instant::now();
+    let mut woke = ipc::Woke::default();
     loop {
         // Drain everything that arrived; any of it may complete a boundary.
-        if wake.drain(ipc::EV_HELLO)? {
+        if woke.hello || wake.drain(ipc::EV_HELLO)? {
             commands.update_connections()?;
         }
         let mut stop = false;
@@ -350,7 +344,6 @@ pub fn run(opts: &ExecOptions) -> Result<ExecExit, ExecutorError> {
         let now = Instant::now();
         match fleet.boundary(&mut cells) {
             Some(k) => {
-                reported_wait = false;
                 let already = last_sent.is_some_and(|c| c.stage > k);
                 if !already {
                     let view = match table.view() {
@@ -370,14 +363,11 @@ pub fn run(opts: &ExecOptions) -> Result<ExecExit, ExecutorError> {
                                 &opts.robot,
                                 format_args!("progress reports an impossible state: {e}; holding"),
                             );
-                            wait_or_exit(
-                                &waitset,
-                                Duration::from_millis(200),
-                                &commands,
-                                &wake,
-                                me,
-                                &last_sent,
-                            )?;
+                            woke = wake.wait(Duration::from_millis(200))?;
+                            if woke.signal {
+                                halt_now(&commands, &wake, me, last_sent.as_ref())?;
+                                return Ok(ExecExit::Signal);
+                            }
                             continue;
                         }
                     };
@@ -423,6 +413,7 @@ pub fn run(opts: &ExecOptions) -> Result<ExecExit, ExecutorError> {
                                 last_sent = Some(cmd);
                                 waiting_since = now;
                                 silence_reported = false;
+                                reported_wait = false;
                             }
                             Ok(None) => {
                                 if no_plan_reported != state {
@@ -441,24 +432,25 @@ pub fn run(opts: &ExecOptions) -> Result<ExecExit, ExecutorError> {
                     }
                 }
             }
-            None => {
-                if !reported_wait && now.duration_since(waiting_since) > silence {
-                    let missing: Vec<&str> = (0..robots)
-                        .filter(|&r| {
-                            fleet.latest[r].is_none_or(|p| {
-                                p.status != ipc::progress_status::DONE
-                                    || last_sent.is_some_and(|c| p.stage_done < c.stage)
-                            })
-                        })
-                        .map(|r| names[r].as_str())
-                        .collect();
-                    say(
-                        &opts.robot,
-                        format_args!("holding: waiting for {}", missing.join(", ")),
-                    );
-                    reported_wait = true;
-                }
+            None => {}
+        }
+        // Nothing decided for a while: say whom the fleet waits for.
+        if !reported_wait && now.duration_since(waiting_since) > silence {
+            let target = last_sent.map(|c| c.stage).unwrap_or(0);
+            let missing: Vec<&str> = (0..robots)
+                .filter(|&r| {
+                    fleet.latest[r]
+                        .is_none_or(|p| p.status == ipc::progress_status::HALTED || p.stage_done < target)
+                })
+                .map(|r| names[r].as_str())
+                .collect();
+            if !missing.is_empty() {
+                say(
+                    &opts.robot,
+                    format_args!("holding at stage {target}: waiting for {}", missing.join(", ")),
+                );
             }
+            reported_wait = true;
         }
 
         // Our own tracker silent on its command: halt it where it is.
@@ -475,6 +467,28 @@ pub fn run(opts: &ExecOptions) -> Result<ExecExit, ExecutorError> {
                 );
                 halt_now(&commands, &wake, me, Some(&c))?;
                 silence_reported = true;
+                halted_at_ns = ipc::now_ns();
+            }
+            // It is back (restarted, or reporting again after the halt) and
+            // has not done the stage: send the stage's command again.
+            if silence_reported {
+                if let Some(p) = fleet.latest[me] {
+                    if p.sent_ns > halted_at_ns
+                        && p.stage_done + 1 == c.stage
+                        && p.status != ipc::progress_status::MOVING
+                    {
+                        let mut again = c;
+                        again.sent_ns = ipc::now_ns();
+                        commands.send(again)?;
+                        wake.notify(ipc::EV_COMMAND)?;
+                        say(
+                            &opts.robot,
+                            format_args!("tracker is back; sent stage {} again", c.stage),
+                        );
+                        silence_reported = false;
+                        waiting_since = now;
+                    }
+                }
             }
         }
 
@@ -491,15 +505,11 @@ pub fn run(opts: &ExecOptions) -> Result<ExecExit, ExecutorError> {
             last_clean = Instant::now();
         }
 
-        if let Some(exit) = wait_or_exit(
-            &waitset,
-            Duration::from_millis(250),
-            &commands,
-            &wake,
-            me,
-            &last_sent,
-        )? {
-            return Ok(exit);
+        woke = wake.wait(Duration::from_millis(250))?;
+        if woke.signal {
+            halt_now(&commands, &wake, me, last_sent.as_ref())?;
+            say(&opts.robot, format_args!("signal received; robot halted"));
+            return Ok(ExecExit::Signal);
         }
     }
 }
@@ -518,23 +528,4 @@ fn halt_now(
     cmd.sent_ns = ipc::now_ns();
     commands.send(cmd)?;
     wake.notify(ipc::EV_COMMAND)
-}
-
-fn wait_or_exit(
-    waitset: &WaitSet<ipc::Svc>,
-    timeout: Duration,
-    commands: &Sender<Command>,
-    wake: &Wakeup,
-    me: usize,
-    last: &Option<Command>,
-) -> Result<Option<ExecExit>, IpcError> {
-    let exit = wait(waitset, timeout)?;
-    if exit.is_some() {
-        halt_now(commands, wake, me, last.as_ref())?;
-    }
-    Ok(exit)
-}
-
-fn wait(waitset: &WaitSet<ipc::Svc>, timeout: Duration) -> Result<Option<ExecExit>, IpcError> {
-    Ok(ipc::wait(waitset, timeout)?.then_some(ExecExit::Signal))
 }

@@ -623,7 +623,32 @@ pub fn waitset() -> Result<WaitSet<Svc>, IpcError> {
         .map_err(iox("creating the wait set"))
 }
 
+/// What ended a [`Wakeup::wait`].
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Woke {
+    /// SIGINT or SIGTERM arrived.
+    pub signal: bool,
+    /// Someone announced new subscribers ([`EV_HELLO`]): publishers should
+    /// deliver their history.
+    pub hello: bool,
+}
+
 impl Wakeup {
+    /// Waits on the fleet listener for up to `timeout` and consumes the
+    /// wake-ups that arrived. Waiting on the listener itself rather than a
+    /// wait set allocates nothing, so it can sit on a per-stage path.
+    pub fn wait(&self, timeout: Duration) -> Result<Woke, IpcError> {
+        let mut woke = Woke::default();
+        let r = self
+            .listener
+            .timed_wait(|a| woke.hello |= a.id == EV_HELLO, timeout);
+        woke.signal = iceoryx2_bb_posix::signal::SignalHandler::termination_requested();
+        if woke.signal {
+            return Ok(woke);
+        }
+        r.map(|_| woke).map_err(iox("waiting for fleet events"))
+    }
+
     /// Consumes every pending wake-up.
     pub fn drain_all(&self) -> Result<(), IpcError> {
         self.listener

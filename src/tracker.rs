@@ -70,7 +70,7 @@ pub fn run(opts: &TrackOptions) -> Result<(), TrackerError> {
     wake.notify(ipc::EV_HELLO)?;
 
     // The robot's geometry, from the table.
-    let mut told = Instant::now() - Duration::from_secs(3600);
+    let mut told = Instant::now() - Duration::from_secs(8);
     let table = loop {
         if let Some(Ok(t)) = tables.poll()? {
             break t;
@@ -125,7 +125,7 @@ pub fn run(opts: &TrackOptions) -> Result<(), TrackerError> {
     let mut pending: Option<Command> = None;
     loop {
         commands.drain(|c| {
-            if c.kind != command_kind::HALT_NOW && pending.is_none_or(|p| c.stage >= p.stage) {
+            if pending.is_none_or(|p| c.stage >= p.stage) {
                 pending = Some(c);
             }
         })?;
@@ -137,14 +137,19 @@ pub fn run(opts: &TrackOptions) -> Result<(), TrackerError> {
         }
         wake.drain_all()?;
     }
+    // The command to execute first: the last one sent, when resuming.
+    let mut resume: Option<Command> = None;
     if let Some(c) = pending {
         stage_done = c.stage.saturating_sub(1);
         cell = c.from_cell.min(last);
         prev_cell = cell;
+        // A HALT_NOW (its executor gave up waiting) only says where the robot
+        // was; the executor sends the stage again once it hears from us.
+        resume = (c.kind != command_kind::HALT_NOW).then_some(c);
         say(
             &opts.robot,
             format_args!(
-                "resuming at cell {cell}, before stage {} (from the last command)",
+                "resuming at cell {cell}, executing stage {} again (the last command)",
                 c.stage
             ),
         );
@@ -208,7 +213,7 @@ pub fn run(opts: &TrackOptions) -> Result<(), TrackerError> {
         if stop {
             return Ok(());
         }
-        let mut newest: Option<Command> = None;
+        let mut newest: Option<Command> = resume.take();
         let mut halt_now = false;
         commands.drain(|c| {
             if c.kind == command_kind::HALT_NOW {

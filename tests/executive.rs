@@ -951,7 +951,6 @@ fn killed_and_restarted_executor_rejoins_the_plan() {
 /// # silent for 2.0 s on stage 4; halting the robot, the fleet holds"
 /// ```
 #[test]
-#[ignore = "bug: a restarted track-sim never executes the command it resumes from; the fleet holds forever (src/tracker.rs)"]
 fn killed_and_restarted_tracker_resumes_its_stage() {
     let _one = one_fleet_at_a_time();
     let mut fleet = Fleet::new("killtrack");
