@@ -148,6 +148,21 @@ pub enum Command {
         #[arg(long)]
         deadline: Option<f64>,
     },
+    /// Run the benchmark suites and print their figures (Markdown).
+    Bench {
+        /// Which suite.
+        #[arg(value_enum, default_value_t = crate::bench::Suite::All)]
+        suite: crate::bench::Suite,
+        /// Small sizes and few samples: the whole run in well under a minute.
+        #[arg(long)]
+        quick: bool,
+        /// Also write every result to this JSON file.
+        #[arg(long, value_name = "FILE")]
+        json: Option<PathBuf>,
+        /// Write SVG plots into this directory.
+        #[arg(long, value_name = "DIR")]
+        svg: Option<PathBuf>,
+    },
 }
 
 /// Runs the program on the process's arguments; returns the exit code.
@@ -312,6 +327,17 @@ pub fn run(cli: Cli) -> Result<i32> {
             }
             Ok(report.exit_code)
         }
+        Command::Bench {
+            suite,
+            quick,
+            json,
+            svg,
+        } => Ok(crate::bench::main(&crate::bench::BenchOptions {
+            suite,
+            quick,
+            json,
+            svg,
+        })?),
     }
 }
 

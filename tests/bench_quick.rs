@@ -1,0 +1,198 @@
+//! `paracord bench --quick` through the real binary: every suite runs and
+//! its JSON holds together. Speed is never asserted here; the figures
+//! belong to the benchmark report, and this only keeps the suites from
+//! rotting.
+
+use std::path::PathBuf;
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+use serde_json::Value;
+
+/// A watchdog against a hung peer, not a speed limit: quick mode takes well
+/// under a minute in release builds, a few minutes in debug builds.
+const WATCHDOG: Duration = Duration::from_secs(900);
+
+fn scratch(test: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("paracord-test-{test}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).expect("creating the scratch directory");
+    dir
+}
+
+/// Every object with a `p50_ns` (a latency) or a `median_ns` (a summary),
+/// with the path that leads to it.
+fn distributions<'a>(v: &'a Value, path: String, out: &mut Vec<(String, &'a Value)>) {
+    match v {
+        Value::Object(m) => {
+            if m.contains_key("p50_ns") || m.contains_key("median_ns") {
+                out.push((path.clone(), v));
+            }
+            for (k, x) in m {
+                distributions(x, format!("{path}.{k}"), out);
+            }
+        }
+        Value::Array(a) => {
+            for (i, x) in a.iter().enumerate() {
+                distributions(x, format!("{path}[{i}]"), out);
+            }
+        }
+        _ => {}
+    }
+}
+
+fn u(v: &Value, key: &str, path: &str) -> u64 {
+    v.get(key)
+        .and_then(Value::as_u64)
+        .unwrap_or_else(|| panic!("{path}.{key}: missing or not a whole number in {v}"))
+}
+
+fn cases<'a>(results: &'a Value, suite: &str) -> &'a Vec<Value> {
+    let cases = results[suite]["cases"]
+        .as_array()
+        .unwrap_or_else(|| panic!("{suite}.cases: missing"));
+    assert!(!cases.is_empty(), "{suite}.cases: empty");
+    cases
+}
+
+#[test]
+fn quick_bench_runs_every_suite_and_writes_ordered_percentiles() {
+    let dir = scratch("bench-quick");
+    let json = dir.join("bench.json");
+    let svg = dir.join("svg");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_paracord"))
+        .arg("bench")
+        .arg("--quick")
+        .arg("--json")
+        .arg(&json)
+        .arg("--svg")
+        .arg(&svg)
+        .stdin(Stdio::null())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("starting paracord bench");
+    let started = Instant::now();
+    let status = loop {
+        if let Some(status) = child.try_wait().expect("waiting for paracord bench") {
+            break status;
+        }
+        if started.elapsed() > WATCHDOG {
+            let _ = child.kill();
+            let _ = child.wait();
+            panic!("watchdog: `paracord bench --quick` still running after {WATCHDOG:?}");
+        }
+        std::thread::sleep(Duration::from_millis(50));
+    };
+    let output = child
+        .wait_with_output()
+        .expect("reading the output of paracord bench");
+    let stdout = String::from_utf8_lossy(&output.stdout);
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(
+        status.success(),
+        "paracord bench --quick failed ({status}):\n{stdout}\n{stderr}"
+    );
+
+    let text = std::fs::read_to_string(&json).expect("reading the --json file");
+    let results: Value = serde_json::from_str(&text).expect("the --json file is JSON");
+    assert_eq!(results["quick"], Value::Bool(true));
+    assert!(results["command"]
+        .as_str()
+        .is_some_and(|c| c.starts_with("paracord bench")));
+    for suite in ["ipc", "lookup", "attach", "solver"] {
+        assert!(results[suite].is_object(), "suite {suite} missing from {text}");
+        assert!(
+            stdout.contains("| "),
+            "the report on stdout has no Markdown table:\n{stdout}"
+        );
+    }
+
+    let mut found = Vec::new();
+    distributions(&results, "$".into(), &mut found);
+    assert!(found.len() >= 20, "only {} distributions in {text}", found.len());
+    for (path, d) in &found {
+        assert!(u(d, "count", path) > 0, "{path}: count 0");
+        if d.get("p50_ns").is_some() {
+            let (p50, p99, p999, max) = (
+                u(d, "p50_ns", path),
+                u(d, "p99_ns", path),
+                u(d, "p99_9_ns", path),
+                u(d, "max_ns", path),
+            );
+            assert!(
+                p50 <= p99 && p99 <= p999 && p999 <= max,
+                "{path}: percentiles out of order: {d}"
+            );
+            assert!(p50 > 0, "{path}: a latency of 0 ns: {d}");
+        } else {
+            let (min, med, max) = (
+                u(d, "min_ns", path),
+                u(d, "median_ns", path),
+                u(d, "max_ns", path),
+            );
+            assert!(min <= med && med <= max, "{path}: summary out of order: {d}");
+        }
+    }
+
+    // IPC: every message path, rate and wait mode, over both transports.
+    let ipc = cases(&results, "ipc");
+    assert_eq!(ipc.len(), 2 * 3 * 2 * 2, "ipc cases: {ipc:?}");
+    for transport in ["iceoryx2", "unix-socket"] {
+        for path in ["command", "progress"] {
+            for rate in ["100Hz", "1kHz", "flat-out"] {
+                for wait in ["busy-poll", "event"] {
+                    assert!(
+                        ipc.iter().any(|c| c["transport"] == transport
+                            && c["path"] == path
+                            && c["rate"] == rate
+                            && c["wait"] == wait),
+                        "no ipc case {transport} {path} {rate} {wait}"
+                    );
+                }
+            }
+        }
+    }
+    let comparisons = results["ipc"]["comparisons"].as_array().expect("ipc.comparisons");
+    assert_eq!(comparisons.len(), 12);
+    assert!(comparisons
+        .iter()
+        .all(|c| c["p99_speedup"].as_f64().is_some_and(|r| r > 0.0)));
+
+    // Lookup: a small and a large table.
+    let lookup = cases(&results, "lookup");
+    assert!(lookup.len() >= 2);
+    assert!(lookup
+        .iter()
+        .all(|c| u(c, "states", "lookup") > 0 && u(c, "bytes", "lookup") > 0));
+
+    // Attach: both ways to the first lookup, on tables that grow.
+    let attach = cases(&results, "attach");
+    assert!(attach.len() >= 2);
+    let bytes: Vec<u64> = attach.iter().map(|c| u(c, "bytes", "attach")).collect();
+    assert!(bytes.windows(2).all(|w| w[0] < w[1]), "attach sizes {bytes:?}");
+    assert!(attach
+        .iter()
+        .all(|c| c["speedup"].as_f64().is_some_and(|r| r > 0.0)));
+
+    // Solver: 2, 3 and 4 robots, with positive throughput.
+    let solver = cases(&results, "solver");
+    for n in [2, 3, 4] {
+        assert!(
+            solver.iter().any(|c| c["robots"] == n),
+            "solver has no {n}-robot case"
+        );
+    }
+    assert!(solver
+        .iter()
+        .all(|c| c["dp_states_per_s"].as_f64().is_some_and(|r| r > 0.0) && u(c, "states", "solver") > 0));
+
+    for plot in ["ipc.svg", "lookup.svg", "attach.svg", "solver.svg"] {
+        let s = std::fs::read_to_string(svg.join(plot)).unwrap_or_else(|e| panic!("{plot}: {e}"));
+        assert!(
+            s.starts_with("<svg") && s.trim_end().ends_with("</svg>"),
+            "{plot} is not an SVG document"
+        );
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
