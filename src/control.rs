@@ -47,21 +47,11 @@ pub fn set_weights(
     let node = ipc::node(fleet, &format!("set-weights.{}", std::process::id()))?;
     let wake = Wakeup::new(&node, fleet)?;
     let tables = TableReceiver::new(&node, fleet)?;
-    let waitset = ipc::waitset()?;
-    let _guard = waitset
-        .attach_notification(&wake.listener)
-        .map_err(ipc::iox("attaching the fleet listener"))?;
-    wake.notify(ipc::EV_HELLO)?;
-    let deadline = Instant::now() + Duration::from_secs(5);
-    let table = loop {
-        if let Some(Ok(t)) = tables.poll()? {
-            break t;
-        }
-        if Instant::now() > deadline || ipc::wait(&waitset, Duration::from_millis(100))? {
-            return Err(ControlError::NoFleet(fleet.into()));
-        }
-        wake.drain_all()?;
-    };
+    let table = tables
+        .wait_for(&wake, |waited, _| {
+            Ok::<_, IpcError>(waited > Duration::from_secs(5))
+        })?
+        .ok_or_else(|| ControlError::NoFleet(fleet.into()))?;
     let names: Vec<String> = table
         .layout()
         .meta()
@@ -86,10 +76,9 @@ pub fn set_weights(
         for rx in &progress {
             rx.drain(|p| stage = stage.max(p.stage_done))?;
         }
-        if ipc::wait(&waitset, Duration::from_millis(20))? {
+        if wake.wait(Duration::from_millis(20))?.signal {
             break;
         }
-        wake.drain_all()?;
     }
     let apply = apply_at.unwrap_or(stage + WEIGHTS_MARGIN);
     let mut msg = Control {
@@ -110,10 +99,9 @@ pub fn set_weights(
     let mut copies = 0;
     while copies < 2 && Instant::now() < deadline {
         rx.drain(|c| copies += (c.seq == msg.seq) as usize)?;
-        if copies >= 2 || ipc::wait(&waitset, Duration::from_millis(50))? {
+        if copies >= 2 || wake.wait(Duration::from_millis(50))?.signal {
             break;
         }
-        wake.drain_all()?;
     }
     Ok(WeightsChange {
         fleet_stage: stage,

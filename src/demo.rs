@@ -263,10 +263,6 @@ pub fn run(opts: &DemoOptions) -> Result<RunReport, DemoError> {
     // Record the run.
     let node = ipc::node(&fleet_name, "demo")?;
     let wake = Wakeup::new(&node, &fleet_name)?;
-    let waitset = ipc::waitset()?;
-    let _guard = waitset
-        .attach_notification(&wake.listener)
-        .map_err(ipc::iox("attaching the fleet listener"))?;
     let mut progress = Vec::new();
     let mut poses = Vec::new();
     let mut commands = Vec::new();
@@ -302,11 +298,10 @@ pub fn run(opts: &DemoOptions) -> Result<RunReport, DemoError> {
     let mut last_line = Instant::now();
     let mut interrupted = false;
     loop {
-        if ipc::wait(&waitset, Duration::from_millis(100))? {
+        if wake.wait(Duration::from_millis(100))?.signal {
             interrupted = true;
             break;
         }
-        wake.drain_all()?;
         for (i, rx) in progress.iter().enumerate() {
             rx.drain(|p| {
                 latest_cells[i] = Some((p.cell, p.status));

@@ -14,9 +14,11 @@
 
 use std::time::{Duration, Instant};
 
+use crate::table::{TableLookupError, TableView};
+
 use crate::ipc::{
-    self, command_kind, control_kind, AttachedTable, Command, Control, IpcError, Progress, Receiver, Sender,
-    TableReceiver, Wakeup, MAX_FLEET_ROBOTS,
+    self, command_kind, control_kind, Command, Control, IpcError, Progress, Receiver, Sender, TableReceiver,
+    Wakeup, MAX_FLEET_ROBOTS,
 };
 
 /// How an executor is started.
@@ -57,6 +59,44 @@ pub enum ExecutorError {
     /// The fleet name is unusable.
     #[error("{0}")]
     BadFleet(String),
+}
+
+/// What one robot does at a stage boundary.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Decision {
+    /// Index, within M(state), of the strategy the weights select.
+    pub entry: u64,
+    /// Whether the robot advances one cell this stage.
+    pub moves: bool,
+    /// The cell it is at when the stage ends.
+    pub target: u32,
+    /// `[x, y, theta]` at `target`.
+    pub pose: [f64; 3],
+}
+
+/// The decision of robot `me`, at cell `cell` of joint state `state`, under
+/// `weights`: a pure function of its inputs, so every executor reaches the
+/// same one. `None` when no strategy leaves the state. Allocates nothing.
+pub fn decide(
+    view: &TableView<'_>,
+    state: u64,
+    me: usize,
+    cell: u32,
+    weights: &[f64],
+) -> Result<Option<Decision>, TableLookupError> {
+    let Some(entry) = crate::select::select(view, state, weights)? else {
+        return Ok(None);
+    };
+    let g = view.entry_index(state, entry)?;
+    let moves = view.action(g, me) == 1;
+    let last = view.meta().robots[me].cells - 1;
+    let target = if moves { (cell + 1).min(last) } else { cell };
+    Ok(Some(Decision {
+        entry,
+        moves,
+        target,
+        pose: view.pose(me, target),
+    }))
 }
 
 /// Weights in force from a stage on.
@@ -166,18 +206,15 @@ pub fn run(opts: &ExecOptions) -> Result<ExecExit, ExecutorError> {
     let wake = Wakeup::new(&node, &opts.fleet)?;
     let tables = TableReceiver::new(&node, &opts.fleet)?;
     let control = Receiver::new(ipc::control_service(&node, &opts.fleet)?, "control")?;
-    wake.notify(ipc::EV_HELLO)?;
-
     // 1. The table.
     let started = Instant::now();
-    let mut told = Instant::now() - Duration::from_secs(8);
-    let table: AttachedTable = loop {
-        match tables.poll()? {
-            Some(Ok(t)) => break t,
-            Some(Err(refused)) => say(&opts.robot, format_args!("{refused}; waiting for a valid table")),
-            None => {}
+    let mut told = Duration::from_secs(2);
+    let mut stopped = false;
+    let table = tables.wait_for(&wake, |waited, refused| {
+        if let Some(r) = refused {
+            say(&opts.robot, format_args!("{r}; waiting for a valid table"));
         }
-        if told.elapsed() >= Duration::from_secs(10) {
+        if waited >= told {
             say(
                 &opts.robot,
                 format_args!(
@@ -185,25 +222,17 @@ pub fn run(opts: &ExecOptions) -> Result<ExecExit, ExecutorError> {
                     opts.fleet, opts.fleet
                 ),
             );
-            told = Instant::now();
+            told = waited + Duration::from_secs(10);
         }
-        let mut stop = None;
-        if wake.wait(Duration::from_millis(500))?.signal {
-            return Ok(ExecExit::Signal);
-        }
-        control.drain(|c| {
-            if c.kind == control_kind::STOP {
-                stop = Some(ExecExit::Stopped);
-            }
-        })?;
-        if let Some(s) = stop {
-            return Ok(s);
-        }
-        wake.drain(ipc::EV_TABLE)?;
-        if started.elapsed() > Duration::from_secs(2) && told.elapsed() > Duration::from_secs(2) {
-            // Ask again: a publisher that started after us answers the hello.
-            wake.notify(ipc::EV_HELLO)?;
-        }
+        control.drain(|c| stopped |= c.kind == control_kind::STOP)?;
+        Ok::<_, IpcError>(stopped)
+    })?;
+    let Some(table) = table else {
+        return Ok(if stopped {
+            ExecExit::Stopped
+        } else {
+            ExecExit::Signal
+        });
     };
     let mut table = table;
     let (me, robots, dt, speed, hash) = {
@@ -342,97 +371,86 @@ pub fn run(opts: &ExecOptions) -> Result<ExecExit, ExecutorError> {
 
         // The stage protocol.
         let now = Instant::now();
-        match fleet.boundary(&mut cells) {
-            Some(k) => {
-                let already = last_sent.is_some_and(|c| c.stage > k);
-                if !already {
-                    let view = match table.view() {
-                        Ok(v) => v,
-                        Err(e) => {
-                            say(&opts.robot, format_args!("table unusable: {e}; holding"));
-                            return Err(ExecutorError::Ipc(IpcError {
-                                what: "reading the table".into(),
-                                detail: e.to_string(),
-                            }));
+        if let Some(k) = fleet.boundary(&mut cells) {
+            let already = last_sent.is_some_and(|c| c.stage > k);
+            if !already {
+                let view = match table.view() {
+                    Ok(v) => v,
+                    Err(e) => {
+                        say(&opts.robot, format_args!("table unusable: {e}; holding"));
+                        return Err(ExecutorError::Ipc(IpcError {
+                            what: "reading the table".into(),
+                            detail: e.to_string(),
+                        }));
+                    }
+                };
+                let state = match view.state_index(&cells[..robots]) {
+                    Ok(s) => s,
+                    Err(e) => {
+                        say(
+                            &opts.robot,
+                            format_args!("progress reports an impossible state: {e}; holding"),
+                        );
+                        woke = wake.wait(Duration::from_millis(200))?;
+                        if woke.signal {
+                            halt_now(&commands, &wake, me, last_sent.as_ref())?;
+                            return Ok(ExecExit::Signal);
                         }
-                    };
-                    let state = match view.state_index(&cells[..robots]) {
-                        Ok(s) => s,
-                        Err(e) => {
-                            say(
-                                &opts.robot,
-                                format_args!("progress reports an impossible state: {e}; holding"),
-                            );
-                            woke = wake.wait(Duration::from_millis(200))?;
-                            if woke.signal {
-                                halt_now(&commands, &wake, me, last_sent.as_ref())?;
-                                return Ok(ExecExit::Signal);
-                            }
-                            continue;
+                        continue;
+                    }
+                };
+                if state != view.goal_state() {
+                    let (w, seq) = fleet.weights_for(k + 1);
+                    match decide(&view, state, me, cells[me], &w[..robots]) {
+                        Ok(Some(d)) => {
+                            let mine = cells[me];
+                            let moves = d.moves;
+                            let target = d.target;
+                            let [x, y, theta] = d.pose;
+                            let cmd = Command {
+                                stage: k + 1,
+                                state,
+                                robot: me as u32,
+                                kind: if moves {
+                                    command_kind::MOVE
+                                } else {
+                                    command_kind::HALT
+                                },
+                                from_cell: mine,
+                                target_cell: target,
+                                x,
+                                y,
+                                theta,
+                                speed,
+                                dt,
+                                table_version: table.version(),
+                                weights_seq: seq,
+                                decision_ns: last_progress_rx.elapsed().as_nanos() as u64,
+                                sent_ns: ipc::now_ns(),
+                            };
+                            commands.send(cmd)?;
+                            wake.notify(ipc::EV_COMMAND)?;
+                            last_sent = Some(cmd);
+                            waiting_since = now;
+                            silence_reported = false;
+                            reported_wait = false;
                         }
-                    };
-                    if state != view.goal_state() {
-                        let (w, seq) = fleet.weights_for(k + 1);
-                        match crate::select::select(&view, state, &w[..robots]) {
-                            Ok(Some(e)) => {
-                                let g = match view.entry_index(state, e) {
-                                    Ok(g) => g,
-                                    Err(err) => {
-                                        say(&opts.robot, format_args!("{err}; holding"));
-                                        continue;
-                                    }
-                                };
-                                let mine = cells[me];
-                                let moves = view.action(g, me) == 1;
-                                let target = if moves { mine + 1 } else { mine };
-                                let [x, y, theta] =
-                                    view.pose(me, target.min(view.meta().robots[me].cells - 1));
-                                let cmd = Command {
-                                    stage: k + 1,
-                                    state,
-                                    robot: me as u32,
-                                    kind: if moves {
-                                        command_kind::MOVE
-                                    } else {
-                                        command_kind::HALT
-                                    },
-                                    from_cell: mine,
-                                    target_cell: target,
-                                    x,
-                                    y,
-                                    theta,
-                                    speed,
-                                    dt,
-                                    table_version: table.version(),
-                                    weights_seq: seq,
-                                    decision_ns: last_progress_rx.elapsed().as_nanos() as u64,
-                                    sent_ns: ipc::now_ns(),
-                                };
-                                commands.send(cmd)?;
-                                wake.notify(ipc::EV_COMMAND)?;
-                                last_sent = Some(cmd);
-                                waiting_since = now;
-                                silence_reported = false;
-                                reported_wait = false;
+                        Ok(None) => {
+                            if no_plan_reported != state {
+                                say(
+                                    &opts.robot,
+                                    format_args!(
+                                        "no strategy reaches the goal from joint state {:?}; holding",
+                                        &cells[..robots]
+                                    ),
+                                );
+                                no_plan_reported = state;
                             }
-                            Ok(None) => {
-                                if no_plan_reported != state {
-                                    say(
-                                        &opts.robot,
-                                        format_args!(
-                                            "no strategy reaches the goal from joint state {:?}; holding",
-                                            &cells[..robots]
-                                        ),
-                                    );
-                                    no_plan_reported = state;
-                                }
-                            }
-                            Err(e) => say(&opts.robot, format_args!("{e}; holding")),
                         }
+                        Err(e) => say(&opts.robot, format_args!("{e}; holding")),
                     }
                 }
             }
-            None => {}
         }
         // Nothing decided for a while: say whom the fleet waits for.
         if !reported_wait && now.duration_since(waiting_since) > silence {

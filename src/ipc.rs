@@ -588,6 +588,39 @@ impl TableReceiver {
         })
     }
 
+    /// Waits until a usable table arrives, asking publishers for their
+    /// history now and then. After every wake-up without one, `idle` is
+    /// told how long it has waited and which sample (if any) was refused;
+    /// it returns true to give up. `None` when `idle` gave up or a
+    /// termination signal arrived.
+    pub fn wait_for<E: From<IpcError>>(
+        &self,
+        wake: &Wakeup,
+        mut idle: impl FnMut(Duration, Option<&RefusedTable>) -> Result<bool, E>,
+    ) -> Result<Option<AttachedTable>, E> {
+        wake.notify(EV_HELLO)?;
+        let start = std::time::Instant::now();
+        let mut asked = start;
+        loop {
+            let refused = match self.poll()? {
+                Some(Ok(t)) => return Ok(Some(t)),
+                Some(Err(r)) => Some(r),
+                None => None,
+            };
+            if idle(start.elapsed(), refused.as_ref())? {
+                return Ok(None);
+            }
+            if wake.wait(Duration::from_millis(100))?.signal {
+                return Ok(None);
+            }
+            if asked.elapsed() > Duration::from_secs(1) {
+                // A publisher that started after us answers a new hello.
+                wake.notify(EV_HELLO)?;
+                asked = std::time::Instant::now();
+            }
+        }
+    }
+
     /// The newest table sample that arrived since the last call, checked in
     /// time independent of its size (header, metadata, section bounds).
     pub fn poll(&self) -> Result<Option<Result<AttachedTable, RefusedTable>>, IpcError> {

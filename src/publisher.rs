@@ -96,11 +96,6 @@ pub fn run(table: &Path, fleet: &str) -> Result<(), PublishError> {
         .map_err(ipc::iox("creating the table publisher"))?;
     let control_rx = Receiver::new(ipc::control_service(&node, fleet)?, "control")?;
     let control_tx = Sender::new(ipc::control_service(&node, fleet)?, "control")?;
-    let waitset = ipc::waitset()?;
-    let _guard = waitset
-        .attach_notification(&wake.listener)
-        .map_err(ipc::iox("attaching the fleet listener"))?;
-
     let running_meta = buf.layout().meta().clone();
     let mut version = 0u64;
     let publish = |bytes: &[u8], version: u64, hash: u64| -> Result<(), IpcError> {
@@ -130,11 +125,12 @@ pub fn run(table: &Path, fleet: &str) -> Result<(), PublishError> {
     let mut relayed: Vec<u64> = Vec::new();
     let mut last_tick = Instant::now();
     loop {
-        if ipc::wait(&waitset, Duration::from_millis(200))? {
+        let woke = wake.wait(Duration::from_millis(200))?;
+        if woke.signal {
             eprintln!("paracord publish: fleet {fleet:?}: signal received, exiting");
             return Ok(());
         }
-        let hello = wake.drain(ipc::EV_HELLO)?;
+        let hello = woke.hello;
         let mut stop = false;
         let mut requests: Vec<Control> = Vec::new();
         control_rx.drain(|c| match c.kind {
@@ -218,25 +214,12 @@ pub fn replace(table: &Path, fleet: &str) -> Result<u64, PublishError> {
     let node = ipc::node(fleet, &format!("replace.{}", std::process::id()))?;
     let wake = Wakeup::new(&node, fleet)?;
     let tables = ipc::TableReceiver::new(&node, fleet)?;
-    let waitset = ipc::waitset()?;
-    let _guard = waitset
-        .attach_notification(&wake.listener)
-        .map_err(ipc::iox("attaching the fleet listener"))?;
-    wake.notify(ipc::EV_HELLO)?;
     // The running table, to compare scenarios and learn its version.
-    let deadline = Instant::now() + Duration::from_secs(5);
-    let running = loop {
-        if let Some(Ok(t)) = tables.poll()? {
-            break t;
-        }
-        if Instant::now() > deadline {
-            return Err(PublishError::NothingToReplace { fleet: fleet.into() });
-        }
-        if ipc::wait(&waitset, Duration::from_millis(100))? {
-            return Ok(0);
-        }
-        wake.drain_all()?;
-    };
+    let running = tables
+        .wait_for(&wake, |waited, _| {
+            Ok::<_, IpcError>(waited > Duration::from_secs(5))
+        })?
+        .ok_or_else(|| PublishError::NothingToReplace { fleet: fleet.into() })?;
     let (rm, nm) = (running.layout().meta(), buf.layout().meta());
     if rm.scenario_hash != nm.scenario_hash {
         return Err(PublishError::ForeignTable {
@@ -274,9 +257,8 @@ pub fn replace(table: &Path, fleet: &str) -> Result<u64, PublishError> {
                 secs: 30,
             });
         }
-        if ipc::wait(&waitset, Duration::from_millis(100))? {
+        if wake.wait(Duration::from_millis(100))?.signal {
             return Ok(0);
         }
-        wake.drain_all()?;
     }
 }

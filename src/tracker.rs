@@ -63,36 +63,21 @@ pub fn run(opts: &TrackOptions) -> Result<(), TrackerError> {
     let wake = Wakeup::new(&node, &opts.fleet)?;
     let tables = TableReceiver::new(&node, &opts.fleet)?;
     let control = Receiver::new(ipc::control_service(&node, &opts.fleet)?, "control")?;
-    let waitset = ipc::waitset()?;
-    let _guard = waitset
-        .attach_notification(&wake.listener)
-        .map_err(ipc::iox("attaching the fleet listener"))?;
-    wake.notify(ipc::EV_HELLO)?;
-
     // The robot's geometry, from the table.
-    let mut told = Instant::now() - Duration::from_secs(8);
-    let table = loop {
-        if let Some(Ok(t)) = tables.poll()? {
-            break t;
-        }
-        if told.elapsed() > Duration::from_secs(10) {
+    let mut told = Duration::from_secs(2);
+    let mut stop = false;
+    let table = tables.wait_for(&wake, |waited, _| {
+        if waited >= told {
             say(
                 &opts.robot,
                 format_args!("waiting for the table of fleet {:?}", opts.fleet),
             );
-            told = Instant::now();
+            told = waited + Duration::from_secs(10);
         }
-        if ipc::wait(&waitset, Duration::from_millis(500))? {
-            return Ok(());
-        }
-        let mut stop = false;
         control.drain(|c| stop |= c.kind == control_kind::STOP)?;
-        if stop {
-            return Ok(());
-        }
-        wake.drain_all()?;
-        wake.notify(ipc::EV_HELLO)?;
-    };
+        Ok::<_, IpcError>(stop)
+    })?;
+    let Some(table) = table else { return Ok(()) };
     let meta = table.layout().meta().clone();
     drop(table);
     let me = meta
@@ -132,10 +117,9 @@ pub fn run(opts: &TrackOptions) -> Result<(), TrackerError> {
         if Instant::now() > settle {
             break;
         }
-        if ipc::wait(&waitset, Duration::from_millis(50))? {
+        if wake.wait(Duration::from_millis(50))?.signal {
             return Ok(());
         }
-        wake.drain_all()?;
     }
     // The command to execute first: the last one sent, when resuming.
     let mut resume: Option<Command> = None;
@@ -198,14 +182,15 @@ pub fn run(opts: &TrackOptions) -> Result<(), TrackerError> {
             }
             None => Duration::from_millis(500),
         };
-        if ipc::wait(&waitset, timeout)? {
+        let woke = wake.wait(timeout)?;
+        if woke.signal {
             say(
                 &opts.robot,
                 format_args!("signal received; robot halted, exiting"),
             );
             return Ok(());
         }
-        if wake.drain(ipc::EV_HELLO)? {
+        if woke.hello {
             progress.update_connections()?;
         }
         let mut stop = false;
