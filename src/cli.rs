@@ -70,6 +70,34 @@ pub enum Command {
     },
     /// Print the JSON Schema of scenario files.
     Schema,
+    /// Draw a figure of a fixed-path scenario or table as SVG (roadmaps are not supported yet).
+    Plot {
+        /// Scenario file (JSON), or a table file built from one.
+        input: PathBuf,
+        /// Which figure: the coordination space, a timing diagram or the workspace.
+        #[arg(long, value_enum)]
+        kind: crate::plot::PlotKind,
+        /// Single out minimal strategy K from the start (as listed by `solve`).
+        #[arg(long, value_name = "K", conflicts_with = "weights")]
+        strategy: Option<usize>,
+        /// Single out the strategy these priorities select: `1,2,1` (default: the scenario's).
+        #[arg(long, value_name = "BETAS")]
+        weights: Option<String>,
+        /// Where to write the SVG.
+        #[arg(short, long, value_name = "FILE.svg")]
+        output: PathBuf,
+    },
+    /// Write a self-contained HTML page animating the robots of a fixed-path scenario or table.
+    Replay {
+        /// Scenario file (JSON), or a table file built from one.
+        input: PathBuf,
+        /// Animate this recorded run (trace JSON) instead of the strategy the default weights select.
+        #[arg(long, value_name = "RUN")]
+        trace: Option<PathBuf>,
+        /// Where to write the page.
+        #[arg(short, long, value_name = "FILE.html")]
+        output: PathBuf,
+    },
     /// Publish a table to a fleet over shared memory (daemon).
     Publish {
         /// Table file.
@@ -204,6 +232,26 @@ pub fn run(cli: Cli) -> Result<i32> {
         Command::Inspect { table, json } => cmd_inspect(&table, json),
         Command::Schema => {
             print!("{}", scenario::json_schema_text());
+            Ok(0)
+        }
+        Command::Plot {
+            input,
+            kind,
+            strategy,
+            weights,
+            output,
+        } => {
+            println!(
+                "{}",
+                crate::plot::plot_command(&input, kind, strategy, weights.as_deref(), &output)?
+            );
+            Ok(0)
+        }
+        Command::Replay { input, trace, output } => {
+            println!(
+                "{}",
+                crate::plot::replay_command(&input, trace.as_deref(), &output)?
+            );
             Ok(0)
         }
         Command::Publish {

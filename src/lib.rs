@@ -20,6 +20,7 @@ pub mod geometry;
 pub mod ipc;
 pub mod math;
 pub mod pareto;
+pub mod plot;
 pub mod progress;
 pub mod publisher;
 pub mod report;

@@ -1,0 +1,663 @@
+//! Pictures of what a table holds (the paper's figures): the coordination
+//! space with its invalid set and the minimal strategies drawn through it
+//! ([`cspace`]), timing diagrams of who moves and who waits ([`timing`]), the
+//! robots to scale on their paths ([`workspace`]), and a self-contained HTML
+//! page that animates a strategy or a recorded run ([`replay`]).
+//!
+//! Drawing code lives here and nowhere else: this module reads tables,
+//! coordination spaces and geometry and never changes them. Figures are SVG
+//! drawn with `plotters`; every part a reader (or a test) may want to find is
+//! wrapped in a `<g class=".." data-..>` group naming what it shows, e.g.
+//! `<g class="strategy" data-strategy="1" data-losses="14,10">`.
+//!
+//! Only fixed-path problems exist so far (DESIGN.md §2.1); roadmap and
+//! free-motion tables will need their own drawings, and the `match` on
+//! [`ProblemKind`] below makes sure they are not drawn as fixed paths by
+//! accident.
+
+pub mod cspace;
+pub mod replay;
+mod svg;
+pub mod timing;
+pub mod workspace;
+
+use std::fmt;
+use std::io::Read;
+use std::path::{Path, PathBuf};
+
+use plotters::style::{HSLColor, RGBColor};
+
+use crate::build::{self, BuildOptions};
+use crate::cspace::{CSpace, STATE_FREE};
+use crate::progress::Silent;
+use crate::scenario::{self, ScenarioError};
+use crate::select::{self, WeightsError};
+use crate::solver::SolveError;
+use crate::table::{self, ProblemKind, TableBuf, TableFileError, TableLookupError, TableMeta, TableView};
+
+pub use replay::{Trace, TraceError};
+
+/// Which figure `paracord plot` draws.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum PlotKind {
+    /// The coordination space: invalid set shaded, every minimal strategy from the start.
+    Cspace,
+    /// One row per robot, one column per stage: moving and waiting, one panel per strategy.
+    Timing,
+    /// The robots to scale on their paths, the chosen strategy as a fading trail.
+    Workspace,
+}
+
+impl PlotKind {
+    /// The name used on the command line.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            PlotKind::Cspace => "cspace",
+            PlotKind::Timing => "timing",
+            PlotKind::Workspace => "workspace",
+        }
+    }
+}
+
+/// How the strategy a figure singles out is chosen.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Choice {
+    /// The one minimising Σ βᵢ·Lᵢ for these weights (`--weights`, or the table's defaults).
+    Weights(Vec<f64>),
+    /// Entry K of M(start), as listed by `paracord solve` (`--strategy K`).
+    Strategy(usize),
+}
+
+/// Why a figure or replay page could not be made.
+#[derive(Debug, thiserror::Error)]
+pub enum PlotError {
+    /// The input file could not be read.
+    #[error("{file}: cannot read: {error}")]
+    Read {
+        /// File name.
+        file: String,
+        /// I/O error.
+        error: std::io::Error,
+    },
+    /// The input is a bad scenario.
+    #[error(transparent)]
+    Scenario(#[from] ScenarioError),
+    /// The scenario could not be solved.
+    #[error(transparent)]
+    Solve(#[from] SolveError),
+    /// The input is a bad table file.
+    #[error(transparent)]
+    TableFile(#[from] TableFileError),
+    /// Following the table's indices failed (a corrupted table).
+    #[error("{file}: {error}")]
+    Lookup {
+        /// File name.
+        file: String,
+        /// What went wrong.
+        error: TableLookupError,
+    },
+    /// A recorded robot shape that geometry cannot use.
+    #[error("{file}: robot {robot}: unusable shape: {error}")]
+    Shape {
+        /// File name.
+        file: String,
+        /// Robot name.
+        robot: String,
+        /// Why.
+        error: String,
+    },
+    /// `--strategy K` beyond the start state's list.
+    #[error("--strategy {given}: {}", strategy_range(*.count))]
+    Strategy {
+        /// The index given.
+        given: usize,
+        /// Minimal strategies from the start.
+        count: usize,
+    },
+    /// Unusable `--weights`.
+    #[error("--weights {text}: {error}")]
+    Weights {
+        /// The text given.
+        text: String,
+        /// Why it was rejected.
+        error: WeightsError,
+    },
+    /// `-o` names a file of another kind than the command writes.
+    #[error("-o {file}: {what} writes {format}; give a file name ending in .{ext}")]
+    OutputName {
+        /// The file given.
+        file: String,
+        /// The command.
+        what: &'static str,
+        /// What it writes.
+        format: &'static str,
+        /// The extension expected.
+        ext: &'static str,
+    },
+    /// The output could not be written.
+    #[error("-o {file}: cannot write: {error}")]
+    Write {
+        /// File name.
+        file: String,
+        /// I/O error.
+        error: std::io::Error,
+    },
+    /// There is nothing to draw.
+    #[error("{scenario}: no collision-free plan takes every robot to its goal from the start, so there is no {what} to draw")]
+    NoPlan {
+        /// Scenario name.
+        scenario: String,
+        /// What could not be drawn.
+        what: &'static str,
+    },
+    /// A `--trace` file that cannot be replayed on this table.
+    #[error("--trace {file}: {error}")]
+    Trace {
+        /// File name.
+        file: String,
+        /// What is wrong with it.
+        error: TraceError,
+    },
+    /// The plotting crate failed (a bug, not bad input).
+    #[error("drawing the {what}: {error}")]
+    Draw {
+        /// What was being drawn.
+        what: &'static str,
+        /// The plotting crate's message.
+        error: String,
+    },
+}
+
+fn strategy_range(count: usize) -> String {
+    match count {
+        0 => "the start state has no minimal strategies (no collision-free plan)".to_string(),
+        1 => "the start state has 1 minimal strategy (give 0)".to_string(),
+        n => format!("the start state has {n} minimal strategies (give 0 to {})", n - 1),
+    }
+}
+
+/// A drawing error from `plotters`, tagged with what was being drawn.
+pub(crate) fn draw_err<E: fmt::Display>(what: &'static str) -> impl Fn(E) -> PlotError {
+    move |e| PlotError::Draw {
+        what,
+        error: e.to_string(),
+    }
+}
+
+/// One minimal strategy from the start, walked out.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Strategy {
+    /// Loss vector, in stages.
+    pub losses: Vec<u32>,
+    /// Joint state (one cell per robot) at every stage boundary, start to goal.
+    pub cells: Vec<Vec<u32>>,
+}
+
+impl Strategy {
+    /// Stages from the start to the goal.
+    pub fn stages(&self) -> usize {
+        self.cells.len().saturating_sub(1)
+    }
+
+    /// Whether robot `robot` advances during stage `stage` (1-based).
+    pub fn moves(&self, robot: usize, stage: usize) -> bool {
+        self.cells[stage][robot] != self.cells[stage - 1][robot]
+    }
+}
+
+/// The 2-D invalid set of one pair of robots: cells (ci, cj) where their
+/// bodies overlap (the pairwise table's [`STATE_FREE`] bit is clear).
+#[derive(Clone, Debug)]
+pub struct PairGrid {
+    /// First robot.
+    pub i: usize,
+    /// Second robot (i < j).
+    pub j: usize,
+    /// Cells of robot i.
+    pub rows: usize,
+    /// Cells of robot j.
+    pub cols: usize,
+    /// `invalid[ci * cols + cj]`.
+    pub invalid: Vec<bool>,
+}
+
+impl PairGrid {
+    /// Whether the robots overlap at (ci, cj).
+    pub fn get(&self, ci: usize, cj: usize) -> bool {
+        self.invalid[ci * self.cols + cj]
+    }
+}
+
+/// Everything a figure shows, read once from a table (and from the
+/// coordination space too when the input was a scenario).
+#[derive(Debug)]
+pub struct Scene {
+    /// The table's self-description (robots, shapes, paths, dt).
+    pub meta: TableMeta,
+    /// `[x, y, theta]` of every robot's every cell.
+    pub poses: Vec<Vec<[f64; 3]>>,
+    /// The minimal strategies from the start, in the table's order.
+    pub strategies: Vec<Strategy>,
+    /// Index into `strategies` of the chosen one (none when there are none).
+    pub chosen: Option<usize>,
+    /// How it was chosen.
+    pub choice: Choice,
+    /// Where the data came from (file name), for messages.
+    pub source: String,
+    cspace: Option<CSpace>,
+}
+
+impl Scene {
+    /// A scene from a table view; `cspace` (when the table was just built
+    /// from a scenario) saves recomputing the invalid sets.
+    pub fn from_view(
+        view: &TableView<'_>,
+        cspace: Option<CSpace>,
+        choice: Choice,
+        source: &str,
+    ) -> Result<Scene, PlotError> {
+        let meta = view.meta().clone();
+        match meta.problem {
+            ProblemKind::FixedPaths => {}
+        }
+        let lookup = |error| PlotError::Lookup {
+            file: source.to_string(),
+            error,
+        };
+        let start = view.start_state();
+        let walks = select::all_from(view, start).map_err(lookup)?;
+        let strategies: Vec<Strategy> = walks
+            .iter()
+            .map(|w| Strategy {
+                losses: w.losses.clone(),
+                cells: w.states.iter().map(|s| view.cells(*s)).collect(),
+            })
+            .collect();
+        let chosen = match &choice {
+            Choice::Strategy(k) => {
+                if *k >= strategies.len() {
+                    return Err(PlotError::Strategy {
+                        given: *k,
+                        count: strategies.len(),
+                    });
+                }
+                Some(*k)
+            }
+            Choice::Weights(w) => select::select(view, start, w)
+                .map_err(lookup)?
+                .map(|e| e as usize),
+        };
+        let poses = meta
+            .robots
+            .iter()
+            .enumerate()
+            .map(|(i, r)| (0..r.cells).map(|c| view.pose(i, c)).collect())
+            .collect();
+        Ok(Scene {
+            meta,
+            poses,
+            strategies,
+            chosen,
+            choice,
+            source: source.to_string(),
+            cspace,
+        })
+    }
+
+    /// Loads a scenario (built on the spot) or a table file, and picks the
+    /// strategy `choice` names. `weights` of [`Choice::Weights`] are checked
+    /// against the robot count; `None` weights mean the table's defaults.
+    pub fn load(input: &Path, strategy: Option<usize>, weights: Option<&str>) -> Result<Scene, PlotError> {
+        let file = input.display().to_string();
+        let mut head = Vec::with_capacity(8);
+        std::fs::File::open(input)
+            .and_then(|f| f.take(8).read_to_end(&mut head))
+            .map_err(|error| PlotError::Read {
+                file: file.clone(),
+                error,
+            })?;
+        let parsed_weights = weights
+            .map(|text| {
+                select::parse_weights(text).map_err(|error| PlotError::Weights {
+                    text: text.to_string(),
+                    error,
+                })
+            })
+            .transpose()?;
+        let choose = |meta: &TableMeta| -> Result<Choice, PlotError> {
+            if let Some(k) = strategy {
+                return Ok(Choice::Strategy(k));
+            }
+            match (&parsed_weights, weights) {
+                (Some(w), Some(text)) => {
+                    select::check_weights(w, meta.robots.len()).map_err(|error| PlotError::Weights {
+                        text: text.to_string(),
+                        error,
+                    })?;
+                    Ok(Choice::Weights(w.clone()))
+                }
+                _ => Ok(Choice::Weights(meta.weights.clone())),
+            }
+        };
+        if head == table::MAGIC {
+            let buf = TableBuf::load(input)?;
+            let view = buf.view();
+            let choice = choose(view.meta())?;
+            Scene::from_view(&view, None, choice, &file)
+        } else {
+            let sc = scenario::load(input)?;
+            let built = build::build(&sc, BuildOptions::default(), &Silent)?;
+            let bytes = table::to_bytes(built.parts());
+            let view = TableView::parse(&bytes).map_err(|error| {
+                PlotError::TableFile(TableFileError::Invalid {
+                    file: file.clone(),
+                    error,
+                })
+            })?;
+            let choice = choose(view.meta())?;
+            Scene::from_view(&view, Some(built.cspace), choice, &file)
+        }
+    }
+
+    /// Number of robots.
+    pub fn robots(&self) -> usize {
+        self.meta.robots.len()
+    }
+
+    /// The last cell (goal) of robot `i`.
+    pub fn last_cell(&self, i: usize) -> u32 {
+        self.meta.robots[i].cells - 1
+    }
+
+    /// The chosen strategy, if any.
+    pub fn chosen_strategy(&self) -> Option<&Strategy> {
+        self.chosen.map(|k| &self.strategies[k])
+    }
+
+    /// The invalid set of every pair i < j, in the order (0,1), (0,2), .., (1,2), ..:
+    /// from the coordination space when there is one, else recomputed from the
+    /// shapes and cell poses the table records (the same static check).
+    pub fn pair_grids(&self) -> Result<Vec<PairGrid>, PlotError> {
+        if let Some(cs) = &self.cspace {
+            return Ok(cs
+                .pairs
+                .iter()
+                .map(|p| PairGrid {
+                    i: p.i,
+                    j: p.j,
+                    rows: cs.robots[p.i].len(),
+                    cols: p.cols,
+                    invalid: p.bits.iter().map(|b| b & STATE_FREE == 0).collect(),
+                })
+                .collect());
+        }
+        let shapes = self
+            .meta
+            .robots
+            .iter()
+            .map(|r| {
+                r.shape.shape().map_err(|error| PlotError::Shape {
+                    file: self.source.clone(),
+                    robot: r.name.clone(),
+                    error,
+                })
+            })
+            .collect::<Result<Vec<_>, _>>()?;
+        let pose = |i: usize, c: usize| {
+            let [x, y, theta] = self.poses[i][c];
+            crate::geometry::Pose { x, y, theta }
+        };
+        let n = self.robots();
+        let mut grids = Vec::new();
+        for i in 0..n {
+            for j in i + 1..n {
+                let (rows, cols) = (self.poses[i].len(), self.poses[j].len());
+                let mut invalid = Vec::with_capacity(rows * cols);
+                for ci in 0..rows {
+                    let pi = pose(i, ci);
+                    for cj in 0..cols {
+                        invalid.push(!crate::geometry::static_clear(
+                            &shapes[i],
+                            &pi,
+                            &shapes[j],
+                            &pose(j, cj),
+                        ));
+                    }
+                }
+                grids.push(PairGrid {
+                    i,
+                    j,
+                    rows,
+                    cols,
+                    invalid,
+                });
+            }
+        }
+        Ok(grids)
+    }
+
+    /// One line saying which strategy is chosen and why, for captions.
+    pub fn choice_text(&self) -> String {
+        match (self.chosen, &self.choice) {
+            (None, _) => "no minimal strategy from the start".to_string(),
+            (Some(k), Choice::Strategy(_)) => {
+                format!(
+                    "strategy {k} (--strategy), losses {:?}",
+                    self.strategies[k].losses
+                )
+            }
+            (Some(k), Choice::Weights(w)) => format!(
+                "strategy {k}, losses {:?}, chosen by weights {}",
+                self.strategies[k].losses,
+                list(w)
+            ),
+        }
+    }
+}
+
+/// The data of a figure's outermost group: what it is and of what.
+pub(crate) fn figure_data(scene: &Scene, kind: &str) -> Vec<(&'static str, String)> {
+    vec![
+        ("kind", kind.to_string()),
+        ("scenario", scene.meta.scenario.clone()),
+        ("robots", scene.robots().to_string()),
+        ("strategies", scene.strategies.len().to_string()),
+        ("chosen", scene.chosen.map(|k| k.to_string()).unwrap_or_default()),
+    ]
+}
+
+/// `[1, 2.5, 1]` without trailing `.0`s.
+pub(crate) fn list<T: fmt::Display>(xs: &[T]) -> String {
+    let parts: Vec<String> = xs.iter().map(|x| x.to_string()).collect();
+    format!("[{}]", parts.join(", "))
+}
+
+/// The colour of minimal strategy `k` (distinct for every k: ten
+/// well-separated hues, then golden-angle steps around the colour wheel).
+pub fn strategy_colour(k: usize) -> RGBColor {
+    const TAB10: [RGBColor; 10] = [
+        RGBColor(31, 119, 180),
+        RGBColor(255, 127, 14),
+        RGBColor(44, 160, 44),
+        RGBColor(214, 39, 40),
+        RGBColor(148, 103, 189),
+        RGBColor(140, 86, 75),
+        RGBColor(227, 119, 194),
+        RGBColor(188, 189, 34),
+        RGBColor(23, 190, 207),
+        RGBColor(127, 127, 127),
+    ];
+    if k < TAB10.len() {
+        return TAB10[k];
+    }
+    let hue = ((k as f64) * 0.618_033_988_75).fract();
+    hsl_to_rgb(HSLColor(hue, 0.7, 0.4))
+}
+
+/// The colour of robot `i` in workspace, timing and replay pictures.
+pub fn robot_colour(i: usize) -> RGBColor {
+    const ROBOTS: [RGBColor; 8] = [
+        RGBColor(0, 114, 178),
+        RGBColor(213, 94, 0),
+        RGBColor(0, 158, 115),
+        RGBColor(204, 121, 167),
+        RGBColor(86, 180, 233),
+        RGBColor(230, 159, 0),
+        RGBColor(120, 94, 240),
+        RGBColor(100, 100, 100),
+    ];
+    ROBOTS[i % ROBOTS.len()]
+}
+
+fn hsl_to_rgb(c: HSLColor) -> RGBColor {
+    use plotters::style::Color;
+    let (r, g, b) = c.rgb();
+    RGBColor(r, g, b)
+}
+
+/// `#RRGGBB` of a colour, as the SVG backend writes it.
+pub fn hex(c: RGBColor) -> String {
+    format!("#{:02X}{:02X}{:02X}", c.0, c.1, c.2)
+}
+
+/// What a plot or replay command wrote.
+#[derive(Clone, Debug)]
+pub struct Written {
+    /// The output file.
+    pub file: PathBuf,
+    /// Its size in bytes.
+    pub bytes: u64,
+    /// What it shows, in one line.
+    pub description: String,
+}
+
+impl fmt::Display for Written {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(
+            f,
+            "{}: {} ({} bytes)",
+            self.file.display(),
+            self.description,
+            self.bytes
+        )
+    }
+}
+
+fn check_output(
+    output: &Path,
+    what: &'static str,
+    format: &'static str,
+    exts: &[&'static str],
+) -> Result<(), PlotError> {
+    let ok = output
+        .extension()
+        .and_then(|e| e.to_str())
+        .is_some_and(|e| exts.iter().any(|x| e.eq_ignore_ascii_case(x)));
+    if ok {
+        Ok(())
+    } else {
+        Err(PlotError::OutputName {
+            file: output.display().to_string(),
+            what,
+            format,
+            ext: exts[0],
+        })
+    }
+}
+
+fn write_output(output: &Path, text: &str) -> Result<u64, PlotError> {
+    std::fs::write(output, text).map_err(|error| PlotError::Write {
+        file: output.display().to_string(),
+        error,
+    })?;
+    Ok(text.len() as u64)
+}
+
+/// Draws figure `kind` of a scene as an SVG document.
+pub fn svg(scene: &Scene, kind: PlotKind) -> Result<String, PlotError> {
+    match kind {
+        PlotKind::Cspace => cspace::svg(scene),
+        PlotKind::Timing => timing::svg(scene),
+        PlotKind::Workspace => workspace::svg(scene),
+    }
+}
+
+/// `paracord plot INPUT --kind K [--strategy K] [--weights ..] -o FILE.svg`:
+/// loads a scenario or table, draws the figure and writes it.
+pub fn plot_command(
+    input: &Path,
+    kind: PlotKind,
+    strategy: Option<usize>,
+    weights: Option<&str>,
+    output: &Path,
+) -> Result<Written, PlotError> {
+    check_output(output, "plot", "SVG", &["svg"])?;
+    let scene = Scene::load(input, strategy, weights)?;
+    let text = svg(&scene, kind)?;
+    let bytes = write_output(output, &text)?;
+    let what = match kind {
+        PlotKind::Cspace => match scene.robots() {
+            0 | 1 => "coordination space (one robot: no pairs to draw)".to_string(),
+            2 => "coordination square".to_string(),
+            3 => "coordination cube with the pairwise cylinders".to_string(),
+            n => format!("{} pairwise coordination planes", n * (n - 1) / 2),
+        },
+        PlotKind::Timing => format!("timing diagram, {} panels", scene.strategies.len()),
+        PlotKind::Workspace => "workspace with the chosen strategy's trail".to_string(),
+    };
+    Ok(Written {
+        file: output.to_path_buf(),
+        bytes,
+        description: format!(
+            "{what} of {} ({} robots on fixed paths), {} minimal strategies from the start; {}",
+            scene.meta.scenario,
+            scene.robots(),
+            scene.strategies.len(),
+            scene.choice_text()
+        ),
+    })
+}
+
+/// `paracord replay INPUT [--trace RUN] -o FILE.html`: writes a self-contained
+/// page animating the strategy the table's default weights select, or the
+/// recorded run in `trace` (format: [`Trace`]).
+pub fn replay_command(input: &Path, trace: Option<&Path>, output: &Path) -> Result<Written, PlotError> {
+    check_output(output, "replay", "an HTML page", &["html", "htm"])?;
+    let scene = Scene::load(input, None, None)?;
+    let (trace, what) = match trace {
+        Some(file) => {
+            let label = file.display().to_string();
+            let t = Trace::load(file, &scene.meta).map_err(|error| PlotError::Trace {
+                file: label.clone(),
+                error,
+            })?;
+            let what = format!("recorded run {label} ({} stages)", t.stages.len());
+            (t, what)
+        }
+        None => {
+            let k = scene.chosen.ok_or_else(|| PlotError::NoPlan {
+                scenario: scene.meta.scenario.clone(),
+                what: "strategy to replay",
+            })?;
+            (
+                Trace::from_strategy(&scene, k)?,
+                format!(
+                    "{} ({} stages)",
+                    scene.choice_text(),
+                    scene.strategies[k].stages()
+                ),
+            )
+        }
+    };
+    let html = replay::html(&scene, &trace, &what)?;
+    let bytes = write_output(output, &html)?;
+    Ok(Written {
+        file: output.to_path_buf(),
+        bytes,
+        description: format!(
+            "replay of {} ({} robots on fixed paths): {what}",
+            scene.meta.scenario,
+            scene.robots()
+        ),
+    })
+}

@@ -1,0 +1,353 @@
+//! The replay page in a real browser: Debian's headless `chromium` (installed
+//! by `.ci/run`) loads the page written by `paracord replay`, and the DOM it
+//! dumps shows no script errors and the robots where the data says they are
+//! at the stage the slider was moved to (`#stage=K` sets the slider through
+//! its own input handler). Without chromium these tests fail, saying so.
+
+use std::io::Read;
+use std::os::unix::process::CommandExt;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+use serde_json::{json, Value};
+
+/// Chromium gets this long per page before it is killed and the test fails.
+const WATCHDOG: Duration = Duration::from_secs(60);
+
+fn root() -> &'static Path {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn scratch(test: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("paracord-replay-browser-{test}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap_or_else(|e| panic!("cannot create {}: {e}", dir.display()));
+    dir
+}
+
+fn paracord(args: &[&str]) -> String {
+    let out = Command::new(env!("CARGO_BIN_EXE_paracord"))
+        .args(args)
+        .current_dir(root())
+        .output()
+        .unwrap_or_else(|e| panic!("cannot run paracord {args:?}: {e}"));
+    assert!(
+        out.status.success(),
+        "paracord {args:?} failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8_lossy(&out.stdout).into_owned()
+}
+
+fn solve(input: &str) -> Value {
+    serde_json::from_str(&paracord(&["solve", input, "--json"])).expect("solve --json is JSON")
+}
+
+/// The browser: Debian's `chromium` on the PATH.
+fn chromium() -> PathBuf {
+    let path = std::env::var_os("PATH").unwrap_or_default();
+    for dir in std::env::split_paths(&path) {
+        for name in ["chromium", "chromium-browser"] {
+            let candidate = dir.join(name);
+            if candidate.is_file() {
+                return candidate;
+            }
+        }
+    }
+    panic!(
+        "chromium is not installed, so the replay page cannot be tested in a browser: \
+         install Debian's package with `apt-get install -y chromium` (.ci/run does)"
+    );
+}
+
+/// Loads `page#fragment` in headless chromium with a fresh profile and
+/// returns the DOM after the page's scripts ran.
+fn dump_dom(page: &Path, fragment: &str) -> String {
+    let browser = chromium();
+    let profile = scratch(&format!("profile-{}", fragment.replace(['=', '&'], "-")));
+    let url = format!("file://{}#{fragment}", page.display());
+    let stderr_file = profile.join("chromium.log");
+    let mut child = Command::new(&browser)
+        .args([
+            "--headless",
+            "--no-sandbox",
+            "--disable-gpu",
+            "--no-first-run",
+            "--disable-background-networking",
+            "--disable-component-update",
+            "--disable-sync",
+        ])
+        .arg(format!("--user-data-dir={}", profile.join("data").display()))
+        .arg("--dump-dom")
+        .arg(&url)
+        .stdin(Stdio::null())
+        .stdout(Stdio::piped())
+        .stderr(std::fs::File::create(&stderr_file).expect("log file"))
+        // Its own process group, so the watchdog can stop every process it started.
+        .process_group(0)
+        .spawn()
+        .unwrap_or_else(|e| panic!("cannot start {}: {e}", browser.display()));
+    let mut stdout = child.stdout.take().expect("piped stdout");
+    let reader = std::thread::spawn(move || {
+        let mut s = String::new();
+        let _ = stdout.read_to_string(&mut s);
+        s
+    });
+    let deadline = Instant::now() + WATCHDOG;
+    let status = loop {
+        match child.try_wait() {
+            Ok(Some(status)) => break status,
+            Ok(None) if Instant::now() < deadline => std::thread::sleep(Duration::from_millis(50)),
+            other => {
+                let _ = Command::new("kill")
+                    .args(["-KILL", "--", &format!("-{}", child.id())])
+                    .status();
+                let _ = child.kill();
+                let _ = child.wait();
+                panic!(
+                    "chromium did not finish loading {url} within {} s ({other:?}); its log: {}",
+                    WATCHDOG.as_secs(),
+                    std::fs::read_to_string(&stderr_file).unwrap_or_default()
+                );
+            }
+        }
+    };
+    let dom = reader.join().expect("reader thread");
+    let log = std::fs::read_to_string(&stderr_file).unwrap_or_default();
+    let _ = std::fs::remove_dir_all(&profile);
+    assert!(status.success(), "chromium failed on {url} ({status}): {log}");
+    assert!(!dom.trim().is_empty(), "chromium dumped no DOM for {url}: {log}");
+    dom
+}
+
+/// The opening tag of the element with `id`.
+fn tag<'a>(dom: &'a str, id: &str) -> &'a str {
+    let at = dom
+        .find(&format!("id=\"{id}\""))
+        .unwrap_or_else(|| panic!("no element id={id:?} in the DOM"));
+    let start = dom[..at].rfind('<').expect("tag start");
+    let end = at + dom[at..].find('>').expect("tag end");
+    &dom[start..=end]
+}
+
+fn attribute(tag: &str, name: &str) -> Option<String> {
+    let key = format!(" {name}=\"");
+    let at = tag.find(&key)? + key.len();
+    let end = tag[at..].find('"')?;
+    Some(tag[at..at + end].to_string())
+}
+
+struct Shown {
+    stage: usize,
+    /// `(x, y, degrees)` of every robot.
+    poses: Vec<(f64, f64, f64)>,
+    /// Whether each robot is drawn as held.
+    held: Vec<bool>,
+}
+
+/// Checks the page loaded cleanly and reads where it drew the robots.
+fn shown(dom: &str, robots: usize) -> Shown {
+    let body = tag(dom, "errors");
+    let errors_at = dom.find(body).expect("errors element") + body.len();
+    let errors = &dom[errors_at..errors_at + dom[errors_at..].find("</pre>").expect("</pre>")];
+    assert!(
+        errors.trim().is_empty(),
+        "the page reported script errors: {errors}"
+    );
+    let body_tag = &dom[dom.find("<body").expect("<body")..];
+    let body_tag = &body_tag[..=body_tag.find('>').expect(">")];
+    assert_eq!(
+        attribute(body_tag, "data-ready").as_deref(),
+        Some("1"),
+        "the page's script did not finish: {body_tag}"
+    );
+    assert_eq!(
+        attribute(body_tag, "data-errors"),
+        None,
+        "script errors: {errors}"
+    );
+    let html_tag = &dom[dom.find("<html").expect("<html")..];
+    let html_tag = &html_tag[..=html_tag.find('>').expect(">")];
+    let stage = attribute(html_tag, "data-stage")
+        .expect("data-stage")
+        .parse()
+        .expect("stage number");
+    let mut poses = Vec::new();
+    let mut held = Vec::new();
+    for i in 0..robots {
+        let t = tag(dom, &format!("robot-{i}"));
+        let transform = attribute(t, "transform").unwrap_or_else(|| panic!("robot {i} not placed: {t}"));
+        let nums: Vec<f64> = transform
+            .split(['(', ')'])
+            .skip(1)
+            .step_by(2)
+            .flat_map(|args| args.split([' ', ',']))
+            .filter(|s| !s.is_empty())
+            .map(|s| {
+                s.parse()
+                    .unwrap_or_else(|_| panic!("bad number {s:?} in {transform:?}"))
+            })
+            .collect();
+        assert!(
+            transform.starts_with("translate(") && nums.len() == 3,
+            "robot {i}: {transform:?}"
+        );
+        poses.push((nums[0], nums[1], nums[2]));
+        held.push(
+            attribute(t, "class")
+                .unwrap_or_default()
+                .split(' ')
+                .any(|c| c == "held"),
+        );
+    }
+    Shown { stage, poses, held }
+}
+
+fn pose(v: &Value) -> (f64, f64, f64) {
+    let a: Vec<f64> = v
+        .as_array()
+        .expect("pose")
+        .iter()
+        .map(|x| x.as_f64().expect("num"))
+        .collect();
+    (a[0], a[1], a[2].to_degrees())
+}
+
+fn cells(strategy: &Value) -> Vec<Vec<u64>> {
+    strategy["cells"]
+        .as_array()
+        .expect("cells")
+        .iter()
+        .map(|c| {
+            c.as_array()
+                .expect("cell")
+                .iter()
+                .map(|x| x.as_u64().expect("int"))
+                .collect()
+        })
+        .collect()
+}
+
+/// Robots told to halt before their goal during stage `st` (1-based).
+fn held_in(cells: &[Vec<u64>], st: usize) -> Vec<bool> {
+    let last = &cells[cells.len() - 1];
+    (0..last.len())
+        .map(|i| cells[st][i] == cells[st - 1][i] && cells[st - 1][i] != last[i])
+        .collect()
+}
+
+fn assert_poses(label: &str, got: &Shown, want: &[(f64, f64, f64)]) {
+    for (i, (g, w)) in got.poses.iter().zip(want).enumerate() {
+        assert!(
+            (g.0 - w.0).abs() < 1e-3 && (g.1 - w.1).abs() < 1e-3 && (g.2 - w.2).abs() < 1e-2,
+            "{label}: robot {i} drawn at {g:?}, expected {w:?}"
+        );
+    }
+}
+
+#[test]
+fn replay_page_loads_without_script_errors_and_the_slider_moves_the_robots() {
+    // r1 of crossing.json is a rectangle that turns as it goes: headings count.
+    let input = "scenarios/crossing.json";
+    let dir = scratch("strategy");
+    let page = dir.join("replay.html");
+    paracord(&["replay", input, "-o", page.to_str().expect("path")]);
+    let sol = solve(input);
+    let s = &sol["strategies"][sol["selected"].as_u64().expect("selected") as usize];
+    let c = cells(s);
+    let poses = s["poses"].as_array().expect("poses");
+    let n = c[0].len();
+    let held_stage = (1..c.len())
+        .find(|&st| held_in(&c, st).contains(&true))
+        .expect("the selected strategy holds a robot somewhere");
+    let mut seen = Vec::new();
+    for k in [0, held_stage, c.len() - 1] {
+        let dom = dump_dom(&page, &format!("stage={k}"));
+        let got = shown(&dom, n);
+        assert_eq!(got.stage, k, "the slider is at stage {k}");
+        let want: Vec<_> = (0..n).map(|i| pose(&poses[k][i])).collect();
+        assert_poses(&format!("stage {k}"), &got, &want);
+        let held = if k == 0 { vec![false; n] } else { held_in(&c, k) };
+        assert_eq!(got.held, held, "stage {k}: the held robots are highlighted");
+        seen.push(got.poses);
+    }
+    assert!(
+        seen[0] != seen[1] && seen[1] != seen[2],
+        "moving the slider moves the robots"
+    );
+}
+
+#[test]
+fn replay_of_a_recorded_run_shows_the_recorded_poses_at_each_stage_end() {
+    let input = "scenarios/fig6-s-curves.json";
+    let dir = scratch("trace");
+    let sol = solve(input);
+    let s = &sol["strategies"][0];
+    let c = cells(s);
+    let poses = s["poses"].as_array().expect("poses");
+    let names: Vec<&str> = sol["robots"]
+        .as_array()
+        .expect("robots")
+        .iter()
+        .map(|r| r.as_str().expect("name"))
+        .collect();
+    let n = names.len();
+    // Robot 1 is 0.3 s late on every stage; the others wait for it at the barrier.
+    let (dt, late, delay) = (sol["dt"].as_f64().expect("dt"), 1, 0.3);
+    let len = dt + delay;
+    let robots: Vec<Value> = names
+        .iter()
+        .enumerate()
+        .map(|(i, name)| {
+            let mut v = Vec::new();
+            for (b, p) in poses.iter().enumerate() {
+                let (x, y, deg) = pose(&p[i]);
+                let theta = deg.to_radians();
+                if i != late && b > 0 {
+                    v.push(json!({ "t": b as f64 * len - delay, "x": x, "y": y, "theta": theta }));
+                }
+                v.push(json!({ "t": b as f64 * len, "x": x, "y": y, "theta": theta }));
+            }
+            json!({ "name": name, "poses": v })
+        })
+        .collect();
+    let stages: Vec<Value> = (1..c.len())
+        .map(|st| {
+            let held: Vec<&str> = held_in(&c, st)
+                .iter()
+                .enumerate()
+                .filter(|(_, h)| **h)
+                .map(|(i, _)| names[i])
+                .collect();
+            let decisions: Vec<&str> = (0..n)
+                .map(|i| if c[st][i] != c[st - 1][i] { "move" } else { "halt" })
+                .collect();
+            json!({ "stage": st, "t_start": (st - 1) as f64 * len, "t_end": st as f64 * len,
+                    "decisions": decisions, "held": held })
+        })
+        .collect();
+    let trace = json!({ "format": "paracord-trace", "version": 1, "scenario": sol["scenario"], "dt": dt,
+                        "robots": robots, "stages": stages });
+    let run = dir.join("run.json");
+    std::fs::write(&run, trace.to_string()).expect("trace");
+    let page = dir.join("replay.html");
+    paracord(&[
+        "replay",
+        input,
+        "--trace",
+        run.to_str().expect("path"),
+        "-o",
+        page.to_str().expect("path"),
+    ]);
+    let mut seen = Vec::new();
+    for k in [3, 12] {
+        let got = shown(&dump_dom(&page, &format!("stage={k}")), n);
+        assert_eq!(got.stage, k);
+        let want: Vec<_> = (0..n).map(|i| pose(&poses[k][i])).collect();
+        assert_poses(&format!("trace stage {k}"), &got, &want);
+        assert_eq!(got.held, held_in(&c, k), "stage {k}: held robots from the trace");
+        seen.push(got.poses);
+    }
+    assert!(seen[0] != seen[1], "moving the slider moves the robots");
+}
