@@ -175,6 +175,9 @@ pub enum Command {
         /// Seconds after which a robot that has not arrived counts as lost.
         #[arg(long)]
         deadline: Option<f64>,
+        /// Record the run (poses, decisions, held robots) for `paracord replay --trace`.
+        #[arg(long, value_name = "RUN")]
+        trace: Option<PathBuf>,
     },
     /// Run the benchmark suites and print their figures (Markdown).
     Bench {
@@ -346,6 +349,7 @@ pub fn run(cli: Cli) -> Result<i32> {
             stalls,
             fleet,
             deadline,
+            trace,
         } => {
             let delays = delays
                 .iter()
@@ -367,6 +371,7 @@ pub fn run(cli: Cli) -> Result<i32> {
                 stalls,
                 deadline,
                 verbose: !json,
+                trace,
             })?;
             if json {
                 println!("{}", serde_json::to_string_pretty(&report)?);

@@ -34,6 +34,8 @@ pub struct DemoOptions {
     pub deadline: Option<f64>,
     /// Print progress lines while running.
     pub verbose: bool,
+    /// Write the recorded run here, for `paracord replay --trace`.
+    pub trace: Option<PathBuf>,
 }
 
 /// Why a demo could not run.
@@ -356,6 +358,11 @@ pub fn run(opts: &DemoOptions) -> Result<RunReport, DemoError> {
     }
     if interrupted {
         eprintln!("paracord demo: interrupted; every robot was halted");
+    }
+    if let Some(p) = &opts.trace {
+        crate::plot::replay::Trace::from_recording(&meta, &rec)
+            .write(p)
+            .map_err(io(format!("writing the trace {}", p.display())))?;
     }
     let report = report::build(&meta, &fleet_name, &planned, &rec);
     let _ = std::fs::remove_file(&table_path);
