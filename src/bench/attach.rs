@@ -12,8 +12,9 @@
 //!    (before the iceoryx2 node exists) to the first valid decision at the
 //!    start state ([`super::lookup::decide`]):
 //!    - *attach*: node, fleet wake-up and table subscriber (as an executor
-//!      opens them), hello to the publisher, receive the sample
-//!      and `TableLayout::parse` it (`ipc::TableReceiver::poll`), decide;
+//!      opens them), then `ipc::TableReceiver::wait_for` as the executor
+//!      calls it (hello to the publisher, receive the sample,
+//!      `TableLayout::parse`), decide;
 //!    - *load*: `TableBuf::load` (read the file and check every checksum,
 //!      as the publisher and `paracord inspect` do), decide.
 //!
@@ -53,7 +54,13 @@ pub struct LoadSpec {
 /// One attaching process's times, ns from the start of its work.
 #[derive(Clone, Copy, Debug, Serialize, Deserialize)]
 pub struct AttachSample {
-    /// Node, wake-up service and table subscriber opened.
+    /// The iceoryx2 node created (`ipc::node`).
+    pub node_ns: u64,
+    /// Then: the fleet's events service, listener and notifier opened.
+    pub events_ns: u64,
+    /// Then: the table service and its subscriber opened.
+    pub subscriber_ns: u64,
+    /// Node, wake-up service and table subscriber opened (the sum of the three).
     pub setup_ns: u64,
     /// Then: hello sent, sample received and parsed.
     pub receive_parse_ns: u64,
@@ -93,6 +100,12 @@ pub struct AttachCase {
     pub attach: Stats,
     /// Attach: opening the iceoryx2 node and ports.
     pub attach_setup: Stats,
+    /// Attach setup, part 1: creating the node.
+    pub attach_node: Stats,
+    /// Attach setup, part 2: the events service and ports.
+    pub attach_events: Stats,
+    /// Attach setup, part 3: the table service and subscriber.
+    pub attach_subscriber: Stats,
     /// Attach: hello, receive and parse.
     pub attach_receive_parse: Stats,
     /// Attach: the first decision.
@@ -235,6 +248,9 @@ fn measure(
         build_s,
         attach: attach_total,
         attach_setup: stats(attach.iter().map(|a| a.setup_ns).collect())?,
+        attach_node: stats(attach.iter().map(|a| a.node_ns).collect())?,
+        attach_events: stats(attach.iter().map(|a| a.events_ns).collect())?,
+        attach_subscriber: stats(attach.iter().map(|a| a.subscriber_ns).collect())?,
         attach_receive_parse: stats(attach.iter().map(|a| a.receive_parse_ns).collect())?,
         attach_lookup: stats(attach.iter().map(|a| a.lookup_ns).collect())?,
         attach_without_setup: attach_no_setup,
@@ -259,33 +275,23 @@ pub fn attach_main(spec: &str) -> Result<String, BenchError> {
     let t0 = Instant::now();
     let spec: AttachSpec = parse_spec("attach-shm", spec)?;
     let node = ipc::node(&spec.fleet, &format!("bench-attach.{}", std::process::id()))?;
+    let t_node = t0.elapsed();
     let wake = Wakeup::new(&node, &spec.fleet)?;
+    let t_events = t0.elapsed();
     let tables = TableReceiver::new(&node, &spec.fleet)?;
     let setup = t0.elapsed();
-    wake.notify(ipc::EV_HELLO)?;
-    let deadline = Instant::now() + Duration::from_secs(spec.wait_s);
-    let mut asked = Instant::now();
-    let table = loop {
-        match tables.poll()? {
-            Some(Ok(t)) => break t,
-            Some(Err(refused)) => return Err(BenchError::peer("bench peer attach-shm", refused)),
-            None => {}
-        }
-        if Instant::now() > deadline {
-            return Err(BenchError::peer(
+    // As the executor waits for its table.
+    let limit = Duration::from_secs(spec.wait_s);
+    let table = tables
+        .wait_for(&wake, |waited, refused| match refused {
+            Some(r) => Err(BenchError::peer("bench peer attach-shm", r)),
+            None if waited > limit => Err(BenchError::peer(
                 "bench peer attach-shm",
                 format!("no table from fleet {} in {} s", spec.fleet, spec.wait_s),
-            ));
-        }
-        if wake.wait(Duration::from_millis(20))?.signal {
-            return Err(BenchError::peer("bench peer attach-shm", "termination signal"));
-        }
-        if asked.elapsed() > Duration::from_millis(500) {
-            // A publisher still loading the file answers a later hello.
-            wake.notify(ipc::EV_HELLO)?;
-            asked = Instant::now();
-        }
-    };
+            )),
+            None => Ok(false),
+        })?
+        .ok_or_else(|| BenchError::peer("bench peer attach-shm", "termination signal"))?;
     let received = t0.elapsed();
     let n = table.layout().meta().robots.len();
     let first = decide(table.layout(), table.bytes(), &vec![0; n], &bench_weights(n), 0)
@@ -298,6 +304,9 @@ pub fn attach_main(spec: &str) -> Result<String, BenchError> {
         ));
     }
     peer_output(&AttachSample {
+        node_ns: t_node.as_nanos() as u64,
+        events_ns: (t_events - t_node).as_nanos() as u64,
+        subscriber_ns: (setup - t_events).as_nanos() as u64,
         setup_ns: setup.as_nanos() as u64,
         receive_parse_ns: (received - setup).as_nanos() as u64,
         lookup_ns: (total - received).as_nanos() as u64,
@@ -338,8 +347,8 @@ impl AttachResults {
             "Target: {}. Shared memory: {}. Baseline: {}. Medians (min–max) of fresh processes.\n\n",
             self.target, self.service, self.baseline
         ));
-        s.push_str("| table | states | bytes | attach (shm) | of which node + ports | receive + parse | first lookup | load file | load / attach | load / attach without setup | target |\n");
-        s.push_str("|---|---|---|---|---|---|---|---|---|---|---|\n");
+        s.push_str("| table | states | bytes | attach (shm) | of which: node | events | table subscriber | hello, receive + parse | first lookup | load file | load / attach | load / attach without setup | target |\n");
+        s.push_str("|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
         let st = |x: &Stats| {
             format!(
                 "{} ({}–{})",
@@ -350,12 +359,14 @@ impl AttachResults {
         };
         for c in &self.cases {
             s.push_str(&format!(
-                "| {} | {} | {} | {} | {} | {} | {} | {} | {:.0}× | {:.0}× | {} |\n",
+                "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {:.0}× | {:.0}× | {} |\n",
                 c.table,
                 c.states,
                 fmt_bytes(c.bytes),
                 st(&c.attach),
-                fmt_ns(c.attach_setup.median_ns as f64),
+                fmt_ns(c.attach_node.median_ns as f64),
+                fmt_ns(c.attach_events.median_ns as f64),
+                fmt_ns(c.attach_subscriber.median_ns as f64),
                 fmt_ns(c.attach_receive_parse.median_ns as f64),
                 fmt_ns(c.attach_lookup.median_ns as f64),
                 st(&c.load),

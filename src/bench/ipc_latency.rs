@@ -4,8 +4,9 @@
 //!
 //! Method (iceoryx2's own): a sender process and an echo process, pinned to
 //! different CPUs, play ping-pong; one-way latency is the round trip / 2,
-//! recorded per message in an HdrHistogram. Each case runs twice back to
-//! back, over iceoryx2 and over a Unix domain socket (`SOCK_STREAM`) carrying
+//! recorded per message in an HdrHistogram. Each case runs over iceoryx2 and
+//! over a Unix domain socket (`SOCK_STREAM`) in alternating rounds (fresh
+//! process pairs, histograms merged), the socket carrying
 //! the same bytes (the message's fields, little-endian, as a socket user
 //! would serialise them), with the same pinning:
 //!
@@ -141,7 +142,7 @@ pub struct CaseResult {
     pub wait: WaitMode,
     /// Bytes of one message.
     pub message_bytes: usize,
-    /// One-way latency (round trip / 2).
+    /// One-way latency (round trip / 2), all rounds merged.
     pub one_way: Latency,
 }
 
@@ -175,12 +176,17 @@ pub struct IpcResults {
     pub pinning: String,
     /// The target.
     pub target: String,
+    /// Rounds per case: each transport's samples are split into this many
+    /// runs, alternating with the other transport's.
+    pub rounds: u64,
     /// Every case.
     pub cases: Vec<CaseResult>,
     /// iceoryx2 against the socket, case by case.
     pub comparisons: Vec<Comparison>,
 }
 
+/// Rounds per case in a full run.
+const ROUNDS: u64 = 4;
 /// Sequence number that tells the echo process to exit.
 const STOP: u64 = u64::MAX;
 /// Sequence number of the connection handshake.
@@ -388,41 +394,66 @@ pub fn run(quick: bool, pin: &Pinning) -> Result<IpcResults, BenchError> {
     let mut cases = Vec::new();
     let mut comparisons = Vec::new();
     let mut k = 0;
+    let rounds = if quick { 2 } else { ROUNDS };
     let result = (|| {
         for path in [MsgPath::Command, MsgPath::Progress] {
             for rate in [Rate::Hz100, Rate::Khz1, Rate::FlatOut] {
                 for wait in [WaitMode::BusyPoll, WaitMode::Event] {
                     let (n, warmup) = samples(rate, quick);
+                    let mut hist = [report::histogram(), report::histogram()];
+                    let mut bytes = 0;
+                    // Rounds alternate the transports (and which goes first),
+                    // so both see the same machine over the same minutes.
+                    for round in 0..rounds {
+                        for t in 0..2 {
+                            let which = ((t + round) % 2) as usize;
+                            let transport = [Transport::Iceoryx2, Transport::UnixSocket][which];
+                            k += 1;
+                            let spec = CaseSpec {
+                                transport,
+                                path,
+                                rate,
+                                wait,
+                                samples: n.div_ceil(rounds),
+                                warmup,
+                                fleet: format!("bench-{}-ipc{k}", std::process::id()),
+                                socket: std::env::temp_dir()
+                                    .join(format!("paracord-bench-{}-{k}.sock", std::process::id())),
+                            };
+                            let r = run_case(&spec, pin);
+                            let _ = std::fs::remove_file(&spec.socket);
+                            let r = r?;
+                            bytes = r.message_bytes;
+                            for &[v, c] in &r.one_way_ns {
+                                hist[which].saturating_record_n(v, c);
+                            }
+                        }
+                    }
                     let mut pair = Vec::new();
-                    for transport in [Transport::Iceoryx2, Transport::UnixSocket] {
-                        k += 1;
-                        let spec = CaseSpec {
+                    for (which, transport) in [Transport::Iceoryx2, Transport::UnixSocket]
+                        .into_iter()
+                        .enumerate()
+                    {
+                        let one_way = Latency::from_histogram(&hist[which])
+                            .ok_or_else(|| BenchError::peer("bench peer ipc-ping", "no samples"))?;
+                        eprintln!(
+                            "paracord bench ipc: {transport:?} {path:?} {} {}: p50 {} p99 {}",
+                            rate.label(),
+                            wait.label(),
+                            fmt_ns(one_way.p50_ns as f64),
+                            fmt_ns(one_way.p99_ns as f64)
+                        );
+                        pair.push(one_way);
+                        cases.push(CaseResult {
                             transport,
                             path,
                             rate,
                             wait,
-                            samples: n,
-                            warmup,
-                            fleet: format!("bench-{}-ipc{k}", std::process::id()),
-                            socket: std::env::temp_dir()
-                                .join(format!("paracord-bench-{}-{k}.sock", std::process::id())),
-                        };
-                        let r = run_case(&spec, pin);
-                        let _ = std::fs::remove_file(&spec.socket);
-                        let r = r?;
-                        eprintln!(
-                            "paracord bench ipc: {:?} {:?} {} {}: p50 {} p99 {}",
-                            transport,
-                            path,
-                            rate.label(),
-                            wait.label(),
-                            fmt_ns(r.one_way.p50_ns as f64),
-                            fmt_ns(r.one_way.p99_ns as f64)
-                        );
-                        pair.push(r.clone());
-                        cases.push(r);
+                            message_bytes: bytes,
+                            one_way,
+                        });
                     }
-                    let (iox, uds) = (&pair[0].one_way, &pair[1].one_way);
+                    let (iox, uds) = (&pair[0], &pair[1]);
                     let speedup = uds.p99_ns as f64 / iox.p99_ns.max(1) as f64;
                     comparisons.push(Comparison {
                         path,
@@ -445,23 +476,32 @@ pub fn run(quick: bool, pin: &Pinning) -> Result<IpcResults, BenchError> {
     Ok(IpcResults {
         pinning: pin.describe(),
         target: "iceoryx2 one-way p99 at most 1/5 of the Unix socket's, same case, same run".into(),
+        rounds,
         cases,
         comparisons,
     })
 }
 
-fn run_case(spec: &CaseSpec, pin: &Pinning) -> Result<CaseResult, BenchError> {
+/// What the sender peer reports: the message size and its histogram.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+struct PingOutput {
+    message_bytes: usize,
+    /// `[value, count]` of every recorded histogram bucket, one-way ns.
+    one_way_ns: Vec<[u64; 2]>,
+}
+
+fn run_case(spec: &CaseSpec, pin: &Pinning) -> Result<PingOutput, BenchError> {
     let pong = Peer::bench("ipc-pong", spec, pin, Some(1))?;
     let ping = Peer::bench("ipc-ping", spec, pin, Some(0))?;
     let expected =
         spec.rate.period().unwrap_or(Duration::from_micros(200)) * (spec.samples + spec.warmup) as u32;
     let out = ping.finish(expected * 3 + Duration::from_secs(60))?;
-    let result: CaseResult = parse_peer("bench peer ipc-ping", &out)?;
+    let result: PingOutput = parse_peer("bench peer ipc-ping", &out)?;
     pong.finish(Duration::from_secs(15))?;
     Ok(result)
 }
 
-/// The sender peer: prints the case's [`CaseResult`] as JSON.
+/// The sender peer: prints its histogram of one-way latencies as JSON.
 pub fn ping_main(spec: &str) -> Result<String, BenchError> {
     let spec: CaseSpec = parse_spec("ipc-ping", spec)?;
     let mut h = report::histogram();
@@ -471,14 +511,12 @@ pub fn ping_main(spec: &str) -> Result<String, BenchError> {
         (Transport::UnixSocket, MsgPath::Command) => uds_ping::<Command>(&spec, &mut h)?,
         (Transport::UnixSocket, MsgPath::Progress) => uds_ping::<Progress>(&spec, &mut h)?,
     };
-    let one_way = Latency::from_histogram(&h).ok_or_else(|| BenchError::peer("ipc-ping", "no samples"))?;
-    peer_output(&CaseResult {
-        transport: spec.transport,
-        path: spec.path,
-        rate: spec.rate,
-        wait: spec.wait,
+    peer_output(&PingOutput {
         message_bytes: bytes,
-        one_way,
+        one_way_ns: h
+            .iter_recorded()
+            .map(|v| [v.value_iterated_to(), v.count_at_value()])
+            .collect(),
     })
 }
 
@@ -756,7 +794,10 @@ impl IpcResults {
     /// The suite's Markdown section.
     pub fn to_markdown(&self) -> String {
         let mut s = String::from("## IPC: one-way latency between two processes (round trip / 2)\n\n");
-        s.push_str(&format!("{}. Target: {}.\n\n", self.pinning, self.target));
+        s.push_str(&format!(
+            "{}; {} alternating rounds per case. Target: {}.\n\n",
+            self.pinning, self.rounds, self.target
+        ));
         s.push_str("| message | rate | wait | iceoryx2 p50 | p99 | p99.9 | max | Unix socket p50 | p99 | p99.9 | max | socket p99 / iceoryx2 p99 | target |\n");
         s.push_str("|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
         for c in &self.comparisons {

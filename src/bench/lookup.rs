@@ -41,11 +41,10 @@ pub enum DecisionError {
     Lookup(#[from] TableLookupError),
 }
 
-/// The executor's decision for robot `me` at the joint state `cells`, with
-/// `weights`: the command it would send, or `None` at the goal or where no
-/// strategy exists. Mirrors the per-stage path of `src/executor.rs`
-/// (`table.view()`, `state_index`, `select`, `entry_index`, `action`, `pose`);
-/// the timestamps are left 0. Allocates nothing.
+/// The executor's per-stage path for robot `me` at the joint state `cells`,
+/// with `weights`: `table.view()`, `state_index`, the goal check and
+/// [`crate::executor::decide`], then the command it would send (timestamps
+/// left 0). `None` at the goal or where no strategy exists. Allocates nothing.
 pub fn decide(
     layout: &TableLayout,
     bytes: &[u8],
@@ -58,30 +57,25 @@ pub fn decide(
     if state == view.goal_state() {
         return Ok(None);
     }
-    let Some(e) = crate::select::select(&view, state, weights)? else {
+    let Some(d) = crate::executor::decide(&view, state, me, cells[me], weights)? else {
         return Ok(None);
     };
-    let g = view.entry_index(state, e)?;
-    let mine = cells[me];
-    let moves = view.action(g, me) == 1;
-    let target = if moves { mine + 1 } else { mine };
-    let robot = &view.meta().robots[me];
-    let [x, y, theta] = view.pose(me, target.min(robot.cells - 1));
+    let [x, y, theta] = d.pose;
     Ok(Some(Command {
         stage: 1,
         state,
         robot: me as u32,
-        kind: if moves {
+        kind: if d.moves {
             command_kind::MOVE
         } else {
             command_kind::HALT
         },
-        from_cell: mine,
-        target_cell: target,
+        from_cell: cells[me],
+        target_cell: d.target,
         x,
         y,
         theta,
-        speed: robot.speed,
+        speed: view.meta().robots[me].speed,
         dt: view.meta().dt,
         table_version: 1,
         weights_seq: 0,
