@@ -27,7 +27,7 @@ use std::time::{Duration, Instant};
 use serde::{Deserialize, Serialize};
 
 use super::lookup::{bench_weights, decide};
-use super::report::{self, fmt_bytes, fmt_ns, Series, Stats};
+use super::report::{self, fmt_bytes, fmt_ns, fmt_ratio, Series, Stats};
 use super::{parse_peer, parse_spec, peer_output, BenchError, Peer, Pinning, Scratch};
 use crate::build::{self, BuildOptions};
 use crate::ipc::{self, TableReceiver, Wakeup};
@@ -262,10 +262,10 @@ fn measure(
         target_met: (bytes >= 1_000_000_000).then_some(speedup >= 100.0),
     };
     eprintln!(
-        "paracord bench attach: {label}: attach {} load {} ({:.0}×)",
+        "paracord bench attach: {label}: attach {} load {} ({})",
         fmt_ns(case.attach.median_ns as f64),
         fmt_ns(case.load.median_ns as f64),
-        case.speedup
+        fmt_ratio(case.speedup)
     );
     Ok(case)
 }
@@ -359,7 +359,7 @@ impl AttachResults {
         };
         for c in &self.cases {
             s.push_str(&format!(
-                "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {:.0}× | {:.0}× | {} |\n",
+                "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |\n",
                 c.table,
                 c.states,
                 fmt_bytes(c.bytes),
@@ -370,8 +370,8 @@ impl AttachResults {
                 fmt_ns(c.attach_receive_parse.median_ns as f64),
                 fmt_ns(c.attach_lookup.median_ns as f64),
                 st(&c.load),
-                c.speedup,
-                c.speedup_excluding_setup,
+                fmt_ratio(c.speedup),
+                fmt_ratio(c.speedup_excluding_setup),
                 match c.target_met {
                     Some(true) => "met",
                     Some(false) => "missed",

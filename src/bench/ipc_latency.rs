@@ -33,7 +33,7 @@ use iceoryx2::prelude::*;
 use iceoryx2::service::port_factory::publish_subscribe;
 use serde::{Deserialize, Serialize};
 
-use super::report::{self, fmt_ns, Latency};
+use super::report::{self, fmt_ns, fmt_ratio, Latency};
 use super::{parse_peer, parse_spec, peer_output, BenchError, Peer, Pinning};
 use crate::ipc::{self, Command, IpcError, Progress, Receiver, Sender, Svc, Wakeup};
 
@@ -819,7 +819,7 @@ impl IpcResults {
                 )
             };
             s.push_str(&format!(
-                "| {} ({} B) | {} | {} | {} | {} | {:.1}× | {} |\n",
+                "| {} ({} B) | {} | {} | {} | {} | {} | {} |\n",
                 match c.path {
                     MsgPath::Command => "command",
                     MsgPath::Progress => "progress",
@@ -829,7 +829,7 @@ impl IpcResults {
                 c.wait.label(),
                 f(&i.one_way),
                 f(&u.one_way),
-                c.p99_speedup,
+                fmt_ratio(c.p99_speedup),
                 if c.target_met { "met" } else { "missed" }
             ));
         }

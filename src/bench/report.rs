@@ -91,6 +91,11 @@ pub fn fmt_ns(ns: f64) -> String {
     format!("{} {unit}", sig3(v))
 }
 
+/// `0.14×`, `2.9×`, `98×`, `1840×`: a ratio to three significant digits.
+pub fn fmt_ratio(r: f64) -> String {
+    format!("{}×", sig3(r))
+}
+
 /// `v` to three significant digits (no exponent), trailing zeros dropped.
 fn sig3(v: f64) -> String {
     let decimals = if v >= 100.0 {
