@@ -272,10 +272,20 @@ pub fn check_fleet_name(fleet: &str) -> Result<(), String> {
     Ok(())
 }
 
-/// The iceoryx2 configuration every paracord process uses: the defaults,
-/// never a config file looked up from the working directory.
+/// Where iceoryx2 keeps its node and service files. On tmpfs, because the
+/// default (`/tmp/iceoryx2`) may sit on a disk, and creating a node or
+/// service there costs several fsyncs.
+pub const ROOT_PATH: &[u8] = b"/dev/shm/paracord-iceoryx2/";
+
+/// The iceoryx2 configuration every paracord process uses: the defaults with
+/// [`ROOT_PATH`] as root, never a config file looked up from the working
+/// directory.
 pub fn config() -> Config {
-    Config::default()
+    let mut config = Config::default();
+    if let Ok(root) = iceoryx2::prelude::Path::new(ROOT_PATH) {
+        config.global.set_root_path(&root);
+    }
+    config
 }
 
 /// Creates this process's node, named `paracord.FLEET.ROLE`, with
