@@ -55,8 +55,8 @@ pub struct RobotReport {
     pub silent: bool,
 }
 
-/// Percentiles of decision latency in microseconds.
-#[derive(Clone, Debug, Default, Serialize)]
+/// Percentiles of a latency in microseconds.
+#[derive(Clone, Debug, Default, Serialize, serde::Deserialize)]
 pub struct Latency {
     /// Decisions measured.
     pub count: usize,
@@ -87,8 +87,12 @@ pub struct RunReport {
     pub closest_pair: [String; 2],
     /// Separate episodes of overlap deeper than [`COLLISION_DEPTH`].
     pub collisions: u64,
-    /// Decision latency: last progress report received → command sent.
+    /// Decision latency: last progress report received → command sent (inside the executor).
     pub decision_latency: Latency,
+    /// Stage boundary → command: from the sending of the report that completed
+    /// a stage boundary (the last robot's) to each executor's command for the
+    /// next stage, across processes (the first stage, which waits for start-up, excluded).
+    pub boundary_latency: Latency,
     /// Wall-clock seconds of the run.
     pub wall_seconds: f64,
     /// `arrived`, `lost` or `collision`.
@@ -253,7 +257,7 @@ pub fn build(meta: &TableMeta, fleet: &str, planned: &[u32], rec: &Recording) ->
         }
     }
 
-    let mut lat: Vec<u64> = {
+    let lat: Vec<u64> = {
         let mut seen = std::collections::BTreeMap::new();
         for c in &rec.commands {
             if c.kind != crate::ipc::command_kind::HALT_NOW {
@@ -262,20 +266,32 @@ pub fn build(meta: &TableMeta, fleet: &str, planned: &[u32], rec: &Recording) ->
         }
         seen.into_values().collect()
     };
-    lat.sort_unstable();
-    let pct = |q: f64| -> f64 {
-        if lat.is_empty() {
-            return 0.0;
+    let decision_latency = latency_of(lat);
+
+    // Boundary k is complete when the last robot has reported finishing stage k.
+    let mut boundary: Vec<u64> = Vec::new();
+    {
+        let mut first_done: std::collections::BTreeMap<(u32, u64), u64> = std::collections::BTreeMap::new();
+        for p in &rec.progress {
+            let e = first_done.entry((p.robot, p.stage_done)).or_insert(p.sent_ns);
+            *e = (*e).min(p.sent_ns);
         }
-        let k = ((q * lat.len() as f64).ceil() as usize).clamp(1, lat.len()) - 1;
-        lat[k] as f64 / 1e3
-    };
-    let decision_latency = Latency {
-        count: lat.len(),
-        p50_us: pct(0.50),
-        p99_us: pct(0.99),
-        max_us: lat.last().map(|x| *x as f64 / 1e3).unwrap_or(0.0),
-    };
+        let mut seen = std::collections::BTreeSet::new();
+        for c in &rec.commands {
+            if c.kind == crate::ipc::command_kind::HALT_NOW || c.stage < 2 || !seen.insert((c.robot, c.stage))
+            {
+                continue;
+            }
+            let k = c.stage - 1;
+            let done: Option<u64> = (0..n as u32)
+                .map(|r| first_done.get(&(r, k)).copied())
+                .try_fold(0u64, |acc, t| t.map(|t| acc.max(t)));
+            if let Some(t) = done {
+                boundary.push(c.sent_ns.saturating_sub(t));
+            }
+        }
+    }
+    let boundary_latency = latency_of(boundary);
 
     let any_lost = robots.iter().any(|r| r.lost);
     let (outcome, exit_code) = if collisions > 0 {
@@ -299,9 +315,28 @@ pub fn build(meta: &TableMeta, fleet: &str, planned: &[u32], rec: &Recording) ->
         closest_pair: closest,
         collisions,
         decision_latency,
+        boundary_latency,
         wall_seconds: rec.end_ns.saturating_sub(rec.start_ns) as f64 * 1e-9,
         outcome: outcome.to_string(),
         exit_code,
+    }
+}
+
+/// Percentiles of nanosecond samples, in microseconds.
+pub fn latency_of(mut ns: Vec<u64>) -> Latency {
+    ns.sort_unstable();
+    let pct = |q: f64| -> f64 {
+        if ns.is_empty() {
+            return 0.0;
+        }
+        let k = ((q * ns.len() as f64).ceil() as usize).clamp(1, ns.len()) - 1;
+        ns[k] as f64 / 1e3
+    };
+    Latency {
+        count: ns.len(),
+        p50_us: pct(0.50),
+        p99_us: pct(0.99),
+        max_us: ns.last().map(|x| *x as f64 / 1e3).unwrap_or(0.0),
     }
 }
 
@@ -366,6 +401,11 @@ impl RunReport {
             self.decision_latency.p99_us,
             self.decision_latency.max_us,
             self.decision_latency.count
+        );
+        let _ = writeln!(
+            s,
+            "  stage boundary (last report sent) -> command sent: p50 {:.0} us, p99 {:.0} us, max {:.0} us",
+            self.boundary_latency.p50_us, self.boundary_latency.p99_us, self.boundary_latency.max_us
         );
         let _ = writeln!(
             s,

@@ -96,11 +96,30 @@ fn quick_bench_runs_every_suite_and_writes_ordered_percentiles() {
 
     let text = std::fs::read_to_string(&json).expect("reading the --json file");
     let results: Value = serde_json::from_str(&text).expect("the --json file is JSON");
+    // Fleet: a real four-robot run, every stage decided, percentiles ordered.
+    let fleet = &results["fleet"];
+    assert_eq!(
+        fleet["outcome"], "arrived",
+        "the bench fleet did not arrive: {fleet}"
+    );
+    assert_eq!(u(fleet, "robots", "fleet"), 4);
+    for key in ["boundary_to_command", "progress_to_command"] {
+        let l = &fleet[key];
+        assert!(u(l, "count", key) > 0, "{key}: no decisions in {fleet}");
+        let f = |k: &str| {
+            l[k].as_f64()
+                .unwrap_or_else(|| panic!("{key}.{k} missing in {fleet}"))
+        };
+        assert!(
+            f("p50_us") <= f("p99_us") && f("p99_us") <= f("max_us"),
+            "{key}: unordered {l}"
+        );
+    }
     assert_eq!(results["quick"], Value::Bool(true));
     assert!(results["command"]
         .as_str()
         .is_some_and(|c| c.starts_with("paracord bench")));
-    for suite in ["ipc", "lookup", "attach", "solver"] {
+    for suite in ["ipc", "lookup", "attach", "solver", "fleet"] {
         assert!(results[suite].is_object(), "suite {suite} missing from {text}");
         assert!(
             stdout.contains("| "),

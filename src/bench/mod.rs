@@ -7,6 +7,7 @@
 //! | [`lookup`] | the executor's per-stage decision | (target: p99 < 1 µs) |
 //! | [`attach`] | process start to first valid lookup on the shared-memory table | loading and checksumming the table file |
 //! | [`solver`] | pairwise tables and DP, swept over robots and cells | one thread against all cores |
+//! | [`fleet`] | stage boundary to command inside a running four-robot fleet | (the executor's own decision time) |
 //!
 //! Peers run as separate processes: the bench re-executes its own binary
 //! (`paracord bench`) with [`PEER_ENV`] naming the role and [`SPEC_ENV`]
@@ -15,6 +16,7 @@
 //! of every latency measurement are pinned to CPUs 0 and 1.
 
 pub mod attach;
+pub mod fleet;
 pub mod ipc_latency;
 pub mod lookup;
 pub mod report;
@@ -46,6 +48,8 @@ pub enum Suite {
     Attach,
     /// Pairwise tables and DP over robots and cells.
     Solver,
+    /// Stage boundary to command inside a running four-robot fleet.
+    Fleet,
     /// Every suite.
     All,
 }
@@ -150,6 +154,9 @@ pub struct BenchResults {
     /// The solver suite.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub solver: Option<solver::SolverResults>,
+    /// The fleet suite.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub fleet: Option<fleet::FleetResults>,
 }
 
 /// Runs `paracord bench`: the suites asked for, printing a Markdown report
@@ -211,6 +218,7 @@ pub fn run(opts: &BenchOptions) -> Result<BenchResults, BenchError> {
         lookup: None,
         attach: None,
         solver: None,
+        fleet: None,
     };
     println!("# `{command}`\n");
     println!(
@@ -242,6 +250,11 @@ pub fn run(opts: &BenchOptions) -> Result<BenchResults, BenchError> {
         let r = attach::run(opts.quick)?;
         print!("{}", r.to_markdown());
         results.attach = Some(r);
+    }
+    if want(Suite::Fleet) {
+        let r = fleet::run(opts.quick)?;
+        print!("{}", r.to_markdown());
+        results.fleet = Some(r);
     }
     Ok(results)
 }
