@@ -348,85 +348,83 @@ fn pad8(x: u64) -> u64 {
 }
 
 fn parse_layout(bytes: &[u8]) -> Result<TableLayout, TableLoadError> {
-    {
-        let len = bytes.len() as u64;
-        if bytes.len() < 8 || bytes[..8] != MAGIC {
-            return Err(TableLoadError::BadMagic {
-                found: bytes[..bytes.len().min(8)].to_vec(),
-            });
-        }
-        if bytes.len() < HEADER_LEN {
-            return Err(TableLoadError::Truncated {
-                len,
-                need: HEADER_LEN as u64,
-            });
-        }
-        let version = u32_at(bytes, 8);
-        if version != FORMAT_VERSION {
-            return Err(TableLoadError::UnsupportedVersion {
-                found: version,
-                supported: FORMAT_VERSION,
-            });
-        }
-        let stored = u32_at(bytes, 60);
-        let computed = crc32fast::hash(&bytes[..60]);
-        if stored != computed {
-            return Err(TableLoadError::Checksum {
-                part: "header",
-                stored,
-                computed,
-            });
-        }
-        let header_len = u32_at(bytes, 12) as u64;
-        let meta_len = u64_at(bytes, 16);
-        let body_offset = u64_at(bytes, 24);
-        let body_len = u64_at(bytes, 32);
-        let meta_crc = u32_at(bytes, 40);
-        let body_crc = u32_at(bytes, 44);
-        if header_len != HEADER_LEN as u64 {
-            return Err(TableLoadError::Inconsistent(format!(
-                "header length {header_len}, expected {HEADER_LEN}"
-            )));
-        }
-        if meta_len > MAX_META {
-            return Err(TableLoadError::Inconsistent(format!(
-                "metadata of {meta_len} bytes is implausibly large"
-            )));
-        }
-        if body_offset != pad8(HEADER_LEN as u64 + meta_len) {
-            return Err(TableLoadError::Inconsistent(format!(
-                "body offset {body_offset} does not follow {meta_len} bytes of metadata"
-            )));
-        }
-        let need = body_offset
-            .checked_add(body_len)
-            .ok_or_else(|| TableLoadError::Inconsistent(format!("body length {body_len} overflows")))?;
-        if len < need {
-            return Err(TableLoadError::Truncated { len, need });
-        }
-        if len > need {
-            return Err(TableLoadError::TrailingBytes { extra: len - need });
-        }
-        let meta_bytes = &bytes[HEADER_LEN..HEADER_LEN + meta_len as usize];
-        let computed = crc32fast::hash(meta_bytes);
-        if computed != meta_crc {
-            return Err(TableLoadError::Checksum {
-                part: "metadata",
-                stored: meta_crc,
-                computed,
-            });
-        }
-        let config = bincode::config::standard().with_limit::<{ 16 << 20 }>();
-        let (meta, used): (TableMeta, usize) = bincode::serde::decode_from_slice(meta_bytes, config)
-            .map_err(|e| TableLoadError::Inconsistent(format!("metadata does not decode: {e}")))?;
-        if used as u64 != meta_len {
-            return Err(TableLoadError::Inconsistent(format!(
-                "metadata decodes from {used} of its {meta_len} bytes"
-            )));
-        }
-        let body = &bytes[body_offset as usize..];
-        layout_from_parts(meta, body, body_offset as usize, body_crc)
+    let len = bytes.len() as u64;
+    if bytes.len() < 8 || bytes[..8] != MAGIC {
+        return Err(TableLoadError::BadMagic {
+            found: bytes[..bytes.len().min(8)].to_vec(),
+        });
     }
+    if bytes.len() < HEADER_LEN {
+        return Err(TableLoadError::Truncated {
+            len,
+            need: HEADER_LEN as u64,
+        });
+    }
+    let version = u32_at(bytes, 8);
+    if version != FORMAT_VERSION {
+        return Err(TableLoadError::UnsupportedVersion {
+            found: version,
+            supported: FORMAT_VERSION,
+        });
+    }
+    let stored = u32_at(bytes, 60);
+    let computed = crc32fast::hash(&bytes[..60]);
+    if stored != computed {
+        return Err(TableLoadError::Checksum {
+            part: "header",
+            stored,
+            computed,
+        });
+    }
+    let header_len = u32_at(bytes, 12) as u64;
+    let meta_len = u64_at(bytes, 16);
+    let body_offset = u64_at(bytes, 24);
+    let body_len = u64_at(bytes, 32);
+    let meta_crc = u32_at(bytes, 40);
+    let body_crc = u32_at(bytes, 44);
+    if header_len != HEADER_LEN as u64 {
+        return Err(TableLoadError::Inconsistent(format!(
+            "header length {header_len}, expected {HEADER_LEN}"
+        )));
+    }
+    if meta_len > MAX_META {
+        return Err(TableLoadError::Inconsistent(format!(
+            "metadata of {meta_len} bytes is implausibly large"
+        )));
+    }
+    if body_offset != pad8(HEADER_LEN as u64 + meta_len) {
+        return Err(TableLoadError::Inconsistent(format!(
+            "body offset {body_offset} does not follow {meta_len} bytes of metadata"
+        )));
+    }
+    let need = body_offset
+        .checked_add(body_len)
+        .ok_or_else(|| TableLoadError::Inconsistent(format!("body length {body_len} overflows")))?;
+    if len < need {
+        return Err(TableLoadError::Truncated { len, need });
+    }
+    if len > need {
+        return Err(TableLoadError::TrailingBytes { extra: len - need });
+    }
+    let meta_bytes = &bytes[HEADER_LEN..HEADER_LEN + meta_len as usize];
+    let computed = crc32fast::hash(meta_bytes);
+    if computed != meta_crc {
+        return Err(TableLoadError::Checksum {
+            part: "metadata",
+            stored: meta_crc,
+            computed,
+        });
+    }
+    let config = bincode::config::standard().with_limit::<{ 16 << 20 }>();
+    let (meta, used): (TableMeta, usize) = bincode::serde::decode_from_slice(meta_bytes, config)
+        .map_err(|e| TableLoadError::Inconsistent(format!("metadata does not decode: {e}")))?;
+    if used as u64 != meta_len {
+        return Err(TableLoadError::Inconsistent(format!(
+            "metadata decodes from {used} of its {meta_len} bytes"
+        )));
+    }
+    let body = &bytes[body_offset as usize..];
+    layout_from_parts(meta, body, body_offset as usize, body_crc)
 }
 
 fn layout_from_parts(
@@ -435,99 +433,97 @@ fn layout_from_parts(
     body_offset: usize,
     body_crc: u32,
 ) -> Result<TableLayout, TableLoadError> {
-    {
-        let bad = |s: String| Err(TableLoadError::Inconsistent(s));
-        let n = meta.robots.len();
-        if n == 0 || n > crate::scenario::MAX_ROBOTS {
-            return bad(format!("{n} robots"));
-        }
-        if meta.weights.len() != n {
-            return bad(format!("{} weights for {n} robots", meta.weights.len()));
-        }
-        let mut states: u64 = 1;
-        for r in &meta.robots {
-            if r.cells < 2 {
-                return bad(format!("robot {} has {} cells", r.name, r.cells));
-            }
-            states = states
-                .checked_mul(r.cells as u64)
-                .filter(|s| *s <= crate::scenario::MAX_STATES)
-                .ok_or_else(|| TableLoadError::Inconsistent("too many joint states".into()))?;
-        }
-        if states != meta.states {
-            return bad(format!(
-                "cell counts give {states} states, metadata says {}",
-                meta.states
-            ));
-        }
-        let entries = meta.entries;
-        if entries >= u32::MAX as u64 {
-            return bad(format!("{entries} entries"));
-        }
-        let cells_total: u64 = meta.robots.iter().map(|r| r.cells as u64).sum();
-        let find = |name: &str, want: u64| -> Result<Range<usize>, TableLoadError> {
-            let s = meta
-                .sections
-                .iter()
-                .find(|s| s.name == name)
-                .ok_or_else(|| TableLoadError::Inconsistent(format!("no {name:?} section")))?;
-            if s.len != want {
-                return Err(TableLoadError::Inconsistent(format!(
-                    "section {name:?} has {} bytes, expected {want}",
-                    s.len
-                )));
-            }
-            let end = s
-                .offset
-                .checked_add(s.len)
-                .filter(|e| *e <= body.len() as u64)
-                .ok_or_else(|| {
-                    TableLoadError::Inconsistent(format!(
-                        "section {name:?} ({} bytes at {}) runs past the body ({} bytes)",
-                        s.len,
-                        s.offset,
-                        body.len()
-                    ))
-                })?;
-            Ok(s.offset as usize..end as usize)
-        };
-        let n64 = n as u64;
-        let offsets = find("offsets", (states + 1) * 4)?;
-        let losses = find("losses", entries * n64 * 4)?;
-        let next = find("next", entries * 2)?;
-        let actions = find("actions", entries * n64)?;
-        let poses = find("poses", cells_total * 24)?;
-        let first = u32_at(body, offsets.start) as u64;
-        let last = u32_at(body, offsets.end - 4) as u64;
-        if first != 0 || last != entries {
-            return bad(format!(
-                "entry offsets run {first}..{last}, expected 0..{entries}"
-            ));
-        }
-        let mut strides = vec![1u64; n];
-        for i in (0..n.saturating_sub(1)).rev() {
-            strides[i] = strides[i + 1] * meta.robots[i + 1].cells as u64;
-        }
-        let mut pose_base = Vec::with_capacity(n);
-        let mut acc = 0usize;
-        for r in &meta.robots {
-            pose_base.push(acc);
-            acc += r.cells as usize;
-        }
-        Ok(TableLayout {
-            meta,
-            total_len: body_offset + body.len(),
-            body_offset,
-            body_crc,
-            strides,
-            offsets,
-            losses,
-            next,
-            actions,
-            poses,
-            pose_base,
-        })
+    let bad = |s: String| Err(TableLoadError::Inconsistent(s));
+    let n = meta.robots.len();
+    if n == 0 || n > crate::scenario::MAX_ROBOTS {
+        return bad(format!("{n} robots"));
     }
+    if meta.weights.len() != n {
+        return bad(format!("{} weights for {n} robots", meta.weights.len()));
+    }
+    let mut states: u64 = 1;
+    for r in &meta.robots {
+        if r.cells < 2 {
+            return bad(format!("robot {} has {} cells", r.name, r.cells));
+        }
+        states = states
+            .checked_mul(r.cells as u64)
+            .filter(|s| *s <= crate::scenario::MAX_STATES)
+            .ok_or_else(|| TableLoadError::Inconsistent("too many joint states".into()))?;
+    }
+    if states != meta.states {
+        return bad(format!(
+            "cell counts give {states} states, metadata says {}",
+            meta.states
+        ));
+    }
+    let entries = meta.entries;
+    if entries >= u32::MAX as u64 {
+        return bad(format!("{entries} entries"));
+    }
+    let cells_total: u64 = meta.robots.iter().map(|r| r.cells as u64).sum();
+    let find = |name: &str, want: u64| -> Result<Range<usize>, TableLoadError> {
+        let s = meta
+            .sections
+            .iter()
+            .find(|s| s.name == name)
+            .ok_or_else(|| TableLoadError::Inconsistent(format!("no {name:?} section")))?;
+        if s.len != want {
+            return Err(TableLoadError::Inconsistent(format!(
+                "section {name:?} has {} bytes, expected {want}",
+                s.len
+            )));
+        }
+        let end = s
+            .offset
+            .checked_add(s.len)
+            .filter(|e| *e <= body.len() as u64)
+            .ok_or_else(|| {
+                TableLoadError::Inconsistent(format!(
+                    "section {name:?} ({} bytes at {}) runs past the body ({} bytes)",
+                    s.len,
+                    s.offset,
+                    body.len()
+                ))
+            })?;
+        Ok(s.offset as usize..end as usize)
+    };
+    let n64 = n as u64;
+    let offsets = find("offsets", (states + 1) * 4)?;
+    let losses = find("losses", entries * n64 * 4)?;
+    let next = find("next", entries * 2)?;
+    let actions = find("actions", entries * n64)?;
+    let poses = find("poses", cells_total * 24)?;
+    let first = u32_at(body, offsets.start) as u64;
+    let last = u32_at(body, offsets.end - 4) as u64;
+    if first != 0 || last != entries {
+        return bad(format!(
+            "entry offsets run {first}..{last}, expected 0..{entries}"
+        ));
+    }
+    let mut strides = vec![1u64; n];
+    for i in (0..n.saturating_sub(1)).rev() {
+        strides[i] = strides[i + 1] * meta.robots[i + 1].cells as u64;
+    }
+    let mut pose_base = Vec::with_capacity(n);
+    let mut acc = 0usize;
+    for r in &meta.robots {
+        pose_base.push(acc);
+        acc += r.cells as usize;
+    }
+    Ok(TableLayout {
+        meta,
+        total_len: body_offset + body.len(),
+        body_offset,
+        body_crc,
+        strides,
+        offsets,
+        losses,
+        next,
+        actions,
+        poses,
+        pose_base,
+    })
 }
 
 impl<'a> TableView<'a> {
