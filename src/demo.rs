@@ -200,8 +200,10 @@ pub fn run(opts: &DemoOptions) -> Result<RunReport, DemoError> {
     std::fs::create_dir_all(&dir).map_err(io(format!("creating {}", dir.display())))?;
     let table_path = dir.join("table.paracord");
     let built = build::build(&scenario, BuildOptions::default(), &Silent)?;
-    table::write_file(&table_path, built.parts()).map_err(io(format!("writing {}", table_path.display())))?;
+    // Serialised once: the same bytes go to the file the publisher loads and
+    // to the view the planned losses are read from.
     let bytes = table::to_bytes(built.parts());
+    std::fs::write(&table_path, &bytes).map_err(io(format!("writing {}", table_path.display())))?;
     drop(built);
     let view = TableView::parse(&bytes).map_err(|e| DemoError::Table(e.to_string()))?;
     let start = view.start_state();
