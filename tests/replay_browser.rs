@@ -65,7 +65,11 @@ fn chromium() -> PathBuf {
 /// returns the DOM after the page's scripts ran.
 fn dump_dom(page: &Path, fragment: &str) -> String {
     let browser = chromium();
-    let profile = scratch(&format!("profile-{}", fragment.replace(['=', '&'], "-")));
+    // A profile of its own for every start: the tests run in parallel and load the
+    // same fragments, and chromium refuses a profile in use (exit status 21).
+    static STARTS: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+    let start = STARTS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    let profile = scratch(&format!("profile-{start}-{}", fragment.replace(['=', '&'], "-")));
     let url = format!("file://{}#{fragment}", page.display());
     let stderr_file = profile.join("chromium.log");
     let mut child = Command::new(&browser)
