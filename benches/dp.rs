@@ -62,7 +62,7 @@ fn dp(c: &mut Criterion) {
             .warm_up_time(Duration::from_secs(1));
         for &cells in cells_list {
             let scenario = scenario(robots, cells);
-            let cs = cspace::build(&scenario, 0, &Silent);
+            let cs = cspace::build(&scenario, 0, &Silent).expect("fixed paths");
             let solve = |cs: &cspace::CSpace| match fixed_path::solve(cs, &Silent) {
                 Ok(solution) => solution,
                 Err(e) => panic!("{}: the DP failed: {e}", scenario.name),

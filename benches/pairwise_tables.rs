@@ -29,7 +29,7 @@ fn cell_pairs(scenario: &Scenario) -> u64 {
     let cells: Vec<u64> = scenario
         .robots
         .iter()
-        .map(|r| cspace::cell_count(r.path.length(), r.speed, scenario.dt) + 1)
+        .map(|r| cspace::cell_count(r.path().map_or(0.0, |p| p.length()), r.speed, scenario.dt) + 1)
         .collect();
     let mut sum = 0;
     for i in 0..cells.len() {

@@ -4,7 +4,8 @@ use std::time::Instant;
 
 use crate::cspace::{self, CSpace, CspaceStats};
 use crate::progress::Progress;
-use crate::scenario::Scenario;
+use crate::roadmap::cspace::RoadmapSpace;
+use crate::scenario::{LossConvention, Scenario};
 use crate::solver::{self, Solution, SolveError};
 use crate::table::{LossKind, ProblemKind, RobotMeta, ShapeMeta, TableMeta, TableParts};
 
@@ -15,11 +16,20 @@ pub struct BuildOptions {
     pub threads: usize,
 }
 
+/// The coordination space a build solved over.
+#[derive(Debug)]
+pub enum Space {
+    /// Fixed paths: cells along each path, pairwise cell tables.
+    FixedPaths(CSpace),
+    /// Roadmaps: each robot's cell graph, pairwise motion tables.
+    Roadmaps(RoadmapSpace),
+}
+
 /// The result of a build, before it is written anywhere.
 #[derive(Debug)]
 pub struct Built {
     /// The coordination space (cells and pairwise tables).
-    pub cspace: CSpace,
+    pub space: Space,
     /// The DP's arrays.
     pub solution: Solution,
     /// Self-description for the table.
@@ -33,21 +43,52 @@ pub struct Built {
 impl Built {
     /// What [`crate::table::write`] needs.
     pub fn parts(&self) -> TableParts<'_> {
+        let (poses, roadmaps) = match &self.space {
+            Space::FixedPaths(cs) => (
+                cs.robots
+                    .iter()
+                    .map(|r| r.poses.iter().map(|p| p.to_array()).collect())
+                    .collect(),
+                None,
+            ),
+            Space::Roadmaps(rs) => (
+                rs.robots
+                    .iter()
+                    .map(|r| r.poses.iter().map(|p| p.to_array()).collect())
+                    .collect(),
+                Some(rs.robots.iter().map(|r| r.geometry.clone()).collect()),
+            ),
+        };
         TableParts {
             meta: self.meta.clone(),
             solution: &self.solution,
-            poses: self
-                .cspace
-                .robots
-                .iter()
-                .map(|r| r.poses.iter().map(|p| p.to_array()).collect())
-                .collect(),
+            poses,
+            roadmaps,
         }
     }
 
     /// Counts from the coordination-space build.
     pub fn cspace_stats(&self) -> CspaceStats {
-        self.cspace.stats
+        match &self.space {
+            Space::FixedPaths(cs) => cs.stats,
+            Space::Roadmaps(rs) => rs.stats,
+        }
+    }
+
+    /// The fixed-path coordination space, for a fixed-path build.
+    pub fn cspace(&self) -> Option<&CSpace> {
+        match &self.space {
+            Space::FixedPaths(cs) => Some(cs),
+            Space::Roadmaps(_) => None,
+        }
+    }
+
+    /// The roadmap coordination space, for a roadmap build.
+    pub fn roadmap_space(&self) -> Option<&RoadmapSpace> {
+        match &self.space {
+            Space::FixedPaths(_) => None,
+            Space::Roadmaps(rs) => Some(rs),
+        }
     }
 }
 
@@ -58,44 +99,78 @@ pub fn build(
     progress: &dyn Progress,
 ) -> Result<Built, SolveError> {
     let t0 = Instant::now();
-    let cspace = cspace::build(scenario, options.threads, progress);
-    let t1 = Instant::now();
-    let solution = solver::fixed_path::solve(&cspace, progress)?;
+    let (space, t1, solution) = if scenario.is_roadmap() {
+        let rs = crate::roadmap::cspace::build(scenario, options.threads, progress);
+        let t1 = Instant::now();
+        let solution = solver::roadmap::solve(&rs, scenario.loss, progress)?;
+        (Space::Roadmaps(rs), t1, solution)
+    } else {
+        let cs = cspace::build(scenario, options.threads, progress)
+            .map_err(|e| SolveError::Unsupported(e.to_string()))?;
+        let t1 = Instant::now();
+        let solution = solver::fixed_path::solve(&cs, progress)?;
+        (Space::FixedPaths(cs), t1, solution)
+    };
     let t2 = Instant::now();
+    let (problem, cells): (ProblemKind, Vec<u32>) = match &space {
+        Space::FixedPaths(cs) => (
+            ProblemKind::FixedPaths,
+            cs.robots.iter().map(|c| c.len() as u32).collect(),
+        ),
+        Space::Roadmaps(rs) => (
+            ProblemKind::Roadmaps,
+            rs.robots.iter().map(|c| c.cells()).collect(),
+        ),
+    };
+    let states = match &space {
+        Space::FixedPaths(cs) => cs.states(),
+        Space::Roadmaps(rs) => rs.states(),
+    };
+    let stats = match &space {
+        Space::FixedPaths(cs) => cs.stats,
+        Space::Roadmaps(rs) => rs.stats,
+    };
     let meta = TableMeta {
         scenario: scenario.name.clone(),
         scenario_hash: scenario.hash,
-        problem: ProblemKind::FixedPaths,
+        problem,
         collision_model: scenario.collision_model,
-        loss: LossKind::TimeAway,
+        // On fixed paths the two conventions coincide.
+        loss: match (problem, scenario.loss) {
+            (ProblemKind::Roadmaps, LossConvention::Arrival) => LossKind::Arrival,
+            _ => LossKind::TimeAway,
+        },
         dt: scenario.dt,
         robots: scenario
             .robots
             .iter()
-            .zip(&cspace.robots)
+            .zip(&cells)
             .map(|(r, c)| RobotMeta {
                 name: r.name.clone(),
-                cells: c.len() as u32,
+                cells: *c,
                 speed: r.speed,
                 shape: match r.shape.disc_radius() {
                     Some(radius) => ShapeMeta::Disc(radius),
                     None => ShapeMeta::Polygon(r.shape.polygon_vertices()),
                 },
-                path: r.path.waypoints(),
+                path: match (problem, r.path()) {
+                    (ProblemKind::FixedPaths, Some(p)) => p.waypoints(),
+                    _ => Vec::new(),
+                },
             })
             .collect(),
         weights: scenario.weights.clone(),
-        states: cspace.states(),
+        states,
         valid_states: solution.valid_states,
         entries: solution.entries(),
         max_entries: solution.max_entries,
-        collision_checks: cspace.stats.collision_checks,
+        collision_checks: stats.collision_checks,
         build_seconds: (t2 - t0).as_secs_f64(),
         built_by: format!("paracord {}", env!("CARGO_PKG_VERSION")),
         sections: Vec::new(),
     };
     Ok(Built {
-        cspace,
+        space,
         solution,
         meta,
         cspace_seconds: (t1 - t0).as_secs_f64(),

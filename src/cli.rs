@@ -451,8 +451,8 @@ fn cmd_build(scenario_file: &Path, output: &Path, threads: usize, json: bool) ->
         max_entries_per_state: sol.max_entries,
         bytes,
         bytes_per_state: bytes as f64 / built.meta.states as f64,
-        collision_checks: built.cspace.stats.collision_checks,
-        distance_queries: built.cspace.stats.geometry.distance_queries,
+        collision_checks: built.cspace_stats().collision_checks,
+        distance_queries: built.cspace_stats().geometry.distance_queries,
         cspace_seconds: built.cspace_seconds,
         dp_seconds: built.solve_seconds,
         write_seconds,
@@ -561,7 +561,7 @@ fn cmd_solve(
     };
     let from_cells = match from {
         Some(t) => parse_cells(t)?,
-        None => vec![0; view.robots()],
+        None => view.cells(view.start_state()),
     };
     let state = view.state_index(&from_cells).context("--from")?;
     let walks = select::all_from(&view, state)?;

@@ -6,7 +6,7 @@
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Mutex;
 
-use crate::geometry::{self, CheckStats, Motion, Pose};
+use crate::geometry::{self, CheckStats, Motion, Path, Pose};
 use crate::math::Real;
 use crate::progress::Progress;
 use crate::scenario::{CollisionModel, Scenario};
@@ -51,15 +51,15 @@ pub struct RobotCells {
 }
 
 impl RobotCells {
-    /// Lays out the cells of `robot` for stages of `dt` seconds.
-    pub fn new(robot: &crate::scenario::Robot, dt: Real) -> RobotCells {
-        let len = robot.path.length();
-        let per_stage = robot.speed * dt;
-        let last = cell_count(len, robot.speed, dt) as u32;
+    /// Lays out the cells of a robot on `path` at `speed` for stages of `dt` seconds.
+    pub fn new(path: &Path, speed: Real, dt: Real) -> RobotCells {
+        let len = path.length();
+        let per_stage = speed * dt;
+        let last = cell_count(len, speed, dt) as u32;
         let arc: Vec<Real> = (0..=last).map(|c| cell_arc(c, last, len, per_stage)).collect();
-        let poses = arc.iter().map(|s| robot.path.pose_at(*s)).collect();
+        let poses = arc.iter().map(|s| path.pose_at(*s)).collect();
         let steps = (0..last as usize)
-            .map(|c| Motion::along(&robot.path, arc[c], arc[c + 1], per_stage))
+            .map(|c| Motion::along(path, arc[c], arc[c + 1], per_stage))
             .collect();
         RobotCells {
             last,
@@ -138,14 +138,30 @@ impl CSpace {
     }
 }
 
-/// Builds the cells and pairwise tables of a scenario, on `threads` threads
-/// (0 = all cores), reporting rows done to `progress`.
-pub fn build(scenario: &Scenario, threads: usize, progress: &dyn Progress) -> CSpace {
-    let robots: Vec<RobotCells> = scenario
-        .robots
-        .iter()
-        .map(|r| RobotCells::new(r, scenario.dt))
-        .collect();
+/// A scenario that is not a fixed-path scenario was given to the fixed-path build.
+#[derive(Debug, thiserror::Error)]
+#[error(
+    "robot {robot} moves on a roadmap; the fixed-path coordination space needs every robot on a fixed path"
+)]
+pub struct NotFixedPaths {
+    /// The first robot on a roadmap.
+    pub robot: String,
+}
+
+/// Builds the cells and pairwise tables of a fixed-path scenario, on
+/// `threads` threads (0 = all cores), reporting rows done to `progress`.
+pub fn build(scenario: &Scenario, threads: usize, progress: &dyn Progress) -> Result<CSpace, NotFixedPaths> {
+    let mut robots: Vec<RobotCells> = Vec::with_capacity(scenario.robots.len());
+    for r in &scenario.robots {
+        match r.path() {
+            Some(p) => robots.push(RobotCells::new(p, r.speed, scenario.dt)),
+            None => {
+                return Err(NotFixedPaths {
+                    robot: r.name.clone(),
+                })
+            }
+        }
+    }
     let n = robots.len();
     let mut pairs = Vec::new();
     for i in 0..n {
@@ -271,12 +287,12 @@ pub fn build(scenario: &Scenario, threads: usize, progress: &dyn Progress) -> CS
         }
     }
     progress.finish();
-    CSpace {
+    Ok(CSpace {
         model,
         robots,
         pairs,
         stats,
-    }
+    })
 }
 
 type Row<'a> = (usize, usize, &'a mut [u8]);

@@ -24,6 +24,7 @@ pub mod plot;
 pub mod progress;
 pub mod publisher;
 pub mod report;
+pub mod roadmap;
 pub mod scenario;
 pub mod select;
 pub mod solver;

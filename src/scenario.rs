@@ -5,14 +5,17 @@
 //! Schema in `schemas/scenario.schema.json`); [`Scenario`] is the checked form
 //! the rest of the library works with.
 
+use std::collections::BTreeMap;
 use std::fmt;
 use std::path::Path as FsPath;
+use std::sync::Arc;
 
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
-use crate::geometry::{Path, Shape};
+use crate::geometry::{Path, Pose, Shape};
 use crate::math::Real;
+use crate::roadmap::{Roadmap, RobotRoadmap};
 
 /// The most robots one scenario may hold (the coordination space grows as the
 /// product of the robots' cell counts, and joint actions as 2^N).
@@ -66,6 +69,138 @@ pub struct ScenarioFile {
     /// Default priorities: one positive number per robot.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub weights: Option<Vec<f64>>,
+    /// Named roadmaps that robots refer to with `"roadmap": "NAME"`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub roadmaps: Option<BTreeMap<String, RoadmapFile>>,
+    /// `time_away` (default, the paper's) or `arrival` (multi-agent path
+    /// finding's sum-of-costs convention). On fixed paths the two coincide.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub loss: Option<LossConvention>,
+}
+
+/// Which loss each robot counts (INTERFACE.md, "Roadmap scenarios").
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum LossConvention {
+    /// A stage costs a robot unless it begins the stage at its goal and stays there.
+    #[default]
+    TimeAway,
+    /// A robot's loss is the stage of its final arrival at its goal.
+    Arrival,
+}
+
+impl LossConvention {
+    /// The name used in scenario files and JSON output.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            LossConvention::TimeAway => "time_away",
+            LossConvention::Arrival => "arrival",
+        }
+    }
+}
+
+/// A roadmap: named nodes and undirected edges between them.
+#[derive(Clone, Debug, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct RoadmapFile {
+    /// Node name → `[x, y]`.
+    pub nodes: BTreeMap<String, [f64; 2]>,
+    /// Edges `[from, to]` (a straight segment) or `[from, to, [[x, y], ...]]`
+    /// (a polyline through the given intermediate points).
+    #[schemars(with = "Vec<EdgeSchema>")]
+    pub edges: Vec<EdgeFile>,
+}
+
+/// One roadmap edge: `[from, to]` or `[from, to, [[x, y], ...]]`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct EdgeFile {
+    /// Node it starts at (its cells are cut from here).
+    pub from: String,
+    /// Node it ends at.
+    pub to: String,
+    /// Intermediate points, in order from `from` to `to`.
+    pub via: Vec<[f64; 2]>,
+}
+
+/// The JSON Schema shape of [`EdgeFile`].
+#[derive(JsonSchema)]
+#[serde(untagged)]
+#[allow(dead_code)]
+enum EdgeSchema {
+    /// `[from, to]`: a straight segment.
+    Straight(String, String),
+    /// `[from, to, [[x, y], ...]]`: a polyline.
+    Polyline(String, String, Vec<[f64; 2]>),
+}
+
+impl Serialize for EdgeFile {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        use serde::ser::SerializeSeq;
+        let mut seq = s.serialize_seq(Some(if self.via.is_empty() { 2 } else { 3 }))?;
+        seq.serialize_element(&self.from)?;
+        seq.serialize_element(&self.to)?;
+        if !self.via.is_empty() {
+            seq.serialize_element(&self.via)?;
+        }
+        seq.end()
+    }
+}
+
+impl<'de> Deserialize<'de> for EdgeFile {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        impl<'de> serde::de::Visitor<'de> for V {
+            type Value = EdgeFile;
+            fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+                f.write_str("an edge [from, to] or [from, to, [[x, y], ...]]")
+            }
+            fn visit_seq<A: serde::de::SeqAccess<'de>>(self, mut seq: A) -> Result<EdgeFile, A::Error> {
+                use serde::de::Error;
+                let from: String = seq
+                    .next_element()?
+                    .ok_or_else(|| A::Error::invalid_length(0, &self))?;
+                let to: String = seq
+                    .next_element()?
+                    .ok_or_else(|| A::Error::invalid_length(1, &self))?;
+                let via: Vec<[f64; 2]> = seq.next_element()?.unwrap_or_default();
+                if seq.next_element::<serde::de::IgnoredAny>()?.is_some() {
+                    return Err(A::Error::invalid_length(4, &self));
+                }
+                Ok(EdgeFile { from, to, via })
+            }
+        }
+        d.deserialize_seq(V)
+    }
+}
+
+/// A robot's roadmap: the name of a top-level one, or one given inline.
+#[derive(Clone, Debug, Serialize, JsonSchema)]
+#[serde(untagged)]
+pub enum RoadmapRef {
+    /// The name of an entry of the scenario's `roadmaps`.
+    Named(String),
+    /// A roadmap of this robot's own.
+    Inline(RoadmapFile),
+}
+
+impl<'de> Deserialize<'de> for RoadmapRef {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        impl<'de> serde::de::Visitor<'de> for V {
+            type Value = RoadmapRef;
+            fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+                f.write_str("the name of a roadmap in `roadmaps`, or a roadmap object { \"nodes\": ..., \"edges\": ... }")
+            }
+            fn visit_str<E: serde::de::Error>(self, v: &str) -> Result<RoadmapRef, E> {
+                Ok(RoadmapRef::Named(v.to_string()))
+            }
+            fn visit_map<A: serde::de::MapAccess<'de>>(self, map: A) -> Result<RoadmapRef, A::Error> {
+                RoadmapFile::deserialize(serde::de::value::MapAccessDeserializer::new(map))
+                    .map(RoadmapRef::Inline)
+            }
+        }
+        d.deserialize_any(V)
+    }
 }
 
 /// One robot of a scenario file.
@@ -78,10 +213,22 @@ pub struct RobotFile {
     pub shape: ShapeFile,
     /// Metres per second while moving; must be > 0.
     pub speed: f64,
-    /// Waypoints `[x, y]` (heading 0) or `[x, y, theta]` (heading in radians,
-    /// interpolated linearly in arc length along each segment). At least two.
+    /// A fixed path: waypoints `[x, y]` (heading 0) or `[x, y, theta]`
+    /// (heading in radians, interpolated linearly in arc length along each
+    /// segment). At least two. Give either `path` or `roadmap`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     #[schemars(inner(length(min = 2, max = 3)))]
-    pub path: Vec<Vec<f64>>,
+    pub path: Option<Vec<Vec<f64>>>,
+    /// A roadmap to move on instead of a fixed path: the name of an entry of
+    /// `roadmaps`, or a roadmap object of this robot's own. Needs `start` and `goal`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub roadmap: Option<RoadmapRef>,
+    /// Roadmap node the robot starts at.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub start: Option<String>,
+    /// Roadmap node the robot must reach.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub goal: Option<String>,
 }
 
 /// A robot body: a disc or a convex polygon.
@@ -119,8 +266,62 @@ pub struct Robot {
     pub shape: Shape,
     /// Metres per second.
     pub speed: Real,
-    /// The fixed path it follows.
-    pub path: Path,
+    /// Where it moves: a fixed path or a roadmap.
+    pub route: Route,
+}
+
+/// Where a robot moves.
+#[derive(Clone, Debug)]
+pub enum Route {
+    /// Along a fixed path, forward only (paper §III).
+    Path(Path),
+    /// On a roadmap, from a start node to a goal node (paper §IV).
+    Roadmap(RobotRoadmap),
+}
+
+impl Robot {
+    /// The fixed path, for a robot on one.
+    pub fn path(&self) -> Option<&Path> {
+        match &self.route {
+            Route::Path(p) => Some(p),
+            Route::Roadmap(_) => None,
+        }
+    }
+
+    /// Pose where the robot starts.
+    pub fn start_pose(&self) -> Pose {
+        match &self.route {
+            Route::Path(p) => p.start_pose(),
+            Route::Roadmap(r) => node_pose(r, r.start),
+        }
+    }
+
+    /// Pose where the robot must end.
+    pub fn goal_pose(&self) -> Pose {
+        match &self.route {
+            Route::Path(p) => p.end_pose(),
+            Route::Roadmap(r) => node_pose(r, r.goal),
+        }
+    }
+}
+
+/// Pose of a robot standing on roadmap node `n`: the heading its first
+/// incident edge gives there (0 on plain roadmaps).
+fn node_pose(r: &RobotRoadmap, n: usize) -> Pose {
+    for e in &r.map.edges {
+        if e.from == n {
+            return e.path.start_pose();
+        }
+        if e.to == n {
+            return e.path.end_pose();
+        }
+    }
+    let at = r.map.nodes[n].at;
+    Pose {
+        x: at[0],
+        y: at[1],
+        theta: 0.0,
+    }
 }
 
 /// A validated scenario: every field checked, robots clear of each other at
@@ -135,10 +336,20 @@ pub struct Scenario {
     pub collision_model: CollisionModel,
     /// The robots, in file order.
     pub robots: Vec<Robot>,
+    /// Which loss each robot counts.
+    pub loss: LossConvention,
     /// Default priorities, one per robot (all 1 when the file gives none).
     pub weights: Vec<Real>,
     /// FNV-1a hash of the canonical JSON of the file, recorded in tables.
     pub hash: u64,
+}
+
+impl Scenario {
+    /// Whether this is a roadmap scenario (some robot moves on a roadmap;
+    /// fixed-path robots then take part as one-edge roadmaps).
+    pub fn is_roadmap(&self) -> bool {
+        self.robots.iter().any(|r| matches!(r.route, Route::Roadmap(_)))
+    }
 }
 
 /// One problem found in a scenario: where, and what.
@@ -258,6 +469,12 @@ pub fn validate(label: &str, raw: &ScenarioFile) -> Result<Scenario, ScenarioErr
         );
     }
 
+    let mut maps: BTreeMap<String, Option<Arc<Roadmap>>> = BTreeMap::new();
+    for (name, file) in raw.roadmaps.iter().flatten() {
+        let map = crate::roadmap::check(&format!("roadmaps.{name}"), file, &mut problems);
+        maps.insert(name.clone(), map.map(Arc::new));
+    }
+
     let mut robots = Vec::with_capacity(raw.robots.len());
     for (i, r) in raw.robots.iter().enumerate() {
         let at = format!("robots[{i}]");
@@ -298,24 +515,28 @@ pub fn validate(label: &str, raw: &ScenarioFile) -> Result<Scenario, ScenarioErr
                 }
             },
         };
-        let path = match Path::from_waypoints(&r.path) {
-            Ok(p) => Some(p),
-            Err((k, msg)) => {
-                let field = match k {
-                    Some(k) => format!("{at}.path[{k}]"),
-                    None => format!("{at}.path"),
-                };
-                bad(&mut problems, field, msg);
-                None
-            }
-        };
-        if let (Some(shape), Some(path)) = (shape, path) {
+        let route = route_of(&at, r, &maps, &mut problems);
+        if let (Some(shape), Some(route)) = (shape, route) {
             robots.push(Robot {
                 name: r.name.clone(),
                 shape,
                 speed: r.speed,
-                path,
+                route,
             });
+        }
+    }
+    if robots.iter().any(|r| matches!(r.route, Route::Roadmap(_))) {
+        // Fixed-path robots in a roadmap scenario move on their path as a
+        // one-edge roadmap (so they may also back up).
+        for r in &mut robots {
+            if let Route::Path(p) = &r.route {
+                let map = Roadmap::from_path(format!("{}.path", r.name), p.clone());
+                r.route = Route::Roadmap(RobotRoadmap {
+                    map: Arc::new(map),
+                    start: 0,
+                    goal: 1,
+                });
+            }
         }
     }
 
@@ -350,11 +571,23 @@ pub fn validate(label: &str, raw: &ScenarioFile) -> Result<Scenario, ScenarioErr
         // Size of the coordination space, before any geometry is computed.
         let mut states: u64 = 1;
         for (i, r) in robots.iter().enumerate() {
-            let cells = crate::cspace::cell_count(r.path.length(), r.speed, raw.dt);
+            let (cells, field) = match &r.route {
+                Route::Path(p) => (crate::cspace::cell_count(p.length(), r.speed, raw.dt), "path"),
+                Route::Roadmap(m) => (
+                    m.map.nodes.len() as u64
+                        + m.map
+                            .edges
+                            .iter()
+                            .map(|e| crate::cspace::cell_count(e.path.length(), r.speed, raw.dt) - 1)
+                            .sum::<u64>()
+                        - 1,
+                    "roadmap",
+                ),
+            };
             if cells > u32::MAX as u64 {
                 bad(
                     &mut problems,
-                    format!("robots[{i}].path"),
+                    format!("robots[{i}].{field}"),
                     format!(
                         "gives {cells} cells at speed {} and dt {}; too many",
                         r.speed, raw.dt
@@ -378,16 +611,8 @@ pub fn validate(label: &str, raw: &ScenarioFile) -> Result<Scenario, ScenarioErr
         for a in 0..robots.len() {
             for b in a + 1..robots.len() {
                 for (what, pick) in [("start", 0usize), ("goal", 1usize)] {
-                    let pa = if pick == 0 {
-                        robots[a].path.start_pose()
-                    } else {
-                        robots[a].path.end_pose()
-                    };
-                    let pb = if pick == 0 {
-                        robots[b].path.start_pose()
-                    } else {
-                        robots[b].path.end_pose()
-                    };
+                    let pose = |r: &Robot| if pick == 0 { r.start_pose() } else { r.goal_pose() };
+                    let (pa, pb) = (pose(&robots[a]), pose(&robots[b]));
                     if !crate::geometry::static_clear(&robots[a].shape, &pa, &robots[b].shape, &pb) {
                         bad(
                             &mut problems,
@@ -415,9 +640,121 @@ pub fn validate(label: &str, raw: &ScenarioFile) -> Result<Scenario, ScenarioErr
         dt: raw.dt,
         collision_model: raw.collision_model,
         robots,
+        loss: raw.loss.unwrap_or_default(),
         weights,
         hash: fnv1a64(&canonical),
     })
+}
+
+/// The route of robot file `r` (at field path `at`), or `None` after adding its problems.
+fn route_of(
+    at: &str,
+    r: &RobotFile,
+    maps: &BTreeMap<String, Option<Arc<Roadmap>>>,
+    problems: &mut Vec<Problem>,
+) -> Option<Route> {
+    let mut bad = |field: String, message: String| problems.push(Problem { field, message });
+    match (&r.path, &r.roadmap) {
+        (Some(_), Some(_)) => {
+            bad(
+                at.to_string(),
+                "gives both a path and a roadmap; a robot follows one of them".into(),
+            );
+            None
+        }
+        (None, None) => {
+            bad(
+                at.to_string(),
+                "needs a `path` (fixed path) or a `roadmap` with `start` and `goal`".into(),
+            );
+            None
+        }
+        (Some(path), None) => {
+            for (field, v) in [("start", &r.start), ("goal", &r.goal)] {
+                if let Some(v) = v {
+                    bad(
+                        format!("{at}.{field}"),
+                        format!("{v:?}: start and goal nodes are for robots on roadmaps; this robot has a fixed path"),
+                    );
+                }
+            }
+            match Path::from_waypoints(path) {
+                Ok(p) => Some(Route::Path(p)),
+                Err((k, msg)) => {
+                    let field = match k {
+                        Some(k) => format!("{at}.path[{k}]"),
+                        None => format!("{at}.path"),
+                    };
+                    bad(field, msg);
+                    None
+                }
+            }
+        }
+        (None, Some(rm)) => {
+            let map: Arc<Roadmap> = match rm {
+                RoadmapRef::Named(name) => match maps.get(name) {
+                    Some(Some(m)) => m.clone(),
+                    // Its own problems are already reported.
+                    Some(None) => return None,
+                    None => {
+                        let known: Vec<&str> = maps.keys().map(|k| k.as_str()).collect();
+                        bad(
+                            format!("{at}.roadmap"),
+                            if known.is_empty() {
+                                format!("unknown roadmap {name:?}: the scenario declares no `roadmaps`")
+                            } else {
+                                format!("unknown roadmap {name:?} (roadmaps: {})", known.join(", "))
+                            },
+                        );
+                        return None;
+                    }
+                },
+                RoadmapRef::Inline(file) => {
+                    let mut own = Vec::new();
+                    let m = crate::roadmap::check(&format!("{at}.roadmap"), file, &mut own);
+                    let failed = m.is_none();
+                    for p in own {
+                        bad(p.field, p.message);
+                    }
+                    if failed {
+                        return None;
+                    }
+                    Arc::new(m?)
+                }
+            };
+            let mut node = |field: &str, v: &Option<String>| -> Option<usize> {
+                let Some(name) = v else {
+                    bad(
+                        format!("{at}.{field}"),
+                        format!("a robot on a roadmap needs a {field} node (missing field `{field}`)"),
+                    );
+                    return None;
+                };
+                let found = map.node(name);
+                if found.is_none() {
+                    bad(
+                        format!("{at}.{field}"),
+                        format!("unknown node {name:?} on roadmap {}", map.label),
+                    );
+                }
+                found
+            };
+            let start = node("start", &r.start);
+            let goal = node("goal", &r.goal);
+            let (start, goal) = (start?, goal?);
+            if !map.connected(start, goal) {
+                bad(
+                    format!("{at}.goal"),
+                    format!(
+                        "node {:?} cannot be reached from the start node {:?} on roadmap {}",
+                        map.nodes[goal].name, map.nodes[start].name, map.label
+                    ),
+                );
+                return None;
+            }
+            Some(Route::Roadmap(RobotRoadmap { map, start, goal }))
+        }
+    }
 }
 
 /// The JSON Schema of scenario files, generated from [`ScenarioFile`].

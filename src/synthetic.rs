@@ -25,7 +25,7 @@
 //!
 //! let file = synthetic::crossing_star(3, 40, 7, CollisionModel::Synchronous);
 //! let scenario = synthetic::validated(&file)?;
-//! let cs = cspace::build(&scenario, 1, &Silent);
+//! let cs = cspace::build(&scenario, 1, &Silent).expect("fixed paths");
 //! assert_eq!(cs.states(), 41 * 41 * 41);
 //! assert!(cs.robots.iter().all(|r| r.last == 40));
 //! // Every pair has cell pairs where the robots overlap.
@@ -126,7 +126,10 @@ fn star(robots: usize, cells_per_robot: u32, seed: u64, model: CollisionModel, b
                 name: format!("r{k}"),
                 shape,
                 speed,
-                path,
+                path: Some(path),
+                roadmap: None,
+                start: None,
+                goal: None,
             }
         })
         .collect();
@@ -140,6 +143,8 @@ fn star(robots: usize, cells_per_robot: u32, seed: u64, model: CollisionModel, b
         collision_model: model,
         robots: robots_out,
         weights: None,
+        roadmaps: None,
+        loss: None,
     }
 }
 

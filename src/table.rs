@@ -17,13 +17,17 @@
 //!       "next"     u16 × entries       index of the continuing entry in the successor
 //!       "actions"  u8  × entries × N   per-robot action: 0 halt, k > 0 the k-th move
 //!       "poses"    f64 × 3 × Σ cells   [x, y, theta] of every robot's every cell
+//!       "roadmap"  (roadmap tables only) bincode of one
+//!                  [`RoadmapGeometry`] per robot: its cell graph, start and goal
 //! ```
 //!
 //! State index is lexicographic over the robots' cells, robot 0 most
 //! significant. Fixed-path tables have one move per robot (1 = advance one
-//! cell); roadmap tables will add a "graph" section listing each cell's
-//! neighbours (action k = k-th neighbour) and free-motion tables a heading
-//! index, without changing this layout.
+//! cell; start = every robot at cell 0, goal = every robot at its last cell).
+//! Roadmap tables add the "roadmap" section: action k > 0 moves a robot along
+//! the k-th step out of its cell, and start and goal cells are recorded per
+//! robot. The section is small (it grows with cells, not joint states) and is
+//! decoded and checked once when the layout is parsed.
 //!
 //! [`TableView::parse`] checks the header, the metadata and every section's
 //! bounds in time independent of the table's size; every offset and
@@ -37,6 +41,7 @@ use std::path::Path as FsPath;
 
 use serde::{Deserialize, Serialize};
 
+use crate::roadmap::cells::RoadmapGeometry;
 use crate::scenario::CollisionModel;
 use crate::solver::{Solution, NO_NEXT};
 
@@ -54,6 +59,8 @@ const MAX_META: u64 = 16 << 20;
 pub enum ProblemKind {
     /// Robots on fixed paths (paper §III).
     FixedPaths,
+    /// Robots on independent roadmaps (paper §IV); the body has a "roadmap" section.
+    Roadmaps,
 }
 
 /// Which loss each robot counts.
@@ -61,6 +68,18 @@ pub enum ProblemKind {
 pub enum LossKind {
     /// A stage costs a robot unless it is at its goal and stays (the paper's).
     TimeAway,
+    /// A robot's loss is the stage of its final arrival (multi-agent path finding's sum of costs).
+    Arrival,
+}
+
+impl LossKind {
+    /// The scenario-file name of this convention.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            LossKind::TimeAway => "time_away",
+            LossKind::Arrival => "arrival",
+        }
+    }
 }
 
 /// What the table says about one robot.
@@ -74,7 +93,8 @@ pub struct RobotMeta {
     pub speed: f64,
     /// Body, for trackers and run reports.
     pub shape: ShapeMeta,
-    /// Waypoints `[x, y, theta]` of the fixed path.
+    /// Waypoints `[x, y, theta]` of the fixed path (empty for a robot on a
+    /// roadmap: its cell graph is in the "roadmap" section).
     pub path: Vec<[f64; 3]>,
 }
 
@@ -283,6 +303,10 @@ pub struct TableLayout {
     actions: Range<usize>,
     poses: Range<usize>,
     pose_base: Vec<usize>,
+    /// Per robot, for roadmap tables: its cell graph.
+    roadmaps: Option<Vec<RoadmapGeometry>>,
+    start: u64,
+    goal: u64,
 }
 
 /// A validated, zero-copy view of table bytes for lookups.
@@ -511,6 +535,44 @@ fn layout_from_parts(
         pose_base.push(acc);
         acc += r.cells as usize;
     }
+    let (roadmaps, start, goal) = match meta.problem {
+        ProblemKind::FixedPaths => (None, 0, states - 1),
+        ProblemKind::Roadmaps => {
+            let s = meta
+                .sections
+                .iter()
+                .find(|s| s.name == "roadmap")
+                .ok_or_else(|| {
+                    TableLoadError::Inconsistent("roadmap table without a \"roadmap\" section".into())
+                })?;
+            let range = s
+                .offset
+                .checked_add(s.len)
+                .filter(|e| *e <= body.len() as u64 && s.len <= MAX_META)
+                .map(|e| s.offset as usize..e as usize)
+                .ok_or_else(|| {
+                    TableLoadError::Inconsistent("the \"roadmap\" section runs past the body".into())
+                })?;
+            let (graphs, used): (Vec<RoadmapGeometry>, usize) =
+                bincode::serde::decode_from_slice(&body[range.clone()], bincode::config::standard())
+                    .map_err(|e| TableLoadError::Inconsistent(format!("roadmap section: {e}")))?;
+            if used != range.len() || graphs.len() != n {
+                return bad(format!(
+                    "roadmap section holds {} robots in {used} of {} bytes",
+                    graphs.len(),
+                    range.len()
+                ));
+            }
+            let (mut start, mut goal) = (0u64, 0u64);
+            for (i, (g, r)) in graphs.iter().zip(&meta.robots).enumerate() {
+                g.check(r.cells)
+                    .map_err(|e| TableLoadError::Inconsistent(format!("robot {} ({}): {e}", i, r.name)))?;
+                start += g.start as u64 * strides[i];
+                goal += g.goal as u64 * strides[i];
+            }
+            (Some(graphs), start, goal)
+        }
+    };
     Ok(TableLayout {
         meta,
         total_len: body_offset + body.len(),
@@ -523,6 +585,9 @@ fn layout_from_parts(
         actions,
         poses,
         pose_base,
+        roadmaps,
+        start,
+        goal,
     })
 }
 
@@ -566,14 +631,52 @@ impl<'a> TableView<'a> {
         self.layout.meta.states
     }
 
-    /// The start state (every robot at cell 0).
+    /// The start state (fixed paths: every robot at cell 0).
     pub fn start_state(&self) -> u64 {
-        0
+        self.layout.start
     }
 
-    /// The goal state (every robot at its last cell).
+    /// The goal state (fixed paths: every robot at its last cell).
     pub fn goal_state(&self) -> u64 {
-        self.layout.meta.states - 1
+        self.layout.goal
+    }
+
+    /// Each robot's cell graph, for roadmap tables.
+    pub fn roadmaps(&self) -> Option<&[RoadmapGeometry]> {
+        self.layout.roadmaps.as_deref()
+    }
+
+    /// The goal cell of robot `robot`.
+    pub fn goal_cell(&self, robot: usize) -> u32 {
+        match &self.layout.roadmaps {
+            Some(g) => g[robot].goal,
+            None => self.layout.meta.robots[robot].cells - 1,
+        }
+    }
+
+    /// The cell robot `robot` reaches from `cell` with action byte `action`
+    /// (0 halts), or why that action does not exist there.
+    pub fn step_target(&self, robot: usize, cell: u32, action: u8) -> Result<u32, String> {
+        if action == 0 {
+            return Ok(cell);
+        }
+        match &self.layout.roadmaps {
+            None if action == 1 => {
+                if cell + 1 >= self.layout.meta.robots[robot].cells {
+                    Err(format!("moves robot {robot} past its goal"))
+                } else {
+                    Ok(cell + 1)
+                }
+            }
+            None => Err(format!("has action {action} for robot {robot} on a fixed path")),
+            Some(g) => match g[robot].steps_from(cell).get(action as usize - 1) {
+                Some(step) => Ok(step.to),
+                None => Err(format!(
+                    "has action {action} for robot {robot}, whose cell {cell} has {} steps",
+                    g[robot].steps_from(cell).len()
+                )),
+            },
+        }
     }
 
     /// Index of the joint state with these cells.
@@ -688,7 +791,8 @@ impl<'a> TableView<'a> {
         v
     }
 
-    /// Action byte of robot `robot` in global entry `g`: 0 halt, 1 advance.
+    /// Action byte of robot `robot` in global entry `g`: 0 halt, k > 0 the
+    /// k-th move (fixed paths: 1 = advance; see [`step_target`](Self::step_target)).
     #[inline]
     pub fn action(&self, g: u64, robot: usize) -> u8 {
         self.body[self.layout.actions.start + g as usize * self.robots() + robot]
@@ -710,26 +814,20 @@ impl<'a> TableView<'a> {
         let mut succ = state;
         let mut moves = false;
         for i in 0..self.robots() {
-            match self.action(g, i) {
-                0 => {}
-                1 => {
-                    let c = self.cell_of(state, i);
-                    if c + 1 >= self.layout.meta.robots[i].cells {
-                        return Err(TableLookupError::Corrupt {
-                            state,
-                            what: format!("entry {entry} moves robot {i} past its goal"),
-                        });
-                    }
-                    succ += self.layout.strides[i];
-                    moves = true;
-                }
-                a => {
-                    return Err(TableLookupError::Corrupt {
-                        state,
-                        what: format!("entry {entry} has action {a} for robot {i} on a fixed path"),
-                    })
-                }
+            let a = self.action(g, i);
+            if a == 0 {
+                continue;
             }
+            let c = self.cell_of(state, i);
+            let to = self
+                .step_target(i, c, a)
+                .map_err(|what| TableLookupError::Corrupt {
+                    state,
+                    what: format!("entry {entry} {what}"),
+                })?;
+            // Cells of one robot are below its cell count, so this stays inside the table.
+            succ = succ - c as u64 * self.layout.strides[i] + to as u64 * self.layout.strides[i];
+            moves = true;
         }
         if !moves {
             if next != NO_NEXT || state != self.goal_state() {
@@ -817,6 +915,8 @@ pub struct TableParts<'s> {
     pub solution: &'s Solution,
     /// Per robot, `[x, y, theta]` of each cell.
     pub poses: Vec<Vec<[f64; 3]>>,
+    /// Per robot, for roadmap tables: its cell graph.
+    pub roadmaps: Option<Vec<RoadmapGeometry>>,
 }
 
 trait ToLe {
@@ -895,15 +995,24 @@ pub fn write<W: Write + Seek>(mut out: W, parts: TableParts<'_>) -> std::io::Res
     meta.entries = entries;
     meta.valid_states = sol.valid_states;
     meta.max_entries = sol.max_entries;
+    let roadmap_bytes = match &parts.roadmaps {
+        Some(g) => bincode::serde::encode_to_vec(g, bincode::config::standard())
+            .map_err(|e| std::io::Error::other(format!("cannot encode the roadmap section: {e}")))?,
+        None => Vec::new(),
+    };
     let mut at = 0u64;
     let mut sections = Vec::new();
-    for (name, len) in [
+    let mut list = vec![
         ("offsets", (states + 1) * 4),
         ("losses", entries * n * 4),
         ("next", entries * 2),
         ("actions", entries * n),
         ("poses", cells_total * 24),
-    ] {
+    ];
+    if parts.roadmaps.is_some() {
+        list.push(("roadmap", roadmap_bytes.len() as u64));
+    }
+    for (name, len) in list {
         sections.push(Section {
             name: name.into(),
             offset: at,
@@ -950,6 +1059,11 @@ pub fn write<W: Write + Seek>(mut out: W, parts: TableParts<'_>) -> std::io::Res
                 w.put(&v.to_bits().to_le_bytes())?;
             }
         }
+    }
+    written += sections[4].len;
+    if let Some(s) = sections.get(5) {
+        w.pad_to(&mut written, s.offset)?;
+        w.put(&roadmap_bytes)?;
     }
     w.flush_buf()?;
     let body_crc = w.crc.finalize();

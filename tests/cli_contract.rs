@@ -101,12 +101,22 @@ fn run(args: &[&str]) -> Outcome {
     run_in(root(), args)
 }
 
-/// The bundled scenarios, as paths relative to the crate root.
+/// The bundled fixed-path scenarios, as paths relative to the crate root
+/// (roadmap scenarios have their own contract tests in `tests/roadmaps.rs`).
 fn scenarios() -> Vec<String> {
     let mut files: Vec<String> = std::fs::read_dir(root().join("scenarios"))
         .expect("scenarios/ exists")
         .map(|e| e.expect("directory entry").path())
         .filter(|p| p.extension().is_some_and(|x| x == "json"))
+        .filter(|p| {
+            let text = std::fs::read_to_string(p).expect("readable scenario");
+            let v: Value = serde_json::from_str(&text).expect("scenario JSON");
+            v["robots"]
+                .as_array()
+                .expect("robots")
+                .iter()
+                .all(|r| r.get("path").is_some())
+        })
         .map(|p| {
             format!(
                 "scenarios/{}",

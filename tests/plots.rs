@@ -50,17 +50,29 @@ fn scratch(test: &str) -> PathBuf {
     dir
 }
 
-/// Every bundled scenario and the 4-robot fixture, as paths relative to the crate.
+/// Every bundled fixed-path scenario and the 4-robot fixture, as paths
+/// relative to the crate (roadmap scenarios: [`roadmap_inputs`]).
 fn inputs() -> Vec<String> {
     let mut v: Vec<String> = std::fs::read_dir(root().join("scenarios"))
         .expect("scenarios/")
         .filter_map(|e| e.ok())
         .map(|e| format!("scenarios/{}", e.file_name().to_string_lossy()))
-        .filter(|p| p.ends_with(".json"))
+        .filter(|p| p.ends_with(".json") && !is_roadmap(p))
         .collect();
     v.sort();
     v.push("tests/data/plots/four-crossing.json".to_string());
     v
+}
+
+/// Whether a bundled scenario has robots on roadmaps.
+fn is_roadmap(file: &str) -> bool {
+    let text = std::fs::read_to_string(root().join(file)).expect("readable scenario");
+    let v: Value = serde_json::from_str(&text).expect("scenario JSON");
+    v["robots"]
+        .as_array()
+        .expect("robots")
+        .iter()
+        .any(|r| r.get("roadmap").is_some())
 }
 
 fn solve(input: &str, extra: &[&str]) -> Value {
@@ -239,7 +251,7 @@ fn cspace_planes_shade_exactly_the_overlapping_cells_and_draw_every_strategy_thr
         let figure = one(doc.root_element(), "paracord-figure");
         assert_eq!(attr(figure, "data-kind"), "cspace");
         assert_eq!(attr(figure, "data-robots"), n.to_string());
-        let cs = cspace::build(&sc, 1, &Silent);
+        let cs = cspace::build(&sc, 1, &Silent).expect("fixed paths");
         let strategies = sol["strategies"].as_array().expect("strategies");
         if n == 3 {
             // The cube: three cylinders, one 3-D path per strategy.

@@ -110,11 +110,19 @@ impl Case {
     }
 
     fn lasts(&self) -> Vec<u32> {
-        self.built.cspace.robots.iter().map(|r| r.last).collect()
+        self.built
+            .cspace()
+            .expect("fixed paths")
+            .robots
+            .iter()
+            .map(|r| r.last)
+            .collect()
     }
 
     fn table_brute(&self, from: &[u32]) -> Vec<Vec<u32>> {
-        brute_pareto(&self.lasts(), from, |c, m| table_ok(&self.built.cspace, c, m))
+        brute_pareto(&self.lasts(), from, |c, m| {
+            table_ok(self.built.cspace().expect("fixed paths"), c, m)
+        })
     }
 
     /// Runs `check`, adding the scenario to any failure.
@@ -160,7 +168,7 @@ fn random_states(case: &Case, rng: &mut Rng, count: usize) -> Vec<Vec<u32>> {
         let mut cells: Vec<u32> = lasts.iter().map(|l| rng.int(0, *l as usize) as u32).collect();
         if k % 2 == 0 {
             for _ in 0..200 {
-                if table_ok(&case.built.cspace, &cells, 0) {
+                if table_ok(case.built.cspace().expect("fixed paths"), &cells, 0) {
                     break;
                 }
                 cells = lasts.iter().map(|l| rng.int(0, *l as usize) as u32).collect();
@@ -196,7 +204,7 @@ fn check_layout(case: &Case) -> Result<(), String> {
     let geo = case.geo();
     let view = case.view();
     for (i, l) in geo.layouts.iter().enumerate() {
-        let cs = &case.built.cspace.robots[i];
+        let cs = &case.built.cspace().expect("fixed paths").robots[i];
         ensure!(
             l.last() == cs.last,
             "robot {i}: own layout has last cell {}, paracord {}",
@@ -206,7 +214,11 @@ fn check_layout(case: &Case) -> Result<(), String> {
         for (c, s) in l.arcs.iter().enumerate() {
             let own = case.spec.pose(i, *s);
             let stored = view.pose(i, c as u32);
-            let lib = case.scen.robots[i].path.pose_at(*s).to_array();
+            let lib = case.scen.robots[i]
+                .path()
+                .expect("fixed path")
+                .pose_at(*s)
+                .to_array();
             for k in 0..3 {
                 ensure!(
                     (own[k] - stored[k]).abs() <= 1e-9 && (own[k] - lib[k]).abs() <= 1e-9,
@@ -227,7 +239,7 @@ fn check_pairs_against_sampling(case: &Case, k: usize) -> Result<usize, String> 
     let geo = case.geo();
     let lasts = geo.lasts();
     let mut decided = 0;
-    for p in &case.built.cspace.pairs {
+    for p in &case.built.cspace().expect("fixed paths").pairs {
         let (i, j) = (p.i, p.j);
         for ci in 0..=lasts[i] {
             for cj in 0..=lasts[j] {
@@ -485,7 +497,7 @@ fn cell_path(view: &TableView<'_>, w: &select::Walk) -> Vec<(u32, u32)> {
 /// share a class signature. Returns the signatures in table order.
 fn class_signatures(case: &Case, state: u64) -> Result<Vec<Vec<Option<bool>>>, String> {
     let view = case.view();
-    let comps = obstacle_components(&case.built.cspace);
+    let comps = obstacle_components(case.built.cspace().expect("fixed paths"));
     let walks = select::all_from(&view, state).map_err(|e| e.to_string())?;
     let mut sigs = Vec::new();
     for w in &walks {
@@ -753,7 +765,7 @@ proptest! {
         let scen = spec.scenario().expect("same geometry");
         let sync = Case::new(spec, scen);
         let r = dr.run(|dr| {
-            for (p, q) in dr.built.cspace.pairs.iter().zip(&sync.built.cspace.pairs) {
+            for (p, q) in dr.built.cspace().expect("fixed paths").pairs.iter().zip(&sync.built.cspace().expect("fixed paths").pairs) {
                 for (k, (a, b)) in p.bits.iter().zip(&q.bits).enumerate() {
                     ensure!(
                         a & !b == 0,
@@ -788,7 +800,7 @@ proptest! {
         let (spec, scen) = single_crossing(&mut rng, model_of(dr));
         let case = Case::new(spec, scen);
         let r = case.run(|c| {
-            let (_, comps, _) = obstacle_components(&c.built.cspace);
+            let (_, comps, _) = obstacle_components(c.built.cspace().expect("fixed paths"));
             ensure!(comps == 1, "expected one obstacle component, found {comps}");
             let view = c.view();
             let lasts = c.lasts();
@@ -826,7 +838,7 @@ proptest! {
         let (spec, scen) = double_crossing(&mut rng, model_of(dr));
         let case = Case::new(spec, scen);
         let r = case.run(|c| {
-            let (_, comps, _) = obstacle_components(&c.built.cspace);
+            let (_, comps, _) = obstacle_components(c.built.cspace().expect("fixed paths"));
             ensure!(comps == 2, "expected two obstacle components, found {comps}");
             let view = c.view();
             let lasts = c.lasts();
@@ -1058,7 +1070,7 @@ fn double_crossing_with_a_fast_u_robot_has_three_classes() {
         case.run(|c| check_dp_equals_table_brute_force(c, &mut rng))
             .unwrap();
         case.run(|c| check_schedules(c, 0, 64, 32).map(|_| ())).unwrap();
-        let (_, comps, _) = obstacle_components(&case.built.cspace);
+        let (_, comps, _) = obstacle_components(case.built.cspace().expect("fixed paths"));
         assert_eq!(comps, 2);
         let sigs = class_signatures(&case, 0).unwrap();
         let l = dp_list(&case.view(), 0);

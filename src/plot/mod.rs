@@ -71,6 +71,14 @@ pub enum Choice {
 /// Why a figure or replay page could not be made.
 #[derive(Debug, thiserror::Error)]
 pub enum PlotError {
+    /// A kind of table these drawings do not cover yet.
+    #[error("{file}: {what}")]
+    Unsupported {
+        /// File name.
+        file: String,
+        /// What cannot be drawn.
+        what: String,
+    },
     /// The input file could not be read.
     #[error("{file}: cannot read: {error}")]
     Read {
@@ -259,6 +267,12 @@ impl Scene {
         let meta = view.meta().clone();
         match meta.problem {
             ProblemKind::FixedPaths => {}
+            ProblemKind::Roadmaps => {
+                return Err(PlotError::Unsupported {
+                    file: source.to_string(),
+                    what: "roadmap tables cannot be plotted yet".into(),
+                })
+            }
         }
         let lookup = |error| PlotError::Lookup {
             file: source.to_string(),
@@ -355,7 +369,7 @@ impl Scene {
                 })
             })?;
             let choice = choose(view.meta())?;
-            Scene::from_view(&view, Some(built.cspace), choice, &file)
+            Scene::from_view(&view, built.cspace().cloned(), choice, &file)
         }
     }
 

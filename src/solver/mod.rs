@@ -1,10 +1,11 @@
 //! Solvers: from a coordination space to the minimal strategies M(s) of every
 //! joint state, laid out as the table's arrays.
 //!
-//! `fixed_path` is the paper's §III dynamic program. Roadmap and free-motion
-//! solvers will sit beside it and produce the same [`Solution`] shape.
+//! `fixed_path` is the paper's §III dynamic program, `roadmap` the §IV one
+//! (label-setting over cycles). Both produce the same [`Solution`] shape.
 
 pub mod fixed_path;
+pub mod roadmap;
 
 /// `next` value of an entry that has no continuation (the goal's halt-all entry).
 pub const NO_NEXT: u16 = u16::MAX;
@@ -15,7 +16,7 @@ pub const NO_NEXT: u16 = u16::MAX;
 /// cells, robot 0 most significant) lies at `offsets[s] + e`, for
 /// `e < offsets[s+1] - offsets[s]`; its loss vector is
 /// `losses[(offsets[s]+e)*N ..][..N]`, its per-robot action bytes
-/// `actions[(offsets[s]+e)*N ..][..N]` (0 halt, 1 advance), and `next` is the
+/// `actions[(offsets[s]+e)*N ..][..N]` (0 halt, k > 0 the k-th move: on fixed paths 1 = advance), and `next` is the
 /// index of the continuing entry in the successor state. Each state's entries
 /// are sorted by loss vector, ascending lexicographically.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -48,8 +49,11 @@ impl Solution {
 /// Why a solve could not finish.
 #[derive(Debug, thiserror::Error)]
 pub enum SolveError {
+    /// The scenario is not one this solver handles.
+    #[error("{0}")]
+    Unsupported(String),
     /// More robots than the solver handles.
-    #[error("the fixed-path solver handles 1 to 8 robots, got {robots}")]
+    #[error("the solvers handle 1 to 8 robots, got {robots}")]
     TooManyRobots {
         /// Robots in the scenario.
         robots: usize,

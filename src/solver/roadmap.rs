@@ -1,0 +1,431 @@
+//! The roadmap dynamic program: complete sets of unique-loss minimal
+//! strategies from every joint state over the product of the robots' cell
+//! graphs (paper §IV, with the correction DESIGN.md §2 asks for).
+//!
+//! The coordination graph has cycles, and with one loss per robot a minimal
+//! strategy can take more stages than the fewest possible, so processing each
+//! state once in breadth-first order from the goal (the paper's Fig. 3) can
+//! miss strategies. This solver orders the work by *labels* instead: a
+//! multi-objective label-setting search backwards from the goal, labels taken
+//! in increasing order of their loss sum. Every stage away from the goal costs
+//! some robot one stage, so a label's predecessors all have larger sums; when
+//! the labels of sum S are taken, every label of sum S already exists and none
+//! yet to come can dominate them. Each taken label is final and is extended,
+//! once, backwards along every valid joint transition into its state; a
+//! candidate joins the predecessor's set unless a label there is no worse, and
+//! removes the tentative labels it dominates. The result is the fixpoint
+//! M(s) for every state s, and every label's continuation is the label it was
+//! extended from, which stays final, so next-indices follow real continuations.
+//!
+//! Stage costs (INTERFACE.md): with `time_away` a stage costs robot i one
+//! unless it begins the stage at its goal and halts; with `arrival` it also
+//! costs one when the robot halts at its goal but leaves it later (its
+//! continuation loss is not 0), so a robot's loss is its final arrival stage.
+//!
+//! Ties (two ways to the same loss vector from one state) go to the joint
+//! action whose moves bring the robots most stages closer to their goals in
+//! total (on each robot's own cell graph), then to the one that moves fewer
+//! robots (no pacing back and forth while waiting), then to the
+//! lexicographically smaller action bytes. On fixed paths, where every move
+//! is progress, this is the fixed-path solver's rule (more moves first).
+//! Every candidate for a label exists before the label is taken, so the
+//! choice does not depend on the order of the work.
+
+use crate::progress::Progress;
+use crate::roadmap::cspace::RoadmapSpace;
+use crate::scenario::LossConvention;
+
+use super::{Solution, SolveError, NO_NEXT};
+
+const NONE: u32 = u32::MAX;
+const TENTATIVE: u8 = 0;
+const FINAL: u8 = 1;
+const DEAD: u8 = 2;
+
+/// Solves the roadmap DP over `space` with loss convention `loss`.
+pub fn solve(
+    space: &RoadmapSpace,
+    loss: LossConvention,
+    progress: &dyn Progress,
+) -> Result<Solution, SolveError> {
+    match space.robots.len() {
+        1 => kernel::<1>(space, loss, progress),
+        2 => kernel::<2>(space, loss, progress),
+        3 => kernel::<3>(space, loss, progress),
+        4 => kernel::<4>(space, loss, progress),
+        5 => kernel::<5>(space, loss, progress),
+        6 => kernel::<6>(space, loss, progress),
+        7 => kernel::<7>(space, loss, progress),
+        8 => kernel::<8>(space, loss, progress),
+        n => Err(SolveError::TooManyRobots { robots: n }),
+    }
+}
+
+/// A way into a cell: from cell `from` by action `action` (0 = halt), as motion `motion`.
+#[derive(Clone, Copy)]
+struct Into {
+    from: u32,
+    action: u8,
+    motion: u32,
+}
+
+/// Every label ever made, final, tentative or dead.
+struct Labels<const N: usize> {
+    losses: Vec<[u32; N]>,
+    actions: Vec<[u8; N]>,
+    parent: Vec<u32>,
+    link: Vec<u32>,
+    state: Vec<u32>,
+    flag: Vec<u8>,
+    /// Tie-break key of the label's joint action: higher is preferred.
+    key: Vec<u16>,
+}
+
+/// Tie-break key of a joint action that makes `progress` stages towards the
+/// robots' goals in total and moves `moving` robots: higher is preferred.
+#[inline]
+fn tie_key(progress: i32, moving: u32) -> u16 {
+    (((progress + 1024) as u16) << 4) | (15 - moving as u16)
+}
+
+/// Stages from every cell of `g` to its goal (u32::MAX where it cannot be reached).
+fn stages_to_goal(g: &crate::roadmap::cells::CellGraph) -> Vec<u32> {
+    let mut dist = vec![u32::MAX; g.cells() as usize];
+    let mut queue = std::collections::VecDeque::from([g.geometry.goal]);
+    dist[g.geometry.goal as usize] = 0;
+    while let Some(c) = queue.pop_front() {
+        // Steps are symmetric: c's neighbours are the cells with a step into c.
+        for s in g.geometry.steps_from(c) {
+            if dist[s.to as usize] == u32::MAX {
+                dist[s.to as usize] = dist[c as usize] + 1;
+                queue.push_back(s.to);
+            }
+        }
+    }
+    dist
+}
+
+fn kernel<const N: usize>(
+    space: &RoadmapSpace,
+    loss: LossConvention,
+    progress: &dyn Progress,
+) -> Result<Solution, SolveError> {
+    let dims: Vec<usize> = space.robots.iter().map(|r| r.cells() as usize).collect();
+    let mut strides = [1usize; N];
+    for i in (0..N.saturating_sub(1)).rev() {
+        strides[i] = strides[i + 1] * dims[i + 1];
+    }
+    let states: usize = dims.iter().product();
+    let mut goal_cells = [0u32; N];
+    let mut goal = 0usize;
+    for i in 0..N {
+        goal_cells[i] = space.robots[i].geometry.goal;
+        goal += goal_cells[i] as usize * strides[i];
+    }
+    // Ways into every cell, per robot: halting first, then each step that ends there.
+    let mut into_off: Vec<Vec<u32>> = Vec::with_capacity(N);
+    let mut into: Vec<Vec<Into>> = Vec::with_capacity(N);
+    for g in &space.robots {
+        let cells = g.cells() as usize;
+        let mut lists: Vec<Vec<Into>> = (0..cells as u32)
+            .map(|c| {
+                vec![Into {
+                    from: c,
+                    action: 0,
+                    motion: c,
+                }]
+            })
+            .collect();
+        for p in 0..cells as u32 {
+            let base = g.geometry.step_offsets[p as usize];
+            for (k, s) in g.geometry.steps_from(p).iter().enumerate() {
+                lists[s.to as usize].push(Into {
+                    from: p,
+                    action: (k + 1) as u8,
+                    motion: cells as u32 + base + k as u32,
+                });
+            }
+        }
+        let mut off = vec![0u32];
+        let mut flat = Vec::new();
+        for l in lists {
+            flat.extend(l);
+            off.push(flat.len() as u32);
+        }
+        into_off.push(off);
+        into.push(flat);
+    }
+    let togo: Vec<Vec<u32>> = space.robots.iter().map(stages_to_goal).collect();
+    let mut pair_of = [[usize::MAX; N]; N];
+    for (k, p) in space.pairs.iter().enumerate() {
+        pair_of[p.i][p.j] = k;
+    }
+
+    let mut head = vec![NONE; states];
+    let mut reached = vec![false; states];
+    let mut labels = Labels::<N> {
+        losses: Vec::with_capacity(states),
+        actions: Vec::with_capacity(states),
+        parent: Vec::with_capacity(states),
+        link: Vec::with_capacity(states),
+        state: Vec::with_capacity(states),
+        flag: Vec::with_capacity(states),
+        key: Vec::with_capacity(states),
+    };
+    let mut buckets: Vec<Vec<u32>> = vec![Vec::new()];
+    // M(goal) = {(halt-all, 0, -)}, if the goal state is free.
+    if space.state_free(&goal_cells) {
+        labels.losses.push([0; N]);
+        labels.actions.push([0; N]);
+        labels.parent.push(NONE);
+        labels.link.push(NONE);
+        labels.state.push(goal as u32);
+        labels.flag.push(TENTATIVE);
+        labels.key.push(0);
+        head[goal] = 0;
+        buckets[0].push(0);
+    }
+
+    progress.start("dynamic program (states reached)", states as u64);
+    let mut reached_count = 0u64;
+    let mut reported = 0u64;
+    let mut sum = 0usize;
+    while sum < buckets.len() {
+        let bucket = std::mem::take(&mut buckets[sum]);
+        for &id in &bucket {
+            let id = id as usize;
+            if labels.flag[id] == DEAD {
+                continue;
+            }
+            labels.flag[id] = FINAL;
+            let s2 = labels.state[id] as usize;
+            if !reached[s2] {
+                reached[s2] = true;
+                reached_count += 1;
+                if reached_count - reported >= 1 << 14 {
+                    progress.inc(reached_count - reported);
+                    reported = reached_count;
+                }
+            }
+            let l2 = labels.losses[id];
+            if labels.losses.len() >= u32::MAX as usize - 1 {
+                return Err(SolveError::TooManyEntries {
+                    entries: labels.losses.len() as u64,
+                });
+            }
+            // The predecessors of s2: every joint way in whose motions are pairwise valid.
+            let mut c2 = [0u32; N];
+            let mut rest = s2;
+            for i in 0..N {
+                c2[i] = (rest / strides[i]) as u32;
+                rest %= strides[i];
+            }
+            let mut lo = [0usize; N];
+            let mut hi = [0usize; N];
+            for i in 0..N {
+                lo[i] = into_off[i][c2[i] as usize] as usize;
+                hi[i] = into_off[i][c2[i] as usize + 1] as usize;
+            }
+            let mut idx = lo;
+            let mut m = [0u32; N];
+            let mut r = 0usize;
+            loop {
+                if idx[r] == hi[r] {
+                    if r == 0 {
+                        break;
+                    }
+                    r -= 1;
+                    idx[r] += 1;
+                    continue;
+                }
+                let way = into[r][idx[r]];
+                let mut good = true;
+                for q in 0..r {
+                    if !space.pairs[pair_of[q][r]].ok(m[q] as usize, way.motion as usize) {
+                        good = false;
+                        break;
+                    }
+                }
+                if !good {
+                    idx[r] += 1;
+                    continue;
+                }
+                m[r] = way.motion;
+                if r + 1 < N {
+                    r += 1;
+                    idx[r] = lo[r];
+                    continue;
+                }
+                // A complete joint way in.
+                let mut s = 0usize;
+                let mut act = [0u8; N];
+                let mut cand = [0u32; N];
+                let mut moving = 0u32;
+                let mut progress = 0i32;
+                for i in 0..N {
+                    let w = into[i][idx[i]];
+                    s += w.from as usize * strides[i];
+                    act[i] = w.action;
+                    if w.action != 0 {
+                        moving += 1;
+                        progress += togo[i][w.from as usize] as i32 - togo[i][c2[i] as usize] as i32;
+                    }
+                    let free = w.action == 0
+                        && w.from == goal_cells[i]
+                        && (loss == LossConvention::TimeAway || l2[i] == 0);
+                    cand[i] = l2[i] + (!free) as u32;
+                }
+                if moving > 0 {
+                    let key = tie_key(progress, moving);
+                    insert(
+                        &mut labels,
+                        &mut head,
+                        &mut buckets,
+                        s,
+                        cand,
+                        (act, key),
+                        id as u32,
+                    );
+                }
+                idx[r] += 1;
+            }
+        }
+        buckets[sum] = bucket;
+        buckets[sum].clear();
+        buckets[sum].shrink_to_fit();
+        sum += 1;
+    }
+    progress.inc(reached_count - reported);
+    progress.finish();
+
+    // Lay the final labels out as the table's arrays: per state, sorted by loss vector.
+    let total = labels.losses.len();
+    let mut rank = vec![0u16; total];
+    let mut order: Vec<u32> = Vec::new();
+    let mut offsets = Vec::with_capacity(states + 1);
+    let mut block: Vec<u32> = Vec::with_capacity(16);
+    let mut max_entries = 0usize;
+    let mut valid_states = 0u64;
+    offsets.push(0u32);
+    for s in 0..states {
+        block.clear();
+        let mut e = head[s];
+        while e != NONE {
+            if labels.flag[e as usize] == FINAL {
+                block.push(e);
+            }
+            e = labels.link[e as usize];
+        }
+        block.sort_by(|a, b| labels.losses[*a as usize].cmp(&labels.losses[*b as usize]));
+        if block.len() >= NO_NEXT as usize {
+            let mut cells = Vec::with_capacity(N);
+            let mut rest = s;
+            for st in strides.iter() {
+                cells.push((rest / st) as u32);
+                rest %= st;
+            }
+            return Err(SolveError::TooManyStrategies {
+                state: cells,
+                count: block.len(),
+            });
+        }
+        for (k, e) in block.iter().enumerate() {
+            rank[*e as usize] = k as u16;
+        }
+        max_entries = max_entries.max(block.len());
+        order.extend_from_slice(&block);
+        offsets.push(order.len() as u32);
+    }
+    let mut cells = [0u32; N];
+    for s in 0..states {
+        let mut rest = s;
+        for i in 0..N {
+            cells[i] = (rest / strides[i]) as u32;
+            rest %= strides[i];
+        }
+        valid_states += space.state_free(&cells) as u64;
+    }
+    let entries = order.len();
+    let mut losses = Vec::with_capacity(entries * N);
+    let mut actions = Vec::with_capacity(entries * N);
+    let mut next = Vec::with_capacity(entries);
+    for &e in &order {
+        let e = e as usize;
+        losses.extend_from_slice(&labels.losses[e]);
+        actions.extend_from_slice(&labels.actions[e]);
+        let p = labels.parent[e];
+        next.push(if p == NONE { NO_NEXT } else { rank[p as usize] });
+    }
+    Ok(Solution {
+        robots: N,
+        cells: dims.iter().map(|d| *d as u32).collect(),
+        offsets,
+        losses,
+        next,
+        actions,
+        valid_states,
+        max_entries: max_entries as u32,
+    })
+}
+
+/// Offers candidate `cand` (joint action `act`, continuing label `parent`) to state `s`.
+#[inline]
+fn insert<const N: usize>(
+    labels: &mut Labels<N>,
+    head: &mut [u32],
+    buckets: &mut Vec<Vec<u32>>,
+    s: usize,
+    cand: [u32; N],
+    (act, key): ([u8; N], u16),
+    parent: u32,
+) {
+    let mut prev = NONE;
+    let mut e = head[s];
+    while e != NONE {
+        let k = e as usize;
+        let after = labels.link[k];
+        if labels.flag[k] != DEAD {
+            let el = &labels.losses[k];
+            let e_no_worse = (0..N).all(|i| el[i] <= cand[i]);
+            if e_no_worse {
+                if *el == cand
+                    && labels.flag[k] == TENTATIVE
+                    && (key, std::cmp::Reverse(act)) > (labels.key[k], std::cmp::Reverse(labels.actions[k]))
+                {
+                    labels.actions[k] = act;
+                    labels.key[k] = key;
+                    labels.parent[k] = parent;
+                }
+                return;
+            }
+            let cand_no_worse = (0..N).all(|i| cand[i] <= el[i]);
+            if !cand_no_worse {
+                prev = e;
+                e = after;
+                continue;
+            }
+            // Dominated by the candidate: a tentative label (final ones have smaller sums).
+            labels.flag[k] = DEAD;
+        }
+        if prev == NONE {
+            head[s] = after;
+        } else {
+            labels.link[prev as usize] = after;
+        }
+        e = after;
+    }
+    let id = labels.losses.len() as u32;
+    labels.losses.push(cand);
+    labels.actions.push(act);
+    labels.parent.push(parent);
+    labels.link.push(head[s]);
+    labels.state.push(s as u32);
+    labels.flag.push(TENTATIVE);
+    labels.key.push(key);
+    head[s] = id;
+    let sum: usize = cand.iter().map(|x| *x as usize).sum();
+    if buckets.len() <= sum {
+        buckets.resize_with(sum + 1, Vec::new);
+    }
+    buckets[sum].push(id);
+}
