@@ -75,6 +75,17 @@ impl Built {
         }
     }
 
+    /// Index of the start joint state (fixed paths: 0).
+    pub fn start_state(&self) -> u64 {
+        match &self.space {
+            Space::FixedPaths(_) => 0,
+            Space::Roadmaps(rs) => rs
+                .robots
+                .iter()
+                .fold(0u64, |s, r| s * r.cells() as u64 + r.geometry.start as u64),
+        }
+    }
+
     /// The fixed-path coordination space, for a fixed-path build.
     pub fn cspace(&self) -> Option<&CSpace> {
         match &self.space {

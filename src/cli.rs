@@ -26,6 +26,31 @@ pub struct Cli {
     pub command: Command,
 }
 
+/// The formats `paracord import` reads.
+#[derive(Debug, Subcommand)]
+pub enum ImportCommand {
+    /// A movingai MAPF benchmark pair (`.map` + `.scen`): a roadmap scenario on
+    /// the 4-connected grid of free cells, unit steps, `loss: arrival`.
+    Movingai {
+        /// The `.map` file.
+        map: PathBuf,
+        /// The `.scen` file.
+        scen: PathBuf,
+        /// How many agents to take, from the top of the `.scen` file (1 to 8).
+        #[arg(long, value_name = "K")]
+        agents: usize,
+        /// Where to write the scenario (JSON).
+        #[arg(short, long, value_name = "SCENARIO")]
+        output: PathBuf,
+        /// Scenario name (default: the `.scen` file's stem and the agent count).
+        #[arg(long)]
+        name: Option<String>,
+        /// Keep free cells the agents cannot reach (larger tables).
+        #[arg(long)]
+        keep_unreachable: bool,
+    },
+}
+
 /// The subcommands.
 #[derive(Debug, Subcommand)]
 pub enum Command {
@@ -70,6 +95,9 @@ pub enum Command {
     },
     /// Print the JSON Schema of scenario files.
     Schema,
+    /// Turn another tool's problem files into a paracord scenario.
+    #[command(subcommand)]
+    Import(ImportCommand),
     /// Draw a figure of a fixed-path scenario or table as SVG (roadmaps are not supported yet).
     Plot {
         /// Scenario file (JSON), or a table file built from one.
@@ -237,6 +265,14 @@ pub fn run(cli: Cli) -> Result<i32> {
             print!("{}", scenario::json_schema_text());
             Ok(0)
         }
+        Command::Import(ImportCommand::Movingai {
+            map,
+            scen,
+            agents,
+            output,
+            name,
+            keep_unreachable,
+        }) => cmd_import_movingai(&map, &scen, agents, &output, name, keep_unreachable),
         Command::Plot {
             input,
             kind,
@@ -431,6 +467,45 @@ struct BuildSummary<'a> {
     start_strategies: u64,
 }
 
+/// Runs `paracord import movingai`.
+fn cmd_import_movingai(
+    map: &Path,
+    scen: &Path,
+    agents: usize,
+    output: &Path,
+    name: Option<String>,
+    keep_unreachable: bool,
+) -> Result<i32> {
+    use crate::import::movingai;
+    let read = |p: &Path| std::fs::read_to_string(p).with_context(|| format!("{}: cannot read", p.display()));
+    let grid = movingai::parse_map(&map.display().to_string(), &read(map)?)?;
+    let entries = movingai::parse_scen(&scen.display().to_string(), &read(scen)?)?;
+    let name = name.unwrap_or_else(|| {
+        let stem = scen.file_stem().and_then(|s| s.to_str()).unwrap_or("movingai");
+        format!("{stem}-{agents}")
+    });
+    let options = movingai::ImportOptions {
+        prune: !keep_unreachable,
+    };
+    let file = movingai::to_scenario(&name, &grid, &entries, agents, &options)?;
+    let mut text = serde_json::to_string_pretty(&file)?;
+    text.push('\n');
+    // Whatever is written must load: validate it the way `build` will.
+    let checked = scenario::parse(&output.display().to_string(), &text)?;
+    let free = file.roadmaps.as_ref().and_then(|m| m.values().next()).map_or(0, |m| m.nodes.len());
+    std::fs::write(output, &text).with_context(|| format!("{}: cannot write", output.display()))?;
+    eprintln!(
+        "{}: {} agents on {free} free cells of {} ({}x{}): {} joint states",
+        output.display(),
+        checked.robots.len(),
+        map.display(),
+        grid.width(),
+        grid.height(),
+        (free as u64).saturating_pow(checked.robots.len() as u32)
+    );
+    Ok(0)
+}
+
 fn cmd_build(scenario_file: &Path, output: &Path, threads: usize, json: bool) -> Result<i32> {
     let scenario = scenario::load(scenario_file)?;
     let built = build_scenario(&scenario, threads, json)?;
@@ -439,7 +514,8 @@ fn cmd_build(scenario_file: &Path, output: &Path, threads: usize, json: bool) ->
         .with_context(|| format!("{}: cannot write the table", output.display()))?;
     let write_seconds = t.elapsed().as_secs_f64();
     let sol = &built.solution;
-    let start_strategies = (sol.offsets[1] - sol.offsets[0]) as u64;
+    let start = built.start_state() as usize;
+    let start_strategies = (sol.offsets[start + 1] - sol.offsets[start]) as u64;
     let summary = BuildSummary {
         scenario: &scenario.name,
         table: output.display().to_string(),

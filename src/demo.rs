@@ -215,6 +215,7 @@ pub fn run(opts: &DemoOptions) -> Result<RunReport, DemoError> {
         _ => return Err(DemoError::NoPlan(scenario.name.clone())),
     };
     let meta = view.meta().clone();
+    let goal: Vec<u32> = (0..meta.robots.len()).map(|i| view.goal_cell(i)).collect();
     drop(view);
 
     let exe = std::env::current_exe().map_err(io("finding the paracord executable"))?;
@@ -297,7 +298,6 @@ pub fn run(opts: &DemoOptions) -> Result<RunReport, DemoError> {
         ..Recording::default()
     };
     let started = Instant::now();
-    let goal: Vec<u32> = meta.robots.iter().map(|r| r.cells - 1).collect();
     let mut latest_cells: Vec<Option<(u32, u32)>> = vec![None; names.len()];
     let mut last_line = Instant::now();
     let mut interrupted = false;
@@ -366,7 +366,7 @@ pub fn run(opts: &DemoOptions) -> Result<RunReport, DemoError> {
             .write(p)
             .map_err(io(format!("writing the trace {}", p.display())))?;
     }
-    let report = report::build(&meta, &fleet_name, &planned, &rec);
+    let report = report::build(&meta, &goal, &fleet_name, &planned, &rec);
     let _ = std::fs::remove_file(&table_path);
     Ok(report)
 }

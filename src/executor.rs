@@ -66,7 +66,8 @@ pub enum ExecutorError {
 pub struct Decision {
     /// Index, within M(state), of the strategy the weights select.
     pub entry: u64,
-    /// Whether the robot advances one cell this stage.
+    /// Whether the robot moves this stage (fixed paths: advances one cell;
+    /// roadmaps: along one step of its cell graph).
     pub moves: bool,
     /// The cell it is at when the stage ends.
     pub target: u32,
@@ -88,9 +89,14 @@ pub fn decide(
         return Ok(None);
     };
     let g = view.entry_index(state, entry)?;
-    let moves = view.action(g, me) == 1;
-    let last = view.meta().robots[me].cells - 1;
-    let target = if moves { (cell + 1).min(last) } else { cell };
+    let action = view.action(g, me);
+    let moves = action != 0;
+    let target = view
+        .step_target(me, cell, action)
+        .map_err(|what| TableLookupError::Corrupt {
+            state,
+            what: format!("entry {entry} {what}"),
+        })?;
     Ok(Some(Decision {
         entry,
         moves,

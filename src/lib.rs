@@ -17,6 +17,7 @@ pub mod cspace;
 pub mod demo;
 pub mod executor;
 pub mod geometry;
+pub mod import;
 pub mod ipc;
 pub mod math;
 pub mod pareto;

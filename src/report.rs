@@ -4,7 +4,7 @@
 
 use serde::Serialize;
 
-use crate::geometry::{self, Path, Shape};
+use crate::geometry::{self, Path, Pose, Shape};
 use crate::ipc::{Command, PoseReport, Progress};
 use crate::table::TableMeta;
 
@@ -104,9 +104,29 @@ pub struct RunReport {
 struct Track {
     t: Vec<u64>,
     arc: Vec<f64>,
+    pose: Vec<[f64; 3]>,
 }
 
 impl Track {
+    fn pose_at(&self, t: u64) -> Pose {
+        let k = self.t.partition_point(|x| *x <= t);
+        let p = if k == 0 {
+            self.pose[0]
+        } else if k >= self.t.len() {
+            self.pose[self.pose.len() - 1]
+        } else {
+            let (t0, t1) = (self.t[k - 1], self.t[k]);
+            let (a, b) = (self.pose[k - 1], self.pose[k]);
+            let u = if t1 == t0 { 1.0 } else { (t - t0) as f64 / (t1 - t0) as f64 };
+            [a[0] + (b[0] - a[0]) * u, a[1] + (b[1] - a[1]) * u, a[2] + (b[2] - a[2]) * u]
+        };
+        Pose {
+            x: p[0],
+            y: p[1],
+            theta: p[2],
+        }
+    }
+
     fn arc_at(&self, t: u64) -> f64 {
         let k = self.t.partition_point(|x| *x <= t);
         if k == 0 {
@@ -124,9 +144,10 @@ impl Track {
     }
 }
 
-/// Builds the report of a recorded run of the fleet described by `meta`,
-/// whose selected strategy at the start had losses `planned`.
-pub fn build(meta: &TableMeta, fleet: &str, planned: &[u32], rec: &Recording) -> RunReport {
+/// Builds the report of a recorded run of the fleet described by `meta`
+/// (robot i's goal cell `goals[i]`), whose selected strategy at the start had
+/// losses `planned`.
+pub fn build(meta: &TableMeta, goals: &[u32], fleet: &str, planned: &[u32], rec: &Recording) -> RunReport {
     let n = meta.robots.len();
     let shapes: Vec<Option<Shape>> = meta.robots.iter().map(|r| r.shape.shape().ok()).collect();
     let paths: Vec<Option<Path>> = meta
@@ -137,7 +158,7 @@ pub fn build(meta: &TableMeta, fleet: &str, planned: &[u32], rec: &Recording) ->
 
     let mut robots = Vec::with_capacity(n);
     for (i, rm) in meta.robots.iter().enumerate() {
-        let goal = rm.cells - 1;
+        let goal = goals.get(i).copied().unwrap_or(rm.cells - 1);
         let mine: Vec<&Progress> = rec.progress.iter().filter(|p| p.robot as usize == i).collect();
         let arrival = mine
             .iter()
@@ -192,25 +213,26 @@ pub fn build(meta: &TableMeta, fleet: &str, planned: &[u32], rec: &Recording) ->
     // progress reports, interpolated between reports.
     let mut tracks: Vec<Track> = Vec::with_capacity(n);
     for i in 0..n {
-        let mut pts: Vec<(u64, f64)> = rec
+        let mut pts: Vec<(u64, f64, [f64; 3])> = rec
             .poses
             .iter()
             .filter(|p| p.robot as usize == i)
-            .map(|p| (p.t_ns, p.arc))
+            .map(|p| (p.t_ns, p.arc, [p.x, p.y, p.theta]))
             .chain(
                 rec.progress
                     .iter()
                     .filter(|p| p.robot as usize == i)
-                    .map(|p| (p.sent_ns, p.arc)),
+                    .map(|p| (p.sent_ns, p.arc, [p.x, p.y, p.theta])),
             )
             .collect();
         pts.sort_by_key(|p| p.0);
         if pts.is_empty() {
-            pts.push((rec.start_ns, 0.0));
+            pts.push((rec.start_ns, 0.0, [f64::NAN; 3]));
         }
         tracks.push(Track {
             t: pts.iter().map(|p| p.0).collect(),
             arc: pts.iter().map(|p| p.1).collect(),
+            pose: pts.iter().map(|p| p.2).collect(),
         });
     }
     let mut times: Vec<u64> = tracks.iter().flat_map(|t| t.t.iter().copied()).collect();
@@ -232,18 +254,21 @@ pub fn build(meta: &TableMeta, fleet: &str, planned: &[u32], rec: &Recording) ->
     let mut collisions = 0u64;
     for a in 0..n {
         for b in a + 1..n {
-            let (Some(sa), Some(sb), Some(pa), Some(pb)) = (&shapes[a], &shapes[b], &paths[a], &paths[b])
-            else {
+            let (Some(sa), Some(sb)) = (&shapes[a], &shapes[b]) else {
                 continue;
+            };
+            // Fixed paths: the arc length, interpolated, placed on the path;
+            // roadmaps: the reported poses, interpolated between reports.
+            let at = |k: usize, t: u64| match &paths[k] {
+                Some(p) => p.pose_at(tracks[k].arc_at(t)),
+                None => tracks[k].pose_at(t),
             };
             let mut inside = false;
             for &t in &times {
-                let d = geometry::signed_distance(
-                    sa,
-                    &pa.pose_at(tracks[a].arc_at(t)),
-                    sb,
-                    &pb.pose_at(tracks[b].arc_at(t)),
-                );
+                let d = geometry::signed_distance(sa, &at(a, t), sb, &at(b, t));
+                if d.is_nan() {
+                    continue;
+                }
                 if d < min_clearance {
                     min_clearance = d;
                     closest = [meta.robots[a].name.clone(), meta.robots[b].name.clone()];

@@ -344,6 +344,11 @@ impl TableLayout {
         &self.meta
     }
 
+    /// Each robot's cell graph, for roadmap tables.
+    pub fn roadmaps(&self) -> Option<&[RoadmapGeometry]> {
+        self.roadmaps.as_deref()
+    }
+
     /// Total length in bytes.
     pub fn len(&self) -> usize {
         self.total_len

@@ -1,5 +1,6 @@
 //! The simulated tracker: a robot's motion controller for demos and tests.
-//! It moves its robot along its path in real time at the commanded speed,
+//! It moves its robot along its path, or along its roadmap's edges, in real
+//! time at the commanded speed,
 //! reports pose telemetry while moving and progress at the end of every
 //! stage, and can be told to be late on a stage or to stall.
 //!
@@ -9,7 +10,9 @@
 use std::time::{Duration, Instant};
 
 use crate::cspace::cell_arc;
-use crate::geometry::Path;
+use crate::geometry::{Path, Pose};
+use crate::roadmap::cells::CellGraph;
+use crate::table::TableMeta;
 use crate::ipc::{
     self, command_kind, control_kind, progress_status, Command, IpcError, PoseReport, Progress, Receiver,
     Sender, TableReceiver, Wakeup,
@@ -41,9 +44,93 @@ pub enum TrackerError {
     Robot(String),
 }
 
+/// Where a robot moves, as the table describes it: its fixed path, or its
+/// roadmap's edges. A place is `(path, arc length along it)`.
+struct Ground {
+    paths: Vec<Path>,
+    kind: GroundKind,
+}
+
+enum GroundKind {
+    Path { last: u32, per_stage: f64 },
+    Roadmap(CellGraph),
+}
+
+impl Ground {
+    fn new(meta: &TableMeta, roadmaps: Option<&[crate::roadmap::cells::RoadmapGeometry]>, me: usize) -> Result<Ground, String> {
+        let rm = &meta.robots[me];
+        match roadmaps {
+            None => {
+                let waypoints: Vec<Vec<f64>> = rm.path.iter().map(|w| w.to_vec()).collect();
+                let path = Path::from_waypoints(&waypoints).map_err(|(_, e)| format!("path in the table: {e}"))?;
+                Ok(Ground {
+                    paths: vec![path],
+                    kind: GroundKind::Path {
+                        last: rm.cells - 1,
+                        per_stage: rm.speed * meta.dt,
+                    },
+                })
+            }
+            Some(g) => {
+                let graph = CellGraph::from_geometry(g[me].clone(), rm.speed, meta.dt)
+                    .map_err(|e| format!("roadmap in the table: {e}"))?;
+                let mut paths = Vec::with_capacity(graph.geometry.edges.len());
+                for e in &graph.geometry.edges {
+                    let w: Vec<Vec<f64>> = e.iter().map(|p| p.to_vec()).collect();
+                    paths.push(Path::from_waypoints(&w).map_err(|(_, e)| format!("roadmap edge in the table: {e}"))?);
+                }
+                Ok(Ground {
+                    paths,
+                    kind: GroundKind::Roadmap(graph),
+                })
+            }
+        }
+    }
+
+    fn cells(&self) -> u32 {
+        match &self.kind {
+            GroundKind::Path { last, .. } => last + 1,
+            GroundKind::Roadmap(g) => g.cells(),
+        }
+    }
+
+    /// A place for a robot standing at `cell` (`None`: a roadmap node without edges).
+    fn rest(&self, cell: u32) -> Option<(usize, f64)> {
+        match &self.kind {
+            GroundKind::Path { last, per_stage } => Some((0, cell_arc(cell, *last, self.paths[0].length(), *per_stage))),
+            GroundKind::Roadmap(g) => g.geometry.steps_from(cell).first().map(|s| (s.edge as usize, s.from_arc)),
+        }
+    }
+
+    /// The leg from `a` to its neighbour `b`: the path it runs along and its arcs.
+    fn leg(&self, a: u32, b: u32) -> Option<(usize, f64, f64)> {
+        match &self.kind {
+            GroundKind::Path { .. } => {
+                let (_, from) = self.rest(a)?;
+                let (_, to) = self.rest(b)?;
+                Some((0, from, to))
+            }
+            GroundKind::Roadmap(g) => {
+                let k = g.step_between(a, b)?;
+                let s = g.geometry.steps[k];
+                Some((s.edge as usize, s.from_arc, s.to_arc))
+            }
+        }
+    }
+
+    fn pose(&self, place: Option<(usize, f64)>, cell: u32) -> Pose {
+        match (place, &self.kind) {
+            (Some((k, arc)), _) => self.paths[k].pose_at(arc),
+            (None, GroundKind::Roadmap(g)) => g.poses.get(cell as usize).copied().unwrap_or(Pose { x: 0.0, y: 0.0, theta: 0.0 }),
+            (None, GroundKind::Path { .. }) => self.paths[0].pose_at(0.0),
+        }
+    }
+}
+
 struct Motion {
     cmd: Command,
     started: Instant,
+    path: usize,
     from_arc: f64,
     to_arc: f64,
     /// Seconds the move takes.
@@ -79,6 +166,7 @@ pub fn run(opts: &TrackOptions) -> Result<(), TrackerError> {
     })?;
     let Some(table) = table else { return Ok(()) };
     let meta = table.layout().meta().clone();
+    let roadmaps: Option<Vec<crate::roadmap::cells::RoadmapGeometry>> = table.layout().roadmaps().map(|r| r.to_vec());
     drop(table);
     let me = meta
         .robots
@@ -86,12 +174,9 @@ pub fn run(opts: &TrackOptions) -> Result<(), TrackerError> {
         .position(|r| r.name == opts.robot)
         .ok_or_else(|| TrackerError::Robot(format!("robot {:?} is not in the fleet's table", opts.robot)))?;
     let rm = &meta.robots[me];
-    let waypoints: Vec<Vec<f64>> = rm.path.iter().map(|w| w.to_vec()).collect();
-    let path = Path::from_waypoints(&waypoints)
-        .map_err(|(_, e)| TrackerError::Robot(format!("robot {:?}: path in the table: {e}", opts.robot)))?;
-    let last = rm.cells - 1;
-    let per_stage = rm.speed * meta.dt;
-    let arc_of = |c: u32| cell_arc(c, last, path.length(), per_stage);
+    let ground = Ground::new(&meta, roadmaps.as_deref(), me)
+        .map_err(|e| TrackerError::Robot(format!("robot {:?}: {e}", opts.robot)))?;
+    let last = ground.cells() - 1;
 
     let commands = Receiver::new(ipc::command_service(&node, &opts.fleet, &opts.robot)?, "command")?;
     let progress = Sender::new(
@@ -104,8 +189,8 @@ pub fn run(opts: &TrackOptions) -> Result<(), TrackerError> {
     // Where the robot is. A restarted tracker resumes from its last command:
     // at that command's start cell, about to execute it again.
     let mut stage_done = 0u64;
-    let mut cell = 0u32;
-    let mut prev_cell = 0u32;
+    let mut cell = roadmaps.as_ref().map_or(0, |g| g[me].start);
+    let mut prev_cell = cell;
     let settle = Instant::now() + Duration::from_millis(300);
     let mut pending: Option<Command> = None;
     loop {
@@ -138,16 +223,16 @@ pub fn run(opts: &TrackOptions) -> Result<(), TrackerError> {
             ),
         );
     }
-    let mut arc = arc_of(cell);
-    let report = |stage_done: u64, cell: u32, prev: u32, status: u32, arc: f64| -> Result<(), IpcError> {
-        let p = path.pose_at(arc);
+    let mut place = ground.rest(cell);
+    let report = |stage_done: u64, cell: u32, prev: u32, status: u32, place: Option<(usize, f64)>| -> Result<(), IpcError> {
+        let p = ground.pose(place, cell);
         progress.send(Progress {
             stage_done,
             robot: me as u32,
             cell,
             prev_cell: prev,
             status,
-            arc,
+            arc: place.map_or(0.0, |p| p.1),
             x: p.x,
             y: p.y,
             theta: p.theta,
@@ -155,21 +240,21 @@ pub fn run(opts: &TrackOptions) -> Result<(), TrackerError> {
         })?;
         wake.notify(ipc::EV_PROGRESS)
     };
-    let telemetry = |stage: u64, arc: f64| -> Result<(), IpcError> {
-        let p = path.pose_at(arc);
+    let telemetry = |stage: u64, cell: u32, place: Option<(usize, f64)>| -> Result<(), IpcError> {
+        let p = ground.pose(place, cell);
         poses.send(PoseReport {
             stage,
             robot: me as u32,
             reserved: 0,
-            arc,
+            arc: place.map_or(0.0, |p| p.1),
             x: p.x,
             y: p.y,
             theta: p.theta,
             t_ns: ipc::now_ns(),
         })
     };
-    report(stage_done, cell, prev_cell, progress_status::DONE, arc)?;
-    telemetry(stage_done, arc)?;
+    report(stage_done, cell, prev_cell, progress_status::DONE, place)?;
+    telemetry(stage_done, cell, place)?;
 
     let tick = Duration::from_secs_f64(1.0 / opts.pose_hz.clamp(1.0, 1000.0));
     let mut motion: Option<Motion> = None;
@@ -212,12 +297,13 @@ pub fn run(opts: &TrackOptions) -> Result<(), TrackerError> {
         }
         if halt_now {
             if let Some(m) = motion.take() {
-                arc = current_arc(&m);
+                let arc = current_arc(&m);
+                place = Some((m.path, arc));
                 say(
                     &opts.robot,
                     format_args!("halted now on stage {} at arc {:.3} m", m.cmd.stage, arc),
                 );
-                report(stage_done, cell, prev_cell, progress_status::HALTED, arc)?;
+                report(stage_done, cell, prev_cell, progress_status::HALTED, place)?;
             }
         }
         if motion.is_none() {
@@ -236,38 +322,58 @@ pub fn run(opts: &TrackOptions) -> Result<(), TrackerError> {
                     .filter(|(s, _)| *s == c.stage)
                     .map(|(_, ms)| *ms as f64 / 1000.0)
                     .sum::<f64>();
-                let to_arc = if c.kind == command_kind::MOVE {
-                    arc_of(c.target_cell.min(last))
-                } else {
-                    arc
+                // The leg this command asks for; a halt (or a target that is
+                // not a neighbour, which a valid table never sends) stays put.
+                let target = c.target_cell.min(last);
+                let here = place.map_or(0.0, |p| p.1);
+                let (path_k, from_arc, to_arc) = match (c.kind == command_kind::MOVE && target != cell)
+                    .then(|| ground.leg(cell, target))
+                    .flatten()
+                {
+                    Some(leg) => leg,
+                    None => {
+                        if c.kind == command_kind::MOVE && target != cell {
+                            say(
+                                &opts.robot,
+                                format_args!("stage {}: cell {target} is not next to cell {cell}; holding", c.stage),
+                            );
+                        }
+                        (place.map_or(usize::MAX, |p| p.0), here, here)
+                    }
                 };
-                let dist = (to_arc - arc).abs();
+                let dist = (to_arc - from_arc).abs();
                 let speed = if c.speed > 0.0 { c.speed } else { rm.speed };
                 let travel = dist / speed + if dist > 0.0 { extra } else { 0.0 };
                 let stage = (meta.dt + extra).max(travel);
                 motion = Some(Motion {
-                    cmd: c,
+                    cmd: Command {
+                        target_cell: if dist > 0.0 { target } else { cell },
+                        ..c
+                    },
                     started: Instant::now(),
-                    from_arc: arc,
+                    path: path_k,
+                    from_arc,
                     to_arc,
                     travel,
                     stage,
                 });
-                report(stage_done, cell, prev_cell, progress_status::MOVING, arc)?;
+                report(stage_done, cell, prev_cell, progress_status::MOVING, place)?;
             }
         }
         if let Some(m) = &motion {
-            let now_arc = current_arc(m);
-            telemetry(m.cmd.stage, now_arc)?;
+            let now = (m.path != usize::MAX).then(|| (m.path, current_arc(m)));
+            telemetry(m.cmd.stage, cell, now.or(place))?;
             if m.started.elapsed().as_secs_f64() >= m.stage {
-                arc = m.to_arc;
+                if m.path != usize::MAX {
+                    place = Some((m.path, m.to_arc));
+                }
                 prev_cell = cell;
                 if m.cmd.kind == command_kind::MOVE {
                     cell = m.cmd.target_cell.min(last);
                 }
                 stage_done = m.cmd.stage;
                 motion = None;
-                report(stage_done, cell, prev_cell, progress_status::DONE, arc)?;
+                report(stage_done, cell, prev_cell, progress_status::DONE, place)?;
             }
         }
     }

@@ -69,16 +69,37 @@ struct Into {
     motion: u32,
 }
 
+/// What a walk along a state's label list reads, kept together (one cache line).
+#[derive(Clone, Copy)]
+struct Rec<const N: usize> {
+    losses: [u32; N],
+    /// Next label of the same state.
+    link: u32,
+    /// Tie-break key of the label's joint action: higher is preferred.
+    key: u16,
+    flag: u8,
+    actions: [u8; N],
+}
+
 /// Every label ever made, final, tentative or dead.
 struct Labels<const N: usize> {
-    losses: Vec<[u32; N]>,
-    actions: Vec<[u8; N]>,
+    rec: Vec<Rec<N>>,
     parent: Vec<u32>,
-    link: Vec<u32>,
     state: Vec<u32>,
-    flag: Vec<u8>,
-    /// Tie-break key of the label's joint action: higher is preferred.
-    key: Vec<u16>,
+}
+
+impl<const N: usize> Labels<N> {
+    fn len(&self) -> usize {
+        self.rec.len()
+    }
+
+    fn push(&mut self, rec: Rec<N>, parent: u32, state: u32) -> u32 {
+        let id = self.rec.len() as u32;
+        self.rec.push(rec);
+        self.parent.push(parent);
+        self.state.push(state);
+        id
+    }
 }
 
 /// Tie-break key of a joint action that makes `progress` stages towards the
@@ -164,25 +185,21 @@ fn kernel<const N: usize>(
     let mut head = vec![NONE; states];
     let mut reached = vec![false; states];
     let mut labels = Labels::<N> {
-        losses: Vec::with_capacity(states),
-        actions: Vec::with_capacity(states),
+        rec: Vec::with_capacity(states),
         parent: Vec::with_capacity(states),
-        link: Vec::with_capacity(states),
         state: Vec::with_capacity(states),
-        flag: Vec::with_capacity(states),
-        key: Vec::with_capacity(states),
     };
     let mut buckets: Vec<Vec<u32>> = vec![Vec::new()];
     // M(goal) = {(halt-all, 0, -)}, if the goal state is free.
     if space.state_free(&goal_cells) {
-        labels.losses.push([0; N]);
-        labels.actions.push([0; N]);
-        labels.parent.push(NONE);
-        labels.link.push(NONE);
-        labels.state.push(goal as u32);
-        labels.flag.push(TENTATIVE);
-        labels.key.push(0);
-        head[goal] = 0;
+        let rec = Rec {
+            losses: [0; N],
+            link: NONE,
+            key: 0,
+            flag: TENTATIVE,
+            actions: [0; N],
+        };
+        head[goal] = labels.push(rec, NONE, goal as u32);
         buckets[0].push(0);
     }
 
@@ -194,10 +211,10 @@ fn kernel<const N: usize>(
         let bucket = std::mem::take(&mut buckets[sum]);
         for &id in &bucket {
             let id = id as usize;
-            if labels.flag[id] == DEAD {
+            if labels.rec[id].flag == DEAD {
                 continue;
             }
-            labels.flag[id] = FINAL;
+            labels.rec[id].flag = FINAL;
             let s2 = labels.state[id] as usize;
             if !reached[s2] {
                 reached[s2] = true;
@@ -207,10 +224,10 @@ fn kernel<const N: usize>(
                     reported = reached_count;
                 }
             }
-            let l2 = labels.losses[id];
-            if labels.losses.len() >= u32::MAX as usize - 1 {
+            let l2 = labels.rec[id].losses;
+            if labels.len() >= u32::MAX as usize - 1 {
                 return Err(SolveError::TooManyEntries {
-                    entries: labels.losses.len() as u64,
+                    entries: labels.len() as u64,
                 });
             }
             // The predecessors of s2: every joint way in whose motions are pairwise valid.
@@ -299,7 +316,7 @@ fn kernel<const N: usize>(
     progress.finish();
 
     // Lay the final labels out as the table's arrays: per state, sorted by loss vector.
-    let total = labels.losses.len();
+    let total = labels.len();
     let mut rank = vec![0u16; total];
     let mut order: Vec<u32> = Vec::new();
     let mut offsets = Vec::with_capacity(states + 1);
@@ -311,12 +328,12 @@ fn kernel<const N: usize>(
         block.clear();
         let mut e = head[s];
         while e != NONE {
-            if labels.flag[e as usize] == FINAL {
+            if labels.rec[e as usize].flag == FINAL {
                 block.push(e);
             }
-            e = labels.link[e as usize];
+            e = labels.rec[e as usize].link;
         }
-        block.sort_by(|a, b| labels.losses[*a as usize].cmp(&labels.losses[*b as usize]));
+        block.sort_by(|a, b| labels.rec[*a as usize].losses.cmp(&labels.rec[*b as usize].losses));
         if block.len() >= NO_NEXT as usize {
             let mut cells = Vec::with_capacity(N);
             let mut rest = s;
@@ -351,8 +368,8 @@ fn kernel<const N: usize>(
     let mut next = Vec::with_capacity(entries);
     for &e in &order {
         let e = e as usize;
-        losses.extend_from_slice(&labels.losses[e]);
-        actions.extend_from_slice(&labels.actions[e]);
+        losses.extend_from_slice(&labels.rec[e].losses);
+        actions.extend_from_slice(&labels.rec[e].actions);
         let p = labels.parent[e];
         next.push(if p == NONE { NO_NEXT } else { rank[p as usize] });
     }
@@ -383,45 +400,45 @@ fn insert<const N: usize>(
     let mut e = head[s];
     while e != NONE {
         let k = e as usize;
-        let after = labels.link[k];
-        if labels.flag[k] != DEAD {
-            let el = &labels.losses[k];
-            let e_no_worse = (0..N).all(|i| el[i] <= cand[i]);
+        let r = &mut labels.rec[k];
+        let after = r.link;
+        if r.flag != DEAD {
+            let e_no_worse = (0..N).all(|i| r.losses[i] <= cand[i]);
             if e_no_worse {
-                if *el == cand
-                    && labels.flag[k] == TENTATIVE
-                    && (key, std::cmp::Reverse(act)) > (labels.key[k], std::cmp::Reverse(labels.actions[k]))
+                if r.losses == cand
+                    && r.flag == TENTATIVE
+                    && (key, std::cmp::Reverse(act)) > (r.key, std::cmp::Reverse(r.actions))
                 {
-                    labels.actions[k] = act;
-                    labels.key[k] = key;
+                    r.actions = act;
+                    r.key = key;
                     labels.parent[k] = parent;
                 }
                 return;
             }
-            let cand_no_worse = (0..N).all(|i| cand[i] <= el[i]);
+            let cand_no_worse = (0..N).all(|i| cand[i] <= r.losses[i]);
             if !cand_no_worse {
                 prev = e;
                 e = after;
                 continue;
             }
             // Dominated by the candidate: a tentative label (final ones have smaller sums).
-            labels.flag[k] = DEAD;
+            r.flag = DEAD;
         }
         if prev == NONE {
             head[s] = after;
         } else {
-            labels.link[prev as usize] = after;
+            labels.rec[prev as usize].link = after;
         }
         e = after;
     }
-    let id = labels.losses.len() as u32;
-    labels.losses.push(cand);
-    labels.actions.push(act);
-    labels.parent.push(parent);
-    labels.link.push(head[s]);
-    labels.state.push(s as u32);
-    labels.flag.push(TENTATIVE);
-    labels.key.push(key);
+    let rec = Rec {
+        losses: cand,
+        link: head[s],
+        key,
+        flag: TENTATIVE,
+        actions: act,
+    };
+    let id = labels.push(rec, parent, s as u32);
     head[s] = id;
     let sum: usize = cand.iter().map(|x| *x as usize).sum();
     if buckets.len() <= sum {

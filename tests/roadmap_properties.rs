@@ -1,0 +1,641 @@
+//! Correctness properties of the roadmap table (DESIGN.md §2 item 2).
+//!
+//! Random small roadmap scenarios (2 and 3 robots; one shared roadmap, a
+//! roadmap each, named or inline, or mixed; straight and polyline edges;
+//! discs and translating convex polygons; both collision models; both loss
+//! conventions) are built with paracord and judged against independent
+//! references in `tests/support/roadmap_search.rs`:
+//!
+//! - a forward multi-objective label-setting search (Martins) from the start,
+//!   or any other state, over paracord's cell graphs and pairwise motion bits
+//!   (never its backward DP), with a per-robot "done" bit for `arrival`;
+//! - an own reading of the scenario JSON: own cell layout, own stage motion
+//!   along the edge polylines and own signed distances, to check every
+//!   returned schedule densely;
+//! - a deterministic corridor with a side pocket where a minimal strategy
+//!   takes more stages than the fewest possible (the caution of DESIGN.md §2);
+//! - the bundled H map (two symmetric minimal strategies);
+//! - a classic MAPF sum-of-costs search on random grids, written on grid
+//!   coordinates alone.
+//!
+//! Random cases come from a fixed proptest seed (set `PROPTEST_RNG_SEED` to
+//! explore, `PROPTEST_CASES` to change the count). A failure prints the
+//! scenario JSON, which reproduces it with `paracord::scenario::parse`.
+
+#[path = "support/roadmap_search.rs"]
+mod roadmap_search;
+
+use std::cell::Cell;
+
+use paracord::build::{build, BuildOptions, Built};
+use paracord::progress::Silent;
+use paracord::roadmap::cspace::RoadmapSpace;
+use paracord::scenario::{self, Scenario};
+use paracord::select;
+use paracord::table::{self, TableView};
+use proptest::prelude::*;
+use proptest::test_runner::{RngSeed, TestRunner};
+use roadmap_search::{
+    mapf_sum_of_costs, random_mapf, random_spec, schedule_losses, Joint, Kinds, Loss, Model, OwnGeo, Rng,
+    Spec,
+};
+
+// ---------------------------------------------------------------------------
+// Harness
+// ---------------------------------------------------------------------------
+
+macro_rules! ensure {
+    ($cond:expr, $($fmt:tt)+) => {
+        let ok: bool = $cond;
+        if !ok {
+            return Err(format!($($fmt)+));
+        }
+    };
+}
+
+fn config(cases: u32, seed: u64) -> ProptestConfig {
+    let mut c = ProptestConfig::default();
+    if std::env::var_os("PROPTEST_CASES").is_none() {
+        c.cases = cases;
+    }
+    if std::env::var_os("PROPTEST_RNG_SEED").is_none() {
+        c.rng_seed = RngSeed::Fixed(seed);
+    }
+    // Cases are drawn from a seed: shrinking the seed gives unrelated
+    // instances, and the failure message carries the scenario anyway.
+    c.max_shrink_iters = 0;
+    c.failure_persistence = None;
+    c
+}
+
+/// Runs `check` on `cases` seeds drawn by proptest; panics with the first failure.
+fn run_cases(cases: u32, seed: u64, check: impl Fn(u64) -> Result<(), String>) {
+    let mut runner = TestRunner::new(config(cases, seed));
+    let result = runner.run(&any::<u64>(), |s| {
+        let r = check(s);
+        prop_assert!(r.is_ok(), "seed {s}: {}", r.unwrap_err());
+        Ok(())
+    });
+    if let Err(e) = result {
+        panic!("{e}");
+    }
+}
+
+/// One built roadmap scenario: its JSON, the test's own reading of it,
+/// paracord's scenario, build and table bytes.
+struct Case {
+    json: String,
+    spec: Spec,
+    scen: Scenario,
+    built: Built,
+    bytes: Vec<u8>,
+}
+
+impl Case {
+    /// Parses and builds; `Err` if paracord rejects the scenario.
+    fn new(json: &str) -> Result<Case, String> {
+        let scen = scenario::parse("roadmap-prop", json).map_err(|e| e.to_string())?;
+        let built = build(&scen, BuildOptions { threads: 1 }, &Silent)
+            .unwrap_or_else(|e| panic!("build failed: {e}\nscenario: {json}"));
+        let bytes = table::to_bytes(built.parts());
+        Ok(Case {
+            json: json.to_string(),
+            spec: Spec::from_json(json),
+            scen,
+            built,
+            bytes,
+        })
+    }
+
+    fn view(&self) -> TableView<'_> {
+        TableView::parse(&self.bytes).expect("table parses")
+    }
+
+    fn space(&self) -> &RoadmapSpace {
+        self.built.roadmap_space().expect("a roadmap build")
+    }
+
+    fn joint(&self) -> Joint<'_> {
+        Joint::new(self.space())
+    }
+
+    fn loss(&self) -> Loss {
+        self.spec.loss()
+    }
+
+    /// Runs `check`, adding the scenario to any failure.
+    fn run<T>(&self, check: impl FnOnce(&Case) -> Result<T, String>) -> Result<T, String> {
+        check(self).map_err(|e| format!("{e}\nscenario: {}", self.json))
+    }
+}
+
+/// Loss vectors of every minimal strategy from `state`, as `select::all_from` walks them.
+fn dp_losses(view: &TableView<'_>, state: u64) -> Result<Vec<Vec<u32>>, String> {
+    Ok(select::all_from(view, state)
+        .map_err(|e| e.to_string())?
+        .into_iter()
+        .map(|w| w.losses)
+        .collect())
+}
+
+// ---------------------------------------------------------------------------
+// Checks
+// ---------------------------------------------------------------------------
+
+/// The cell graphs paracord laid out (and the table stores) agree with the
+/// own layout from the scenario text: same cells in the same order at the
+/// same positions (heading 0), same steps with the same arcs, same start
+/// and goal cells.
+fn check_layout(case: &Case) -> Result<(), String> {
+    let own = OwnGeo::new(&case.spec);
+    let view = case.view();
+    for (i, (g, lib)) in own.graphs.iter().zip(&case.space().robots).enumerate() {
+        let geo = &lib.geometry;
+        ensure!(
+            geo.cells() as usize == g.cells.len(),
+            "robot {i}: paracord has {} cells, own layout {}",
+            geo.cells(),
+            g.cells.len()
+        );
+        ensure!(
+            (geo.start, geo.goal) == (g.start, g.goal) && view.goal_cell(i) == g.goal,
+            "robot {i}: paracord start/goal cells ({}, {}), own ({}, {})",
+            geo.start,
+            geo.goal,
+            g.start,
+            g.goal
+        );
+        for (c, p) in g.cells.iter().enumerate() {
+            let stored = view.pose(i, c as u32);
+            let pose = lib.poses[c];
+            ensure!(
+                (stored[0] - p[0]).abs() <= 1e-9
+                    && (stored[1] - p[1]).abs() <= 1e-9
+                    && stored[2] == 0.0
+                    && (pose.x - p[0]).abs() <= 1e-9
+                    && (pose.y - p[1]).abs() <= 1e-9,
+                "robot {i} cell {c}: own position {p:?}, table pose {stored:?}, cell graph pose {pose:?}"
+            );
+        }
+        ensure!(
+            geo.steps.len() == g.steps.len(),
+            "robot {i}: paracord has {} steps, own layout {}",
+            geo.steps.len(),
+            g.steps.len()
+        );
+        for c in 0..geo.cells() {
+            for s in geo.steps_from(c) {
+                let o = g.step(c, s.to);
+                ensure!(
+                    o.is_some_and(|o| o.edge == s.edge as usize
+                        && (o.from_arc - s.from_arc).abs() <= 1e-9
+                        && (o.to_arc - s.to_arc).abs() <= 1e-9),
+                    "robot {i}: paracord step {s:?} from cell {c}, own {o:?}"
+                );
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Property 1: M(s) from the table (one walk per entry, strictly ascending
+/// loss vectors) equals the forward search's Pareto set, from the start and
+/// from `extra` random free states; states in collision have no strategy.
+/// Returns |M(start)|.
+fn check_dp_equals_forward(case: &Case, rng: &mut Rng, extra: usize) -> Result<usize, String> {
+    let view = case.view();
+    let joint = case.joint();
+    let own = OwnGeo::new(&case.spec);
+    let start = view.start_state();
+    ensure!(
+        view.cells(start) == own.starts(),
+        "start state {:?}, own start cells {:?}",
+        view.cells(start),
+        own.starts()
+    );
+    ensure!(
+        view.cells(view.goal_state()) == own.goals(),
+        "goal state {:?}, own goal cells {:?}",
+        view.cells(view.goal_state()),
+        own.goals()
+    );
+    let mut froms = vec![start];
+    let mut colliding = Vec::new();
+    for _ in 0..400 {
+        if froms.len() > extra && colliding.len() >= 2 {
+            break;
+        }
+        let s = rng.below(view.states() as usize) as u64;
+        if joint.free(&view.cells(s)) {
+            if froms.len() <= extra && !froms.contains(&s) {
+                froms.push(s);
+            }
+        } else if colliding.len() < 2 {
+            colliding.push(s);
+        }
+    }
+    let mut at_start = 0;
+    for &s in &froms {
+        let from = view.cells(s);
+        let dp = dp_losses(&view, s)?;
+        ensure!(
+            dp.windows(2).all(|w| w[0] < w[1]),
+            "from {from:?}: strategies not strictly ascending: {dp:?}"
+        );
+        let fw = joint.pareto(case.loss(), &from);
+        ensure!(
+            dp == fw,
+            "from {from:?} ({}): table M(s) {dp:?}, forward search {fw:?}",
+            case.loss().name()
+        );
+        if s == start {
+            at_start = dp.len();
+        }
+    }
+    for s in colliding {
+        let count = view.entry_count(s).map_err(|e| e.to_string())?;
+        ensure!(
+            count == 0,
+            "state {:?} is in collision but has {count} strategies",
+            view.cells(s)
+        );
+    }
+    Ok(at_start)
+}
+
+/// Property 2: every schedule the table returns from `state` starts there,
+/// ends at the goal state, makes only valid joint transitions of the
+/// pairwise tables, only real steps of the own cell graphs, is collision-free
+/// under own dense sampling (`samples + 1` shared instants per stage;
+/// `(grid + 1)^2` independent instant pairs for two moving robots in the
+/// delay-robust model), and has the losses recomputed from it. Returns the
+/// number of stages checked.
+fn check_schedules(case: &Case, state: u64, samples: usize, grid: usize) -> Result<usize, String> {
+    let view = case.view();
+    let joint = case.joint();
+    let own = OwnGeo::new(&case.spec);
+    let goals = own.goals();
+    let walks = select::all_from(&view, state).map_err(|e| e.to_string())?;
+    let mut stages = 0;
+    for (e, w) in walks.iter().enumerate() {
+        let tag = format!("from {:?}, strategy {e} {:?}", view.cells(state), w.losses);
+        let cells: Vec<Vec<u32>> = w.states.iter().map(|s| view.cells(*s)).collect();
+        ensure!(w.states[0] == state, "{tag}: walk starts at {:?}", cells[0]);
+        ensure!(
+            cells[cells.len() - 1] == goals,
+            "{tag}: walk ends at {:?}, goal {goals:?}",
+            cells[cells.len() - 1]
+        );
+        for k in 0..cells.len() - 1 {
+            let (a, b) = (&cells[k], &cells[k + 1]);
+            ensure!(
+                joint.transition_ok(a, b),
+                "{tag}: stage {k} {a:?} -> {b:?} is not a valid transition of the pairwise tables"
+            );
+            own.check_stage(a, b, samples, grid)
+                .map_err(|x| format!("{tag}: stage {k}: {x}"))?;
+            stages += 1;
+        }
+        let recomputed = schedule_losses(&cells, &goals, case.loss());
+        ensure!(
+            recomputed == w.losses,
+            "{tag}: losses recomputed from the schedule {cells:?} under {} are {recomputed:?}",
+            case.loss().name()
+        );
+    }
+    Ok(stages)
+}
+
+// ---------------------------------------------------------------------------
+// 1, 2. Random roadmap scenarios
+// ---------------------------------------------------------------------------
+
+/// What a batch of random scenarios covered.
+#[derive(Default)]
+struct Tally {
+    drawn: Cell<usize>,
+    accepted: Cell<usize>,
+    nontrivial: Cell<usize>,
+    shared: Cell<usize>,
+    separate: Cell<usize>,
+    inline: Cell<usize>,
+    polyline: Cell<usize>,
+    polygon: Cell<usize>,
+    delay_robust: Cell<usize>,
+    arrival: Cell<usize>,
+    most_cells: Cell<usize>,
+}
+
+fn bump(c: &Cell<usize>, yes: bool) {
+    c.set(c.get() + yes as usize);
+}
+
+impl Tally {
+    fn count(&self, case: &Case, kinds: &Kinds, strategies: usize) {
+        bump(&self.accepted, true);
+        bump(&self.nontrivial, strategies >= 2);
+        bump(&self.shared, kinds.shared);
+        bump(&self.separate, !kinds.shared);
+        bump(&self.inline, kinds.inline);
+        bump(&self.polyline, kinds.polyline);
+        bump(&self.polygon, kinds.polygon);
+        bump(&self.delay_robust, case.spec.model == Model::DelayRobust);
+        bump(&self.arrival, case.loss() == Loss::Arrival);
+        let most = case
+            .space()
+            .robots
+            .iter()
+            .map(|r| r.cells() as usize)
+            .max()
+            .unwrap_or(0);
+        self.most_cells.set(self.most_cells.get().max(most));
+    }
+
+    /// Nothing vacuous: most drawn scenarios valid, a good share with a
+    /// choice of strategies, every kind of scenario represented.
+    fn assert_coverage(&self, what: &str) {
+        let (drawn, acc) = (self.drawn.get(), self.accepted.get());
+        eprintln!(
+            "{what}: {drawn} drawn, {acc} accepted, {} with >= 2 minimal strategies; shared {}, separate {}, \
+             inline {}, polyline {}, polygon {}, delay_robust {}, arrival {}; most cells per robot {}",
+            self.nontrivial.get(),
+            self.shared.get(),
+            self.separate.get(),
+            self.inline.get(),
+            self.polyline.get(),
+            self.polygon.get(),
+            self.delay_robust.get(),
+            self.arrival.get(),
+            self.most_cells.get()
+        );
+        if std::env::var_os("PROPTEST_CASES").is_some() && drawn < 20 {
+            return;
+        }
+        assert!(
+            acc * 10 >= drawn * 6,
+            "{what}: only {acc} of {drawn} scenarios were valid"
+        );
+        assert!(
+            self.nontrivial.get() * 5 >= acc,
+            "{what}: only {} of {acc} scenarios had 2 or more minimal strategies",
+            self.nontrivial.get()
+        );
+        for (kind, c) in [
+            ("shared", &self.shared),
+            ("separate", &self.separate),
+            ("inline", &self.inline),
+            ("polyline", &self.polyline),
+            ("polygon", &self.polygon),
+            ("delay_robust", &self.delay_robust),
+            ("arrival", &self.arrival),
+        ] {
+            assert!(
+                c.get() * 8 >= acc,
+                "{what}: only {} of {acc} accepted scenarios are {kind}",
+                c.get()
+            );
+        }
+        assert!(
+            acc - self.delay_robust.get() >= acc / 8 && acc - self.arrival.get() >= acc / 8,
+            "{what}: too few synchronous or time_away scenarios"
+        );
+    }
+}
+
+fn dp_matches_forward_search(robots: usize, cases: u32, seed: u64) {
+    let tally = Tally::default();
+    run_cases(cases, seed, |s| {
+        let mut rng = Rng::new(s);
+        let (spec, kinds) = random_spec(&mut rng, robots);
+        bump(&tally.drawn, true);
+        let Ok(case) = Case::new(&spec.json()) else {
+            return Ok(());
+        };
+        let strategies = case.run(|c| {
+            check_layout(c)?;
+            check_dp_equals_forward(c, &mut rng, 4)
+        })?;
+        tally.count(&case, &kinds, strategies);
+        Ok(())
+    });
+    tally.assert_coverage(&format!("{robots} robots, DP vs forward search"));
+}
+
+/// 1. Two robots: the table's M(s) equals the forward search's Pareto set
+/// from the start and from random free states.
+#[test]
+fn two_robots_table_equals_forward_search() {
+    dp_matches_forward_search(2, 160, 0x726f_6164_0002);
+}
+
+/// 1. Three robots: the same.
+#[test]
+fn three_robots_table_equals_forward_search() {
+    dp_matches_forward_search(3, 50, 0x726f_6164_0003);
+}
+
+/// 2. Every schedule from the start and from random states with strategies
+/// is a real, collision-free walk of the own geometry with the right losses.
+#[test]
+fn every_schedule_is_a_collision_free_walk_with_its_losses() {
+    let tally = Tally::default();
+    let stages = Cell::new(0usize);
+    run_cases(90, 0x726f_6164_0004, |s| {
+        let mut rng = Rng::new(s);
+        let robots = if s % 3 == 0 { 3 } else { 2 };
+        let (spec, kinds) = random_spec(&mut rng, robots);
+        bump(&tally.drawn, true);
+        let Ok(case) = Case::new(&spec.json()) else {
+            return Ok(());
+        };
+        let view = case.view();
+        let mut froms = vec![view.start_state()];
+        for _ in 0..200 {
+            if froms.len() == 3 {
+                break;
+            }
+            let st = rng.below(view.states() as usize) as u64;
+            if view.entry_count(st).unwrap_or(0) > 0 && !froms.contains(&st) {
+                froms.push(st);
+            }
+        }
+        for &st in &froms {
+            let k = case.run(|c| check_schedules(c, st, 64, 24))?;
+            stages.set(stages.get() + k);
+        }
+        let strategies = view.entry_count(view.start_state()).unwrap_or(0) as usize;
+        tally.count(&case, &kinds, strategies);
+        Ok(())
+    });
+    eprintln!("schedules: {} stages checked", stages.get());
+    tally.assert_coverage("schedules");
+}
+
+// ---------------------------------------------------------------------------
+// 3. A minimal strategy longer than the fewest stages
+// ---------------------------------------------------------------------------
+
+/// A corridor from w (0, 0) to e (5.5, 0) with a pocket p at (4, 1.3) off
+/// the junction j (4, 0). Robot r0 goes w -> e, robot r1 e -> w: one of them
+/// must duck into the pocket. r1 ducking is quick (the pocket is near its
+/// start); r0 ducking means r0 goes all the way to the pocket and waits while
+/// r1 passes. Both are minimal; they take different numbers of stages.
+fn corridor_with_pocket(loss: Loss) -> String {
+    format!(
+        r#"{{
+  "name": "corridor-pocket",
+  "dt": 1.0,
+  "loss": "{}",
+  "roadmaps": {{
+    "C": {{
+      "nodes": {{ "w": [0, 0], "j": [4, 0], "e": [5.5, 0], "p": [4, 1.3] }},
+      "edges": [["w", "j"], ["j", "e"], ["j", "p"]]
+    }}
+  }},
+  "robots": [
+    {{ "name": "r0", "shape": {{ "disc": {{ "radius": 0.4 }} }}, "speed": 1.0,
+      "roadmap": "C", "start": "w", "goal": "e" }},
+    {{ "name": "r1", "shape": {{ "disc": {{ "radius": 0.4 }} }}, "speed": 1.0,
+      "roadmap": "C", "start": "e", "goal": "w" }}
+  ]
+}}"#,
+        loss.name()
+    )
+}
+
+/// 3. DESIGN.md §2's caution: from the start of the corridor, some minimal
+/// strategy takes more stages than another minimal strategy and than the
+/// fewest stages any plan needs, so it leaves the start towards a state of a
+/// later breadth-first wavefront; the table still finds every minimal
+/// strategy, from every free state.
+#[test]
+fn a_minimal_strategy_may_take_more_stages_than_the_fewest() {
+    for loss in [Loss::Arrival, Loss::TimeAway] {
+        let case = Case::new(&corridor_with_pocket(loss)).expect("valid scenario");
+        let r = case.run(|c| {
+            check_layout(c)?;
+            let view = c.view();
+            let joint = c.joint();
+            let start = view.start_state();
+            let walks = select::all_from(&view, start).map_err(|e| e.to_string())?;
+            let stages: Vec<usize> = walks.iter().map(|w| w.states.len() - 1).collect();
+            let fewest = joint.fewest_stages(&view.cells(start)).ok_or("goal unreachable")? as usize;
+            let losses: Vec<&Vec<u32>> = walks.iter().map(|w| &w.losses).collect();
+            eprintln!(
+                "corridor ({}): minimal strategies {losses:?} take {stages:?} stages; fewest possible {fewest}",
+                loss.name()
+            );
+            let (lo, hi) = (
+                *stages.iter().min().ok_or("no strategy")?,
+                *stages.iter().max().ok_or("no strategy")?,
+            );
+            ensure!(
+                walks.len() >= 2 && hi > lo && hi > fewest,
+                "expected a minimal strategy longer than another one and than the fewest stages ({fewest}): \
+                 {losses:?} take {stages:?}"
+            );
+            for s in 0..view.states() {
+                let from = view.cells(s);
+                if joint.free(&from) {
+                    let (dp, fw) = (dp_losses(&view, s)?, joint.pareto(c.loss(), &from));
+                    ensure!(dp == fw, "from {from:?}: table M(s) {dp:?}, forward search {fw:?}");
+                    check_schedules(c, s, 64, 24)?;
+                }
+            }
+            Ok(())
+        });
+        if let Err(e) = r {
+            panic!("{e}");
+        }
+    }
+}
+
+// ---------------------------------------------------------------------------
+// 4. The H map
+// ---------------------------------------------------------------------------
+
+/// 4. The bundled H map (paper Fig. 9): exactly two minimal strategies,
+/// symmetric (losses [a, b] and [b, a], a != b), matching the forward search,
+/// both collision-free.
+#[test]
+fn h_map_has_two_symmetric_minimal_strategies() {
+    let case = Case::new(include_str!("../scenarios/h-map.json")).expect("h-map parses");
+    let r = case.run(|c| {
+        check_layout(c)?;
+        let view = c.view();
+        let dp = dp_losses(&view, view.start_state())?;
+        eprintln!("h-map: minimal strategies {dp:?}");
+        ensure!(dp.len() == 2, "expected 2 minimal strategies, got {dp:?}");
+        ensure!(
+            dp[0].len() == 2 && dp[0][0] != dp[0][1] && dp[1] == vec![dp[0][1], dp[0][0]],
+            "expected losses [a, b] and [b, a], got {dp:?}"
+        );
+        let fw = c.joint().pareto(c.loss(), &view.cells(view.start_state()));
+        ensure!(dp == fw, "table M(start) {dp:?}, forward search {fw:?}");
+        check_schedules(c, view.start_state(), 128, 32)?;
+        Ok(())
+    });
+    if let Err(e) = r {
+        panic!("{e}");
+    }
+}
+
+// ---------------------------------------------------------------------------
+// 5. Multi-agent path finding
+// ---------------------------------------------------------------------------
+
+/// 5. On random 4-connected grids imported as roadmaps (discs of radius 0.3,
+/// unit edges, speed 1, dt 1, synchronous, arrival), the least loss sum over
+/// the table's minimal strategies is the MAPF optimal sum of costs, and the
+/// table's M(start) equals the forward search's.
+#[test]
+fn grid_roadmaps_reach_the_mapf_optimal_sum_of_costs() {
+    let checked = Cell::new(0usize);
+    let nontrivial = Cell::new(0usize);
+    let log = std::cell::RefCell::new(Vec::new());
+    run_cases(24, 0x726f_6164_0005, |s| {
+        let mut rng = Rng::new(s);
+        let (w, h) = (rng.int(4, 5), rng.int(4, 5));
+        let agents = rng.int(2, 3);
+        let (grid, starts, goals) = random_mapf(&mut rng, w, h, agents);
+        let json = grid.scenario_json(&starts, &goals);
+        let soc = mapf_sum_of_costs(&grid, &starts, &goals);
+        let case = Case::new(&json).map_err(|e| format!("grid scenario rejected: {e}\nscenario: {json}"))?;
+        case.run(|c| {
+            let view = c.view();
+            let dp = dp_losses(&view, view.start_state())?;
+            let best = dp.iter().map(|l| l.iter().sum::<u32>()).min();
+            ensure!(
+                best == soc,
+                "least loss sum over M(start) {best:?} ({dp:?}), MAPF optimum {soc:?}"
+            );
+            let fw = c.joint().pareto(Loss::Arrival, &view.cells(view.start_state()));
+            ensure!(dp == fw, "table M(start) {dp:?}, forward search {fw:?}");
+            let walls = grid.free.iter().filter(|f| !**f).count();
+            let line = format!(
+                "{w}x{h} grid, {walls} walls, {agents} agents {:?} -> {:?}: SOC {soc:?}, M(start) {dp:?}",
+                starts.iter().map(|&p| grid.name(p)).collect::<Vec<_>>(),
+                goals.iter().map(|&p| grid.name(p)).collect::<Vec<_>>()
+            );
+            log.borrow_mut().push(line);
+            bump(&checked, soc.is_some());
+            bump(&nontrivial, dp.len() >= 2);
+            Ok(())
+        })
+    });
+    for line in log.borrow().iter() {
+        eprintln!("mapf: {line}");
+    }
+    eprintln!(
+        "mapf: {} instances with a solution checked, {} with >= 2 minimal strategies",
+        checked.get(),
+        nontrivial.get()
+    );
+    if std::env::var_os("PROPTEST_CASES").is_none() {
+        assert!(
+            checked.get() >= 20,
+            "only {} solvable MAPF instances",
+            checked.get()
+        );
+    }
+}
