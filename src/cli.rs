@@ -492,7 +492,11 @@ fn cmd_import_movingai(
     text.push('\n');
     // Whatever is written must load: validate it the way `build` will.
     let checked = scenario::parse(&output.display().to_string(), &text)?;
-    let free = file.roadmaps.as_ref().and_then(|m| m.values().next()).map_or(0, |m| m.nodes.len());
+    let free = file
+        .roadmaps
+        .as_ref()
+        .and_then(|m| m.values().next())
+        .map_or(0, |m| m.nodes.len());
     std::fs::write(output, &text).with_context(|| format!("{}: cannot write", output.display()))?;
     eprintln!(
         "{}: {} agents on {free} free cells of {} ({}x{}): {} joint states",

@@ -117,8 +117,16 @@ impl Track {
         } else {
             let (t0, t1) = (self.t[k - 1], self.t[k]);
             let (a, b) = (self.pose[k - 1], self.pose[k]);
-            let u = if t1 == t0 { 1.0 } else { (t - t0) as f64 / (t1 - t0) as f64 };
-            [a[0] + (b[0] - a[0]) * u, a[1] + (b[1] - a[1]) * u, a[2] + (b[2] - a[2]) * u]
+            let u = if t1 == t0 {
+                1.0
+            } else {
+                (t - t0) as f64 / (t1 - t0) as f64
+            };
+            [
+                a[0] + (b[0] - a[0]) * u,
+                a[1] + (b[1] - a[1]) * u,
+                a[2] + (b[2] - a[2]) * u,
+            ]
         };
         Pose {
             x: p[0],

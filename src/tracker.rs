@@ -11,12 +11,12 @@ use std::time::{Duration, Instant};
 
 use crate::cspace::cell_arc;
 use crate::geometry::{Path, Pose};
-use crate::roadmap::cells::CellGraph;
-use crate::table::TableMeta;
 use crate::ipc::{
     self, command_kind, control_kind, progress_status, Command, IpcError, PoseReport, Progress, Receiver,
     Sender, TableReceiver, Wakeup,
 };
+use crate::roadmap::cells::CellGraph;
+use crate::table::TableMeta;
 
 /// How a simulated tracker is started.
 #[derive(Clone, Debug, Default)]
@@ -57,12 +57,17 @@ enum GroundKind {
 }
 
 impl Ground {
-    fn new(meta: &TableMeta, roadmaps: Option<&[crate::roadmap::cells::RoadmapGeometry]>, me: usize) -> Result<Ground, String> {
+    fn new(
+        meta: &TableMeta,
+        roadmaps: Option<&[crate::roadmap::cells::RoadmapGeometry]>,
+        me: usize,
+    ) -> Result<Ground, String> {
         let rm = &meta.robots[me];
         match roadmaps {
             None => {
                 let waypoints: Vec<Vec<f64>> = rm.path.iter().map(|w| w.to_vec()).collect();
-                let path = Path::from_waypoints(&waypoints).map_err(|(_, e)| format!("path in the table: {e}"))?;
+                let path =
+                    Path::from_waypoints(&waypoints).map_err(|(_, e)| format!("path in the table: {e}"))?;
                 Ok(Ground {
                     paths: vec![path],
                     kind: GroundKind::Path {
@@ -77,7 +82,10 @@ impl Ground {
                 let mut paths = Vec::with_capacity(graph.geometry.edges.len());
                 for e in &graph.geometry.edges {
                     let w: Vec<Vec<f64>> = e.iter().map(|p| p.to_vec()).collect();
-                    paths.push(Path::from_waypoints(&w).map_err(|(_, e)| format!("roadmap edge in the table: {e}"))?);
+                    paths.push(
+                        Path::from_waypoints(&w)
+                            .map_err(|(_, e)| format!("roadmap edge in the table: {e}"))?,
+                    );
                 }
                 Ok(Ground {
                     paths,
@@ -97,8 +105,14 @@ impl Ground {
     /// A place for a robot standing at `cell` (`None`: a roadmap node without edges).
     fn rest(&self, cell: u32) -> Option<(usize, f64)> {
         match &self.kind {
-            GroundKind::Path { last, per_stage } => Some((0, cell_arc(cell, *last, self.paths[0].length(), *per_stage))),
-            GroundKind::Roadmap(g) => g.geometry.steps_from(cell).first().map(|s| (s.edge as usize, s.from_arc)),
+            GroundKind::Path { last, per_stage } => {
+                Some((0, cell_arc(cell, *last, self.paths[0].length(), *per_stage)))
+            }
+            GroundKind::Roadmap(g) => g
+                .geometry
+                .steps_from(cell)
+                .first()
+                .map(|s| (s.edge as usize, s.from_arc)),
         }
     }
 
@@ -121,7 +135,11 @@ impl Ground {
     fn pose(&self, place: Option<(usize, f64)>, cell: u32) -> Pose {
         match (place, &self.kind) {
             (Some((k, arc)), _) => self.paths[k].pose_at(arc),
-            (None, GroundKind::Roadmap(g)) => g.poses.get(cell as usize).copied().unwrap_or(Pose { x: 0.0, y: 0.0, theta: 0.0 }),
+            (None, GroundKind::Roadmap(g)) => g.poses.get(cell as usize).copied().unwrap_or(Pose {
+                x: 0.0,
+                y: 0.0,
+                theta: 0.0,
+            }),
             (None, GroundKind::Path { .. }) => self.paths[0].pose_at(0.0),
         }
     }
@@ -166,7 +184,8 @@ pub fn run(opts: &TrackOptions) -> Result<(), TrackerError> {
     })?;
     let Some(table) = table else { return Ok(()) };
     let meta = table.layout().meta().clone();
-    let roadmaps: Option<Vec<crate::roadmap::cells::RoadmapGeometry>> = table.layout().roadmaps().map(|r| r.to_vec());
+    let roadmaps: Option<Vec<crate::roadmap::cells::RoadmapGeometry>> =
+        table.layout().roadmaps().map(|r| r.to_vec());
     drop(table);
     let me = meta
         .robots
@@ -224,7 +243,12 @@ pub fn run(opts: &TrackOptions) -> Result<(), TrackerError> {
         );
     }
     let mut place = ground.rest(cell);
-    let report = |stage_done: u64, cell: u32, prev: u32, status: u32, place: Option<(usize, f64)>| -> Result<(), IpcError> {
+    let report = |stage_done: u64,
+                  cell: u32,
+                  prev: u32,
+                  status: u32,
+                  place: Option<(usize, f64)>|
+     -> Result<(), IpcError> {
         let p = ground.pose(place, cell);
         progress.send(Progress {
             stage_done,
@@ -335,7 +359,10 @@ pub fn run(opts: &TrackOptions) -> Result<(), TrackerError> {
                         if c.kind == command_kind::MOVE && target != cell {
                             say(
                                 &opts.robot,
-                                format_args!("stage {}: cell {target} is not next to cell {cell}; holding", c.stage),
+                                format_args!(
+                                    "stage {}: cell {target} is not next to cell {cell}; holding",
+                                    c.stage
+                                ),
                             );
                         }
                         (place.map_or(usize::MAX, |p| p.0), here, here)

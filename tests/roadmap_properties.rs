@@ -30,7 +30,7 @@ use std::cell::Cell;
 use paracord::build::{build, BuildOptions, Built};
 use paracord::progress::Silent;
 use paracord::roadmap::cspace::RoadmapSpace;
-use paracord::scenario::{self, Scenario};
+use paracord::scenario;
 use paracord::select;
 use paracord::table::{self, TableView};
 use proptest::prelude::*;
@@ -82,11 +82,10 @@ fn run_cases(cases: u32, seed: u64, check: impl Fn(u64) -> Result<(), String>) {
 }
 
 /// One built roadmap scenario: its JSON, the test's own reading of it,
-/// paracord's scenario, build and table bytes.
+/// paracord's build and table bytes.
 struct Case {
     json: String,
     spec: Spec,
-    scen: Scenario,
     built: Built,
     bytes: Vec<u8>,
 }
@@ -101,7 +100,6 @@ impl Case {
         Ok(Case {
             json: json.to_string(),
             spec: Spec::from_json(json),
-            scen,
             built,
             bytes,
         })

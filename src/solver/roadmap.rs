@@ -81,6 +81,29 @@ struct Rec<const N: usize> {
     actions: [u8; N],
 }
 
+/// Labels kept inline per state: most states have one or two, and a walk
+/// over them then reads one place in memory instead of chasing a list.
+const INLINE: usize = 2;
+
+/// A state's live labels: up to [`INLINE`] inline (id and losses), the rest
+/// in a list through [`Rec::link`] starting at `more`.
+#[derive(Clone, Copy)]
+struct Slot<const N: usize> {
+    losses: [[u32; N]; INLINE],
+    ids: [u32; INLINE],
+    more: u32,
+    len: u8,
+}
+
+impl<const N: usize> Slot<N> {
+    const EMPTY: Slot<N> = Slot {
+        losses: [[0; N]; INLINE],
+        ids: [NONE; INLINE],
+        more: NONE,
+        len: 0,
+    };
+}
+
 /// Every label ever made, final, tentative or dead.
 struct Labels<const N: usize> {
     rec: Vec<Rec<N>>,
@@ -182,7 +205,7 @@ fn kernel<const N: usize>(
         pair_of[p.i][p.j] = k;
     }
 
-    let mut head = vec![NONE; states];
+    let mut head: Vec<Slot<N>> = vec![Slot::EMPTY; states];
     let mut reached = vec![false; states];
     let mut labels = Labels::<N> {
         rec: Vec::with_capacity(states),
@@ -199,7 +222,9 @@ fn kernel<const N: usize>(
             flag: TENTATIVE,
             actions: [0; N],
         };
-        head[goal] = labels.push(rec, NONE, goal as u32);
+        let id = labels.push(rec, NONE, goal as u32);
+        head[goal].ids[0] = id;
+        head[goal].len = 1;
         buckets[0].push(0);
     }
 
@@ -326,14 +351,24 @@ fn kernel<const N: usize>(
     offsets.push(0u32);
     for s in 0..states {
         block.clear();
-        let mut e = head[s];
+        let slot = &head[s];
+        for k in 0..slot.len as usize {
+            if labels.rec[slot.ids[k] as usize].flag == FINAL {
+                block.push(slot.ids[k]);
+            }
+        }
+        let mut e = slot.more;
         while e != NONE {
             if labels.rec[e as usize].flag == FINAL {
                 block.push(e);
             }
             e = labels.rec[e as usize].link;
         }
-        block.sort_by(|a, b| labels.rec[*a as usize].losses.cmp(&labels.rec[*b as usize].losses));
+        block.sort_by(|a, b| {
+            labels.rec[*a as usize]
+                .losses
+                .cmp(&labels.rec[*b as usize].losses)
+        });
         if block.len() >= NO_NEXT as usize {
             let mut cells = Vec::with_capacity(N);
             let mut rest = s;
@@ -389,15 +424,46 @@ fn kernel<const N: usize>(
 #[inline]
 fn insert<const N: usize>(
     labels: &mut Labels<N>,
-    head: &mut [u32],
+    head: &mut [Slot<N>],
     buckets: &mut Vec<Vec<u32>>,
     s: usize,
     cand: [u32; N],
     (act, key): ([u8; N], u16),
     parent: u32,
 ) {
+    // Inline labels first.
+    let slot = &mut head[s];
+    let mut k = 0;
+    while k < slot.len as usize {
+        let el = slot.losses[k];
+        if (0..N).all(|i| el[i] <= cand[i]) {
+            if el == cand {
+                let id = slot.ids[k] as usize;
+                let r = &mut labels.rec[id];
+                if r.flag == TENTATIVE
+                    && (key, std::cmp::Reverse(act)) > (r.key, std::cmp::Reverse(r.actions))
+                {
+                    r.actions = act;
+                    r.key = key;
+                    labels.parent[id] = parent;
+                }
+            }
+            return;
+        }
+        if (0..N).all(|i| cand[i] <= el[i]) {
+            // Dominated by the candidate: a tentative label (final ones have smaller sums).
+            labels.rec[slot.ids[k] as usize].flag = DEAD;
+            let last = slot.len as usize - 1;
+            slot.losses[k] = slot.losses[last];
+            slot.ids[k] = slot.ids[last];
+            slot.len -= 1;
+        } else {
+            k += 1;
+        }
+    }
+    // Then the list of the rest.
     let mut prev = NONE;
-    let mut e = head[s];
+    let mut e = slot.more;
     while e != NONE {
         let k = e as usize;
         let r = &mut labels.rec[k];
@@ -421,25 +487,31 @@ fn insert<const N: usize>(
                 e = after;
                 continue;
             }
-            // Dominated by the candidate: a tentative label (final ones have smaller sums).
             r.flag = DEAD;
         }
         if prev == NONE {
-            head[s] = after;
+            slot.more = after;
         } else {
             labels.rec[prev as usize].link = after;
         }
         e = after;
     }
+    let inline = (slot.len as usize) < INLINE;
     let rec = Rec {
         losses: cand,
-        link: head[s],
+        link: if inline { NONE } else { slot.more },
         key,
         flag: TENTATIVE,
         actions: act,
     };
     let id = labels.push(rec, parent, s as u32);
-    head[s] = id;
+    if inline {
+        slot.losses[slot.len as usize] = cand;
+        slot.ids[slot.len as usize] = id;
+        slot.len += 1;
+    } else {
+        slot.more = id;
+    }
     let sum: usize = cand.iter().map(|x| *x as usize).sum();
     if buckets.len() <= sum {
         buckets.resize_with(sum + 1, Vec::new);
