@@ -775,6 +775,13 @@ struct InspectRobot {
     name: String,
     cells: u32,
     speed: f64,
+    start_cell: u32,
+    goal_cell: u32,
+    /// Roadmap tables: the robot's roadmap nodes and edges.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    roadmap_nodes: Option<usize>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    roadmap_edges: Option<usize>,
 }
 
 fn cmd_inspect(file: &Path, json: bool) -> Result<i32> {
@@ -788,15 +795,20 @@ fn cmd_inspect(file: &Path, json: bool) -> Result<i32> {
         scenario_hash: format!("{:016x}", m.scenario_hash),
         problem: format!("{:?}", m.problem),
         collision_model: m.collision_model.as_str().into(),
-        loss: format!("{:?}", m.loss),
+        loss: m.loss.as_str().into(),
         dt: m.dt,
         robots: m
             .robots
             .iter()
-            .map(|r| InspectRobot {
+            .enumerate()
+            .map(|(i, r)| InspectRobot {
                 name: r.name.clone(),
                 cells: r.cells,
                 speed: r.speed,
+                start_cell: view.cell_of(view.start_state(), i),
+                goal_cell: view.goal_cell(i),
+                roadmap_nodes: view.roadmaps().map(|g| g[i].nodes.len()),
+                roadmap_edges: view.roadmaps().map(|g| g[i].edges.len()),
             })
             .collect(),
         weights: m.weights.clone(),

@@ -755,3 +755,168 @@ fn table_errors_are_stated_once() {
     assert_eq!(out.stderr.matches("truncated").count(), 1, "{}", out.describe());
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+// ---------------------------------------------------------------- roadmaps
+
+#[test]
+fn roadmap_edge_to_an_unknown_node_is_rejected_naming_the_edge_and_node() {
+    solve_fixture_is_rejected(
+        "roadmap-unknown-edge-node.json",
+        &["roadmaps.H.edges[5]", "unknown node \"x9\"", "nodes: a, b"],
+    );
+}
+
+#[test]
+fn roadmap_start_that_is_not_a_node_is_rejected_naming_the_robot() {
+    solve_fixture_is_rejected(
+        "roadmap-unknown-start.json",
+        &["robots[1].start", "unknown node \"zz\"", "roadmaps.H"],
+    );
+}
+
+#[test]
+fn roadmap_goal_unreachable_from_the_start_is_rejected_naming_both_nodes() {
+    solve_fixture_is_rejected(
+        "roadmap-unreachable-goal.json",
+        &["robots[0].goal", "\"far\" cannot be reached", "start node \"a\""],
+    );
+}
+
+#[test]
+fn roadmap_edge_of_zero_length_is_rejected_naming_the_edge() {
+    solve_fixture_is_rejected(
+        "roadmap-zero-length-edge.json",
+        &["roadmaps.H.edges[4]", "zero-length segment", "\"m1\""],
+    );
+}
+
+#[test]
+fn duplicate_roadmap_edge_is_rejected_naming_both_edges() {
+    solve_fixture_is_rejected(
+        "roadmap-duplicate-edge.json",
+        &["roadmaps.H.edges[5]", "duplicate edge", "roadmaps.H.edges[0]"],
+    );
+}
+
+#[test]
+fn roadmap_robots_overlapping_at_their_starts_are_rejected_naming_the_pair() {
+    solve_fixture_is_rejected(
+        "roadmap-overlapping-starts.json",
+        &["robots r0 and r1 overlap at their start positions"],
+    );
+}
+
+#[test]
+fn robot_with_both_a_path_and_a_roadmap_is_rejected() {
+    solve_fixture_is_rejected(
+        "roadmap-and-path.json",
+        &["robots[0]: ", "both a path and a roadmap"],
+    );
+}
+
+#[test]
+fn robot_with_neither_a_path_nor_a_roadmap_is_rejected() {
+    solve_fixture_is_rejected(
+        "roadmap-neither-path-nor-roadmap.json",
+        &["robots[0]: ", "needs a `path`", "`roadmap`"],
+    );
+}
+
+#[test]
+fn unknown_roadmap_name_is_rejected_listing_the_declared_ones() {
+    solve_fixture_is_rejected(
+        "roadmap-unknown-name.json",
+        &["robots[1].roadmap", "unknown roadmap \"Q\"", "roadmaps: H"],
+    );
+}
+
+#[test]
+fn roadmap_robot_without_a_goal_is_rejected_naming_the_field() {
+    solve_fixture_is_rejected(
+        "roadmap-missing-goal.json",
+        &["robots[0].goal", "needs a goal node"],
+    );
+}
+
+#[test]
+fn roadmap_edge_with_one_node_is_rejected_with_the_edge_forms() {
+    solve_fixture_is_rejected(
+        "roadmap-edge-one-node.json",
+        &["roadmaps.H.edges[5]", "[from, to] or [from, to, [[x, y], ...]]"],
+    );
+}
+
+#[test]
+fn roadmap_edge_from_a_node_to_itself_is_rejected() {
+    solve_fixture_is_rejected(
+        "roadmap-self-loop.json",
+        &["roadmaps.H.edges[5]", "\"b\" to itself"],
+    );
+}
+
+#[test]
+fn unknown_loss_convention_is_rejected_listing_the_known_ones() {
+    solve_fixture_is_rejected(
+        "roadmap-unknown-loss.json",
+        &["loss: ", "unknown variant `fastest`", "`time_away` or `arrival`"],
+    );
+}
+
+// ---------------------------------------------------------------- movingai import
+
+/// `paracord import movingai` on fixture files written into a scratch dir.
+fn import_fixture(test: &str, map: &str, scen: &str, agents: &str) -> (Outcome, PathBuf) {
+    let dir = scratch(test);
+    std::fs::write(dir.join("m.map"), map).expect("write map");
+    std::fs::write(dir.join("m.scen"), scen).expect("write scen");
+    let out = run_in(
+        &dir,
+        &[
+            "import", "movingai", "m.map", "m.scen", "--agents", agents, "-o", "out.json",
+        ],
+    );
+    (out, dir)
+}
+
+const TINY_MAP: &str = "type octile\nheight 2\nwidth 3\nmap\n...\n.@.\n";
+
+#[test]
+fn movingai_map_with_a_bad_width_is_rejected_naming_the_line_and_value() {
+    let (out, dir) = import_fixture(
+        "movingai-width",
+        "type octile\nheight 2\nwidth x\nmap\n...\n...\n",
+        "version 1\n0\tm.map\t3\t2\t0\t0\t2\t0\t2\n",
+        "1",
+    );
+    out.assert_rejected(&["m.map: line 3", "width", "\"x\""]);
+    assert!(!dir.join("out.json").exists(), "a scenario was written");
+}
+
+#[test]
+fn movingai_start_on_a_wall_is_rejected_naming_the_agent_and_cell() {
+    let (out, dir) = import_fixture(
+        "movingai-wall",
+        TINY_MAP,
+        "version 1\n0\tm.map\t3\t2\t1\t1\t2\t0\t2\n",
+        "1",
+    );
+    out.assert_rejected(&["m.scen: line 2", "a0", "x=1, y=1", "blocked"]);
+    assert!(!dir.join("out.json").exists(), "a scenario was written");
+}
+
+#[test]
+fn movingai_asking_for_more_agents_than_listed_is_rejected() {
+    let (out, _) = import_fixture(
+        "movingai-agents",
+        TINY_MAP,
+        "version 1\n0\tm.map\t3\t2\t0\t0\t2\t0\t2\n",
+        "3",
+    );
+    out.assert_rejected(&["m.scen", "3"]);
+}
+
+#[test]
+fn movingai_agents_flag_that_is_not_a_number_is_rejected() {
+    let (out, _) = import_fixture("movingai-flag", TINY_MAP, "version 1\n", "many");
+    out.assert_rejected(&["--agents", "many"]);
+}

@@ -20,6 +20,9 @@
 //! - `cross-weights.json`: two discs crossing after a long approach, so the
 //!   choice of who yields is made late (stage 9): [14, 17] with weights 1,1,
 //!   [17, 14] with 1,10.
+//! - `bay-swap.json`: two discs on one corridor roadmap with a passing bay,
+//!   delay_robust; one must step into the bay: [19, 22] with weights 1,1,
+//!   [22, 19] with 1,10, decided at stage 7.
 
 use std::fs::{self, File, OpenOptions};
 use std::os::unix::process::CommandExt;
@@ -416,7 +419,7 @@ impl Fleet {
                 .collect(),
             goal: robots
                 .iter()
-                .map(|r| r["cells"].as_u64().expect("cells") as u32 - 1)
+                .map(|r| r["goal_cell"].as_u64().expect("goal_cell") as u32)
                 .collect(),
             planned: u32s(&solve["strategies"][selected]["losses"]),
         }
@@ -1195,4 +1198,91 @@ fn sigterm_stops_executor_and_tracker_cleanly_and_the_fleet_name_is_reusable() {
     // The same fleet name runs a whole demo afterwards.
     let (status, report) = fleet.demo("cross-sync.json", &[]);
     assert_arrived_as_planned(&fleet, status, &report);
+}
+
+// ---------------------------------------------------------------------------
+// Roadmap fleets
+// ---------------------------------------------------------------------------
+
+#[test]
+fn roadmap_fleet_arrives_as_planned_under_seeded_random_delays() {
+    for seed in 1..3 {
+        let _one = one_fleet_at_a_time();
+        let mut fleet = Fleet::new(&format!("bay{seed}"));
+        let delays = random_delays(seed, &["west", "east"], 22);
+        let mut extra: Vec<&str> = Vec::new();
+        for d in &delays {
+            extra.extend(["--delay", d.as_str()]);
+        }
+        let (status, report) = fleet.demo("bay-swap.json", &extra);
+        if report["collisions"] != 0 || status.code() != Some(0) {
+            fleet.fail(&format!("seed {seed}, delays {delays:?}:\n{report:#}"));
+        }
+        assert_arrived_as_planned(&fleet, status, &report);
+        assert_eq!(names_of(&report), ["west", "east"]);
+        assert!(report["min_clearance"].as_f64().unwrap() > 0.0, "{report:#}");
+    }
+}
+
+#[test]
+fn roadmap_fleet_with_a_stalled_tracker_holds_without_collision() {
+    let _one = one_fleet_at_a_time();
+    let mut fleet = Fleet::new("baystall");
+    let (status, report) = fleet.demo("bay-swap.json", &["--stall", "east:5", "--deadline", "4"]);
+    let robots = robots_of(&report);
+    let ok = status.code() == Some(3)
+        && report["outcome"] == "lost"
+        && report["collisions"] == 0
+        && robots.len() == 2
+        && robots.iter().all(|r| {
+            r["lost"] == true
+                && if r["name"] == "east" {
+                    r["silent"] == true && r["last_stage"] == 4
+                } else {
+                    r["silent"] == false && r["last_stage"] == 5
+                }
+        });
+    if !ok {
+        fleet.fail(&format!(
+            "expected exit 3, east silent after stage 4, west held after stage 5, no collision; exit {status}:\n{report:#}"
+        ));
+    }
+}
+
+#[test]
+fn roadmap_weight_change_mid_run_sends_the_other_robot_into_the_bay() {
+    // bay-swap: with weights 1,1 east steps into the bay ([19, 22]); with
+    // 1,10 west does ([22, 19]). The choice is made at stage 7.
+    const K: u64 = 7;
+    let _one = one_fleet_at_a_time();
+    let mut fleet = Fleet::new("bayweights");
+    let table = fleet.build("bay-swap.json", "table.paracord");
+    assert_eq!(table.planned, [19, 22], "the fixture's plan with weights 1,1");
+    let mut obs = Observer::new(&fleet.name.clone(), &table);
+    fleet.start(&table);
+    fleet.wait_for(&mut obs, "the first commands", RUN_WATCHDOG, |o| {
+        (0..2).all(|r| !o.stage_commands(r).is_empty())
+    });
+    let f = fleet.name.clone();
+    let k = K.to_string();
+    fleet.run_ok(
+        "set-weights",
+        &["set-weights", "--fleet", &f, "1,10", "--at-stage", &k],
+    );
+    fleet.wait_for(
+        &mut obs,
+        "every robot at its goal",
+        RUN_WATCHDOG,
+        Observer::all_at_goal,
+    );
+    let arrived = obs.arrival_stages();
+    if arrived != [Some(22), Some(19)] {
+        fleet.fail(&format!(
+            "with weights 1,10 from stage {K} west should yield (this test needs set-weights to land \
+             before stage {K}, about {} s after the first commands): arrivals {arrived:?}",
+            K as f64 * 0.25
+        ));
+    }
+    drop(obs);
+    fleet.stop();
 }

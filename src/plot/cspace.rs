@@ -7,6 +7,14 @@
 //!   cylinders (each pair's 2-D invalid set extruded along the third axis).
 //! - 4 or more: a grid of the N(N−1)/2 pairwise planes, each strategy drawn
 //!   as its projection onto the pair's two cells.
+//! - Roadmaps (any N ≥ 2: one plane, or a grid of the pairwise planes): a
+//!   robot's cells form a graph, not a line, so each plane's axes are the
+//!   cells the two robots visit in the chosen strategy, in order of first
+//!   visit ([`Scene::axes`]: the route through its cell graph, the paper's
+//!   "combination of edges"); the shading is where the two bodies standing
+//!   at those cells overlap; the chosen strategy is drawn through it with
+//!   one vertex per stage boundary, and another strategy only when all its
+//!   cells lie on both axes. A caption (`<g class="caption">`) says so.
 //!
 //! Cell c of a robot is the point s = c; the invalid set is drawn as the
 //! union of unit squares centred on the cells where the pair overlaps,
@@ -15,7 +23,9 @@
 //!
 //! Groups in the SVG: `pair` (`data-pair="i,j"`, one per plane, with
 //! `data-world="x0,x1,y0,y1"` and `data-px="px(x0),px(x1),py(y0),py(y1)"`,
-//! the linear map from cells to pixels), `invalid`
+//! the linear map from cells to pixels; on roadmaps the map is from axis
+//! positions, and `data-cells-i` / `data-cells-j` list the cell at each
+//! position, `data-axes` says how they were chosen), `invalid`
 //! (its rectangles), `cylinder` (3 robots), `strategy` (`data-strategy`,
 //! `data-losses`, `data-chosen`; one polyline with one vertex per stage
 //! boundary), `markers` (start and goal) and `legend`.
@@ -23,8 +33,10 @@
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
+use std::collections::HashMap;
+
 use super::svg::{render, Groups};
-use super::{draw_err, list, strategy_colour, PairGrid, PlotError, Scene};
+use super::{draw_err, list, roadmap, strategy_colour, PairGrid, PlotError, Scene};
 
 /// A pair's invalid set is drawn with at most this many rectangles; beyond
 /// it, cells are grouped into blocks (a block is shaded when any of its cells
@@ -174,12 +186,81 @@ fn outline_at(grid: &PairGrid, k: usize) -> Vec<[(f64, f64); 2]> {
 pub fn svg(scene: &Scene) -> Result<String, PlotError> {
     let grids = scene.pair_grids()?;
     let simplified: Vec<Simplified> = grids.iter().map(simplify).collect();
-    match scene.robots() {
+    match (scene.robots(), scene.is_roadmap()) {
         // A one-robot table has no pairs; its "coordination space" is a line.
-        0..=2 => square(scene, &grids, &simplified),
-        3 => cube(scene, &grids, &simplified),
+        (0..=2, _) => square(scene, &grids, &simplified),
+        (3, false) => cube(scene, &grids, &simplified),
         _ => plane_grid(scene, &grids, &simplified),
     }
+}
+
+/// What the planes of a roadmap figure show, in one or two sentences
+/// (none for fixed paths, where every axis holds every cell).
+pub fn roadmap_caption(scene: &Scene) -> Option<Vec<String>> {
+    if !scene.is_roadmap() {
+        return None;
+    }
+    let names: Vec<&str> = scene.meta.robots.iter().map(|r| r.name.as_str()).collect();
+    let who = match names.as_slice() {
+        [a, b] => format!("{a} and {b}"),
+        _ => "the two robots".to_string(),
+    };
+    Some(match scene.chosen {
+        Some(k) => vec![
+            format!(
+                "roadmap: axes are the cells {who} visit in strategy {k}, in order of first visit; \
+                 shaded = bodies overlap there"
+            ),
+            format!(
+                "lines: strategy {k} (one vertex per stage) and any other strategy whose cells all lie on both axes"
+            ),
+        ],
+        None => vec![format!(
+            "roadmap, no minimal strategy: axes are every cell of {who} in cell-number order; \
+             shaded = bodies overlap there"
+        )],
+    })
+}
+
+/// Whether every cell strategy `k` puts robots i and j in lies on their axes.
+fn on_axes(scene: &Scene, k: usize, index: &[HashMap<u32, usize>; 2], i: usize, j: usize) -> bool {
+    scene.strategies[k]
+        .cells
+        .iter()
+        .all(|c| index[0].contains_key(&c[i]) && index[1].contains_key(&c[j]))
+}
+
+/// The strategies a plane of robots i and j draws, with each one's points:
+/// fixed paths, all, at their cells; roadmaps, the chosen one and those
+/// that fit the axes, at their axis positions.
+fn plane_strategies(scene: &Scene, axes: &[Vec<u32>], i: usize, j: usize) -> Vec<(usize, Vec<(f64, f64)>)> {
+    if !scene.is_roadmap() {
+        return scene
+            .strategies
+            .iter()
+            .enumerate()
+            .map(|(k, s)| (k, s.cells.iter().map(|c| (c[i] as f64, c[j] as f64)).collect()))
+            .collect();
+    }
+    let index = [i, j].map(|r| {
+        axes[r]
+            .iter()
+            .enumerate()
+            .map(|(a, c)| (*c, a))
+            .collect::<HashMap<u32, usize>>()
+    });
+    // The chosen strategy lies on the axes by their construction.
+    (0..scene.strategies.len())
+        .filter(|&k| on_axes(scene, k, &index, i, j))
+        .map(|k| {
+            let pts = scene.strategies[k]
+                .cells
+                .iter()
+                .map(|c| (index[0][&c[i]] as f64, index[1][&c[j]] as f64))
+                .collect();
+            (k, pts)
+        })
+        .collect()
 }
 
 fn legend_height(scene: &Scene) -> u32 {
@@ -194,37 +275,92 @@ fn title(scene: &Scene) -> String {
     )
 }
 
-fn cell_label(scene: &Scene, i: usize) -> String {
-    format!(
-        "s{i}: cell of robot {} (0..={})",
-        scene.meta.robots[i].name,
-        scene.last_cell(i)
-    )
+fn cell_label(scene: &Scene, i: usize, axis: &[u32]) -> String {
+    let name = &scene.meta.robots[i].name;
+    match (scene.is_roadmap(), scene.chosen) {
+        (false, _) => format!("s{i}: cell of robot {name} (0..={})", scene.last_cell(i)),
+        (true, Some(k)) => format!(
+            "{name}: the {} cells it visits in strategy {k}, in order",
+            axis.len()
+        ),
+        (true, None) => format!("{name}: cells 0..={}", scene.last_cell(i)),
+    }
+}
+
+/// Draws the caption lines of a roadmap figure in their own group.
+fn caption<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    area: &DrawingArea<DB, Shift>,
+    groups: &mut Groups,
+    lines: &[String],
+) -> Result<(), PlotError> {
+    groups.open(root, "caption", &[("text", lines.join(" "))])?;
+    for (k, l) in lines.iter().enumerate() {
+        area.draw(&Text::new(
+            l.clone(),
+            (14, 4 + 18 * k as i32),
+            ("sans-serif", 13).into_font(),
+        ))
+        .map_err(draw_err("caption"))?;
+    }
+    groups.close(root)
+}
+
+/// Caption height in pixels.
+fn caption_h(lines: &Option<Vec<String>>) -> u32 {
+    lines.as_ref().map_or(0, |l| 18 * l.len() as u32 + 10)
 }
 
 fn square(scene: &Scene, grids: &[PairGrid], simplified: &[Simplified]) -> Result<String, PlotError> {
-    let size = (700 + LEGEND_W, 700.max(legend_height(scene)));
+    let lines = roadmap_caption(scene);
+    let size = (700 + LEGEND_W, (700 + caption_h(&lines)).max(legend_height(scene)));
+    let axes = scene.axes();
     render(size, |root, groups| {
         groups.open(root, "paracord-figure", &super::figure_data(scene, "cspace"))?;
         let (left, right) = root.split_horizontally(700);
-        let top = left
+        let mut top = left
             .titled(&title(scene), ("sans-serif", 18))
             .map_err(draw_err("title"))?;
+        if let Some(l) = &lines {
+            let (head, rest) = top.split_vertically(caption_h(&lines));
+            caption(root, &head, groups, l)?;
+            top = rest;
+        }
         if let (Some(grid), Some(simple)) = (grids.first(), simplified.first()) {
-            pair_panel(root, &top, groups, scene, grid, simple, 15)?;
+            pair_panel(root, &top, groups, scene, &axes, grid, simple, 15)?;
         }
         legend(root, &right, groups, scene, simplified)?;
         groups.close(root)
     })
 }
 
+/// The tick label at axis position `v` of robot `i`: the cell number on a
+/// fixed path, the cell's name ([`roadmap::cell_name`]) on a roadmap.
+fn tick(scene: &Scene, i: usize, axis: &[u32], v: f64) -> String {
+    let k = v.round();
+    if (v - k).abs() > 1e-6 || k < 0.0 {
+        return String::new();
+    }
+    match (&scene.roadmaps, axis.get(k as usize)) {
+        (Some(g), Some(c)) => roadmap::cell_name(&g[i], *c),
+        (Some(_), None) => String::new(),
+        (None, _) => format!("{v:.0}"),
+    }
+}
+
+fn joined(cells: &[u32]) -> String {
+    cells.iter().map(|c| c.to_string()).collect::<Vec<_>>().join(",")
+}
+
 /// One pairwise plane: axes, the invalid set, every strategy's projection,
 /// start and goal.
+#[allow(clippy::too_many_arguments)]
 fn pair_panel<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
     area: &DrawingArea<DB, Shift>,
     groups: &mut Groups,
     scene: &Scene,
+    axes: &[Vec<u32>],
     grid: &PairGrid,
     simple: &Simplified,
     font: u32,
@@ -232,39 +368,53 @@ fn pair_panel<DB: DrawingBackend>(
     let (i, j) = (grid.i, grid.j);
     let (lo, hi) = ((-0.5, -0.5), (grid.rows as f64 - 0.5, grid.cols as f64 - 0.5));
     let (xr, yr) = (lo.0..hi.0, lo.1..hi.1);
+    let roadmap = scene.is_roadmap();
     let mut chart = ChartBuilder::on(area)
         .margin(12)
         .x_label_area_size(2 * font + 12)
-        .y_label_area_size(2 * font + 24)
+        .y_label_area_size(2 * font + if roadmap { 44 } else { 24 })
         .build_cartesian_2d(xr, yr)
         .map_err(draw_err("pair plane"))?;
     let e = draw_err("pair plane axes");
-    chart
-        .configure_mesh()
-        .disable_mesh()
-        .x_label_formatter(&|v| format!("{v:.0}"))
-        .y_label_formatter(&|v| format!("{v:.0}"))
-        .x_desc(cell_label(scene, i))
-        .y_desc(cell_label(scene, j))
+    let (xt, yt) = (
+        |v: &f64| tick(scene, i, &axes[i], *v),
+        |v: &f64| tick(scene, j, &axes[j], *v),
+    );
+    let mut mesh = chart.configure_mesh();
+    mesh.disable_mesh()
+        .x_label_formatter(&xt)
+        .y_label_formatter(&yt)
+        .x_desc(cell_label(scene, i, &axes[i]))
+        .y_desc(cell_label(scene, j, &axes[j]))
         .label_style(("sans-serif", font - 3))
-        .axis_desc_style(("sans-serif", font))
-        .draw()
-        .map_err(e)?;
+        .axis_desc_style(("sans-serif", font));
+    if roadmap {
+        mesh.x_labels(grid.rows.clamp(2, 12)).y_labels(grid.cols.clamp(2, 24));
+    }
+    mesh.draw().map_err(e)?;
     // The linear map from cells to pixels, for readers of the SVG.
     let (a, b) = (chart.backend_coord(&lo), chart.backend_coord(&hi));
-    groups.open(
-        root,
-        "pair",
-        &[
-            ("pair", format!("{i},{j}")),
-            (
-                "robots",
-                format!("{},{}", scene.meta.robots[i].name, scene.meta.robots[j].name),
-            ),
-            ("world", format!("{},{},{},{}", lo.0, hi.0, lo.1, hi.1)),
-            ("px", format!("{},{},{},{}", a.0, b.0, a.1, b.1)),
-        ],
-    )?;
+    let mut data = vec![
+        ("pair", format!("{i},{j}")),
+        (
+            "robots",
+            format!("{},{}", scene.meta.robots[i].name, scene.meta.robots[j].name),
+        ),
+        ("world", format!("{},{},{},{}", lo.0, hi.0, lo.1, hi.1)),
+        ("px", format!("{},{},{},{}", a.0, b.0, a.1, b.1)),
+    ];
+    if roadmap {
+        let how = match scene.chosen {
+            Some(k) => format!("cells visited in strategy {k}, in order of first visit"),
+            None => "every cell, in cell-number order".to_string(),
+        };
+        data.extend([
+            ("axes", how),
+            ("cells-i", joined(&axes[i])),
+            ("cells-j", joined(&axes[j])),
+        ]);
+    }
+    groups.open(root, "pair", &data)?;
     groups.open(
         root,
         "invalid",
@@ -283,10 +433,9 @@ fn pair_panel<DB: DrawingBackend>(
         )
         .map_err(draw_err("invalid set"))?;
     groups.close(root)?;
-    for (k, s) in scene.strategies.iter().enumerate() {
+    for (k, points) in plane_strategies(scene, axes, i, j) {
         let chosen = scene.chosen == Some(k);
         groups.open(root, "strategy", &strategy_data(scene, k))?;
-        let points: Vec<(f64, f64)> = s.cells.iter().map(|c| (c[i] as f64, c[j] as f64)).collect();
         let width = if chosen { 4 } else { 2 };
         chart
             .draw_series(std::iter::once(PathElement::new(
@@ -297,12 +446,20 @@ fn pair_panel<DB: DrawingBackend>(
         groups.close(root)?;
     }
     groups.open(root, "markers", &[])?;
-    let goal = (scene.last_cell(i) as f64, scene.last_cell(j) as f64);
+    let at = |r: usize, c: u32| axes[r].iter().position(|x| *x == c).map(|a| a as f64);
+    let marks = [
+        (at(i, scene.start_cell(i)), at(j, scene.start_cell(j)), true),
+        (at(i, scene.goal_cell(i)), at(j, scene.goal_cell(j)), false),
+    ];
     chart
-        .draw_series([
-            Circle::new((0.0, 0.0), 6, BLACK.filled()),
-            Circle::new(goal, 7, BLACK.stroke_width(2)),
-        ])
+        .draw_series(marks.into_iter().filter_map(|(x, y, start)| {
+            let p = (x?, y?);
+            Some(if start {
+                Circle::new(p, 6, BLACK.filled())
+            } else {
+                Circle::new(p, 7, BLACK.stroke_width(2))
+            })
+        }))
         .map_err(draw_err("start and goal"))?;
     groups.close(root)?;
     groups.close(root)
@@ -364,7 +521,7 @@ fn legend<DB: DrawingBackend>(
         y += 22;
     }
     y += 10;
-    if scene.robots() == 3 {
+    if scene.robots() == 3 && !scene.is_roadmap() {
         for (p, (i, j)) in [(0, 1), (0, 2), (1, 2)].into_iter().enumerate() {
             let names = (&scene.meta.robots[i].name, &scene.meta.robots[j].name);
             area.draw(&Rectangle::new(
@@ -418,18 +575,26 @@ fn plane_grid(scene: &Scene, grids: &[PairGrid], simplified: &[Simplified]) -> R
     let p = grids.len();
     let cols = (p as f64).sqrt().ceil().max(1.0) as usize;
     let rows = p.div_ceil(cols);
-    let (pw, ph) = (340u32, 320u32);
-    let width = cols as u32 * pw + LEGEND_W;
-    let height = (rows as u32 * ph + 40).max(legend_height(scene));
+    let lines = roadmap_caption(scene);
+    let (pw, ph) = if lines.is_some() { (400u32, 380u32) } else { (340u32, 320u32) };
+    let width = (cols as u32 * pw).max(if lines.is_some() { 820 } else { 0 }) + LEGEND_W;
+    let height = (rows as u32 * ph + 40 + caption_h(&lines)).max(legend_height(scene));
+    let axes = scene.axes();
     render((width, height), |root, groups| {
         groups.open(root, "paracord-figure", &super::figure_data(scene, "cspace"))?;
-        let (left, right) = root.split_horizontally(cols as u32 * pw);
-        let top = left
+        let (left, right) = root.split_horizontally(width - LEGEND_W);
+        let mut top = left
             .titled(&format!("{} (pairwise planes)", title(scene)), ("sans-serif", 18))
             .map_err(draw_err("title"))?;
+        if let Some(l) = &lines {
+            let (head, rest) = top.split_vertically(caption_h(&lines));
+            caption(root, &head, groups, l)?;
+            top = rest;
+        }
+        let top = top.margin(0, 0, 0, (width - LEGEND_W - cols as u32 * pw) as i32);
         let panels = top.split_evenly((rows, cols));
         for ((grid, simple), panel) in grids.iter().zip(simplified).zip(&panels) {
-            pair_panel(root, panel, groups, scene, grid, simple, 12)?;
+            pair_panel(root, panel, groups, scene, &axes, grid, simple, 12)?;
         }
         legend(root, &right, groups, scene, simplified)?;
         groups.close(root)

@@ -10,13 +10,17 @@
 //! wrapped in a `<g class=".." data-..>` group naming what it shows, e.g.
 //! `<g class="strategy" data-strategy="1" data-losses="14,10">`.
 //!
-//! Only fixed-path problems exist so far (DESIGN.md §2.1); roadmap and
-//! free-motion tables will need their own drawings, and the `match` on
-//! [`ProblemKind`] below makes sure they are not drawn as fixed paths by
-//! accident.
+//! Fixed-path tables (DESIGN.md §2.1) and roadmap tables (§2.2) are drawn;
+//! for roadmaps the scene keeps every robot's cell graph
+//! ([`Scene::roadmaps`]) and the figures draw the roadmaps' edges instead of
+//! a path, the robots' routes through them, and coordination planes over
+//! the cells the chosen strategy visits ([`cspace`]). The `match`es on
+//! [`ProblemKind`] make sure a new problem class is not drawn as one of
+//! these by accident.
 
 pub mod cspace;
 pub mod replay;
+pub mod roadmap;
 mod svg;
 pub mod timing;
 pub mod workspace;
@@ -27,13 +31,16 @@ use std::path::{Path, PathBuf};
 
 use plotters::style::{HSLColor, RGBColor};
 
-use crate::build::{self, BuildOptions};
-use crate::cspace::{CSpace, STATE_FREE};
+use crate::build::{self, BuildOptions, Space};
+use crate::cspace::STATE_FREE;
 use crate::progress::Silent;
+use crate::roadmap::cells::RoadmapGeometry;
 use crate::scenario::{self, ScenarioError};
 use crate::select::{self, WeightsError};
 use crate::solver::SolveError;
-use crate::table::{self, ProblemKind, TableBuf, TableFileError, TableLookupError, TableMeta, TableView};
+use crate::table::{
+    self, LossKind, ProblemKind, TableBuf, TableFileError, TableLookupError, TableMeta, TableView,
+};
 
 pub use replay::{Trace, TraceError};
 
@@ -207,23 +214,37 @@ impl Strategy {
         self.cells.len().saturating_sub(1)
     }
 
-    /// Whether robot `robot` advances during stage `stage` (1-based).
+    /// Whether robot `robot` moves (changes cell) during stage `stage` (1-based).
     pub fn moves(&self, robot: usize, stage: usize) -> bool {
         self.cells[stage][robot] != self.cells[stage - 1][robot]
+    }
+
+    /// Whether stage `stage` (1-based) costs robot `robot`, whose goal cell is
+    /// `goal`, one unit of loss under `loss` (INTERFACE.md): with `time_away`
+    /// every stage costs unless the robot begins it at its goal and stays;
+    /// with `arrival` such a stage costs too when the robot leaves its goal
+    /// later. The stages that cost are the robot's loss.
+    pub fn costs(&self, robot: usize, stage: usize, goal: u32, loss: LossKind) -> bool {
+        let at_goal = |k: usize| self.cells[k][robot] == goal;
+        let rests = at_goal(stage - 1) && at_goal(stage);
+        let for_good = || (stage..self.cells.len()).all(at_goal);
+        !(rests && (loss == LossKind::TimeAway || for_good()))
     }
 }
 
 /// The 2-D invalid set of one pair of robots: cells (ci, cj) where their
-/// bodies overlap (the pairwise table's [`STATE_FREE`] bit is clear).
+/// bodies overlap (the pairwise table's [`STATE_FREE`] bit is clear). On
+/// roadmaps row a and column b are the a-th and b-th cells of the robots'
+/// axes ([`Scene::axes`]), not cell numbers.
 #[derive(Clone, Debug)]
 pub struct PairGrid {
     /// First robot.
     pub i: usize,
     /// Second robot (i < j).
     pub j: usize,
-    /// Cells of robot i.
+    /// Cells (roadmaps: axis cells) of robot i.
     pub rows: usize,
-    /// Cells of robot j.
+    /// Cells (roadmaps: axis cells) of robot j.
     pub cols: usize,
     /// `invalid[ci * cols + cj]`.
     pub invalid: Vec<bool>,
@@ -242,6 +263,9 @@ impl PairGrid {
 pub struct Scene {
     /// The table's self-description (robots, shapes, paths, dt).
     pub meta: TableMeta,
+    /// Each robot's cell graph, for roadmap tables (`meta.robots[i].path`
+    /// is empty there).
+    pub roadmaps: Option<Vec<RoadmapGeometry>>,
     /// `[x, y, theta]` of every robot's every cell.
     pub poses: Vec<Vec<[f64; 3]>>,
     /// The minimal strategies from the start, in the table's order.
@@ -252,28 +276,31 @@ pub struct Scene {
     pub choice: Choice,
     /// Where the data came from (file name), for messages.
     pub source: String,
-    cspace: Option<CSpace>,
+    space: Option<Space>,
 }
 
 impl Scene {
-    /// A scene from a table view; `cspace` (when the table was just built
+    /// A scene from a table view; `space` (when the table was just built
     /// from a scenario) saves recomputing the invalid sets.
     pub fn from_view(
         view: &TableView<'_>,
-        cspace: Option<CSpace>,
+        space: Option<Space>,
         choice: Choice,
         source: &str,
     ) -> Result<Scene, PlotError> {
         let meta = view.meta().clone();
-        match meta.problem {
-            ProblemKind::FixedPaths => {}
-            ProblemKind::Roadmaps => {
-                return Err(PlotError::Unsupported {
-                    file: source.to_string(),
-                    what: "roadmap tables cannot be plotted yet".into(),
-                })
-            }
-        }
+        let roadmaps = match meta.problem {
+            ProblemKind::FixedPaths => None,
+            ProblemKind::Roadmaps => match view.roadmaps() {
+                Some(g) if g.len() == meta.robots.len() => Some(g.to_vec()),
+                _ => {
+                    return Err(PlotError::Unsupported {
+                        file: source.to_string(),
+                        what: "a roadmap table without one cell graph per robot".into(),
+                    })
+                }
+            },
+        };
         let lookup = |error| PlotError::Lookup {
             file: source.to_string(),
             error,
@@ -309,12 +336,13 @@ impl Scene {
             .collect();
         Ok(Scene {
             meta,
+            roadmaps,
             poses,
             strategies,
             chosen,
             choice,
             source: source.to_string(),
-            cspace,
+            space,
         })
     }
 
@@ -369,7 +397,7 @@ impl Scene {
                 })
             })?;
             let choice = choose(view.meta())?;
-            Scene::from_view(&view, built.cspace().cloned(), choice, &file)
+            Scene::from_view(&view, Some(built.space), choice, &file)
         }
     }
 
@@ -378,9 +406,44 @@ impl Scene {
         self.meta.robots.len()
     }
 
-    /// The last cell (goal) of robot `i`.
+    /// Whether the robots are on roadmaps.
+    pub fn is_roadmap(&self) -> bool {
+        self.roadmaps.is_some()
+    }
+
+    /// The last cell of robot `i` (its goal on a fixed path).
     pub fn last_cell(&self, i: usize) -> u32 {
         self.meta.robots[i].cells - 1
+    }
+
+    /// The start cell of robot `i`.
+    pub fn start_cell(&self, i: usize) -> u32 {
+        match &self.roadmaps {
+            Some(g) => g[i].start,
+            None => 0,
+        }
+    }
+
+    /// The goal cell of robot `i`.
+    pub fn goal_cell(&self, i: usize) -> u32 {
+        match &self.roadmaps {
+            Some(g) => g[i].goal,
+            None => self.last_cell(i),
+        }
+    }
+
+    /// The axes of the coordination planes, one list of cells per robot:
+    /// on fixed paths every cell in order; on roadmaps the cells robot i
+    /// visits in the chosen strategy, in order of first visit (its route
+    /// through its cell graph), or every cell in cell-number order when
+    /// there is no strategy.
+    pub fn axes(&self) -> Vec<Vec<u32>> {
+        (0..self.robots())
+            .map(|i| match (self.is_roadmap(), self.chosen_strategy()) {
+                (true, Some(s)) => roadmap::first_visits(s, i),
+                _ => (0..self.meta.robots[i].cells).collect(),
+            })
+            .collect()
     }
 
     /// The chosen strategy, if any.
@@ -388,22 +451,61 @@ impl Scene {
         self.chosen.map(|k| &self.strategies[k])
     }
 
-    /// The invalid set of every pair i < j, in the order (0,1), (0,2), .., (1,2), ..:
-    /// from the coordination space when there is one, else recomputed from the
-    /// shapes and cell poses the table records (the same static check).
+    /// The invalid set of every pair i < j, in the order (0,1), (0,2), .., (1,2), ..,
+    /// over the cells of [`Scene::axes`]: from the coordination space when
+    /// there is one (fixed paths: the pairwise table's free bit; roadmaps:
+    /// the motion table's bit for both robots standing still), else
+    /// recomputed from the shapes and cell poses the table records (the
+    /// same static check).
     pub fn pair_grids(&self) -> Result<Vec<PairGrid>, PlotError> {
-        if let Some(cs) = &self.cspace {
-            return Ok(cs
-                .pairs
-                .iter()
-                .map(|p| PairGrid {
-                    i: p.i,
-                    j: p.j,
-                    rows: cs.robots[p.i].len(),
-                    cols: p.cols,
-                    invalid: p.bits.iter().map(|b| b & STATE_FREE == 0).collect(),
-                })
-                .collect());
+        let axes = self.axes();
+        let n = self.robots();
+        let cells: usize = (0..n)
+            .flat_map(|i| (i + 1..n).map(move |j| (i, j)))
+            .map(|(i, j)| axes[i].len() * axes[j].len())
+            .sum();
+        if cells > MAX_PLANE_CELLS {
+            return Err(PlotError::Unsupported {
+                file: self.source.clone(),
+                what: format!(
+                    "the coordination planes would hold {cells} cells (at most {MAX_PLANE_CELLS} are drawn)"
+                ),
+            });
+        }
+        match &self.space {
+            Some(Space::FixedPaths(cs)) => {
+                return Ok(cs
+                    .pairs
+                    .iter()
+                    .map(|p| PairGrid {
+                        i: p.i,
+                        j: p.j,
+                        rows: cs.robots[p.i].len(),
+                        cols: p.cols,
+                        invalid: p.bits.iter().map(|b| b & STATE_FREE == 0).collect(),
+                    })
+                    .collect())
+            }
+            Some(Space::Roadmaps(rs)) => {
+                return Ok(rs
+                    .pairs
+                    .iter()
+                    .map(|p| {
+                        let (ai, aj) = (&axes[p.i], &axes[p.j]);
+                        PairGrid {
+                            i: p.i,
+                            j: p.j,
+                            rows: ai.len(),
+                            cols: aj.len(),
+                            invalid: ai
+                                .iter()
+                                .flat_map(|&ci| aj.iter().map(move |&cj| !p.ok(ci as usize, cj as usize)))
+                                .collect(),
+                        }
+                    })
+                    .collect())
+            }
+            None => {}
         }
         let shapes = self
             .meta
@@ -417,19 +519,18 @@ impl Scene {
                 })
             })
             .collect::<Result<Vec<_>, _>>()?;
-        let pose = |i: usize, c: usize| {
-            let [x, y, theta] = self.poses[i][c];
+        let pose = |i: usize, c: u32| {
+            let [x, y, theta] = self.poses[i][c as usize];
             crate::geometry::Pose { x, y, theta }
         };
-        let n = self.robots();
         let mut grids = Vec::new();
         for i in 0..n {
             for j in i + 1..n {
-                let (rows, cols) = (self.poses[i].len(), self.poses[j].len());
+                let (rows, cols) = (axes[i].len(), axes[j].len());
                 let mut invalid = Vec::with_capacity(rows * cols);
-                for ci in 0..rows {
+                for &ci in &axes[i] {
                     let pi = pose(i, ci);
-                    for cj in 0..cols {
+                    for &cj in &axes[j] {
                         invalid.push(!crate::geometry::static_clear(
                             &shapes[i],
                             &pi,
@@ -469,15 +570,36 @@ impl Scene {
     }
 }
 
+/// At most this many cells, summed over the pairs, go into the coordination
+/// planes (a roadmap table without a plan has every cell on its axes).
+pub const MAX_PLANE_CELLS: usize = 50_000_000;
+
 /// The data of a figure's outermost group: what it is and of what.
 pub(crate) fn figure_data(scene: &Scene, kind: &str) -> Vec<(&'static str, String)> {
     vec![
         ("kind", kind.to_string()),
         ("scenario", scene.meta.scenario.clone()),
+        ("problem", problem_name(scene).to_string()),
         ("robots", scene.robots().to_string()),
         ("strategies", scene.strategies.len().to_string()),
         ("chosen", scene.chosen.map(|k| k.to_string()).unwrap_or_default()),
     ]
+}
+
+/// `fixed-paths` or `roadmaps`.
+pub(crate) fn problem_name(scene: &Scene) -> &'static str {
+    match scene.meta.problem {
+        ProblemKind::FixedPaths => "fixed-paths",
+        ProblemKind::Roadmaps => "roadmaps",
+    }
+}
+
+/// "on fixed paths" or "on roadmaps", for descriptions.
+fn on_what(scene: &Scene) -> &'static str {
+    match scene.meta.problem {
+        ProblemKind::FixedPaths => "on fixed paths",
+        ProblemKind::Roadmaps => "on roadmaps",
+    }
 }
 
 /// `[1, 2.5, 1]` without trailing `.0`s.
@@ -610,11 +732,15 @@ pub fn plot_command(
     let text = svg(&scene, kind)?;
     let bytes = write_output(output, &text)?;
     let what = match kind {
-        PlotKind::Cspace => match scene.robots() {
-            0 | 1 => "coordination space (one robot: no pairs to draw)".to_string(),
-            2 => "coordination square".to_string(),
-            3 => "coordination cube with the pairwise cylinders".to_string(),
-            n => format!("{} pairwise coordination planes", n * (n - 1) / 2),
+        PlotKind::Cspace => match (scene.robots(), scene.is_roadmap()) {
+            (0 | 1, _) => "coordination space (one robot: no pairs to draw)".to_string(),
+            (2, false) => "coordination square".to_string(),
+            (3, false) => "coordination cube with the pairwise cylinders".to_string(),
+            (n, false) => format!("{} pairwise coordination planes", n * (n - 1) / 2),
+            (n, true) => format!(
+                "{} pairwise coordination planes over the cells the chosen strategy visits",
+                n * (n - 1) / 2
+            ),
         },
         PlotKind::Timing => format!("timing diagram, {} panels", scene.strategies.len()),
         PlotKind::Workspace => "workspace with the chosen strategy's trail".to_string(),
@@ -623,9 +749,10 @@ pub fn plot_command(
         file: output.to_path_buf(),
         bytes,
         description: format!(
-            "{what} of {} ({} robots on fixed paths), {} minimal strategies from the start; {}",
+            "{what} of {} ({} robots {}), {} minimal strategies from the start; {}",
             scene.meta.scenario,
             scene.robots(),
+            on_what(&scene),
             scene.strategies.len(),
             scene.choice_text()
         ),
@@ -669,9 +796,10 @@ pub fn replay_command(input: &Path, trace: Option<&Path>, output: &Path) -> Resu
         file: output.to_path_buf(),
         bytes,
         description: format!(
-            "replay of {} ({} robots on fixed paths): {what}",
+            "replay of {} ({} robots {}): {what}",
             scene.meta.scenario,
-            scene.robots()
+            scene.robots(),
+            on_what(&scene)
         ),
     })
 }

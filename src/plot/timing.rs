@@ -1,13 +1,17 @@
 //! Timing diagrams (the paper's Fig. 8): one panel per minimal strategy from
 //! the start, one row per robot, one column per stage. A stage in which the
-//! robot advances is a filled cell, a stage in which it waits (halts before
-//! reaching its goal) an outlined one; once at its goal for good nothing is
-//! drawn, so a row's length is the robot's loss.
+//! robot moves (changes cell: advances on a fixed path, takes a step along
+//! an edge on a roadmap) is a filled cell, a stage in which it waits (halts
+//! before reaching its goal) an outlined one; a stage that costs it nothing
+//! (at its goal, staying) is blank, so a row holds as many cells as the
+//! robot's loss ([`super::Strategy::costs`]).
 //!
 //! Groups in the SVG: `timing` (`data-strategy`, `data-losses`,
-//! `data-chosen`, one per panel), inside it `row` (`data-robot`), whose
-//! `rect`s are the robot's stages in order: `fill="none"` for a wait, the
-//! robot's colour for a move; and `legend`.
+//! `data-chosen`, one per panel, with `data-world="0,stages,0,robots"` and
+//! `data-px` mapping stages to pixels as in the other figures: stage k's
+//! cell spans x from k − 1 to k), inside it `row` (`data-robot`), whose
+//! `rect`s are the robot's costly stages in order: `fill="none"` for a wait,
+//! the robot's colour for a move; and `legend`.
 
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -136,6 +140,8 @@ fn draw_panel<DB: DrawingBackend>(
         .draw()
         .map_err(draw_err("timing axes"))?;
     let losses: Vec<String> = s.losses.iter().map(|l| l.to_string()).collect();
+    let (lo, hi) = ((0.0, 0.0), (stages as f64, n as f64));
+    let (a, b) = (chart.backend_coord(&lo), chart.backend_coord(&hi));
     groups.open(
         root,
         "timing",
@@ -144,6 +150,8 @@ fn draw_panel<DB: DrawingBackend>(
             ("losses", losses.join(",")),
             ("stages", s.stages().to_string()),
             ("chosen", chosen.to_string()),
+            ("world", format!("{},{},{},{}", lo.0, hi.0, lo.1, hi.1)),
+            ("px", format!("{},{},{},{}", a.0, b.0, a.1, b.1)),
         ],
     )?;
     let e = draw_err("timing cells");
@@ -159,20 +167,22 @@ fn draw_panel<DB: DrawingBackend>(
         ))
         .map_err(&e)?;
         groups.open(root, "row", &[("robot", i.to_string()), ("name", name.clone())])?;
-        let last = scene.last_cell(i);
-        let cells = (1..=s.stages())
-            .filter(|&st| s.cells[st - 1][i] != last)
-            .map(|st| {
-                let corners = [(st as f64 - 0.92, y0 + 0.18), (st as f64 - 0.08, y0 + 0.82)];
-                if s.moves(i, st) {
-                    Rectangle::new(corners, colour.filled())
-                } else {
-                    Rectangle::new(corners, colour.stroke_width(1))
-                }
-            });
+        let goal = scene.goal_cell(i);
+        let costly: Vec<usize> = (1..=s.stages())
+            .filter(|&st| s.costs(i, st, goal, scene.meta.loss))
+            .collect();
+        let cells = costly.iter().map(|&st| {
+            let corners = [(st as f64 - 0.92, y0 + 0.18), (st as f64 - 0.08, y0 + 0.82)];
+            if s.moves(i, st) {
+                Rectangle::new(corners, colour.filled())
+            } else {
+                Rectangle::new(corners, colour.stroke_width(1))
+            }
+        });
         chart.draw_series(cells).map_err(&e)?;
         groups.close(root)?;
-        let end = chart.backend_coord(&(s.losses[i] as f64, y0 + 0.5));
+        let last = costly.last().copied().unwrap_or(0);
+        let end = chart.backend_coord(&(last as f64, y0 + 0.5));
         root.draw(&Text::new(
             format!("L={}", s.losses[i]),
             (end.0 + 4, end.1),

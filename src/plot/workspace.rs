@@ -1,21 +1,32 @@
-//! The workspace figure: every robot's path, start and goal, its body drawn
-//! to scale (equal metres per pixel on both axes) at every stage boundary of
-//! the chosen strategy as a trail that fades into the past, and the body
-//! filled where the strategy ends.
+//! The workspace figure: every robot's path (or roadmap), start and goal,
+//! its body drawn to scale (equal metres per pixel on both axes) at every
+//! stage boundary of the chosen strategy as a trail that fades into the
+//! past, and the body filled where the strategy ends.
 //!
 //! Groups in the SVG: `workspace` (`data-world="xmin,xmax,ymin,ymax"` and
 //! `data-px="x(xmin),x(xmax),y(ymin),y(ymax)"`, the linear map from metres to
-//! pixels), inside it one `robot` per robot (`data-robot`), holding `path`,
-//! `start`, `goal`, `trail` (one outline per stage boundary, in order: a
-//! `circle` for a disc, a closed `polyline` for a polygon) and `body`; and
-//! `legend`.
+//! pixels); on roadmaps, inside it first one `roadmap` per distinct roadmap
+//! (`data-robots="0,2"`: the robots on it; `data-edges`, `data-nodes`),
+//! holding one `edge` group per edge (`data-edge`, `data-from`, `data-to`:
+//! one `polyline` through its waypoints) and `nodes` (one `circle` per node,
+//! in node order, and their names); then one `robot` per robot
+//! (`data-robot`), holding `path` (fixed paths: the path's polyline) or
+//! `route` (roadmaps: the chosen strategy's way along the edges, one
+//! `polyline`), `start`, `goal`, `trail` (one outline per stage boundary, in
+//! order: a `circle` for a disc, a closed `polyline` for a polygon) and
+//! `body`; and `legend`.
 
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
 use super::svg::{render, Groups};
-use super::{draw_err, list, robot_colour, PlotError, Scene};
+use super::{draw_err, list, roadmap, robot_colour, PlotError, Scene};
 use crate::table::ShapeMeta;
+
+/// Node names are written beside the nodes of a roadmap of at most this many nodes.
+const MAX_NODE_LABELS: usize = 60;
+/// Colour of a roadmap several robots share.
+const SHARED: RGBColor = RGBColor(120, 120, 120);
 
 /// Pixels for the longer side of the world.
 const WORLD_PX: f64 = 720.0;
@@ -56,12 +67,34 @@ pub fn svg(scene: &Scene) -> Result<String, PlotError> {
     let robots = &scene.meta.robots;
     let pad = robots.iter().map(|r| reach(&r.shape)).fold(0.0, f64::max) + 0.3;
     let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
+    let mut grow = |x: f64, y: f64| {
+        x0 = x0.min(x);
+        x1 = x1.max(x);
+        y0 = y0.min(y);
+        y1 = y1.max(y);
+    };
     for p in robots.iter().flat_map(|r| &r.path) {
-        x0 = x0.min(p[0]);
-        x1 = x1.max(p[0]);
-        y0 = y0.min(p[1]);
-        y1 = y1.max(p[1]);
+        grow(p[0], p[1]);
     }
+    let maps = scene.roadmaps.as_deref().unwrap_or(&[]);
+    for g in maps {
+        g.node_at.iter().for_each(|p| grow(p[0], p[1]));
+        g.edges.iter().flatten().for_each(|p| grow(p[0], p[1]));
+    }
+    for p in scene.poses.iter().flatten() {
+        grow(p[0], p[1]);
+    }
+    let paths = maps
+        .iter()
+        .zip(robots)
+        .map(|(g, r)| {
+            roadmap::edge_paths(g).map_err(|error| PlotError::Shape {
+                file: scene.source.clone(),
+                robot: r.name.clone(),
+                error,
+            })
+        })
+        .collect::<Result<Vec<_>, _>>()?;
     let (w, h) = (x1 - x0 + 2.0 * pad, y1 - y0 + 2.0 * pad);
     let scale = WORLD_PX / w.max(h);
     let (pw, ph) = (
@@ -76,7 +109,7 @@ pub fn svg(scene: &Scene) -> Result<String, PlotError> {
     let (xr, yr) = (cx - hw..cx + hw, cy - hh..cy + hh);
     let chart_w = pw + 2 * MARGIN + Y_LABELS;
     let chart_h = ph + 2 * MARGIN + X_LABELS;
-    let legend_h = 150 + 22 * robots.len() as u32;
+    let legend_h = 210 + 22 * robots.len() as u32;
     let size = (chart_w + LEGEND_W, TITLE_H + chart_h.max(legend_h));
     render(size, |root, groups| {
         groups.open(root, "paracord-figure", &super::figure_data(scene, "workspace"))?;
@@ -118,6 +151,66 @@ pub fn svg(scene: &Scene) -> Result<String, PlotError> {
             ],
         )?;
         let chosen = scene.chosen_strategy();
+        for fleet in roadmap::shared(maps) {
+            let g = &maps[fleet[0]];
+            let colour = match fleet.as_slice() {
+                [only] => robot_colour(*only).mix(0.45),
+                _ => SHARED.mix(0.55),
+            };
+            let e = draw_err("roadmap");
+            let on: Vec<String> = fleet.iter().map(|i| i.to_string()).collect();
+            groups.open(
+                root,
+                "roadmap",
+                &[
+                    ("robots", on.join(",")),
+                    ("edges", g.edges.len().to_string()),
+                    ("nodes", g.nodes.len().to_string()),
+                ],
+            )?;
+            let ends = roadmap::edge_ends(g);
+            let name = |c: Option<u32>| {
+                c.and_then(|c| g.nodes.get(c as usize))
+                    .cloned()
+                    .unwrap_or_default()
+            };
+            for (k, edge) in g.edges.iter().enumerate() {
+                let (from, to) = ends[k];
+                groups.open(
+                    root,
+                    "edge",
+                    &[("edge", k.to_string()), ("from", name(from)), ("to", name(to))],
+                )?;
+                chart
+                    .draw_series(std::iter::once(PathElement::new(
+                        edge.iter().map(|p| (p[0], p[1])).collect::<Vec<_>>(),
+                        colour.stroke_width(1),
+                    )))
+                    .map_err(&e)?;
+                groups.close(root)?;
+            }
+            groups.open(root, "nodes", &[])?;
+            chart
+                .draw_series(
+                    g.node_at
+                        .iter()
+                        .map(|p| Circle::new((p[0], p[1]), 3, colour.filled())),
+                )
+                .map_err(&e)?;
+            if g.nodes.len() <= MAX_NODE_LABELS {
+                chart
+                    .draw_series(g.nodes.iter().zip(&g.node_at).map(|(n, p)| {
+                        Text::new(
+                            n.clone(),
+                            (p[0], p[1]),
+                            ("sans-serif", 10).into_font().color(&BLACK.mix(0.55)),
+                        )
+                    }))
+                    .map_err(&e)?;
+            }
+            groups.close(root)?;
+            groups.close(root)?;
+        }
         for (i, r) in robots.iter().enumerate() {
             let colour = robot_colour(i);
             let e = draw_err("robot");
@@ -126,16 +219,32 @@ pub fn svg(scene: &Scene) -> Result<String, PlotError> {
                 "robot",
                 &[("robot", i.to_string()), ("name", r.name.clone())],
             )?;
-            groups.open(root, "path", &[])?;
-            chart
-                .draw_series(std::iter::once(PathElement::new(
-                    r.path.iter().map(|p| (p[0], p[1])).collect::<Vec<_>>(),
-                    colour.mix(0.6).stroke_width(2),
-                )))
-                .map_err(&e)?;
-            groups.close(root)?;
-            let start = scene.poses[i][0];
-            let goal = scene.poses[i][scene.last_cell(i) as usize];
+            match (maps.get(i), chosen) {
+                (None, _) => {
+                    groups.open(root, "path", &[])?;
+                    chart
+                        .draw_series(std::iter::once(PathElement::new(
+                            r.path.iter().map(|p| (p[0], p[1])).collect::<Vec<_>>(),
+                            colour.mix(0.6).stroke_width(2),
+                        )))
+                        .map_err(&e)?;
+                    groups.close(root)?;
+                }
+                (Some(g), Some(s)) => {
+                    let strategy = scene.chosen.map(|k| k.to_string()).unwrap_or_default();
+                    groups.open(root, "route", &[("strategy", strategy)])?;
+                    chart
+                        .draw_series(std::iter::once(PathElement::new(
+                            roadmap::route(g, &paths[i], &scene.poses[i], s, i),
+                            colour.mix(0.6).stroke_width(3),
+                        )))
+                        .map_err(&e)?;
+                    groups.close(root)?;
+                }
+                (Some(_), None) => {}
+            }
+            let start = scene.poses[i][scene.start_cell(i) as usize];
+            let goal = scene.poses[i][scene.goal_cell(i) as usize];
             groups.open(root, "start", &[])?;
             chart
                 .draw_series(std::iter::once(
@@ -257,7 +366,7 @@ fn legend<DB: DrawingBackend>(
     area.draw(&Text::new("goal", (38, y), small.clone()))
         .map_err(&e)?;
     y += 24;
-    let lines = match chosen {
+    let mut lines = match chosen {
         Some(s) => vec![
             format!("outlines: the body at each of the {} stage", s.stages() + 1),
             "boundaries, fainter the older; filled: where".to_string(),
@@ -265,6 +374,13 @@ fn legend<DB: DrawingBackend>(
         ],
         None => vec!["no plan from the start: bodies at their starts".to_string()],
     };
+    if scene.is_roadmap() {
+        lines.extend([
+            "thin lines and dots: the roadmaps' edges".to_string(),
+            "and nodes (grey: shared by several robots);".to_string(),
+            "thick line: each robot's route in the strategy".to_string(),
+        ]);
+    }
     for l in lines {
         area.draw(&Text::new(l, (10, y), small.clone())).map_err(&e)?;
         y += 18;
