@@ -232,7 +232,7 @@ fn on_axes(scene: &Scene, k: usize, index: &[HashMap<u32, usize>; 2], i: usize, 
 
 /// The strategies a plane of robots i and j draws, with each one's points:
 /// fixed paths, all, at their cells; roadmaps, the chosen one and those
-/// that fit the axes, at their axis positions.
+/// that fit the axes, at their axis positions (the chosen one last).
 fn plane_strategies(scene: &Scene, axes: &[Vec<u32>], i: usize, j: usize) -> Vec<(usize, Vec<(f64, f64)>)> {
     if !scene.is_roadmap() {
         return scene
@@ -249,9 +249,13 @@ fn plane_strategies(scene: &Scene, axes: &[Vec<u32>], i: usize, j: usize) -> Vec
             .map(|(a, c)| (*c, a))
             .collect::<HashMap<u32, usize>>()
     });
-    // The chosen strategy lies on the axes by their construction.
-    (0..scene.strategies.len())
-        .filter(|&k| on_axes(scene, k, &index, i, j))
+    // The chosen strategy lies on the axes by their construction; it is
+    // drawn last, on top of the others.
+    let mut ks: Vec<usize> = (0..scene.strategies.len())
+        .filter(|&k| scene.chosen != Some(k) && on_axes(scene, k, &index, i, j))
+        .collect();
+    ks.extend(scene.chosen);
+    ks.into_iter()
         .map(|k| {
             let pts = scene.strategies[k]
                 .cells
@@ -313,7 +317,10 @@ fn caption_h(lines: &Option<Vec<String>>) -> u32 {
 
 fn square(scene: &Scene, grids: &[PairGrid], simplified: &[Simplified]) -> Result<String, PlotError> {
     let lines = roadmap_caption(scene);
-    let size = (700 + LEGEND_W, (700 + caption_h(&lines)).max(legend_height(scene)));
+    let size = (
+        700 + LEGEND_W,
+        (700 + caption_h(&lines)).max(legend_height(scene)),
+    );
     let axes = scene.axes();
     render(size, |root, groups| {
         groups.open(root, "paracord-figure", &super::figure_data(scene, "cspace"))?;
@@ -389,7 +396,8 @@ fn pair_panel<DB: DrawingBackend>(
         .label_style(("sans-serif", font - 3))
         .axis_desc_style(("sans-serif", font));
     if roadmap {
-        mesh.x_labels(grid.rows.clamp(2, 12)).y_labels(grid.cols.clamp(2, 24));
+        mesh.x_labels(grid.rows.clamp(2, 12))
+            .y_labels(grid.cols.clamp(2, 24));
     }
     mesh.draw().map_err(e)?;
     // The linear map from cells to pixels, for readers of the SVG.
@@ -477,6 +485,22 @@ fn strategy_data(scene: &Scene, k: usize) -> Vec<(&'static str, String)> {
     ]
 }
 
+/// On roadmaps, on how many of the pairwise planes strategy `k` is drawn,
+/// and how many planes there are.
+fn grids_drawing(scene: &Scene, k: usize) -> Option<(usize, usize)> {
+    if !scene.is_roadmap() {
+        return None;
+    }
+    let axes = scene.axes();
+    let n = scene.robots();
+    let pairs: Vec<(usize, usize)> = (0..n).flat_map(|i| (i + 1..n).map(move |j| (i, j))).collect();
+    let drawn = pairs
+        .iter()
+        .filter(|&&(i, j)| plane_strategies(scene, &axes, i, j).iter().any(|(m, _)| *m == k))
+        .count();
+    Some((drawn, pairs.len()))
+}
+
 /// The legend: one line per strategy with its loss vector, the chosen one
 /// marked, and what the shading means.
 fn legend<DB: DrawingBackend>(
@@ -511,7 +535,13 @@ fn legend<DB: DrawingBackend>(
             colour.stroke_width(if chosen { 4 } else { 2 }),
         ))
         .map_err(&e)?;
-        let mark = if chosen { "  < chosen" } else { "" };
+        let planes = grids_drawing(scene, k);
+        let mark = match (chosen, planes) {
+            (true, _) => "  < chosen".to_string(),
+            (false, Some((0, _))) => "  (leaves the axes: not drawn)".to_string(),
+            (false, Some((m, all))) if m < all => format!("  (on {m} of {all} planes)"),
+            _ => String::new(),
+        };
         area.draw(&Text::new(
             format!("{k}: {}{mark}", list(&s.losses)),
             (48, y),
@@ -576,7 +606,11 @@ fn plane_grid(scene: &Scene, grids: &[PairGrid], simplified: &[Simplified]) -> R
     let cols = (p as f64).sqrt().ceil().max(1.0) as usize;
     let rows = p.div_ceil(cols);
     let lines = roadmap_caption(scene);
-    let (pw, ph) = if lines.is_some() { (400u32, 380u32) } else { (340u32, 320u32) };
+    let (pw, ph) = if lines.is_some() {
+        (400u32, 380u32)
+    } else {
+        (340u32, 320u32)
+    };
     let width = (cols as u32 * pw).max(if lines.is_some() { 820 } else { 0 }) + LEGEND_W;
     let height = (rows as u32 * ph + 40 + caption_h(&lines)).max(legend_height(scene));
     let axes = scene.axes();

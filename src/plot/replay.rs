@@ -4,9 +4,11 @@
 //! SVG; no network access) that animates the robots of a [`Trace`]: play and
 //! pause, a stage slider, playback speed, and the robots held during the
 //! current stage outlined in red. A trace comes either from a strategy of the
-//! table ([`Trace::from_strategy`]: the robots move along their paths at
-//! their speeds, one stage per `dt`) or from a recorded run of the executive
-//! ([`Trace::from_recording`], written by `paracord demo --trace RUN`).
+//! table ([`Trace::from_strategy`]: the robots move along their paths, or
+//! along their roadmaps' edges, at their speeds, one stage per `dt`) or from
+//! a recorded run of the executive ([`Trace::from_recording`], written by
+//! `paracord demo --trace RUN`). On roadmap tables the page draws every
+//! roadmap's edges and nodes (each distinct roadmap once) instead of a path.
 //!
 //! # The trace file (`--trace RUN`)
 //!
@@ -54,7 +56,7 @@ use std::path::Path;
 use serde::{Deserialize, Serialize};
 use serde_json::json;
 
-use super::{hex, robot_colour, PlotError, Scene};
+use super::{hex, roadmap, robot_colour, PlotError, Scene};
 use crate::geometry;
 use crate::ipc::command_kind;
 use crate::report::Recording;
@@ -320,16 +322,13 @@ impl Trace {
         let s = &scene.strategies[k];
         let dt = meta.dt;
         let mut robots = Vec::new();
+        let shape_err = |r: &crate::table::RobotMeta, error: String| PlotError::Shape {
+            file: scene.source.clone(),
+            robot: r.name.clone(),
+            error,
+        };
         for (i, r) in meta.robots.iter().enumerate() {
-            let waypoints: Vec<Vec<f64>> = r.path.iter().map(|p| p.to_vec()).collect();
-            let path = geometry::Path::from_waypoints(&waypoints).map_err(|(_, error)| PlotError::Shape {
-                file: scene.source.clone(),
-                robot: r.name.clone(),
-                error: format!("path: {error}"),
-            })?;
-            let last = r.cells - 1;
             let per_stage = r.speed * dt;
-            let arc = |c: u32| crate::cspace::cell_arc(c, last, path.length(), per_stage);
             let pose = |t: f64, p: [f64; 3]| TracePose {
                 t,
                 x: p[0],
@@ -337,15 +336,39 @@ impl Trace {
                 theta: p[2],
             };
             let mut poses = vec![pose(0.0, scene.poses[i][s.cells[0][i] as usize])];
+            // Where robot i is a fraction u of the way through stage st.
+            let along: Box<dyn Fn(usize, f64) -> [f64; 3]> = match &scene.roadmaps {
+                None => {
+                    let waypoints: Vec<Vec<f64>> = r.path.iter().map(|p| p.to_vec()).collect();
+                    let path = geometry::Path::from_waypoints(&waypoints)
+                        .map_err(|(_, error)| shape_err(r, format!("path: {error}")))?;
+                    let (last, length) = (r.cells - 1, path.length());
+                    let arc = move |c: u32| crate::cspace::cell_arc(c, last, length, per_stage);
+                    Box::new(move |st: usize, u: f64| {
+                        let (a0, a1) = (arc(s.cells[st - 1][i]), arc(s.cells[st][i]));
+                        path.pose_at(a0 + (u * per_stage).min(a1 - a0)).to_array()
+                    })
+                }
+                Some(maps) => {
+                    let g = &maps[i];
+                    let paths = roadmap::edge_paths(g).map_err(|error| shape_err(r, error))?;
+                    Box::new(move |st: usize, u: f64| {
+                        let (c0, c1) = (s.cells[st - 1][i], s.cells[st][i]);
+                        match roadmap::step(g, c0, c1) {
+                            Some(step) => roadmap::pose_along(&paths, step, u * per_stage),
+                            // Not neighbours (a corrupted table): jump at the stage's end.
+                            None => scene.poses[i][c0 as usize],
+                        }
+                    })
+                }
+            };
             for st in 1..=s.stages() {
                 let (c0, c1) = (s.cells[st - 1][i], s.cells[st][i]);
                 let t0 = (st - 1) as f64 * dt;
                 if c0 != c1 {
-                    let (a0, a1) = (arc(c0), arc(c1));
                     for m in 1..SAMPLES_PER_STAGE {
                         let u = m as f64 / SAMPLES_PER_STAGE as f64;
-                        let p = path.pose_at(a0 + (u * per_stage).min(a1 - a0));
-                        poses.push(pose(t0 + u * dt, p.to_array()));
+                        poses.push(pose(t0 + u * dt, along(st, u)));
                     }
                 }
                 poses.push(pose(st as f64 * dt, scene.poses[i][c1 as usize]));
@@ -367,7 +390,7 @@ impl Trace {
                     })
                     .collect();
                 let held = (0..meta.robots.len())
-                    .filter(|&i| !s.moves(i, st) && s.cells[st - 1][i] != meta.robots[i].cells - 1)
+                    .filter(|&i| !s.moves(i, st) && s.cells[st - 1][i] != scene.goal_cell(i))
                     .map(|i| meta.robots[i].name.clone())
                     .collect();
                 TraceStage {
@@ -393,8 +416,28 @@ impl Trace {
     /// The trace of a recorded run of the executive on the table described by
     /// `meta`: poses from the trackers' progress reports and pose telemetry,
     /// stages from the executors' commands and the progress reports that
-    /// ended them. Times are seconds from `rec.start_ns`.
+    /// ended them. Times are seconds from `rec.start_ns`. Each robot's goal
+    /// cell (to tell waiting from resting) is its last cell on a fixed path;
+    /// on a roadmap, where the table's meta does not say, the cell it last
+    /// reported ([`Trace::from_recording_to`] takes the goals instead).
     pub fn from_recording(meta: &TableMeta, rec: &Recording) -> Trace {
+        let goals: Vec<u32> = (0..meta.robots.len() as u32)
+            .map(|i| match meta.problem {
+                crate::table::ProblemKind::FixedPaths => meta.robots[i as usize].cells - 1,
+                crate::table::ProblemKind::Roadmaps => rec
+                    .progress
+                    .iter()
+                    .filter(|p| p.robot == i)
+                    .max_by_key(|p| (p.stage_done, p.sent_ns))
+                    .map_or(u32::MAX, |p| p.cell),
+            })
+            .collect();
+        Trace::from_recording_to(meta, &goals, rec)
+    }
+
+    /// [`Trace::from_recording`] with every robot's goal cell given
+    /// (`TableView::goal_cell`): a robot told to halt anywhere else is held.
+    pub fn from_recording_to(meta: &TableMeta, goals: &[u32], rec: &Recording) -> Trace {
         let n = meta.robots.len();
         let secs = |ns: u64| ns.saturating_sub(rec.start_ns) as f64 / 1e9;
         let mut poses: Vec<Vec<TracePose>> = vec![Vec::new(); n];
@@ -458,7 +501,8 @@ impl Trace {
                     Decision::Halt
                 };
                 let name = &meta.robots[i].name;
-                let waits = c.kind == command_kind::HALT && c.from_cell + 1 < meta.robots[i].cells;
+                let goal = goals.get(i).copied().unwrap_or(meta.robots[i].cells - 1);
+                let waits = c.kind == command_kind::HALT && c.from_cell != goal;
                 if waits && !held.contains(name) {
                     held.push(name.clone());
                 } else if !waits {
@@ -519,7 +563,29 @@ pub fn html(scene: &Scene, trace: &Trace, what: &str) -> Result<String, PlotErro
                 "colour": hex(robot_colour(i)),
                 "shape": shape,
                 "path": r.path.iter().map(|p| [p[0], p[1]]).collect::<Vec<_>>(),
-                "goal": scene.poses[i][scene.last_cell(i) as usize],
+                "start": scene.poses[i][scene.start_cell(i) as usize],
+                "goal": scene.poses[i][scene.goal_cell(i) as usize],
+            })
+        })
+        .collect();
+    let maps = scene.roadmaps.as_deref().unwrap_or(&[]);
+    let roadmaps: Vec<serde_json::Value> = roadmap::shared(maps)
+        .into_iter()
+        .map(|fleet| {
+            let g = &maps[fleet[0]];
+            let colour = match fleet.as_slice() {
+                [only] => hex(robot_colour(*only)),
+                _ => "#787878".to_string(),
+            };
+            json!({
+                "robots": fleet,
+                "colour": colour,
+                "edges": g.edges.iter()
+                    .map(|e| e.iter().map(|p| [p[0], p[1]]).collect::<Vec<_>>())
+                    .collect::<Vec<_>>(),
+                "nodes": g.nodes.iter().zip(&g.node_at)
+                    .map(|(n, at)| json!({ "name": n, "at": at }))
+                    .collect::<Vec<_>>(),
             })
         })
         .collect();
@@ -527,6 +593,7 @@ pub fn html(scene: &Scene, trace: &Trace, what: &str) -> Result<String, PlotErro
         "scenario": scene.meta.scenario,
         "what": what,
         "robots": robots,
+        "roadmaps": roadmaps,
         "trace": trace,
     });
     let text = serde_json::to_string(&data).map_err(|e| PlotError::Draw {
