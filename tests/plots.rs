@@ -1,8 +1,8 @@
 //! `paracord plot` and `paracord replay` through the real binary: every SVG
 //! is parsed as XML and its content checked against the data it shows (the
 //! `solve --json` strategies and the library's pairwise tables), for 2, 3 and
-//! 4 robots, from scenarios and from tables; bad flags and traces are
-//! rejected with messages that name them.
+//! 4 robots on fixed paths and on roadmaps, from scenarios and from tables;
+//! bad flags and traces are rejected with messages that name them.
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -62,6 +62,24 @@ fn inputs() -> Vec<String> {
     v.sort();
     v.push("tests/data/plots/four-crossing.json".to_string());
     v
+}
+
+/// Every bundled roadmap scenario (2, 3 and 4 robots) and the tiny fixture.
+fn roadmap_inputs() -> Vec<String> {
+    let mut v: Vec<String> = std::fs::read_dir(root().join("scenarios"))
+        .expect("scenarios/")
+        .filter_map(|e| e.ok())
+        .map(|e| format!("scenarios/{}", e.file_name().to_string_lossy()))
+        .filter(|p| p.ends_with(".json") && is_roadmap(p))
+        .collect();
+    v.sort();
+    v.push("tests/data/plots/tiny-roadmap.json".to_string());
+    v
+}
+
+fn scenario_json(input: &str) -> Value {
+    let text = std::fs::read_to_string(root().join(input)).expect("readable scenario");
+    serde_json::from_str(&text).expect("scenario JSON")
 }
 
 /// Whether a bundled scenario has robots on roadmaps.
@@ -344,10 +362,191 @@ fn cspace_planes_shade_exactly_the_overlapping_cells_and_draw_every_strategy_thr
     }
 }
 
+/// The stages (1-based) that cost robot `i` of a strategy (its joint states
+/// `cells`, ending at every goal) under the scenario's loss convention
+/// (INTERFACE.md): `time_away`, every stage but those it begins at its goal
+/// and stays; `arrival`, those too unless it stays at its goal for good.
+fn costly_stages(cells: &[Vec<u32>], i: usize, arrival: bool) -> Vec<usize> {
+    let goal = cells[cells.len() - 1][i];
+    let at = |k: usize| cells[k][i] == goal;
+    (1..cells.len())
+        .filter(|&st| !(at(st - 1) && at(st) && (!arrival || (st..cells.len()).all(at))))
+        .collect()
+}
+
+/// The cells robot `i` visits in a strategy, in order of first visit.
+fn first_visits(cells: &[Vec<u32>], i: usize) -> Vec<u32> {
+    let mut v: Vec<u32> = Vec::new();
+    for c in cells {
+        if !v.contains(&c[i]) {
+            v.push(c[i]);
+        }
+    }
+    v
+}
+
+#[test]
+fn roadmap_planes_shade_where_the_bodies_overlap_at_the_cells_of_the_chosen_route() {
+    use paracord::geometry::static_clear;
+    let dir = scratch("roadmap-cspace");
+    let mut robots_seen = Vec::new();
+    for input in roadmap_inputs() {
+        let sc = scenario::load(&root().join(&input)).expect("scenario");
+        let n = sc.robots.len();
+        robots_seen.push(n);
+        let built = paracord::build::build(&sc, Default::default(), &Silent).expect("build");
+        let rs = built.roadmap_space().expect("a roadmap build");
+        let sol = solve(&input, &[]);
+        let strategies = sol["strategies"].as_array().expect("strategies");
+        let chosen = sol["selected"].as_u64().expect("selected") as usize;
+        let route = cells_of(&strategies[chosen]);
+        // `solve --json` cells are the library's cell numbers: their poses agree.
+        let poses = strategies[chosen]["poses"].as_array().expect("poses");
+        for (k, st) in route.iter().enumerate() {
+            for i in 0..n {
+                let want = pose_of(&poses[k][i]);
+                let got = rs.robots[i].poses[st[i] as usize].to_array();
+                assert!(
+                    (0..3).all(|d| (got[d] - want[d]).abs() < 1e-9),
+                    "{input}: robot {i} cell {} is at {got:?}, solve says {want:?}",
+                    st[i]
+                );
+            }
+        }
+        let svg = plot(&input, "cspace", &[], &dir.join("c.svg"));
+        let doc = parse(&svg, &input);
+        let figure = one(doc.root_element(), "paracord-figure");
+        assert_eq!(attr(figure, "data-kind"), "cspace");
+        assert_eq!(attr(figure, "data-problem"), "roadmaps");
+        assert!(groups(figure, "cube").is_empty(), "{input}: no cube for roadmaps");
+        // The caption says what the axes and the shading are.
+        let caption = one(figure, "caption");
+        let text: String = elements(caption, "text")
+            .iter()
+            .filter_map(|t| t.text())
+            .collect::<Vec<_>>()
+            .join(" ");
+        for needle in [
+            "roadmap: axes are the cells".to_string(),
+            format!("visit in strategy {chosen}, in order of first visit"),
+            "shaded = bodies overlap".to_string(),
+        ] {
+            assert!(
+                text.contains(&needle),
+                "{input}: caption {text:?} lacks {needle:?}"
+            );
+        }
+        let axes: Vec<Vec<u32>> = (0..n).map(|i| first_visits(&route, i)).collect();
+        let planes = groups(figure, "pair");
+        assert_eq!(planes.len(), n * (n - 1) / 2, "{input}: one plane per pair");
+        let mut overlapping = 0;
+        for (g, pair) in planes.iter().zip(&rs.pairs) {
+            let (i, j) = (pair.i, pair.j);
+            let label = format!("{input} pair ({i},{j})");
+            assert_eq!(attr(*g, "data-pair"), format!("{i},{j}"));
+            let listed = |k: &str| -> Vec<u32> { nums(&attr(*g, k)).iter().map(|c| *c as u32).collect() };
+            assert_eq!(
+                listed("data-cells-i"),
+                axes[i],
+                "{label}: x axis = robot {i}'s route"
+            );
+            assert_eq!(
+                listed("data-cells-j"),
+                axes[j],
+                "{label}: y axis = robot {j}'s route"
+            );
+            let map = Map::of(*g);
+            let invalid = one(*g, "invalid");
+            assert_eq!(attr(invalid, "data-block"), "1", "{label}: drawn exactly");
+            let rects: Vec<[f64; 4]> = elements(invalid, "rect")
+                .iter()
+                .map(|r| {
+                    let (x, y, w, h) = (num(*r, "x"), num(*r, "y"), num(*r, "width"), num(*r, "height"));
+                    [x, x + w, y, y + h]
+                })
+                .collect();
+            for (a, &ci) in axes[i].iter().enumerate() {
+                for (b, &cj) in axes[j].iter().enumerate() {
+                    let (px, py) = map.to_px(a as f64, b as f64);
+                    let shaded = covered(&rects, px, py);
+                    let overlap = !pair.ok(ci as usize, cj as usize);
+                    let clear = static_clear(
+                        &sc.robots[i].shape,
+                        &rs.robots[i].poses[ci as usize],
+                        &sc.robots[j].shape,
+                        &rs.robots[j].poses[cj as usize],
+                    );
+                    assert_eq!(
+                        overlap, !clear,
+                        "{label}: the motion table's standing bit is the static check"
+                    );
+                    assert_eq!(
+                        shaded, overlap,
+                        "{label}: cells ({ci},{cj}) shaded iff the bodies overlap there"
+                    );
+                    overlapping += overlap as usize;
+                }
+            }
+            // The chosen strategy, and those whose cells all lie on both axes.
+            let fits = |k: usize| {
+                cells_of(&strategies[k])
+                    .iter()
+                    .all(|c| axes[i].contains(&c[i]) && axes[j].contains(&c[j]))
+            };
+            let mut want: Vec<usize> = (0..strategies.len()).filter(|&k| fits(k)).collect();
+            want.sort();
+            let drawn = groups(*g, "strategy");
+            let mut got: Vec<usize> = drawn
+                .iter()
+                .map(|d| attr(*d, "data-strategy").parse().expect("index"))
+                .collect();
+            got.sort();
+            assert!(want.contains(&chosen));
+            assert_eq!(got, want, "{label}: the chosen strategy and those on its axes");
+            for d in &drawn {
+                let k: usize = attr(*d, "data-strategy").parse().expect("index");
+                assert_eq!(
+                    attr(*d, "data-chosen") == "true",
+                    k == chosen,
+                    "{label}: strategy {k} chosen?"
+                );
+                let lines = elements(*d, "polyline");
+                assert_eq!(lines.len(), 1, "{label}: strategy {k} is one path");
+                let pts = points(lines[0]);
+                let cells = cells_of(&strategies[k]);
+                assert_eq!(
+                    pts.len(),
+                    cells.len(),
+                    "{label}: strategy {k}: one vertex per stage boundary"
+                );
+                for (t, (pt, c)) in pts.iter().zip(&cells).enumerate() {
+                    let (x, y) = map.to_world(pt.0, pt.1);
+                    let a = axes[i].iter().position(|v| *v == c[i]).expect("on the axis") as f64;
+                    let b = axes[j].iter().position(|v| *v == c[j]).expect("on the axis") as f64;
+                    assert!(
+                        (x - a).abs() < 0.3 && (y - b).abs() < 0.3,
+                        "{label}: strategy {k} vertex {t} at ({x:.2},{y:.2}), expected ({a},{b})"
+                    );
+                }
+            }
+        }
+        assert!(overlapping > 0, "{input}: some pair of robots meets on the route");
+    }
+    for n in [2, 3, 4] {
+        assert!(robots_seen.contains(&n), "no {n}-robot roadmap input was plotted");
+    }
+}
+
 #[test]
 fn timing_cells_match_each_strategys_moves_and_waits() {
     let dir = scratch("timing");
-    for input in inputs() {
+    let mut roadmap_robots = Vec::new();
+    for input in inputs().into_iter().chain(roadmap_inputs()) {
+        let spec = scenario_json(&input);
+        let arrival = spec["loss"].as_str() == Some("arrival");
+        if is_roadmap(&input) {
+            roadmap_robots.push(spec["robots"].as_array().expect("robots").len());
+        }
         let sol = solve(&input, &[]);
         let svg = plot(&input, "timing", &[], &dir.join("t.svg"));
         let doc = parse(&svg, &input);
@@ -371,38 +570,46 @@ fn timing_cells_match_each_strategys_moves_and_waits() {
                 svg.contains(&format!("strategy {k}: losses [{title}]")),
                 "{input}: losses in the title of panel {k}"
             );
+            // Stage st's cell spans x from st - 1 to st in the panel's map.
+            let map = Map::of(*panel);
             let rows = groups(*panel, "row");
             assert_eq!(rows.len(), n, "{input}: one row per robot");
-            let mut stage_w = None;
             for (i, row) in rows.iter().enumerate() {
                 assert_eq!(attr(*row, "data-robot"), i.to_string());
                 let rects = elements(*row, "rect");
+                let want = costly_stages(&cells, i, arrival);
+                assert_eq!(
+                    want.len(),
+                    losses[i] as usize,
+                    "{input} strategy {k} robot {i}: the loss counts the stages that cost"
+                );
                 assert_eq!(
                     rects.len(),
-                    losses[i] as usize,
-                    "{input} strategy {k} robot {i}: one cell per stage before its goal"
+                    want.len(),
+                    "{input} strategy {k} robot {i}: one cell per stage that costs"
                 );
-                let mut last_x = f64::NEG_INFINITY;
-                for (st, r) in rects.iter().enumerate() {
-                    let moved = cells[st + 1][i] != cells[st][i];
+                for (r, &st) in rects.iter().zip(&want) {
+                    let (x0, _) = map.to_world(num(*r, "x"), 0.0);
+                    let (x1, _) = map.to_world(num(*r, "x") + num(*r, "width"), 0.0);
+                    assert!(
+                        x0 > st as f64 - 1.0 - 0.05 && x1 < st as f64 + 0.05 && x1 > x0,
+                        "{input} strategy {k} robot {i}: a cell in stage {st}'s column, drawn at {x0:.2}..{x1:.2}"
+                    );
+                    let moved = cells[st][i] != cells[st - 1][i];
                     let filled = attr(*r, "fill") != "none";
                     assert_eq!(
-                        filled,
-                        moved,
-                        "{input} strategy {k} robot {i} stage {}: moving is filled, waiting is outlined",
-                        st + 1
+                        filled, moved,
+                        "{input} strategy {k} robot {i} stage {st}: moving is filled, waiting is outlined"
                     );
-                    let x = num(*r, "x");
-                    assert!(x > last_x, "{input}: stages left to right");
-                    if st > 0 {
-                        let w = x - last_x;
-                        let w0 = *stage_w.get_or_insert(w);
-                        assert!((w - w0).abs() <= 1.0, "{input}: one column per stage");
-                    }
-                    last_x = x;
                 }
             }
         }
+    }
+    for n in [2, 3, 4] {
+        assert!(
+            roadmap_robots.contains(&n),
+            "no {n}-robot roadmap input was drawn"
+        );
     }
 }
 
@@ -487,14 +694,40 @@ fn check_workspace(input: &str, svg: &str, sol: &Value, chosen: usize) {
                 }
             }
         }
-        let path0 = &spec["path"][0];
-        let start = (path0[0].as_f64().expect("x"), path0[1].as_f64().expect("y"));
+        // The start: the path's first waypoint, or the start node of a roadmap.
+        let start = match spec["path"].get(0) {
+            Some(p0) => (p0[0].as_f64().expect("x"), p0[1].as_f64().expect("y")),
+            None => {
+                let p = pose_of(&poses[0][i]);
+                (p[0], p[1])
+            }
+        };
         let dot = elements(one(*g, "start"), "circle");
         near(
             (num(dot[0], "cx"), num(dot[0], "cy")),
             map.to_px(start.0, start.1),
             "start",
         );
+        if spec.get("roadmap").is_some() {
+            // The route: one polyline along the edges through every pose of the strategy.
+            let route = one(*g, "route");
+            assert_eq!(attr(route, "data-strategy"), chosen.to_string());
+            let lines = elements(route, "polyline");
+            assert_eq!(lines.len(), 1, "{input} robot {i}: one route");
+            let pts = points(lines[0]);
+            for (k, p) in poses.iter().enumerate() {
+                let [x, y, _] = pose_of(&p[i]);
+                let q = map.to_px(x, y);
+                let d = pts
+                    .windows(2)
+                    .map(|w| segment_distance(q, w[0], w[1]))
+                    .fold(f64::INFINITY, f64::min);
+                assert!(
+                    d <= 1.5,
+                    "{input} robot {i}: the route passes the pose of stage boundary {k} ({d:.1} px off)"
+                );
+            }
+        }
         let goal = pose_of(&poses[poses.len() - 1][i]);
         let square = elements(one(*g, "goal"), "rect");
         let centre = (
@@ -503,12 +736,109 @@ fn check_workspace(input: &str, svg: &str, sol: &Value, chosen: usize) {
         );
         near(centre, map.to_px(goal[0], goal[1]), "goal");
     }
+    check_roadmap_edges(input, &scenario, ws, &map);
+}
+
+/// Distance from point `p` to the segment `a`-`b`.
+fn segment_distance(p: (f64, f64), a: (f64, f64), b: (f64, f64)) -> f64 {
+    let (dx, dy) = (b.0 - a.0, b.1 - a.1);
+    let len2 = dx * dx + dy * dy;
+    let u = if len2 > 0.0 {
+        (((p.0 - a.0) * dx + (p.1 - a.1) * dy) / len2).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    (p.0 - a.0 - u * dx).hypot(p.1 - a.1 - u * dy)
+}
+
+/// Robot `i`'s roadmap in scenario JSON: a key naming it (shared roadmaps
+/// by name, inline ones by robot) and its `nodes` / `edges` object.
+fn roadmap_spec(scenario: &Value, i: usize) -> Option<(String, &Value)> {
+    let r = scenario["robots"][i].get("roadmap")?;
+    Some(match r.as_str() {
+        Some(name) => (format!("named {name}"), &scenario["roadmaps"][name]),
+        None => (format!("inline {i}"), r),
+    })
+}
+
+/// On roadmaps: one `roadmap` group per distinct roadmap naming its robots,
+/// one `edge` polyline per edge through its nodes and waypoints, one dot per node.
+fn check_roadmap_edges(input: &str, scenario: &Value, ws: Node<'_, '_>, map: &Map) {
+    let n = scenario["robots"].as_array().expect("robots").len();
+    let mut maps: Vec<(String, &Value, Vec<usize>)> = Vec::new();
+    for i in 0..n {
+        let Some((key, spec)) = roadmap_spec(scenario, i) else {
+            return;
+        };
+        match maps.iter_mut().find(|m| m.0 == key) {
+            Some(m) => m.2.push(i),
+            None => maps.push((key, spec, vec![i])),
+        }
+    }
+    let drawn = groups(ws, "roadmap");
+    assert_eq!(
+        drawn.len(),
+        maps.len(),
+        "{input}: one drawing per distinct roadmap"
+    );
+    for (g, (key, spec, robots)) in drawn.iter().zip(&maps) {
+        let on: Vec<String> = robots.iter().map(|r| r.to_string()).collect();
+        assert_eq!(attr(*g, "data-robots"), on.join(","), "{input}: robots on {key}");
+        let node = |name: &str| {
+            let p = &spec["nodes"][name];
+            (p[0].as_f64().expect("x"), p[1].as_f64().expect("y"))
+        };
+        let edges = spec["edges"].as_array().expect("edges");
+        let drawn_edges = groups(*g, "edge");
+        assert_eq!(
+            drawn_edges.len(),
+            edges.len(),
+            "{input} {key}: one polyline per edge"
+        );
+        for (k, (d, e)) in drawn_edges.iter().zip(edges).enumerate() {
+            let (from, to) = (e[0].as_str().expect("from"), e[1].as_str().expect("to"));
+            assert_eq!(attr(*d, "data-edge"), k.to_string());
+            assert_eq!(attr(*d, "data-from"), from, "{input} {key} edge {k}");
+            assert_eq!(attr(*d, "data-to"), to, "{input} {key} edge {k}");
+            let mut want = vec![node(from)];
+            for p in e.get(2).and_then(|v| v.as_array()).into_iter().flatten() {
+                want.push((p[0].as_f64().expect("x"), p[1].as_f64().expect("y")));
+            }
+            want.push(node(to));
+            let lines = elements(*d, "polyline");
+            assert_eq!(lines.len(), 1, "{input} {key} edge {k}: one polyline");
+            let got = points(lines[0]);
+            assert_eq!(
+                got.len(),
+                want.len(),
+                "{input} {key} edge {k}: through every waypoint"
+            );
+            for (p, w) in got.iter().zip(&want) {
+                let q = map.to_px(w.0, w.1);
+                assert!(
+                    (p.0 - q.0).abs() <= 1.5 && (p.1 - q.1).abs() <= 1.5,
+                    "{input} {key} edge {k}: vertex at {p:?}, expected {q:?}"
+                );
+            }
+        }
+        let nodes = spec["nodes"].as_object().expect("nodes");
+        let dots = elements(one(*g, "nodes"), "circle");
+        assert_eq!(dots.len(), nodes.len(), "{input} {key}: one dot per node");
+        for (name, p) in nodes {
+            let q = map.to_px(p[0].as_f64().expect("x"), p[1].as_f64().expect("y"));
+            assert!(
+                dots.iter()
+                    .any(|c| (num(*c, "cx") - q.0).abs() <= 1.5 && (num(*c, "cy") - q.1).abs() <= 1.5),
+                "{input} {key}: node {name} drawn"
+            );
+        }
+    }
 }
 
 #[test]
 fn workspace_outlines_sit_at_the_chosen_strategys_poses() {
     let dir = scratch("workspace");
-    for input in inputs() {
+    for input in inputs().into_iter().chain(roadmap_inputs()) {
         let sol = solve(&input, &[]);
         let chosen = sol["selected"].as_u64().expect("a selected strategy") as usize;
         let svg = plot(&input, "workspace", &[], &dir.join("w.svg"));
@@ -542,9 +872,12 @@ fn strategy_and_weights_flags_single_out_the_strategy_drawn() {
 #[test]
 fn plots_of_a_table_are_the_plots_of_its_scenario() {
     let dir = scratch("table");
+    // three-roadmaps: from a table the roadmap planes are recomputed with the
+    // static check, from the scenario read from the motion tables.
     for input in [
         "scenarios/rotating-polygons.json",
         "tests/data/plots/four-crossing.json",
+        "scenarios/three-roadmaps.json",
     ] {
         let table = dir.join("t.paracord");
         ok(&["build", input, "-o", table.to_str().expect("path"), "--json"]);
@@ -841,6 +1174,134 @@ fn a_recording_of_the_executive_becomes_a_trace_that_checks() {
     let file = dir.join("run.json");
     trace.write(&file).expect("write");
     assert_eq!(Trace::load(&file, &meta).expect("reads back"), trace);
+}
+
+#[test]
+fn a_roadmap_recording_tells_waiting_from_resting_at_the_goal() {
+    use paracord::ipc::{command_kind, Command as Cmd, Progress};
+    use paracord::plot::replay::Trace;
+    use paracord::report::Recording;
+
+    let sc = scenario::load(&root().join("tests/data/plots/tiny-roadmap.json")).expect("scenario");
+    let built = paracord::build::build(&sc, Default::default(), &Silent).expect("build");
+    let rs = built.roadmap_space().expect("roadmaps");
+    let (start, goal) = (
+        [rs.robots[0].geometry.start, rs.robots[1].geometry.start],
+        [rs.robots[0].geometry.goal, rs.robots[1].geometry.goal],
+    );
+    let meta = built.meta.clone();
+    let ms = |m: u64| 1_000_000_000 + m * 1_000_000;
+    let progress = |robot: u32, stage: u64, cell: u32, at: u64| Progress {
+        stage_done: stage,
+        robot,
+        cell,
+        sent_ns: ms(at),
+        ..Progress::default()
+    };
+    let command = |robot: u32, stage: u64, kind: u32, from: u32, to: u32, at: u64| Cmd {
+        stage,
+        robot,
+        kind,
+        from_cell: from,
+        target_cell: to,
+        sent_ns: ms(at),
+        ..Cmd::default()
+    };
+    // r1 rests at its goal (a node, not the last cell) while r0 waits, then r0 goes.
+    let rec = Recording {
+        progress: vec![
+            progress(0, 0, start[0], 0),
+            progress(1, 0, goal[1], 0),
+            progress(0, 1, start[0], 200),
+            progress(1, 1, goal[1], 200),
+            progress(0, 2, goal[0], 400),
+            progress(1, 2, goal[1], 400),
+        ],
+        poses: vec![],
+        commands: vec![
+            command(0, 1, command_kind::HALT, start[0], start[0], 1),
+            command(1, 1, command_kind::HALT, goal[1], goal[1], 1),
+            command(0, 2, command_kind::MOVE, start[0], goal[0], 201),
+            command(1, 2, command_kind::HALT, goal[1], goal[1], 201),
+        ],
+        start_ns: ms(0),
+        end_ns: ms(500),
+    };
+    assert!(
+        goal[1] + 1 < meta.robots[1].cells,
+        "the goal is not the last cell"
+    );
+    let inferred = Trace::from_recording(&meta, &rec);
+    let given = Trace::from_recording_to(&meta, &goal, &rec);
+    for t in [&inferred, &given] {
+        t.check(&meta).expect("checks");
+        let held: Vec<&Vec<String>> = t.stages.iter().map(|s| &s.held).collect();
+        assert_eq!(held, [&vec!["r0".to_string()], &vec![]], "only r0 waits");
+    }
+}
+
+#[test]
+fn a_roadmap_replay_page_carries_the_roadmaps_and_moves_along_the_edges() {
+    let dir = scratch("roadmap-replay");
+    let input = "scenarios/three-roadmaps.json";
+    let page = dir.join("r.html");
+    let r = ok(&["replay", input, "-o", page.to_str().expect("path")]);
+    assert!(r.stdout.contains("on roadmaps"), "{}", r.stdout);
+    let html = std::fs::read_to_string(&page).expect("page");
+    let start = html.find("id=\"paracord-data\">").expect("data block") + "id=\"paracord-data\">".len();
+    let end = start + html[start..].find("</script>").expect("end of data");
+    let data: Value = serde_json::from_str(&html[start..end]).expect("data JSON");
+    let spec = scenario_json(input);
+    let maps = data["roadmaps"].as_array().expect("roadmaps");
+    assert_eq!(maps.len(), 3, "three inline roadmaps, each drawn once");
+    let mut route_points = Vec::new();
+    for (i, m) in maps.iter().enumerate() {
+        assert_eq!(m["robots"], json!([i]));
+        let (_, rm) = roadmap_spec(&spec, i).expect("a roadmap");
+        let edges = m["edges"].as_array().expect("edges");
+        assert_eq!(edges.len(), rm["edges"].as_array().expect("edges").len());
+        let pts: Vec<Vec<(f64, f64)>> = edges
+            .iter()
+            .map(|e| {
+                e.as_array()
+                    .expect("edge")
+                    .iter()
+                    .map(|p| (p[0].as_f64().expect("x"), p[1].as_f64().expect("y")))
+                    .collect()
+            })
+            .collect();
+        route_points.push(pts);
+    }
+    // The trace follows the chosen strategy: at every stage boundary the
+    // robots are at its poses, and in between on their roadmaps' edges.
+    let sol = solve(input, &[]);
+    let s = &sol["strategies"][sol["selected"].as_u64().expect("selected") as usize];
+    let poses = s["poses"].as_array().expect("poses");
+    let dt = sol["dt"].as_f64().expect("dt");
+    let trace = &data["trace"];
+    assert_eq!(trace["stages"].as_array().expect("stages").len(), poses.len() - 1);
+    for (i, r) in trace["robots"].as_array().expect("robots").iter().enumerate() {
+        for p in r["poses"].as_array().expect("poses") {
+            let (t, x, y) = (
+                p["t"].as_f64().expect("t"),
+                p["x"].as_f64().expect("x"),
+                p["y"].as_f64().expect("y"),
+            );
+            let k = (t / dt).round();
+            if (t - k * dt).abs() < 1e-9 {
+                let want = pose_of(&poses[k as usize][i]);
+                assert!(
+                    (x - want[0]).abs() < 1e-9 && (y - want[1]).abs() < 1e-9,
+                    "robot {i} at stage boundary {k}"
+                );
+            }
+            let off = route_points[i]
+                .iter()
+                .flat_map(|e| e.windows(2).map(|w| segment_distance((x, y), w[0], w[1])))
+                .fold(f64::INFINITY, f64::min);
+            assert!(off < 1e-6, "robot {i} at t = {t} is {off} m off its roadmap");
+        }
+    }
 }
 
 /// Whether point (x, y) of the coordination plane lies inside one of `rects`.

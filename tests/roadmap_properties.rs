@@ -637,3 +637,36 @@ fn grid_roadmaps_reach_the_mapf_optimal_sum_of_costs() {
         );
     }
 }
+
+#[test]
+#[ignore]
+fn scratch_sweep() {
+    for loss in [Loss::Arrival, Loss::TimeAway] {
+        for ew in [1.0, 2.0] {
+            for ee in [4.0, 6.0, 8.0] {
+                for ns in [1.0, 1.5, 2.0] {
+                    let j = format!(
+                        r#"{{"name":"c","dt":1.0,"loss":"{}","roadmaps":{{"C":{{"nodes":{{"o":[0,0],"n":[0,{ns}],"s":[0,-{ns}],"w":[-{ew},0],"e":[{ee},0]}},"edges":[["s","o"],["o","n"],["w","o"],["o","e"]]}}}},
+                        "robots":[{{"name":"r0","shape":{{"disc":{{"radius":0.4}}}},"speed":1.0,"roadmap":"C","start":"s","goal":"n"}},
+                        {{"name":"r1","shape":{{"disc":{{"radius":0.4}}}},"speed":1.0,"roadmap":"C","start":"w","goal":"e"}}]}}"#,
+                        loss.name()
+                    );
+                    let case = Case::new(&j).unwrap();
+                    let view = case.view();
+                    let walks = select::all_from(&view, view.start_state());
+                    let fewest = case.joint().fewest_stages(&view.cells(view.start_state()));
+                    match walks {
+                        Ok(w) => eprintln!(
+                            "{} ew {ew} ee {ee} ns {ns}: {:?} fewest {fewest:?}",
+                            loss.name(),
+                            w.iter()
+                                .map(|w| (w.losses.clone(), w.states.len() - 1))
+                                .collect::<Vec<_>>()
+                        ),
+                        Err(e) => eprintln!("{} ew {ew} ee {ee} ns {ns}: ERR {e}", loss.name()),
+                    }
+                }
+            }
+        }
+    }
+}

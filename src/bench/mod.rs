@@ -8,6 +8,7 @@
 //! | [`attach`] | process start to first valid lookup on the shared-memory table | loading and checksumming the table file |
 //! | [`solver`] | pairwise tables and DP, swept over robots and cells | one thread against all cores |
 //! | [`fleet`] | stage boundary to command inside a running four-robot fleet | (the executor's own decision time) |
+//! | [`roadmap`] | whole roadmap table build (3 robots on 8×8, 4 robots on 8×8 with shelves) | single-query joint-space A* per start state |
 //!
 //! Peers run as separate processes: the bench re-executes its own binary
 //! (`paracord bench`) with [`PEER_ENV`] naming the role and [`SPEC_ENV`]
@@ -20,6 +21,8 @@ pub mod fleet;
 pub mod ipc_latency;
 pub mod lookup;
 pub mod report;
+pub mod roadmap;
+pub mod single_query;
 pub mod solver;
 
 use std::io::Read;
@@ -50,6 +53,8 @@ pub enum Suite {
     Solver,
     /// Stage boundary to command inside a running four-robot fleet.
     Fleet,
+    /// Roadmap table builds against single-query A*.
+    Roadmap,
     /// Every suite.
     All,
 }
@@ -157,6 +162,9 @@ pub struct BenchResults {
     /// The fleet suite.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub fleet: Option<fleet::FleetResults>,
+    /// The roadmap suite.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub roadmap: Option<roadmap::RoadmapResults>,
 }
 
 /// Runs `paracord bench`: the suites asked for, printing a Markdown report
@@ -219,6 +227,7 @@ pub fn run(opts: &BenchOptions) -> Result<BenchResults, BenchError> {
         attach: None,
         solver: None,
         fleet: None,
+        roadmap: None,
     };
     println!("# `{command}`\n");
     println!(
@@ -255,6 +264,11 @@ pub fn run(opts: &BenchOptions) -> Result<BenchResults, BenchError> {
         let r = fleet::run(opts.quick)?;
         print!("{}", r.to_markdown());
         results.fleet = Some(r);
+    }
+    if want(Suite::Roadmap) {
+        let r = roadmap::run(opts.quick)?;
+        print!("{}", r.to_markdown());
+        results.roadmap = Some(r);
     }
     Ok(results)
 }
