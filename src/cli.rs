@@ -98,7 +98,7 @@ pub enum Command {
     /// Turn another tool's problem files into a paracord scenario.
     #[command(subcommand)]
     Import(ImportCommand),
-    /// Draw a figure of a fixed-path scenario or table as SVG (roadmaps are not supported yet).
+    /// Draw a figure of a scenario or table as SVG.
     Plot {
         /// Scenario file (JSON), or a table file built from one.
         input: PathBuf,
@@ -115,7 +115,7 @@ pub enum Command {
         #[arg(short, long, value_name = "FILE.svg")]
         output: PathBuf,
     },
-    /// Write a self-contained HTML page animating the robots of a fixed-path scenario or table.
+    /// Write a self-contained HTML page animating the robots of a scenario or table (fixed paths or roadmaps).
     Replay {
         /// Scenario file (JSON), or a table file built from one.
         input: PathBuf,

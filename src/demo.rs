@@ -362,7 +362,7 @@ pub fn run(opts: &DemoOptions) -> Result<RunReport, DemoError> {
         eprintln!("paracord demo: interrupted; every robot was halted");
     }
     if let Some(p) = &opts.trace {
-        crate::plot::replay::Trace::from_recording(&meta, &rec)
+        crate::plot::replay::Trace::from_recording_to(&meta, &goal, &rec)
             .write(p)
             .map_err(io(format!("writing the trace {}", p.display())))?;
     }

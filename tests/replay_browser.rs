@@ -2,7 +2,8 @@
 //! by `.ci/run`) loads the page written by `paracord replay`, and the DOM it
 //! dumps shows no script errors and the robots where the data says they are
 //! at the stage the slider was moved to (`#stage=K` sets the slider through
-//! its own input handler). Without chromium these tests fail, saying so.
+//! its own input handler), for fixed paths and roadmaps, strategies and
+//! recorded runs. Without chromium these tests fail, saying so.
 
 use std::io::Read;
 use std::os::unix::process::CommandExt;
@@ -351,6 +352,132 @@ fn replay_of_a_recorded_run_shows_the_recorded_poses_at_each_stage_end() {
         let want: Vec<_> = (0..n).map(|i| pose(&poses[k][i])).collect();
         assert_poses(&format!("trace stage {k}"), &got, &want);
         assert_eq!(got.held, held_in(&c, k), "stage {k}: held robots from the trace");
+        seen.push(got.poses);
+    }
+    assert!(seen[0] != seen[1], "moving the slider moves the robots");
+}
+
+/// How many elements of `class` the DOM holds.
+fn count_class(dom: &str, class: &str) -> usize {
+    dom.matches(&format!("class=\"{class}\"")).count()
+}
+
+#[test]
+fn roadmap_replay_draws_the_edges_and_the_slider_moves_the_robots_to_the_strategys_cells() {
+    // Four robots on one warehouse grid: the strategy the default weights select holds one.
+    let input = "scenarios/warehouse-four.json";
+    let dir = scratch("roadmap");
+    let page = dir.join("replay.html");
+    paracord(&["replay", input, "-o", page.to_str().expect("path")]);
+    let sol = solve(input);
+    let s = &sol["strategies"][sol["selected"].as_u64().expect("selected") as usize];
+    let c = cells(s);
+    let poses = s["poses"].as_array().expect("poses");
+    let n = c[0].len();
+    let spec: Value = serde_json::from_str(&std::fs::read_to_string(root().join(input)).expect("scenario"))
+        .expect("scenario JSON");
+    let edges = spec["roadmaps"]["warehouse"]["edges"]
+        .as_array()
+        .expect("edges")
+        .len();
+    let held_stage = (1..c.len())
+        .find(|&st| held_in(&c, st).contains(&true))
+        .expect("the selected strategy holds a robot somewhere");
+    let mut seen = Vec::new();
+    for k in [0, held_stage, c.len() - 1] {
+        let dom = dump_dom(&page, &format!("stage={k}"));
+        let got = shown(&dom, n);
+        assert_eq!(got.stage, k, "the slider is at stage {k}");
+        assert_eq!(
+            count_class(&dom, "roadmap"),
+            1,
+            "the shared roadmap is drawn once"
+        );
+        assert_eq!(count_class(&dom, "edge"), edges, "one polyline per roadmap edge");
+        assert_eq!(count_class(&dom, "path"), 0, "no fixed path is drawn");
+        let want: Vec<_> = (0..n).map(|i| pose(&poses[k][i])).collect();
+        assert_poses(&format!("stage {k}"), &got, &want);
+        let held = if k == 0 { vec![false; n] } else { held_in(&c, k) };
+        assert_eq!(got.held, held, "stage {k}: the held robots are highlighted");
+        seen.push(got.poses);
+    }
+    assert!(
+        seen[0] != seen[1] && seen[1] != seen[2],
+        "moving the slider moves the robots"
+    );
+}
+
+#[test]
+fn replay_of_a_recorded_roadmap_demo_shows_the_robots_at_their_cells() {
+    // A 2-robot roadmap with dt 0.2 s: the whole demo takes about 3 s.
+    let input = "tests/data/plots/tiny-roadmap.json";
+    let dir = scratch("roadmap-demo");
+    let run = dir.join("run.json");
+    paracord(&["demo", input, "--trace", run.to_str().expect("path")]);
+    let trace: Value =
+        serde_json::from_str(&std::fs::read_to_string(&run).expect("trace")).expect("trace JSON");
+    let page = dir.join("replay.html");
+    let out = paracord(&[
+        "replay",
+        input,
+        "--trace",
+        run.to_str().expect("path"),
+        "-o",
+        page.to_str().expect("path"),
+    ]);
+    assert!(out.contains("recorded run"), "{out}");
+    // Undisturbed, the run follows the strategy the default weights select.
+    let sol = solve(input);
+    let s = &sol["strategies"][sol["selected"].as_u64().expect("selected") as usize];
+    let c = cells(s);
+    let poses = s["poses"].as_array().expect("poses");
+    let n = c[0].len();
+    let stages = trace["stages"].as_array().expect("stages");
+    assert_eq!(
+        stages.len(),
+        c.len() - 1,
+        "one recorded stage per stage of the strategy"
+    );
+    let held_stage = (1..c.len())
+        .find(|&st| held_in(&c, st).contains(&true))
+        .expect("the strategy holds a robot");
+    let mut seen = Vec::new();
+    for k in [held_stage, c.len() - 1] {
+        let got = shown(&dump_dom(&page, &format!("stage={k}")), n);
+        assert_eq!(got.stage, k);
+        for (i, (g, w)) in got
+            .poses
+            .iter()
+            .zip((0..n).map(|i| pose(&poses[k][i])))
+            .enumerate()
+        {
+            assert!(
+                (g.0 - w.0).abs() < 0.01 && (g.1 - w.1).abs() < 0.01,
+                "recorded stage {k}: robot {i} drawn at {g:?}, its cell is at {w:?}"
+            );
+        }
+        let names: Vec<&str> = sol["robots"]
+            .as_array()
+            .expect("robots")
+            .iter()
+            .map(|r| r.as_str().expect("name"))
+            .collect();
+        let recorded: Vec<bool> = names
+            .iter()
+            .map(|name| {
+                stages[k - 1]["held"]
+                    .as_array()
+                    .expect("held")
+                    .iter()
+                    .any(|h| h == name)
+            })
+            .collect();
+        assert_eq!(
+            recorded,
+            held_in(&c, k),
+            "stage {k}: the trace holds whom the strategy holds"
+        );
+        assert_eq!(got.held, recorded, "stage {k}: held robots from the trace");
         seen.push(got.poses);
     }
     assert!(seen[0] != seen[1], "moving the slider moves the robots");

@@ -129,11 +129,32 @@ impl Case {
 
 /// Loss vectors of every minimal strategy from `state`, as `select::all_from` walks them.
 fn dp_losses(view: &TableView<'_>, state: u64) -> Result<Vec<Vec<u32>>, String> {
-    Ok(select::all_from(view, state)
-        .map_err(|e| e.to_string())?
-        .into_iter()
-        .map(|w| w.losses)
-        .collect())
+    Ok(all_walks(view, state)?.into_iter().map(|w| w.losses).collect())
+}
+
+/// Every minimal strategy from `state`, walked out by `select::all_from`.
+fn all_walks(view: &TableView<'_>, state: u64) -> Result<Vec<select::Walk>, String> {
+    if std::env::var_os("SCRATCH_WALK").is_some() {
+        let mut out = Vec::new();
+        for e in 0..view.entry_count(state).map_err(|e| e.to_string())? {
+            let g = view.entry_index(state, e).map_err(|e| e.to_string())?;
+            let mut states = vec![state];
+            let (mut s, mut en) = (state, e);
+            while let Some((s2, e2)) = view.follow(s, en).map_err(|e| e.to_string())? {
+                states.push(s2);
+                (s, en) = (s2, e2);
+                if states.len() > 1000 {
+                    return Err("loop".into());
+                }
+            }
+            out.push(select::Walk {
+                losses: view.losses(g),
+                states,
+            });
+        }
+        return Ok(out);
+    }
+    select::all_from(view, state).map_err(|e| e.to_string())
 }
 
 // ---------------------------------------------------------------------------
@@ -273,7 +294,7 @@ fn check_schedules(case: &Case, state: u64, samples: usize, grid: usize) -> Resu
     let joint = case.joint();
     let own = OwnGeo::new(&case.spec);
     let goals = own.goals();
-    let walks = select::all_from(&view, state).map_err(|e| e.to_string())?;
+    let walks = all_walks(&view, state)?;
     let mut stages = 0;
     for (e, w) in walks.iter().enumerate() {
         let tag = format!("from {:?}, strategy {e} {:?}", view.cells(state), w.losses);
@@ -409,10 +430,21 @@ fn dp_matches_forward_search(robots: usize, cases: u32, seed: u64) {
         let Ok(case) = Case::new(&spec.json()) else {
             return Ok(());
         };
+        let t0 = std::time::Instant::now();
         let strategies = case.run(|c| {
             check_layout(c)?;
             check_dp_equals_forward(c, &mut rng, 4)
         })?;
+        if std::env::var_os("SCRATCH_TIME").is_some() {
+            eprintln!(
+                "build {:.3}s (cspace {:.3}) check {:.3}s cells {:?} model {:?}",
+                case.built.cspace_seconds + case.built.solve_seconds,
+                case.built.cspace_seconds,
+                t0.elapsed().as_secs_f64(),
+                case.space().robots.iter().map(|r| r.cells()).collect::<Vec<_>>(),
+                case.spec.model
+            );
+        }
         tally.count(&case, &kinds, strategies);
         Ok(())
     });
@@ -515,7 +547,7 @@ fn a_minimal_strategy_may_take_more_stages_than_the_fewest() {
             let view = c.view();
             let joint = c.joint();
             let start = view.start_state();
-            let walks = select::all_from(&view, start).map_err(|e| e.to_string())?;
+            let walks = all_walks(&view, start)?;
             let stages: Vec<usize> = walks.iter().map(|w| w.states.len() - 1).collect();
             let fewest = joint.fewest_stages(&view.cells(start)).ok_or("goal unreachable")? as usize;
             let losses: Vec<&Vec<u32>> = walks.iter().map(|w| &w.losses).collect();
@@ -635,38 +667,5 @@ fn grid_roadmaps_reach_the_mapf_optimal_sum_of_costs() {
             "only {} solvable MAPF instances",
             checked.get()
         );
-    }
-}
-
-#[test]
-#[ignore]
-fn scratch_sweep() {
-    for loss in [Loss::Arrival, Loss::TimeAway] {
-        for ew in [1.0, 2.0] {
-            for ee in [4.0, 6.0, 8.0] {
-                for ns in [1.0, 1.5, 2.0] {
-                    let j = format!(
-                        r#"{{"name":"c","dt":1.0,"loss":"{}","roadmaps":{{"C":{{"nodes":{{"o":[0,0],"n":[0,{ns}],"s":[0,-{ns}],"w":[-{ew},0],"e":[{ee},0]}},"edges":[["s","o"],["o","n"],["w","o"],["o","e"]]}}}},
-                        "robots":[{{"name":"r0","shape":{{"disc":{{"radius":0.4}}}},"speed":1.0,"roadmap":"C","start":"s","goal":"n"}},
-                        {{"name":"r1","shape":{{"disc":{{"radius":0.4}}}},"speed":1.0,"roadmap":"C","start":"w","goal":"e"}}]}}"#,
-                        loss.name()
-                    );
-                    let case = Case::new(&j).unwrap();
-                    let view = case.view();
-                    let walks = select::all_from(&view, view.start_state());
-                    let fewest = case.joint().fewest_stages(&view.cells(view.start_state()));
-                    match walks {
-                        Ok(w) => eprintln!(
-                            "{} ew {ew} ee {ee} ns {ns}: {:?} fewest {fewest:?}",
-                            loss.name(),
-                            w.iter()
-                                .map(|w| (w.losses.clone(), w.states.len() - 1))
-                                .collect::<Vec<_>>()
-                        ),
-                        Err(e) => eprintln!("{} ew {ew} ee {ee} ns {ns}: ERR {e}", loss.name()),
-                    }
-                }
-            }
-        }
     }
 }

@@ -738,8 +738,12 @@ pub fn plot_command(
             (3, false) => "coordination cube with the pairwise cylinders".to_string(),
             (n, false) => format!("{} pairwise coordination planes", n * (n - 1) / 2),
             (n, true) => format!(
-                "{} pairwise coordination planes over the cells the chosen strategy visits",
-                n * (n - 1) / 2
+                "{} pairwise coordination planes over the cells {}",
+                n * (n - 1) / 2,
+                match scene.chosen {
+                    Some(_) => "the chosen strategy visits",
+                    None => "of the robots' cell graphs (no plan)",
+                }
             ),
         },
         PlotKind::Timing => format!("timing diagram, {} panels", scene.strategies.len()),

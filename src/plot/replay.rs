@@ -42,6 +42,9 @@
 //!   told to halt before reaching their goal.
 //! - `scenario_hash` (optional) is the table's scenario hash in 16 hex
 //!   digits; when present it must match the table being replayed on.
+//! - Roadmap runs use the same format: poses are the recorded `x`, `y`,
+//!   `theta` (the trackers' arc lengths along the current edge are not
+//!   needed), and a robot halted anywhere but at its goal cell is held.
 //!
 //! # The page
 //!
@@ -134,7 +137,8 @@ pub struct TraceStage {
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Decision {
-    /// Advance to the next cell.
+    /// Move to another cell (the next one on a fixed path, a neighbouring
+    /// one along an edge on a roadmap).
     Move,
     /// Stay at the current cell.
     Halt,

@@ -349,9 +349,8 @@ fn kernel<const N: usize>(
     let mut max_entries = 0usize;
     let mut valid_states = 0u64;
     offsets.push(0u32);
-    for s in 0..states {
+    for (s, slot) in head.iter().enumerate() {
         block.clear();
-        let slot = &head[s];
         for k in 0..slot.len as usize {
             if labels.rec[slot.ids[k] as usize].flag == FINAL {
                 block.push(slot.ids[k]);
