@@ -425,11 +425,20 @@ fn dp_matches_forward_search(robots: usize, cases: u32, seed: u64) {
     let tally = Tally::default();
     run_cases(cases, seed, |s| {
         let mut rng = Rng::new(s);
+        if std::env::var_os("SCRATCH_TIME").is_some() {
+            eprintln!("seed {s}");
+        }
         let (spec, kinds) = random_spec(&mut rng, robots);
+        if std::env::var_os("SCRATCH_TIME").is_some() {
+            eprintln!("json {}", spec.json());
+        }
         bump(&tally.drawn, true);
         let Ok(case) = Case::new(&spec.json()) else {
             return Ok(());
         };
+        if std::env::var_os("SCRATCH_TIME").is_some() {
+            eprintln!("built");
+        }
         let t0 = std::time::Instant::now();
         let strategies = case.run(|c| {
             check_layout(c)?;

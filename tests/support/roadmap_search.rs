@@ -970,10 +970,17 @@ pub struct Kinds {
 
 fn random_map(rng: &mut Rng, nodes: usize, side: f64, names: &[String]) -> MapSpec {
     let mut pts: Vec<[f64; 2]> = Vec::new();
+    let (mut side, mut misses) = (side, 0);
     while pts.len() < nodes {
         let p = [rng.range(0.0, side), rng.range(0.0, side)];
         if pts.iter().all(|q| (p[0] - q[0]).hypot(p[1] - q[1]) >= 0.95) {
             pts.push(p);
+        } else {
+            // Crowded: widen the square a little rather than search forever.
+            misses += 1;
+            if misses % 100 == 0 {
+                side += 0.1;
+            }
         }
     }
     let dist = |a: usize, b: usize| (pts[a][0] - pts[b][0]).hypot(pts[a][1] - pts[b][1]);
