@@ -288,7 +288,8 @@ pub fn run(opts: &DemoOptions) -> Result<RunReport, DemoError> {
     let control = Sender::new(ipc::control_service(&node, &fleet_name)?, "control")?;
     wake.notify(ipc::EV_HELLO)?;
 
-    let max_planned = planned.iter().copied().max().unwrap_or(0) as f64;
+    // A plan takes at most sum(losses) stages (max on fixed paths).
+    let max_planned = (2 * planned.iter().copied().max().unwrap_or(0)).max(planned.iter().sum()) as f64 / 2.0;
     let injected: f64 = opts.delays.iter().map(|d| d.2 as f64 / 1000.0).sum();
     let deadline_s = opts
         .deadline

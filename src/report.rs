@@ -33,7 +33,8 @@ pub struct RobotReport {
     pub name: String,
     /// Loss of the strategy selected at the start, in stages.
     pub planned_loss: u32,
-    /// Stage at which the robot reached its goal for good (its achieved loss), if it did.
+    /// Its loss as the run achieved it (the stage it reached its goal for good,
+    /// on fixed paths), if it did reach it.
     pub achieved_loss: Option<u32>,
     /// Seconds from the start of the run to its arrival.
     pub arrival_seconds: Option<f64>,
@@ -168,10 +169,39 @@ pub fn build(meta: &TableMeta, goals: &[u32], fleet: &str, planned: &[u32], rec:
     for (i, rm) in meta.robots.iter().enumerate() {
         let goal = goals.get(i).copied().unwrap_or(rm.cells - 1);
         let mine: Vec<&Progress> = rec.progress.iter().filter(|p| p.robot as usize == i).collect();
-        let arrival = mine
+        // Where the robot was at the end of every stage it reported (stage 0: the start).
+        let mut at_end: std::collections::BTreeMap<u64, &Progress> = std::collections::BTreeMap::new();
+        for p in mine
             .iter()
-            .filter(|p| p.cell == goal && p.status == crate::ipc::progress_status::DONE)
-            .min_by_key(|p| p.stage_done);
+            .filter(|p| p.status == crate::ipc::progress_status::DONE)
+        {
+            at_end.insert(p.stage_done, p);
+        }
+        // At its goal for good from this stage on (on a roadmap a robot may
+        // pass its goal, or leave it to make way, and come back).
+        let home_from = match at_end.iter().next_back() {
+            Some((_, p)) if p.cell == goal => Some(
+                at_end
+                    .iter()
+                    .rev()
+                    .find(|(_, p)| p.cell != goal)
+                    .map_or(0, |(k, _)| k + 1),
+            ),
+            _ => None,
+        };
+        let arrival = home_from.and_then(|k| at_end.range(k..).next().map(|(_, p)| *p));
+        // The loss as the table counts it: `arrival` is the final arrival
+        // stage; `time_away` counts the stages that did not begin at the goal
+        // and stay there (the same on fixed paths).
+        let achieved = home_from.map(|k| match meta.loss {
+            crate::table::LossKind::Arrival => k as u32,
+            crate::table::LossKind::TimeAway => (1..=k)
+                .filter(|s| {
+                    !(at_end.get(&(s - 1)).is_some_and(|p| p.cell == goal)
+                        && at_end.get(s).is_some_and(|p| p.cell == goal))
+                })
+                .count() as u32,
+        });
         let last = mine.iter().max_by_key(|p| (p.stage_done, p.sent_ns));
         let mut cmds: Vec<&Command> = rec.commands.iter().filter(|c| c.robot as usize == i).collect();
         cmds.sort_by_key(|c| c.stage);
@@ -200,7 +230,7 @@ pub fn build(meta: &TableMeta, goals: &[u32], fleet: &str, planned: &[u32], rec:
         robots.push(RobotReport {
             name: rm.name.clone(),
             planned_loss: planned.get(i).copied().unwrap_or(0),
-            achieved_loss: arrival.map(|p| p.stage_done as u32),
+            achieved_loss: achieved,
             arrival_seconds: arrival.map(|p| p.sent_ns.saturating_sub(rec.start_ns) as f64 * 1e-9),
             stages_held,
             barrier_wait_seconds: wait_ns as f64 * 1e-9,

@@ -99,7 +99,10 @@ pub struct Walk {
 pub fn walk(view: &TableView<'_>, state: u64, entry: u64) -> Result<Walk, TableLookupError> {
     let g = view.entry_index(state, entry)?;
     let losses = view.losses(g);
-    let limit = losses.iter().copied().max().unwrap_or(0) as usize + 1;
+    // Every stage before the goal state costs some robot a stage (on a
+    // roadmap under `time_away` a robot at its goal may step aside for free
+    // only while another pays), so a walk has at most sum(losses) stages.
+    let limit = losses.iter().map(|l| *l as usize).sum::<usize>() + 1;
     let mut states = vec![state];
     let (mut s, mut e) = (state, entry);
     while let Some((s2, e2)) = view.follow(s, e)? {

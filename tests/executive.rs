@@ -23,6 +23,8 @@
 //! - `bay-swap.json`: two discs on one corridor roadmap with a passing bay,
 //!   delay_robust; one must step into the bay: [19, 22] with weights 1,1,
 //!   [22, 19] with 1,10, decided at stage 7.
+//! - `step-aside.json`: r0 starts at its goal, a junction r1 must cross, so
+//!   it steps into a pocket and comes back: losses [4, 6] over 7 stages.
 
 use std::fs::{self, File, OpenOptions};
 use std::os::unix::process::CommandExt;
@@ -1285,4 +1287,19 @@ fn roadmap_weight_change_mid_run_sends_the_other_robot_into_the_bay() {
     }
     drop(obs);
     fleet.stop();
+}
+
+#[test]
+fn roadmap_robot_that_starts_at_its_goal_steps_aside_and_achieves_its_planned_loss() {
+    let _one = one_fleet_at_a_time();
+    let mut fleet = Fleet::new("stepaside");
+    let (status, report) = fleet.demo("step-aside.json", &[]);
+    assert_arrived_as_planned(&fleet, status, &report);
+    let r0 = &robots_of(&report)[0];
+    // Home for good only after stage 7, though its loss (time away) is 4.
+    if r0["planned_loss"] != 4 || r0["arrival_seconds"].as_f64().unwrap_or(0.0) < 6.0 * 0.25 {
+        fleet.fail(&format!(
+            "r0 should lose 4 stages and be home after stage 7:\n{report:#}"
+        ));
+    }
 }

@@ -12,8 +12,9 @@
 //! - an own reading of the scenario JSON: own cell layout, own stage motion
 //!   along the edge polylines and own signed distances, to check every
 //!   returned schedule densely;
-//! - a deterministic corridor with a side pocket where a minimal strategy
-//!   takes more stages than the fewest possible (the caution of DESIGN.md §2);
+//! - a deterministic crossroads where a minimal strategy takes more stages
+//!   than the fewest possible (the caution of DESIGN.md §2), and a
+//!   `time_away` strategy with more stages than its largest loss;
 //! - the bundled H map (two symmetric minimal strategies);
 //! - a classic MAPF sum-of-costs search on random grids, written on grid
 //!   coordinates alone.
@@ -129,32 +130,11 @@ impl Case {
 
 /// Loss vectors of every minimal strategy from `state`, as `select::all_from` walks them.
 fn dp_losses(view: &TableView<'_>, state: u64) -> Result<Vec<Vec<u32>>, String> {
-    Ok(all_walks(view, state)?.into_iter().map(|w| w.losses).collect())
-}
-
-/// Every minimal strategy from `state`, walked out by `select::all_from`.
-fn all_walks(view: &TableView<'_>, state: u64) -> Result<Vec<select::Walk>, String> {
-    if std::env::var_os("SCRATCH_WALK").is_some() {
-        let mut out = Vec::new();
-        for e in 0..view.entry_count(state).map_err(|e| e.to_string())? {
-            let g = view.entry_index(state, e).map_err(|e| e.to_string())?;
-            let mut states = vec![state];
-            let (mut s, mut en) = (state, e);
-            while let Some((s2, e2)) = view.follow(s, en).map_err(|e| e.to_string())? {
-                states.push(s2);
-                (s, en) = (s2, e2);
-                if states.len() > 1000 {
-                    return Err("loop".into());
-                }
-            }
-            out.push(select::Walk {
-                losses: view.losses(g),
-                states,
-            });
-        }
-        return Ok(out);
-    }
-    select::all_from(view, state).map_err(|e| e.to_string())
+    Ok(select::all_from(view, state)
+        .map_err(|e| e.to_string())?
+        .into_iter()
+        .map(|w| w.losses)
+        .collect())
 }
 
 // ---------------------------------------------------------------------------
@@ -219,8 +199,8 @@ fn check_layout(case: &Case) -> Result<(), String> {
 
 /// Property 1: M(s) from the table (one walk per entry, strictly ascending
 /// loss vectors) equals the forward search's Pareto set, from the start and
-/// from `extra` random free states; states in collision have no strategy.
-/// Returns |M(start)|.
+/// from `extra` random free states (every free state when `extra` is
+/// `usize::MAX`); states in collision have no strategy. Returns |M(start)|.
 fn check_dp_equals_forward(case: &Case, rng: &mut Rng, extra: usize) -> Result<usize, String> {
     let view = case.view();
     let joint = case.joint();
@@ -240,6 +220,9 @@ fn check_dp_equals_forward(case: &Case, rng: &mut Rng, extra: usize) -> Result<u
     );
     let mut froms = vec![start];
     let mut colliding = Vec::new();
+    if extra == usize::MAX {
+        froms.extend((0..view.states()).filter(|&s| s != start && joint.free(&view.cells(s))));
+    }
     for _ in 0..400 {
         if froms.len() > extra && colliding.len() >= 2 {
             break;
@@ -294,7 +277,7 @@ fn check_schedules(case: &Case, state: u64, samples: usize, grid: usize) -> Resu
     let joint = case.joint();
     let own = OwnGeo::new(&case.spec);
     let goals = own.goals();
-    let walks = all_walks(&view, state)?;
+    let walks = select::all_from(&view, state).map_err(|e| e.to_string())?;
     let mut stages = 0;
     for (e, w) in walks.iter().enumerate() {
         let tag = format!("from {:?}, strategy {e} {:?}", view.cells(state), w.losses);
@@ -421,65 +404,56 @@ impl Tally {
     }
 }
 
-fn dp_matches_forward_search(robots: usize, cases: u32, seed: u64) {
+/// Runs property 1 on `cases` random scenarios, each compared from the start
+/// and `extra` random free states, or from every free state for one seed in
+/// `all_every` when given.
+fn dp_matches_forward_search(robots: usize, cases: u32, seed: u64, extra: usize, all_every: Option<u64>) {
     let tally = Tally::default();
     run_cases(cases, seed, |s| {
         let mut rng = Rng::new(s);
-        if std::env::var_os("SCRATCH_TIME").is_some() {
-            eprintln!("seed {s}");
-        }
         let (spec, kinds) = random_spec(&mut rng, robots);
-        if std::env::var_os("SCRATCH_TIME").is_some() {
-            eprintln!("json {}", spec.json());
-        }
         bump(&tally.drawn, true);
         let Ok(case) = Case::new(&spec.json()) else {
             return Ok(());
         };
-        if std::env::var_os("SCRATCH_TIME").is_some() {
-            eprintln!("built");
-        }
-        let t0 = std::time::Instant::now();
         let strategies = case.run(|c| {
             check_layout(c)?;
-            check_dp_equals_forward(c, &mut rng, 4)
+            check_dp_equals_forward(
+                c,
+                &mut rng,
+                match all_every {
+                    Some(k) if s % k == 0 => usize::MAX,
+                    _ => extra,
+                },
+            )
         })?;
-        if std::env::var_os("SCRATCH_TIME").is_some() {
-            eprintln!(
-                "build {:.3}s (cspace {:.3}) check {:.3}s cells {:?} model {:?}",
-                case.built.cspace_seconds + case.built.solve_seconds,
-                case.built.cspace_seconds,
-                t0.elapsed().as_secs_f64(),
-                case.space().robots.iter().map(|r| r.cells()).collect::<Vec<_>>(),
-                case.spec.model
-            );
-        }
         tally.count(&case, &kinds, strategies);
         Ok(())
     });
     tally.assert_coverage(&format!("{robots} robots, DP vs forward search"));
 }
 
-/// 1. Two robots: the table's M(s) equals the forward search's Pareto set
-/// from the start and from random free states.
+/// Property 1, two robots: the table's M(s) equals the forward search's Pareto set
+/// from the start and from 4 random free states, and from every free state
+/// in about half of the scenarios.
 #[test]
 fn two_robots_table_equals_forward_search() {
-    dp_matches_forward_search(2, 160, 0x726f_6164_0002);
+    dp_matches_forward_search(2, 500, 0x726f_6164_0002, 4, Some(2));
 }
 
-/// 1. Three robots: the same.
+/// Property 1, three robots: the same, from the start and 12 random free states.
 #[test]
 fn three_robots_table_equals_forward_search() {
-    dp_matches_forward_search(3, 50, 0x726f_6164_0003);
+    dp_matches_forward_search(3, 300, 0x726f_6164_0003, 12, None);
 }
 
-/// 2. Every schedule from the start and from random states with strategies
+/// Property 2: every schedule from the start and from random states with strategies
 /// is a real, collision-free walk of the own geometry with the right losses.
 #[test]
 fn every_schedule_is_a_collision_free_walk_with_its_losses() {
     let tally = Tally::default();
     let stages = Cell::new(0usize);
-    run_cases(90, 0x726f_6164_0004, |s| {
+    run_cases(300, 0x726f_6164_0004, |s| {
         let mut rng = Rng::new(s);
         let robots = if s % 3 == 0 { 3 } else { 2 };
         let (spec, kinds) = random_spec(&mut rng, robots);
@@ -490,7 +464,7 @@ fn every_schedule_is_a_collision_free_walk_with_its_losses() {
         let view = case.view();
         let mut froms = vec![view.start_state()];
         for _ in 0..200 {
-            if froms.len() == 3 {
+            if froms.len() == 4 {
                 break;
             }
             let st = rng.below(view.states() as usize) as u64;
@@ -514,54 +488,50 @@ fn every_schedule_is_a_collision_free_walk_with_its_losses() {
 // 3. A minimal strategy longer than the fewest stages
 // ---------------------------------------------------------------------------
 
-/// A corridor from w (0, 0) to e (5.5, 0) with a pocket p at (4, 1.3) off
-/// the junction j (4, 0). Robot r0 goes w -> e, robot r1 e -> w: one of them
-/// must duck into the pocket. r1 ducking is quick (the pocket is near its
-/// start); r0 ducking means r0 goes all the way to the pocket and waits while
-/// r1 passes. Both are minimal; they take different numbers of stages.
-fn corridor_with_pocket(loss: Loss) -> String {
-    format!(
-        r#"{{
-  "name": "corridor-pocket",
+/// A crossroads: a short road s (0, -1.5) -> o (0, 0) -> n (0, 1.5) and a
+/// long one w (-1, 0) -> o -> e (6, 0). Robot r0 crosses from s to n, robot
+/// r1 drives from w to e; they meet at o. If r1 goes first, r0 waits a
+/// little and everything is over when r1 arrives: the fewest stages. If r0
+/// goes first, r0 rushes home while r1 is held up and arrives later: a
+/// minimal strategy with more stages than the fewest possible (DESIGN.md §2).
+const CROSSROADS: &str = r#"{
+  "name": "crossroads",
   "dt": 1.0,
-  "loss": "{}",
-  "roadmaps": {{
-    "C": {{
-      "nodes": {{ "w": [0, 0], "j": [4, 0], "e": [5.5, 0], "p": [4, 1.3] }},
-      "edges": [["w", "j"], ["j", "e"], ["j", "p"]]
-    }}
-  }},
+  "loss": "LOSS",
+  "roadmaps": {
+    "X": {
+      "nodes": { "o": [0, 0], "n": [0, 1.5], "s": [0, -1.5], "w": [-1, 0], "e": [6, 0] },
+      "edges": [["s", "o"], ["o", "n"], ["w", "o"], ["o", "e"]]
+    }
+  },
   "robots": [
-    {{ "name": "r0", "shape": {{ "disc": {{ "radius": 0.4 }} }}, "speed": 1.0,
-      "roadmap": "C", "start": "w", "goal": "e" }},
-    {{ "name": "r1", "shape": {{ "disc": {{ "radius": 0.4 }} }}, "speed": 1.0,
-      "roadmap": "C", "start": "e", "goal": "w" }}
+    { "name": "r0", "shape": { "disc": { "radius": 0.4 } }, "speed": 1.0,
+      "roadmap": "X", "start": "s", "goal": "n" },
+    { "name": "r1", "shape": { "disc": { "radius": 0.4 } }, "speed": 1.0,
+      "roadmap": "X", "start": "w", "goal": "e" }
   ]
-}}"#,
-        loss.name()
-    )
-}
+}"#;
 
-/// 3. DESIGN.md §2's caution: from the start of the corridor, some minimal
-/// strategy takes more stages than another minimal strategy and than the
-/// fewest stages any plan needs, so it leaves the start towards a state of a
-/// later breadth-first wavefront; the table still finds every minimal
-/// strategy, from every free state.
+/// Property 3, DESIGN.md §2's caution: at the crossroads some minimal strategy from
+/// the start takes more stages than another minimal strategy and than the
+/// fewest stages any plan needs (so its first step leads to a state of a
+/// later breadth-first wavefront from the goal); the table still holds every
+/// minimal strategy, from every free state, and each is collision-free.
 #[test]
 fn a_minimal_strategy_may_take_more_stages_than_the_fewest() {
     for loss in [Loss::Arrival, Loss::TimeAway] {
-        let case = Case::new(&corridor_with_pocket(loss)).expect("valid scenario");
+        let case = Case::new(&CROSSROADS.replace("LOSS", loss.name())).expect("valid scenario");
         let r = case.run(|c| {
             check_layout(c)?;
             let view = c.view();
             let joint = c.joint();
             let start = view.start_state();
-            let walks = all_walks(&view, start)?;
+            let walks = select::all_from(&view, start).map_err(|e| e.to_string())?;
             let stages: Vec<usize> = walks.iter().map(|w| w.states.len() - 1).collect();
             let fewest = joint.fewest_stages(&view.cells(start)).ok_or("goal unreachable")? as usize;
             let losses: Vec<&Vec<u32>> = walks.iter().map(|w| &w.losses).collect();
             eprintln!(
-                "corridor ({}): minimal strategies {losses:?} take {stages:?} stages; fewest possible {fewest}",
+                "crossroads ({}): minimal strategies {losses:?} take {stages:?} stages; fewest possible {fewest}",
                 loss.name()
             );
             let (lo, hi) = (
@@ -573,14 +543,17 @@ fn a_minimal_strategy_may_take_more_stages_than_the_fewest() {
                 "expected a minimal strategy longer than another one and than the fewest stages ({fewest}): \
                  {losses:?} take {stages:?}"
             );
+            let mut compared = 0;
             for s in 0..view.states() {
                 let from = view.cells(s);
                 if joint.free(&from) {
                     let (dp, fw) = (dp_losses(&view, s)?, joint.pareto(c.loss(), &from));
                     ensure!(dp == fw, "from {from:?}: table M(s) {dp:?}, forward search {fw:?}");
                     check_schedules(c, s, 64, 24)?;
+                    compared += 1;
                 }
             }
+            eprintln!("crossroads ({}): {compared} free states compared", loss.name());
             Ok(())
         });
         if let Err(e) = r {
@@ -589,11 +562,93 @@ fn a_minimal_strategy_may_take_more_stages_than_the_fewest() {
     }
 }
 
+/// Under `time_away` a plan can take more stages than its largest loss: here
+/// r0 starts at its goal j, waits there for free, steps into the pocket p
+/// while r1 passes on its way from w to e, and comes back after r1 has
+/// arrived. Losses [4, 6], 7 stages. The table must hand that strategy out.
+const STEP_ASIDE: &str = r#"{
+  "name": "step-aside",
+  "dt": 1.0,
+  "roadmaps": {
+    "C": {
+      "nodes": { "w": [-5, 0], "j": [0, 0], "e": [1, 0], "p": [0, 1.2] },
+      "edges": [["w", "j"], ["j", "e"], ["j", "p"]]
+    }
+  },
+  "robots": [
+    { "name": "r0", "shape": { "disc": { "radius": 0.4 } }, "speed": 1.0,
+      "roadmap": "C", "start": "j", "goal": "j" },
+    { "name": "r1", "shape": { "disc": { "radius": 0.4 } }, "speed": 1.0,
+      "roadmap": "C", "start": "w", "goal": "e" }
+  ]
+}"#;
+
+/// Property 3b: a `time_away` strategy with more stages than its largest loss is
+/// walked out by `select::all_from` (not reported as a corrupt table), equals
+/// the forward search, and is collision-free with the losses it claims.
+#[test]
+fn a_time_away_strategy_may_take_more_stages_than_its_largest_loss() {
+    let case = Case::new(STEP_ASIDE).expect("valid scenario");
+    let r = case.run(|c| {
+        let view = c.view();
+        let start = view.start_state();
+        let fw = c.joint().pareto(Loss::TimeAway, &view.cells(start));
+        ensure!(fw == vec![vec![4, 6]], "forward search {fw:?}, expected [[4, 6]]");
+        let walks = select::all_from(&view, start).map_err(|e| format!("select::all_from: {e}"))?;
+        let dp: Vec<&Vec<u32>> = walks.iter().map(|w| &w.losses).collect();
+        ensure!(dp == vec![&fw[0]], "table M(start) {dp:?}, forward search {fw:?}");
+        ensure!(
+            walks[0].states.len() - 1 == 7,
+            "expected 7 stages, got {}",
+            walks[0].states.len() - 1
+        );
+        check_schedules(c, start, 128, 32)?;
+        Ok(())
+    });
+    if let Err(e) = r {
+        panic!("{e}");
+    }
+}
+
+/// The own checks are not vacuous: at the crossroads they reject a stage in
+/// which the robots collide, a jump between cells that no step joins, and
+/// recompute losses of a hand-made schedule under both conventions.
+#[test]
+fn own_checks_reject_bad_stages() {
+    let spec = Spec::from_json(&CROSSROADS.replace("LOSS", "arrival"));
+    let own = OwnGeo::new(&spec);
+    // Cells in name order: e 0, n 1, o 2, s 3, w 4; then s-o's interior cell 5
+    // at (0, -0.5), o-n's cell 6 at (0, 0.5), o-e's cells 7..=11.
+    let (s, o, w, e, so) = (3, 2, 4, 0, 5);
+    assert_eq!(
+        (own.graphs[0].start, own.graphs[0].goal, own.graphs[1].start),
+        (s, 1, w)
+    );
+    assert_eq!(own.graphs[0].cells[so as usize], [0.0, -0.5]);
+    assert!(own.check_stage(&[s, w], &[s, w], 64, 24).is_ok());
+    assert!(own.check_stage(&[s, w], &[so, w], 64, 24).is_ok());
+    // r1 reaches o while r0 is half a metre below it: the discs overlap.
+    let crash = own.check_stage(&[s, w], &[so, o], 64, 24);
+    assert!(crash.as_ref().is_err_and(|m| m.contains("overlap")), "{crash:?}");
+    // s to o is two steps.
+    let jump = own.check_stage(&[s, w], &[o, w], 64, 24);
+    assert!(jump.as_ref().is_err_and(|m| m.contains("not a step")), "{jump:?}");
+    // r1 halts at its goal, steps out to o-e's last interior cell 11 and
+    // back; r0 crosses and arrives at stage 4.
+    let goals = [1, e];
+    let schedule = vec![vec![s, e], vec![so, e], vec![o, 11], vec![6, e], vec![1, e]];
+    for k in 0..schedule.len() - 1 {
+        assert!(own.check_stage(&schedule[k], &schedule[k + 1], 64, 24).is_ok());
+    }
+    assert_eq!(schedule_losses(&schedule, &goals, Loss::Arrival), vec![4, 3]);
+    assert_eq!(schedule_losses(&schedule, &goals, Loss::TimeAway), vec![4, 2]);
+}
+
 // ---------------------------------------------------------------------------
 // 4. The H map
 // ---------------------------------------------------------------------------
 
-/// 4. The bundled H map (paper Fig. 9): exactly two minimal strategies,
+/// Property 4: the bundled H map (paper Fig. 9): exactly two minimal strategies,
 /// symmetric (losses [a, b] and [b, a], a != b), matching the forward search,
 /// both collision-free.
 #[test]
@@ -623,7 +678,7 @@ fn h_map_has_two_symmetric_minimal_strategies() {
 // 5. Multi-agent path finding
 // ---------------------------------------------------------------------------
 
-/// 5. On random 4-connected grids imported as roadmaps (discs of radius 0.3,
+/// Property 5: on random 4-connected grids imported as roadmaps (discs of radius 0.3,
 /// unit edges, speed 1, dt 1, synchronous, arrival), the least loss sum over
 /// the table's minimal strategies is the MAPF optimal sum of costs, and the
 /// table's M(start) equals the forward search's.
@@ -631,8 +686,9 @@ fn h_map_has_two_symmetric_minimal_strategies() {
 fn grid_roadmaps_reach_the_mapf_optimal_sum_of_costs() {
     let checked = Cell::new(0usize);
     let nontrivial = Cell::new(0usize);
+    let coupled = Cell::new(0usize);
     let log = std::cell::RefCell::new(Vec::new());
-    run_cases(24, 0x726f_6164_0005, |s| {
+    run_cases(40, 0x726f_6164_0005, |s| {
         let mut rng = Rng::new(s);
         let (w, h) = (rng.int(4, 5), rng.int(4, 5));
         let agents = rng.int(2, 3);
@@ -651,14 +707,17 @@ fn grid_roadmaps_reach_the_mapf_optimal_sum_of_costs() {
             let fw = c.joint().pareto(Loss::Arrival, &view.cells(view.start_state()));
             ensure!(dp == fw, "table M(start) {dp:?}, forward search {fw:?}");
             let walls = grid.free.iter().filter(|f| !**f).count();
+            // Each agent alone: a lower bound that the optimum exceeds when the agents interact.
+            let alone: u32 = starts.iter().zip(&goals).map(|(a, b)| grid.distance(*a, *b).unwrap_or(0)).sum();
             let line = format!(
-                "{w}x{h} grid, {walls} walls, {agents} agents {:?} -> {:?}: SOC {soc:?}, M(start) {dp:?}",
+                "{w}x{h} grid, {walls} walls, {agents} agents {:?} -> {:?}: SOC {soc:?} (agents alone {alone}), M(start) {dp:?}",
                 starts.iter().map(|&p| grid.name(p)).collect::<Vec<_>>(),
                 goals.iter().map(|&p| grid.name(p)).collect::<Vec<_>>()
             );
             log.borrow_mut().push(line);
             bump(&checked, soc.is_some());
             bump(&nontrivial, dp.len() >= 2);
+            bump(&coupled, soc.is_some_and(|v| v > alone));
             Ok(())
         })
     });
@@ -666,15 +725,22 @@ fn grid_roadmaps_reach_the_mapf_optimal_sum_of_costs() {
         eprintln!("mapf: {line}");
     }
     eprintln!(
-        "mapf: {} instances with a solution checked, {} with >= 2 minimal strategies",
+        "mapf: {} instances with a solution checked, {} where the agents must interact (SOC above the \
+         agents-alone bound), {} with >= 2 minimal strategies",
         checked.get(),
+        coupled.get(),
         nontrivial.get()
     );
     if std::env::var_os("PROPTEST_CASES").is_none() {
         assert!(
-            checked.get() >= 20,
+            checked.get() >= 30,
             "only {} solvable MAPF instances",
             checked.get()
+        );
+        assert!(
+            coupled.get() >= 8,
+            "only {} MAPF instances where the agents interact",
+            coupled.get()
         );
     }
 }

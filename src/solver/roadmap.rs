@@ -285,7 +285,6 @@ fn kernel<const N: usize>(
                         w.buckets[0].push(id);
                     }
                     let mut out: Vec<Vec<Cand<N>>> = (0..threads).map(|_| Vec::new()).collect();
-                    let mut ways: Vec<Cand<N>> = Vec::with_capacity(1024);
                     let mut sum = 0usize;
                     let mut bucket = std::mem::take(&mut w.buckets[0]);
                     let mut cursor = 0usize;
@@ -294,7 +293,7 @@ fn kernel<const N: usize>(
                         // Extend up to a round's worth of this sum's labels.
                         let end = bucket.len().min(cursor + ROUND);
                         for &id in &bucket[cursor..end] {
-                            w.extend(ctx, id, &mut ways, &mut out);
+                            w.extend(ctx, id, &mut out);
                         }
                         cursor = end;
                         remaining[t].store(bucket.len() - cursor, Ordering::Relaxed);
@@ -509,7 +508,7 @@ struct Worker<const N: usize> {
 impl<const N: usize> Worker<N> {
     /// Takes label `id` (of this thread) as final and offers its extension to
     /// every predecessor: here, or through `out` to the predecessor's owner.
-    fn extend(&mut self, ctx: &Ctx<'_, N>, id: u32, ways: &mut Vec<Cand<N>>, out: &mut [Vec<Cand<N>>]) {
+    fn extend(&mut self, ctx: &Ctx<'_, N>, id: u32, out: &mut [Vec<Cand<N>>]) {
         let k = id as usize;
         if self.labels.rec[k].flag == DEAD {
             return;
@@ -539,7 +538,6 @@ impl<const N: usize> Worker<N> {
         let mut idx = lo;
         let mut m = [0u32; N];
         let mut r = 0usize;
-        ways.clear();
         loop {
             if idx[r] == hi[r] {
                 if r == 0 {
@@ -587,21 +585,20 @@ impl<const N: usize> Worker<N> {
                 cand[i] = l2[i] + (!free) as u32;
             }
             if moving > 0 {
-                ways.push((s as u32, cand, act, tie_key(progress, moving), gid));
+                let key = tie_key(progress, moving);
+                let owner = owner(s, ctx.threads);
+                if owner == self.t {
+                    self.insert(s, cand, (act, key), gid);
+                } else {
+                    out[owner].push((s as u32, cand, act, key, gid));
+                }
             }
             idx[r] += 1;
-        }
-        for &(s, cand, act, key, parent) in ways.iter() {
-            let owner = owner(s as usize, ctx.threads);
-            if owner == self.t {
-                self.insert(s as usize, cand, (act, key), parent);
-            } else {
-                out[owner].push((s, cand, act, key, parent));
-            }
         }
     }
 
     /// Offers a candidate to state `s`, one of this thread's.
+    #[inline]
     fn insert(&mut self, s: usize, cand: [u32; N], (act, key): ([u8; N], u16), parent: u32) {
         insert(
             &mut self.labels,

@@ -758,9 +758,9 @@ impl<'a> Joint<'a> {
     /// Joint cells of an own index.
     pub fn cells(&self, mut s: usize) -> Vec<u32> {
         let mut out = vec![0; self.n];
-        for i in 0..self.n {
-            out[i] = (s / self.strides[i]) as u32;
-            s %= self.strides[i];
+        for (c, stride) in out.iter_mut().zip(&self.strides) {
+            *c = (s / stride) as u32;
+            s %= stride;
         }
         out
     }
@@ -927,8 +927,8 @@ impl<'a> Joint<'a> {
                     });
                 }
                 Loss::Arrival => {
-                    for i in 0..n {
-                        if done >> i & 1 == 0 && cur[i] == self.goal[i] {
+                    for (i, (c, g)) in cur.iter().zip(&self.goal).enumerate() {
+                        if done >> i & 1 == 0 && c == g {
                             offer(&mut labels, &mut heap, terminal, key(s, done | 1 << i), l);
                         }
                     }
@@ -1038,7 +1038,7 @@ fn random_body(rng: &mut Rng) -> Body {
         }
         Body::Polygon(pts)
     } else {
-        Body::Disc(rng.range(0.12, 0.42))
+        Body::Disc(rng.range(0.15, 0.45))
     }
 }
 
@@ -1079,10 +1079,15 @@ pub fn random_spec(rng: &mut Rng, robots: usize) -> (Spec, Kinds) {
             _ => Some(Loss::Arrival),
         };
         let pers: Vec<f64> = (0..robots).map(|_| rng.range(0.6, 1.3)).collect();
-        let mode = rng.below(3); // 0 shared, 1 separate, 2 mixed
+        // 0: all on one shared roadmap, 1: a roadmap each, 2: robots 0 and 1 share one.
+        let mode = match rng.below(20) {
+            0..=8 => 0,
+            9..=14 => 1,
+            _ => 2,
+        };
         let mut maps = BTreeMap::new();
         let mut kinds = Kinds {
-            shared: mode == 0,
+            shared: mode == 0 || (mode == 2 && robots == 2),
             ..Kinds::default()
         };
         let side = rng.range(2.6, 3.6);
@@ -1116,23 +1121,37 @@ pub fn random_spec(rng: &mut Rng, robots: usize) -> (Spec, Kinds) {
             let names: Vec<&String> = map.nodes.iter().map(|(n, _)| n).collect();
             let group = if on_shared { 0 } else { i + 1 };
             // On a shared map, starts and goals are distinct nodes; often the
-            // robots trade places.
-            let pick = |rng: &mut Rng, avoid: &[&String]| loop {
-                let c = names[rng.below(names.len())];
-                if !avoid.contains(&c) {
-                    break c.clone();
+            // robots trade places. Goals lie far from starts (best of three
+            // tries), so paths cross the middle and robots meet.
+            let pick = |rng: &mut Rng, avoid: &[&String], away: Option<&String>| {
+                let mut best: Option<(f64, String)> = None;
+                for _ in 0..3 {
+                    let c = loop {
+                        let c = names[rng.below(names.len())];
+                        if !avoid.contains(&c) {
+                            break c;
+                        }
+                    };
+                    let d = away.map_or(0.0, |a| {
+                        let (p, q) = (map.at(a), map.at(c));
+                        (p[0] - q[0]).hypot(p[1] - q[1])
+                    });
+                    if best.as_ref().is_none_or(|b| d > b.0) {
+                        best = Some((d, c.clone()));
+                    }
                 }
+                best.expect("three tries").1
             };
             let same: Vec<&(usize, String, String)> = taken.iter().filter(|t| t.0 == group).collect();
             let starts: Vec<&String> = same.iter().map(|t| &t.1).collect();
             let goals: Vec<&String> = same.iter().map(|t| &t.2).collect();
-            let start = pick(rng, &starts);
-            let goal = if on_shared && !same.is_empty() && rng.chance(0.5) && !goals.contains(&&same[0].1) {
+            let start = pick(rng, &starts, None);
+            let goal = if on_shared && !same.is_empty() && rng.chance(0.75) && !goals.contains(&&same[0].1) {
                 same[0].1.clone()
             } else if rng.chance(0.08) && !goals.contains(&&start) {
                 start.clone()
             } else {
-                pick(rng, &goals)
+                pick(rng, &goals, Some(&start))
             };
             taken.push((group, start.clone(), goal.clone()));
             specs.push(RobotSpec {
@@ -1211,6 +1230,25 @@ impl Grid {
             k += 1;
         }
         out
+    }
+
+    /// Fewest moves from cell `a` to cell `b` alone on the grid (`None` if apart).
+    pub fn distance(&self, a: usize, b: usize) -> Option<u32> {
+        let mut dist = vec![u32::MAX; self.free.len()];
+        dist[a] = 0;
+        let mut queue = VecDeque::from([a]);
+        while let Some(c) = queue.pop_front() {
+            if c == b {
+                return Some(dist[c]);
+            }
+            for d in self.neighbours(c) {
+                if dist[d] == u32::MAX {
+                    dist[d] = dist[c] + 1;
+                    queue.push_back(d);
+                }
+            }
+        }
+        None
     }
 
     /// The node name of cell `c`: `"x,y"`.
@@ -1342,7 +1380,8 @@ pub fn mapf_sum_of_costs(grid: &Grid, starts: &[usize], goals: &[usize]) -> Opti
 }
 
 /// A random MAPF instance: a `w` x `h` grid with a few walls, `agents`
-/// agents with distinct starts and distinct goals in one connected component.
+/// agents with distinct starts and distinct goals in one connected component
+/// (in 40% of instances the agents trade places in a cycle).
 pub fn random_mapf(rng: &mut Rng, w: usize, h: usize, agents: usize) -> (Grid, Vec<usize>, Vec<usize>) {
     loop {
         let walls = rng.int(1, (w * h) / 5);
@@ -1362,8 +1401,13 @@ pub fn random_mapf(rng: &mut Rng, w: usize, h: usize, agents: usize) -> (Grid, V
         let mut pool = comp.clone();
         rng.shuffle(&mut pool);
         let starts: Vec<usize> = pool[..agents].to_vec();
-        rng.shuffle(&mut pool);
-        let goals: Vec<usize> = pool[..agents].to_vec();
+        // Often the agents trade places, which forces them to interact.
+        let goals: Vec<usize> = if rng.chance(0.4) {
+            (0..agents).map(|i| starts[(i + 1) % agents]).collect()
+        } else {
+            rng.shuffle(&mut pool);
+            pool[..agents].to_vec()
+        };
         return (grid, starts, goals);
     }
 }
