@@ -39,7 +39,7 @@ fn bench(c: &mut Criterion) {
         });
         g.bench_function(format!("dp/{name}"), |b| {
             b.iter(
-                || match roadmap::solve(black_box(&space), scenario.loss, 0, &Silent) {
+                || match roadmap::solve(black_box(&space), scenario.loss, &Silent) {
                     Ok(s) => s,
                     Err(e) => panic!("{e}"),
                 },

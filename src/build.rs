@@ -113,7 +113,7 @@ pub fn build(
     let (space, t1, solution) = if scenario.is_roadmap() {
         let rs = crate::roadmap::cspace::build(scenario, options.threads, progress);
         let t1 = Instant::now();
-        let solution = solver::roadmap::solve(&rs, scenario.loss, options.threads, progress)?;
+        let solution = solver::roadmap::solve(&rs, scenario.loss, progress)?;
         (Space::Roadmaps(rs), t1, solution)
     } else {
         let cs = cspace::build(scenario, options.threads, progress)

@@ -31,9 +31,6 @@
 //! Every candidate for a label exists before the label is taken, so the
 //! choice does not depend on the order of the work.
 
-use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
-use std::sync::{Barrier, Mutex};
-
 use crate::progress::Progress;
 use crate::roadmap::cspace::RoadmapSpace;
 use crate::scenario::LossConvention;
@@ -45,29 +42,21 @@ const TENTATIVE: u8 = 0;
 const FINAL: u8 = 1;
 const DEAD: u8 = 2;
 
-/// Solves the roadmap DP over `space` with loss convention `loss`, on
-/// `threads` threads (0 = all cores, at most [`MAX_THREADS`]). The tables are
-/// the same whatever the thread count.
+/// Solves the roadmap DP over `space` with loss convention `loss`.
 pub fn solve(
     space: &RoadmapSpace,
     loss: LossConvention,
-    threads: usize,
     progress: &dyn Progress,
 ) -> Result<Solution, SolveError> {
-    let threads = if threads == 0 {
-        std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1)
-    } else {
-        threads
-    };
     match space.robots.len() {
-        1 => kernel::<1>(space, loss, threads, progress),
-        2 => kernel::<2>(space, loss, threads, progress),
-        3 => kernel::<3>(space, loss, threads, progress),
-        4 => kernel::<4>(space, loss, threads, progress),
-        5 => kernel::<5>(space, loss, threads, progress),
-        6 => kernel::<6>(space, loss, threads, progress),
-        7 => kernel::<7>(space, loss, threads, progress),
-        8 => kernel::<8>(space, loss, threads, progress),
+        1 => kernel::<1>(space, loss, progress),
+        2 => kernel::<2>(space, loss, progress),
+        3 => kernel::<3>(space, loss, progress),
+        4 => kernel::<4>(space, loss, progress),
+        5 => kernel::<5>(space, loss, progress),
+        6 => kernel::<6>(space, loss, progress),
+        7 => kernel::<7>(space, loss, progress),
+        8 => kernel::<8>(space, loss, progress),
         n => Err(SolveError::TooManyRobots { robots: n }),
     }
 }
@@ -163,7 +152,6 @@ fn stages_to_goal(g: &crate::roadmap::cells::CellGraph) -> Vec<u32> {
 fn kernel<const N: usize>(
     space: &RoadmapSpace,
     loss: LossConvention,
-    threads: usize,
     progress: &dyn Progress,
 ) -> Result<Solution, SolveError> {
     let dims: Vec<usize> = space.robots.iter().map(|r| r.cells() as usize).collect();
@@ -217,163 +205,151 @@ fn kernel<const N: usize>(
         pair_of[p.i][p.j] = k;
     }
 
-    // The states are split into one contiguous range per thread; a thread
-    // owns the labels of its states and hands candidates for other states to
-    // their owner in rounds (see the module docs).
-    // A power of two, so owners and local indices are shifts and masks.
-    let threads = 1usize << threads.clamp(1, MAX_THREADS).ilog2();
-    let owned = states.div_ceil(BLOCK * threads) * BLOCK;
-    let goal_free = space.state_free(&goal_cells);
-    let ctx = Ctx {
-        strides,
-        goal_cells,
-        loss,
-        into_off: &into_off,
-        into: &into,
-        togo: &togo,
-        pair_of,
-        space,
-        threads,
+    let mut head: Vec<Slot<N>> = vec![Slot::EMPTY; states];
+    let mut reached = vec![false; states];
+    let mut labels = Labels::<N> {
+        rec: Vec::with_capacity(states),
+        parent: Vec::with_capacity(states),
+        state: Vec::with_capacity(states),
     };
-    let outbox: Vec<Mutex<Vec<Cand<N>>>> = (0..threads * threads).map(|_| Mutex::new(Vec::new())).collect();
-    let remaining: Vec<AtomicUsize> = (0..threads).map(|_| AtomicUsize::new(0)).collect();
-    let max_bucket = AtomicUsize::new(1);
-    let abort = AtomicBool::new(false);
-    let barrier = Barrier::new(threads);
-    let reported = AtomicU64::new(0);
+    let mut buckets: Vec<Vec<u32>> = vec![Vec::new()];
+    // M(goal) = {(halt-all, 0, -)}, if the goal state is free.
+    if space.state_free(&goal_cells) {
+        let rec = Rec {
+            losses: [0; N],
+            link: NONE,
+            key: 0,
+            flag: TENTATIVE,
+            actions: [0; N],
+        };
+        let id = labels.push(rec, NONE, goal as u32);
+        head[goal].ids[0] = id;
+        head[goal].len = 1;
+        buckets[0].push(0);
+    }
 
     progress.start("dynamic program (states reached)", states as u64);
-    let workers: Vec<(Labels<N>, Vec<Slot<N>>)> = std::thread::scope(|scope| {
-        let handles: Vec<_> = (0..threads)
-            .map(|t| {
-                let (ctx, outbox, remaining, max_bucket, abort, barrier, reported) = (
-                    &ctx,
-                    &outbox,
-                    &remaining,
-                    &max_bucket,
-                    &abort,
-                    &barrier,
-                    &reported,
-                );
-                scope.spawn(move || {
-                    let mut w = Worker::<N> {
-                        t,
-                        threads,
-                        slots: vec![Slot::EMPTY; owned],
-                        labels: Labels {
-                            rec: Vec::with_capacity(owned),
-                            parent: Vec::with_capacity(owned),
-                            state: Vec::with_capacity(owned),
-                        },
-                        buckets: vec![Vec::new()],
-                        reached: vec![false; owned],
-                        reached_count: 0,
-                    };
-                    if goal_free && owner(goal, threads) == t {
-                        // M(goal) = {(halt-all, 0, -)}.
-                        let rec = Rec {
-                            losses: [0; N],
-                            link: NONE,
-                            key: 0,
-                            flag: TENTATIVE,
-                            actions: [0; N],
-                        };
-                        let id = w.labels.push(rec, NONE, goal as u32);
-                        let at = local(goal, threads);
-                        w.slots[at].ids[0] = id;
-                        w.slots[at].len = 1;
-                        w.buckets[0].push(id);
+    let mut reached_count = 0u64;
+    let mut reported = 0u64;
+    let mut sum = 0usize;
+    while sum < buckets.len() {
+        let bucket = std::mem::take(&mut buckets[sum]);
+        for &id in &bucket {
+            let id = id as usize;
+            if labels.rec[id].flag == DEAD {
+                continue;
+            }
+            labels.rec[id].flag = FINAL;
+            let s2 = labels.state[id] as usize;
+            if !reached[s2] {
+                reached[s2] = true;
+                reached_count += 1;
+                if reached_count - reported >= 1 << 14 {
+                    progress.inc(reached_count - reported);
+                    reported = reached_count;
+                }
+            }
+            let l2 = labels.rec[id].losses;
+            if labels.len() >= u32::MAX as usize - 1 {
+                return Err(SolveError::TooManyEntries {
+                    entries: labels.len() as u64,
+                });
+            }
+            // The predecessors of s2: every joint way in whose motions are pairwise valid.
+            let mut c2 = [0u32; N];
+            let mut rest = s2;
+            for i in 0..N {
+                c2[i] = (rest / strides[i]) as u32;
+                rest %= strides[i];
+            }
+            let mut lo = [0usize; N];
+            let mut hi = [0usize; N];
+            for i in 0..N {
+                lo[i] = into_off[i][c2[i] as usize] as usize;
+                hi[i] = into_off[i][c2[i] as usize + 1] as usize;
+            }
+            let mut idx = lo;
+            let mut m = [0u32; N];
+            let mut r = 0usize;
+            loop {
+                if idx[r] == hi[r] {
+                    if r == 0 {
+                        break;
                     }
-                    let mut out: Vec<Vec<Cand<N>>> = (0..threads).map(|_| Vec::new()).collect();
-                    let mut sum = 0usize;
-                    let mut bucket = std::mem::take(&mut w.buckets[0]);
-                    let mut cursor = 0usize;
-                    let mut told = 0u64;
-                    loop {
-                        // Extend up to a round's worth of this sum's labels.
-                        let end = bucket.len().min(cursor + ROUND);
-                        for &id in &bucket[cursor..end] {
-                            w.extend(ctx, id, &mut out);
-                        }
-                        cursor = end;
-                        remaining[t].store(bucket.len() - cursor, Ordering::Relaxed);
-                        for (u, o) in out.iter_mut().enumerate() {
-                            if u != t && !o.is_empty() {
-                                if let Ok(mut b) = outbox[t * threads + u].lock() {
-                                    b.append(o);
-                                }
-                            }
-                        }
-                        barrier.wait();
-                        // Take the candidates the others made for our states.
-                        for u in 0..threads {
-                            if u == t {
-                                continue;
-                            }
-                            let got = match outbox[u * threads + t].lock() {
-                                Ok(mut b) => std::mem::take(&mut *b),
-                                Err(_) => Vec::new(),
-                            };
-                            for (s, cand, act, key, parent) in got {
-                                w.insert(s as usize, cand, (act, key), parent);
-                            }
-                        }
-                        max_bucket.fetch_max(w.buckets.len(), Ordering::Relaxed);
-                        if w.labels.len() >= LOCAL_IDS - 1 {
-                            abort.store(true, Ordering::Relaxed);
-                        }
-                        if w.reached_count - told >= 1 << 14 {
-                            progress.inc(w.reached_count - told);
-                            reported.fetch_add(w.reached_count - told, Ordering::Relaxed);
-                            told = w.reached_count;
-                        }
-                        barrier.wait();
-                        let stop = abort.load(Ordering::Relaxed);
-                        let left = remaining.iter().any(|r| r.load(Ordering::Relaxed) > 0);
-                        let buckets_now = max_bucket.load(Ordering::Relaxed);
-                        // Everyone has read the round's state before anyone changes it.
-                        barrier.wait();
-                        if stop {
-                            break;
-                        }
-                        if !left {
-                            sum += 1;
-                            if sum >= buckets_now {
-                                break;
-                            }
-                            bucket = match w.buckets.get_mut(sum) {
-                                Some(b) => std::mem::take(b),
-                                None => Vec::new(),
-                            };
-                            cursor = 0;
-                        }
+                    r -= 1;
+                    idx[r] += 1;
+                    continue;
+                }
+                let way = into[r][idx[r]];
+                let mut good = true;
+                for q in 0..r {
+                    if !space.pairs[pair_of[q][r]].ok(m[q] as usize, way.motion as usize) {
+                        good = false;
+                        break;
                     }
-                    progress.inc(w.reached_count - told);
-                    (w.labels, w.slots)
-                })
-            })
-            .collect();
-        handles.into_iter().filter_map(|h| h.join().ok()).collect()
-    });
-    progress.finish();
-    if workers.len() != threads || abort.load(Ordering::Relaxed) {
-        let labels: u64 = workers.iter().map(|w| w.0.len() as u64).sum();
-        return Err(SolveError::TooManyEntries { entries: labels });
+                }
+                if !good {
+                    idx[r] += 1;
+                    continue;
+                }
+                m[r] = way.motion;
+                if r + 1 < N {
+                    r += 1;
+                    idx[r] = lo[r];
+                    continue;
+                }
+                // A complete joint way in.
+                let mut s = 0usize;
+                let mut act = [0u8; N];
+                let mut cand = [0u32; N];
+                let mut moving = 0u32;
+                let mut progress = 0i32;
+                for i in 0..N {
+                    let w = into[i][idx[i]];
+                    s += w.from as usize * strides[i];
+                    act[i] = w.action;
+                    if w.action != 0 {
+                        moving += 1;
+                        progress += togo[i][w.from as usize] as i32 - togo[i][c2[i] as usize] as i32;
+                    }
+                    let free = w.action == 0
+                        && w.from == goal_cells[i]
+                        && (loss == LossConvention::TimeAway || l2[i] == 0);
+                    cand[i] = l2[i] + (!free) as u32;
+                }
+                if moving > 0 {
+                    let key = tie_key(progress, moving);
+                    insert(
+                        &mut labels,
+                        &mut head,
+                        &mut buckets,
+                        s,
+                        cand,
+                        (act, key),
+                        id as u32,
+                    );
+                }
+                idx[r] += 1;
+            }
+        }
+        buckets[sum] = bucket;
+        buckets[sum].clear();
+        buckets[sum].shrink_to_fit();
+        sum += 1;
     }
-    let labels_of = |t: usize| &workers[t].0;
+    progress.inc(reached_count - reported);
+    progress.finish();
 
     // Lay the final labels out as the table's arrays: per state, sorted by loss vector.
-    let mut rank: Vec<Vec<u16>> = workers.iter().map(|w| vec![0u16; w.0.len()]).collect();
+    let total = labels.len();
+    let mut rank = vec![0u16; total];
     let mut order: Vec<u32> = Vec::new();
     let mut offsets = Vec::with_capacity(states + 1);
     let mut block: Vec<u32> = Vec::with_capacity(16);
     let mut max_entries = 0usize;
     let mut valid_states = 0u64;
     offsets.push(0u32);
-    for s in 0..states {
-        let t = owner(s, threads);
-        let slot = &workers[t].1[local(s, threads)];
-        let labels = labels_of(t);
+    for (s, slot) in head.iter().enumerate() {
         block.clear();
         for k in 0..slot.len as usize {
             if labels.rec[slot.ids[k] as usize].flag == FINAL {
@@ -405,11 +381,10 @@ fn kernel<const N: usize>(
             });
         }
         for (k, e) in block.iter().enumerate() {
-            rank[t][*e as usize] = k as u16;
+            rank[*e as usize] = k as u16;
         }
         max_entries = max_entries.max(block.len());
-        // Entries by global id, so the arrays can be filled below.
-        order.extend(block.iter().map(|e| ((t as u32) << LOCAL_BITS) | e));
+        order.extend_from_slice(&block);
         offsets.push(order.len() as u32);
     }
     let mut cells = [0u32; N];
@@ -425,17 +400,12 @@ fn kernel<const N: usize>(
     let mut losses = Vec::with_capacity(entries * N);
     let mut actions = Vec::with_capacity(entries * N);
     let mut next = Vec::with_capacity(entries);
-    for &g in &order {
-        let (t, e) = ((g >> LOCAL_BITS) as usize, (g & (LOCAL_IDS as u32 - 1)) as usize);
-        let labels = labels_of(t);
+    for &e in &order {
+        let e = e as usize;
         losses.extend_from_slice(&labels.rec[e].losses);
         actions.extend_from_slice(&labels.rec[e].actions);
         let p = labels.parent[e];
-        next.push(if p == NONE {
-            NO_NEXT
-        } else {
-            rank[(p >> LOCAL_BITS) as usize][(p & (LOCAL_IDS as u32 - 1)) as usize]
-        });
+        next.push(if p == NONE { NO_NEXT } else { rank[p as usize] });
     }
     Ok(Solution {
         robots: N,
@@ -449,179 +419,13 @@ fn kernel<const N: usize>(
     })
 }
 
-/// The most threads the DP splits its states over (global label ids keep the
-/// owner in their top bits); a thread count is rounded down to a power of two.
-pub const MAX_THREADS: usize = 4;
-/// Bits of a label id local to its thread.
-const LOCAL_BITS: u32 = 30;
-/// Label ids a thread may hand out.
-const LOCAL_IDS: usize = 1 << LOCAL_BITS;
-/// States handed to one thread in a row: ownership alternates between the
-/// threads block by block, so every thread has a share of every wavefront.
-const BLOCK: usize = 64;
-
-const BLOCK_BITS: u32 = BLOCK.trailing_zeros();
-
-/// The thread that owns state `s` (`threads` is a power of two).
-#[inline]
-fn owner(s: usize, threads: usize) -> usize {
-    (s >> BLOCK_BITS) & (threads - 1)
-}
-
-/// Where state `s` lies in its owner's slots (`threads` is a power of two).
-#[inline]
-fn local(s: usize, threads: usize) -> usize {
-    ((s >> (BLOCK_BITS + threads.trailing_zeros())) << BLOCK_BITS) | (s & (BLOCK - 1))
-}
-
-/// Labels a thread extends between two exchanges of candidates (bounds the
-/// memory the exchange takes).
-const ROUND: usize = 4096;
-
-/// A candidate for a state: (state, losses, joint action, tie key, global id of the label it extends).
-type Cand<const N: usize> = (u32, [u32; N], [u8; N], u16, u32);
-
-/// What every thread reads.
-struct Ctx<'a, const N: usize> {
-    strides: [usize; N],
-    goal_cells: [u32; N],
-    loss: LossConvention,
-    into_off: &'a [Vec<u32>],
-    into: &'a [Vec<Into>],
-    togo: &'a [Vec<u32>],
-    pair_of: [[usize; N]; N],
-    space: &'a RoadmapSpace,
-    threads: usize,
-}
-
-/// One thread's share: the slots of its states, its labels and buckets.
-struct Worker<const N: usize> {
-    t: usize,
-    threads: usize,
-    slots: Vec<Slot<N>>,
-    labels: Labels<N>,
-    buckets: Vec<Vec<u32>>,
-    reached: Vec<bool>,
-    reached_count: u64,
-}
-
-impl<const N: usize> Worker<N> {
-    /// Takes label `id` (of this thread) as final and offers its extension to
-    /// every predecessor: here, or through `out` to the predecessor's owner.
-    fn extend(&mut self, ctx: &Ctx<'_, N>, id: u32, out: &mut [Vec<Cand<N>>]) {
-        let k = id as usize;
-        if self.labels.rec[k].flag == DEAD {
-            return;
-        }
-        self.labels.rec[k].flag = FINAL;
-        let s2 = self.labels.state[k] as usize;
-        let at = local(s2, self.threads);
-        if !self.reached[at] {
-            self.reached[at] = true;
-            self.reached_count += 1;
-        }
-        let gid = ((self.t as u32) << LOCAL_BITS) | id;
-        let l2 = self.labels.rec[k].losses;
-        // The predecessors of s2: every joint way in whose motions are pairwise valid.
-        let mut c2 = [0u32; N];
-        let mut rest = s2;
-        for i in 0..N {
-            c2[i] = (rest / ctx.strides[i]) as u32;
-            rest %= ctx.strides[i];
-        }
-        let mut lo = [0usize; N];
-        let mut hi = [0usize; N];
-        for i in 0..N {
-            lo[i] = ctx.into_off[i][c2[i] as usize] as usize;
-            hi[i] = ctx.into_off[i][c2[i] as usize + 1] as usize;
-        }
-        let mut idx = lo;
-        let mut m = [0u32; N];
-        let mut r = 0usize;
-        loop {
-            if idx[r] == hi[r] {
-                if r == 0 {
-                    break;
-                }
-                r -= 1;
-                idx[r] += 1;
-                continue;
-            }
-            let way = ctx.into[r][idx[r]];
-            let mut good = true;
-            for q in 0..r {
-                if !ctx.space.pairs[ctx.pair_of[q][r]].ok(m[q] as usize, way.motion as usize) {
-                    good = false;
-                    break;
-                }
-            }
-            if !good {
-                idx[r] += 1;
-                continue;
-            }
-            m[r] = way.motion;
-            if r + 1 < N {
-                r += 1;
-                idx[r] = lo[r];
-                continue;
-            }
-            // A complete joint way in.
-            let mut s = 0usize;
-            let mut act = [0u8; N];
-            let mut cand = [0u32; N];
-            let mut moving = 0u32;
-            let mut progress = 0i32;
-            for i in 0..N {
-                let w = ctx.into[i][idx[i]];
-                s += w.from as usize * ctx.strides[i];
-                act[i] = w.action;
-                if w.action != 0 {
-                    moving += 1;
-                    progress += ctx.togo[i][w.from as usize] as i32 - ctx.togo[i][c2[i] as usize] as i32;
-                }
-                let free = w.action == 0
-                    && w.from == ctx.goal_cells[i]
-                    && (ctx.loss == LossConvention::TimeAway || l2[i] == 0);
-                cand[i] = l2[i] + (!free) as u32;
-            }
-            if moving > 0 {
-                let key = tie_key(progress, moving);
-                let owner = owner(s, ctx.threads);
-                if owner == self.t {
-                    self.insert(s, cand, (act, key), gid);
-                } else {
-                    out[owner].push((s as u32, cand, act, key, gid));
-                }
-            }
-            idx[r] += 1;
-        }
-    }
-
-    /// Offers a candidate to state `s`, one of this thread's.
-    #[inline]
-    fn insert(&mut self, s: usize, cand: [u32; N], (act, key): ([u8; N], u16), parent: u32) {
-        insert(
-            &mut self.labels,
-            &mut self.slots,
-            &mut self.buckets,
-            local(s, self.threads),
-            s as u32,
-            cand,
-            (act, key),
-            parent,
-        );
-    }
-}
-
 /// Offers candidate `cand` (joint action `act`, continuing label `parent`) to state `s`.
 #[inline]
-#[allow(clippy::too_many_arguments)]
 fn insert<const N: usize>(
     labels: &mut Labels<N>,
     head: &mut [Slot<N>],
     buckets: &mut Vec<Vec<u32>>,
     s: usize,
-    state: u32,
     cand: [u32; N],
     (act, key): ([u8; N], u16),
     parent: u32,
@@ -699,7 +503,7 @@ fn insert<const N: usize>(
         flag: TENTATIVE,
         actions: act,
     };
-    let id = labels.push(rec, parent, state);
+    let id = labels.push(rec, parent, s as u32);
     if inline {
         slot.losses[slot.len as usize] = cand;
         slot.ids[slot.len as usize] = id;
