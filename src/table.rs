@@ -558,9 +558,11 @@ fn layout_from_parts(
                 .ok_or_else(|| {
                     TableLoadError::Inconsistent("the \"roadmap\" section runs past the body".into())
                 })?;
-            let (graphs, used): (Vec<RoadmapGeometry>, usize) =
-                bincode::serde::decode_from_slice(&body[range.clone()], bincode::config::standard())
-                    .map_err(|e| TableLoadError::Inconsistent(format!("roadmap section: {e}")))?;
+            let (graphs, used): (Vec<RoadmapGeometry>, usize) = bincode::serde::decode_from_slice(
+                &body[range.clone()],
+                bincode::config::standard().with_limit::<{ 16 << 20 }>(),
+            )
+            .map_err(|e| TableLoadError::Inconsistent(format!("roadmap section: {e}")))?;
             if used != range.len() || graphs.len() != n {
                 return bad(format!(
                     "roadmap section holds {} robots in {used} of {} bytes",

@@ -278,3 +278,47 @@ fn imported_movingai_instance_is_a_roadmap_scenario_that_solves() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn damaged_roadmap_sections_are_refused_or_checked_never_a_panic() {
+    use paracord::table::{self, TableView};
+    let sc = paracord::scenario::load(&root().join("scenarios/h-map.json")).expect("scenario");
+    let built = paracord::build::build(&sc, Default::default(), &paracord::progress::Silent).expect("build");
+    let bytes = table::to_bytes(built.parts());
+    let view = TableView::parse(&bytes).expect("intact table parses");
+    let section = view
+        .meta()
+        .sections
+        .iter()
+        .find(|s| s.name == "roadmap")
+        .expect("a roadmap section")
+        .clone();
+    // Where the body starts: the header's body offset (bytes 24..32).
+    let body = u64::from_le_bytes(bytes[24..32].try_into().expect("8 bytes")) as usize;
+    let (start, len) = (body + section.offset as usize, section.len as usize);
+    assert!(len > 0);
+    let (mut refused, mut accepted) = (0, 0);
+    for k in 0..len {
+        for bit in [0u8, 3, 7] {
+            let mut damaged = bytes.clone();
+            damaged[start + k] ^= 1 << bit;
+            // Parsing skips the body checksum (files are verified on load);
+            // whatever it accepts must still be safe to follow.
+            match TableView::parse(&damaged) {
+                Err(_) => refused += 1,
+                Ok(v) => {
+                    accepted += 1;
+                    let _ = paracord::select::all_from(&v, v.start_state());
+                    assert!(
+                        v.verify_body().is_err(),
+                        "a flipped bit at {k} passed the body checksum"
+                    );
+                }
+            }
+        }
+    }
+    assert!(
+        refused > 0,
+        "no damaged roadmap section was refused ({accepted} accepted)"
+    );
+}
