@@ -158,7 +158,7 @@ pub enum PlotError {
         error: std::io::Error,
     },
     /// There is nothing to draw.
-    #[error("{scenario}: no collision-free plan takes every robot to its goal from the start, so there is no {what} to draw")]
+    #[error("{scenario}: no collision-free plan takes every robot to its goal from the start, so there is no {what}")]
     NoPlan {
         /// Scenario name.
         scenario: String,

@@ -30,7 +30,7 @@ pub fn svg(scene: &Scene) -> Result<String, PlotError> {
     if scene.strategies.is_empty() {
         return Err(PlotError::NoPlan {
             scenario: scene.meta.scenario.clone(),
-            what: "timing diagram",
+            what: "timing diagram to draw",
         });
     }
     let n = scene.robots();
