@@ -41,6 +41,8 @@ const NONE: u32 = u32::MAX;
 const TENTATIVE: u8 = 0;
 const FINAL: u8 = 1;
 const DEAD: u8 = 2;
+/// "No first final label recorded" in the dense rejection array.
+const NO_FIRST: u8 = u8::MAX;
 
 /// Solves the roadmap DP over `space` with loss convention `loss`.
 pub fn solve(
@@ -206,6 +208,9 @@ fn kernel<const N: usize>(
     }
 
     let mut head: Vec<Slot<N>> = vec![Slot::EMPTY; states];
+    // Per state, the losses of its first final label when all are below
+    // NO_FIRST (else NO_FIRST in component 0: unknown).
+    let mut first: Vec<[u8; N]> = vec![[NO_FIRST; N]; states];
     let mut reached = vec![false; states];
     let mut labels = Labels::<N> {
         rec: Vec::with_capacity(states),
@@ -240,6 +245,13 @@ fn kernel<const N: usize>(
                 continue;
             }
             labels.rec[id].flag = FINAL;
+            // The state's first final label, compactly, for the quick rejection below.
+            let s_done = labels.state[id] as usize;
+            if first[s_done][0] == NO_FIRST && labels.rec[id].losses.iter().all(|l| *l < NO_FIRST as u32) {
+                for i in 0..N {
+                    first[s_done][i] = labels.rec[id].losses[i] as u8;
+                }
+            }
             let s2 = labels.state[id] as usize;
             if !reached[s2] {
                 reached[s2] = true;
@@ -317,7 +329,12 @@ fn kernel<const N: usize>(
                         && (loss == LossConvention::TimeAway || l2[i] == 0);
                     cand[i] = l2[i] + (!free) as u32;
                 }
-                if moving > 0 {
+                // Most candidates are dominated by the first final label of
+                // their state: decide that from a small dense array before
+                // touching the state's slot.
+                let f = &first[s];
+                let dominated = f[0] != NO_FIRST && (0..N).all(|i| f[i] as u32 <= cand[i]);
+                if moving > 0 && !dominated {
                     let key = tie_key(progress, moving);
                     insert(
                         &mut labels,
