@@ -248,8 +248,8 @@ fn kernel<const N: usize>(
             // The state's first final label, compactly, for the quick rejection below.
             let s_done = labels.state[id] as usize;
             if first[s_done][0] == NO_FIRST && labels.rec[id].losses.iter().all(|l| *l < NO_FIRST as u32) {
-                for i in 0..N {
-                    first[s_done][i] = labels.rec[id].losses[i] as u8;
+                for (f, l) in first[s_done].iter_mut().zip(&labels.rec[id].losses) {
+                    *f = *l as u8;
                 }
             }
             let s2 = labels.state[id] as usize;
