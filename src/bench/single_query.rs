@@ -13,32 +13,10 @@
 //! halts, and no robot is ever "done" before the goal state.
 
 use std::cmp::Reverse;
-use std::collections::{BinaryHeap, HashMap, VecDeque};
+use std::collections::{BinaryHeap, HashMap};
 
 use crate::roadmap::cspace::RoadmapSpace;
 use crate::scenario::LossConvention;
-
-/// Stages from every cell of each robot to its goal.
-fn stages_to_goal(space: &RoadmapSpace) -> Vec<Vec<u32>> {
-    space
-        .robots
-        .iter()
-        .map(|g| {
-            let mut d = vec![u32::MAX; g.cells() as usize];
-            d[g.geometry.goal as usize] = 0;
-            let mut q = VecDeque::from([g.geometry.goal]);
-            while let Some(c) = q.pop_front() {
-                for s in g.geometry.steps_from(c) {
-                    if d[s.to as usize] == u32::MAX {
-                        d[s.to as usize] = d[c as usize] + 1;
-                        q.push_back(s.to);
-                    }
-                }
-            }
-            d
-        })
-        .collect()
-}
 
 /// What one A* query found: the optimal sum and the states it expanded.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -52,7 +30,7 @@ pub struct QueryResult {
 /// Joint-space A* from `start` (one cell per robot) for the minimal sum of losses.
 pub fn min_sum(space: &RoadmapSpace, loss: LossConvention, start: &[u32]) -> QueryResult {
     let n = space.robots.len();
-    let togo = stages_to_goal(space);
+    let togo: Vec<Vec<u32>> = space.robots.iter().map(|g| g.stages_to_goal()).collect();
     let goal: Vec<u32> = space.robots.iter().map(|g| g.geometry.goal).collect();
     let cells: Vec<u64> = space.robots.iter().map(|g| g.cells() as u64).collect();
     let encode = |c: &[u32], done: u32| -> u64 {

@@ -260,6 +260,25 @@ impl CellGraph {
         }
     }
 
+    /// Stages from every cell to the goal along the cell graph (`u32::MAX`
+    /// where the goal cannot be reached).
+    pub fn stages_to_goal(&self) -> Vec<u32> {
+        let mut dist = vec![u32::MAX; self.cells() as usize];
+        let goal = self.geometry.goal;
+        dist[goal as usize] = 0;
+        let mut queue = std::collections::VecDeque::from([goal]);
+        while let Some(c) = queue.pop_front() {
+            // Steps come in both directions: c's neighbours are the cells with a step into c.
+            for s in self.geometry.steps_from(c) {
+                if dist[s.to as usize] == u32::MAX {
+                    dist[s.to as usize] = dist[c as usize] + 1;
+                    queue.push_back(s.to);
+                }
+            }
+        }
+        dist
+    }
+
     /// Index into `geometry.steps` of the step from `from` to `to`, if they are neighbours.
     pub fn step_between(&self, from: u32, to: u32) -> Option<usize> {
         let base = *self.geometry.step_offsets.get(from as usize)? as usize;

@@ -134,23 +134,6 @@ fn tie_key(progress: i32, moving: u32) -> u16 {
     (((progress + 1024) as u16) << 4) | (15 - moving as u16)
 }
 
-/// Stages from every cell of `g` to its goal (u32::MAX where it cannot be reached).
-fn stages_to_goal(g: &crate::roadmap::cells::CellGraph) -> Vec<u32> {
-    let mut dist = vec![u32::MAX; g.cells() as usize];
-    let mut queue = std::collections::VecDeque::from([g.geometry.goal]);
-    dist[g.geometry.goal as usize] = 0;
-    while let Some(c) = queue.pop_front() {
-        // Steps are symmetric: c's neighbours are the cells with a step into c.
-        for s in g.geometry.steps_from(c) {
-            if dist[s.to as usize] == u32::MAX {
-                dist[s.to as usize] = dist[c as usize] + 1;
-                queue.push_back(s.to);
-            }
-        }
-    }
-    dist
-}
-
 fn kernel<const N: usize>(
     space: &RoadmapSpace,
     loss: LossConvention,
@@ -201,7 +184,7 @@ fn kernel<const N: usize>(
         into_off.push(off);
         into.push(flat);
     }
-    let togo: Vec<Vec<u32>> = space.robots.iter().map(stages_to_goal).collect();
+    let togo: Vec<Vec<u32>> = space.robots.iter().map(|g| g.stages_to_goal()).collect();
     let mut pair_of = [[usize::MAX; N]; N];
     for (k, p) in space.pairs.iter().enumerate() {
         pair_of[p.i][p.j] = k;
