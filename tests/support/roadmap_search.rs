@@ -25,8 +25,12 @@ pub const PEN_TOL: f64 = 1e-6;
 // Random numbers
 // ---------------------------------------------------------------------------
 
+#[path = "planar.rs"]
+mod planar;
 #[path = "rng.rs"]
 mod rng;
+
+use planar::{point_polygon_sd, polygon_polygon_sd};
 
 /// The roadmap generator's random numbers.
 pub type Rng = rng::SplitMix<0x726f_6164_6d61_7073>;
@@ -453,70 +457,14 @@ fn placed(v: &[[f64; 2]], p: [f64; 2]) -> Vec<[f64; 2]> {
     v.iter().map(|q| [q[0] + p[0], q[1] + p[1]]).collect()
 }
 
-fn point_segment_distance(p: [f64; 2], a: [f64; 2], b: [f64; 2]) -> f64 {
-    let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
-    let dd = dx * dx + dy * dy;
-    let u = if dd > 0.0 {
-        (((p[0] - a[0]) * dx + (p[1] - a[1]) * dy) / dd).clamp(0.0, 1.0)
-    } else {
-        0.0
-    };
-    (p[0] - a[0] - u * dx).hypot(p[1] - a[1] - u * dy)
-}
-
-/// Signed distance of a point to a convex CCW polygon (negative inside).
-fn point_polygon_sd(p: [f64; 2], poly: &[[f64; 2]]) -> f64 {
-    let n = poly.len();
-    let mut worst = f64::NEG_INFINITY;
-    for k in 0..n {
-        let (a, b) = (poly[k], poly[(k + 1) % n]);
-        let (ex, ey) = (b[0] - a[0], b[1] - a[1]);
-        let d = ((p[0] - a[0]) * ey - (p[1] - a[1]) * ex) / ex.hypot(ey);
-        worst = worst.max(d);
-    }
-    if worst <= 0.0 {
-        return worst;
-    }
-    (0..n)
-        .map(|k| point_segment_distance(p, poly[k], poly[(k + 1) % n]))
-        .fold(f64::INFINITY, f64::min)
-}
-
-/// Separating-axis gap of two convex polygons over every edge normal: minus
-/// the penetration depth when they overlap, a positive lower bound of their
-/// distance when apart. Only its sign (against a tolerance) is used.
-fn polygon_polygon_gap(pa: &[[f64; 2]], pb: &[[f64; 2]]) -> f64 {
-    let mut sep = f64::NEG_INFINITY;
-    for poly in [pa, pb] {
-        let n = poly.len();
-        for k in 0..n {
-            let (a, b) = (poly[k], poly[(k + 1) % n]);
-            let (ex, ey) = (b[0] - a[0], b[1] - a[1]);
-            let len = ex.hypot(ey);
-            let (nx, ny) = (ey / len, -ex / len);
-            let proj = |ps: &[[f64; 2]]| {
-                ps.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| {
-                    let x = p[0] * nx + p[1] * ny;
-                    (lo.min(x), hi.max(x))
-                })
-            };
-            let (alo, ahi) = proj(pa);
-            let (blo, bhi) = proj(pb);
-            sep = sep.max((blo - ahi).max(alo - bhi));
-        }
-    }
-    sep
-}
-
-/// How far apart two bodies at these positions are: the exact signed
-/// distance for disc pairs and disc–polygon pairs, the separating-axis gap
-/// for polygon pairs. Negative means the interiors overlap.
+/// How far apart two bodies at these positions are: their signed distance
+/// (negative: the interiors overlap, by the penetration depth).
 pub fn clearance(a: &Body, pa: [f64; 2], b: &Body, pb: [f64; 2]) -> f64 {
     match (a, b) {
         (Body::Disc(ra), Body::Disc(rb)) => (pa[0] - pb[0]).hypot(pa[1] - pb[1]) - ra - rb,
         (Body::Disc(r), Body::Polygon(v)) => point_polygon_sd(pa, &placed(v, pb)) - r,
         (Body::Polygon(v), Body::Disc(r)) => point_polygon_sd(pb, &placed(v, pa)) - r,
-        (Body::Polygon(va), Body::Polygon(vb)) => polygon_polygon_gap(&placed(va, pa), &placed(vb, pb)),
+        (Body::Polygon(va), Body::Polygon(vb)) => polygon_polygon_sd(&placed(va, pa), &placed(vb, pb)),
     }
 }
 
