@@ -4,7 +4,7 @@
 //! Swept over robots and cells per robot; throughput is joint states, so
 //! criterion reports states per second (the DP runs on one thread). The
 //! largest sizes are 3 robots × 200 cells (8.1 M states) and 4 robots × 50
-//! cells (6.8 M states). Inputs come from [`paracord::synthetic`] with a fixed
+//! cells (6.8 M states). Inputs come from [`paracord::model::synthetic`] with a fixed
 //! seed; the pairwise tables are built once, outside the measurement.
 //!
 //! Set `PARACORD_BENCH_SCENARIOS` to a directory to also write every scenario
@@ -18,11 +18,11 @@ use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, SamplingMode, Throughput};
-use paracord::cspace;
+use paracord::cspace::fixed_path as cspace;
+use paracord::model::scenario::{CollisionModel, Scenario};
+use paracord::model::synthetic;
 use paracord::progress::Silent;
-use paracord::scenario::{CollisionModel, Scenario};
 use paracord::solver::fixed_path;
-use paracord::synthetic;
 
 const SEED: u64 = 1;
 

@@ -7,16 +7,16 @@
 //! Throughput is cell pairs (the sum over robot pairs of cells_i × cells_j);
 //! each cell pair costs one static check and up to three transition checks.
 //!
-//! Inputs come from [`paracord::synthetic`] with a fixed seed.
+//! Inputs come from [`paracord::model::synthetic`] with a fixed seed.
 
 use std::hint::black_box;
 use std::time::Duration;
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, SamplingMode, Throughput};
-use paracord::cspace;
+use paracord::cspace::fixed_path as cspace;
+use paracord::model::scenario::{CollisionModel, Scenario, ScenarioFile};
+use paracord::model::synthetic;
 use paracord::progress::Silent;
-use paracord::scenario::{CollisionModel, Scenario, ScenarioFile};
-use paracord::synthetic;
 
 const SEED: u64 = 1;
 const ROBOTS: [usize; 3] = [2, 3, 4];
@@ -29,7 +29,9 @@ fn cell_pairs(scenario: &Scenario) -> u64 {
     let cells: Vec<u64> = scenario
         .robots
         .iter()
-        .map(|r| cspace::cell_count(r.path().map_or(0.0, |p| p.length()), r.speed, scenario.dt) + 1)
+        .map(|r| {
+            paracord::model::cells::cell_count(r.path().map_or(0.0, |p| p.length()), r.speed, scenario.dt) + 1
+        })
         .collect();
     let mut sum = 0;
     for i in 0..cells.len() {

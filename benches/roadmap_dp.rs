@@ -9,8 +9,8 @@ use std::hint::black_box;
 use std::time::Duration;
 
 use criterion::{criterion_group, criterion_main, Criterion, SamplingMode, Throughput};
+use paracord::cspace::roadmap as cspace;
 use paracord::progress::Silent;
-use paracord::roadmap::cspace;
 use paracord::solver::roadmap;
 
 fn bench(c: &mut Criterion) {
@@ -23,7 +23,7 @@ fn bench(c: &mut Criterion) {
         "benches/data/open-8x8-three.json",
         "scenarios/warehouse-four.json",
     ] {
-        let scenario = match paracord::scenario::load(&root.join(file)) {
+        let scenario = match paracord::model::scenario::load(&root.join(file)) {
             Ok(s) => s,
             Err(e) => panic!("{e}"),
         };

@@ -2,7 +2,7 @@
 //! attaching to its bytes (`TableView::parse`: header and metadata only), and
 //! the full body checksum (`TableView::verify_body`).
 //!
-//! Swept over table sizes from [`paracord::synthetic`] scenarios with a fixed
+//! Swept over table sizes from [`paracord::model::synthetic`] scenarios with a fixed
 //! seed; the builds happen once, outside the measurement. Serialising and
 //! verifying report bytes per second; attaching is reported per call, since
 //! it does not read the body.
@@ -12,9 +12,9 @@ use std::time::{Duration, Instant};
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, SamplingMode, Throughput};
 use paracord::build::{self, BuildOptions, Built};
+use paracord::model::scenario::CollisionModel;
+use paracord::model::synthetic;
 use paracord::progress::Silent;
-use paracord::scenario::CollisionModel;
-use paracord::synthetic;
 use paracord::table::{self, TableView};
 
 const SEED: u64 = 1;

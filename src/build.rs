@@ -2,12 +2,12 @@
 
 use std::time::Instant;
 
-use crate::cspace::{self, CSpace, CspaceStats};
+use crate::cspace::fixed_path::{self as cspace, CSpace, CspaceStats};
+use crate::cspace::roadmap::RoadmapSpace;
+use crate::model::scenario::{LossConvention, Scenario};
 use crate::progress::Progress;
-use crate::roadmap::cspace::RoadmapSpace;
-use crate::scenario::{LossConvention, Scenario};
 use crate::solver::{self, Solution, SolveError};
-use crate::table::{LossKind, ProblemKind, RobotMeta, ShapeMeta, TableMeta, TableParts};
+use crate::table::{LossKind, ProblemKind, RobotMeta, ShapeMeta, TableArrays, TableMeta, TableParts};
 
 /// How to run a build.
 #[derive(Clone, Copy, Debug, Default)]
@@ -61,7 +61,7 @@ impl Built {
         };
         TableParts {
             meta: self.meta.clone(),
-            solution: &self.solution,
+            arrays: table_arrays(&self.solution),
             poses,
             roadmaps,
         }
@@ -111,7 +111,7 @@ pub fn build(
 ) -> Result<Built, SolveError> {
     let t0 = Instant::now();
     let (space, t1, solution) = if scenario.is_roadmap() {
-        let rs = crate::roadmap::cspace::build(scenario, options.threads, progress);
+        let rs = crate::cspace::roadmap::build(scenario, options.threads, progress);
         let t1 = Instant::now();
         let solution = solver::roadmap::solve(&rs, scenario.loss, progress)?;
         (Space::Roadmaps(rs), t1, solution)
@@ -187,4 +187,20 @@ pub fn build(
         cspace_seconds: (t1 - t0).as_secs_f64(),
         solve_seconds: (t2 - t1).as_secs_f64(),
     })
+}
+
+// The solvers and the table agree on the goal's "no continuation" marker.
+const _: () = assert!(solver::NO_NEXT == crate::table::NO_NEXT);
+
+/// A solution's arrays as the table writer takes them.
+fn table_arrays(s: &Solution) -> TableArrays<'_> {
+    TableArrays {
+        robots: s.robots,
+        offsets: &s.offsets,
+        losses: &s.losses,
+        next: &s.next,
+        actions: &s.actions,
+        valid_states: s.valid_states,
+        max_entries: s.max_entries,
+    }
 }

@@ -36,7 +36,7 @@ use std::time::{Duration, Instant};
 
 use iceoryx2::node::NodeView;
 use iceoryx2::prelude::*;
-use paracord::ipc::{self, command_kind, progress_status, Command, Progress, Receiver, Wakeup};
+use paracord::fleet::ipc::{self, command_kind, progress_status, Command, Progress, Receiver, Wakeup};
 use serde_json::Value;
 
 const BIN: &str = env!("CARGO_BIN_EXE_paracord");

@@ -7,9 +7,9 @@
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-use paracord::cspace::{self, STATE_FREE};
+use paracord::cspace::fixed_path::{self as cspace, STATE_FREE};
+use paracord::model::scenario::{self, CollisionModel};
 use paracord::progress::Silent;
-use paracord::scenario::{self, CollisionModel};
 use roxmltree::{Document, Node};
 use serde_json::{json, Value};
 
@@ -387,7 +387,7 @@ fn first_visits(cells: &[Vec<u32>], i: usize) -> Vec<u32> {
 
 #[test]
 fn roadmap_planes_shade_where_the_bodies_overlap_at_the_cells_of_the_chosen_route() {
-    use paracord::geometry::static_clear;
+    use paracord::model::geometry::static_clear;
     let dir = scratch("roadmap-cspace");
     let mut robots_seen = Vec::new();
     for input in roadmap_inputs() {
@@ -895,7 +895,7 @@ fn plots_of_a_table_are_the_plots_of_its_scenario() {
 #[test]
 fn three_robots_of_200_cells_plot_in_well_under_5_mb() {
     let dir = scratch("large");
-    let file = paracord::synthetic::crossing_star(3, 200, 7, CollisionModel::Synchronous);
+    let file = paracord::model::synthetic::crossing_star(3, 200, 7, CollisionModel::Synchronous);
     let sc_path = dir.join("star3x200.json");
     std::fs::write(&sc_path, serde_json::to_string(&file).expect("JSON")).expect("write scenario");
     let table = dir.join("star.paracord");
@@ -1111,9 +1111,9 @@ fn replay_page_is_self_contained_and_bad_traces_are_named() {
 
 #[test]
 fn a_recording_of_the_executive_becomes_a_trace_that_checks() {
-    use paracord::ipc::{command_kind, Command as Cmd, PoseReport, Progress};
-    use paracord::plot::replay::{Decision, Trace};
-    use paracord::report::Recording;
+    use paracord::fleet::ipc::{command_kind, Command as Cmd, PoseReport, Progress};
+    use paracord::fleet::report::Recording;
+    use paracord::fleet::trace::{Decision, Trace};
 
     let sc = scenario::load(&root().join("scenarios/crossing.json")).expect("scenario");
     let built = paracord::build::build(&sc, Default::default(), &Silent).expect("build");
@@ -1178,9 +1178,9 @@ fn a_recording_of_the_executive_becomes_a_trace_that_checks() {
 
 #[test]
 fn a_roadmap_recording_tells_waiting_from_resting_at_the_goal() {
-    use paracord::ipc::{command_kind, Command as Cmd, Progress};
-    use paracord::plot::replay::Trace;
-    use paracord::report::Recording;
+    use paracord::fleet::ipc::{command_kind, Command as Cmd, Progress};
+    use paracord::fleet::report::Recording;
+    use paracord::fleet::trace::Trace;
 
     let sc = scenario::load(&root().join("tests/data/plots/tiny-roadmap.json")).expect("scenario");
     let built = paracord::build::build(&sc, Default::default(), &Silent).expect("build");

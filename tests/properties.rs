@@ -18,15 +18,15 @@
 //!
 //! Random cases come from a fixed proptest seed (set `PROPTEST_RNG_SEED` to
 //! explore, `PROPTEST_CASES` to change the count). A failure prints the
-//! scenario JSON, which reproduces it with `paracord::scenario::parse`.
+//! scenario JSON, which reproduces it with `paracord::model::scenario::parse`.
 
 mod support;
 
 use paracord::build::{build, BuildOptions, Built};
-use paracord::cspace::{BOTH_MOVE, I_MOVES, J_MOVES, STATE_FREE};
+use paracord::cspace::fixed_path::{BOTH_MOVE, I_MOVES, J_MOVES, STATE_FREE};
+use paracord::model::scenario::{self, Scenario};
 use paracord::progress::Silent;
-use paracord::scenario::{self, Scenario};
-use paracord::select;
+use paracord::table::select;
 use paracord::table::{self, TableView};
 use proptest::prelude::*;
 use proptest::test_runner::RngSeed;

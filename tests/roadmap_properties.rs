@@ -21,7 +21,7 @@
 //!
 //! Random cases come from a fixed proptest seed (set `PROPTEST_RNG_SEED` to
 //! explore, `PROPTEST_CASES` to change the count). A failure prints the
-//! scenario JSON, which reproduces it with `paracord::scenario::parse`.
+//! scenario JSON, which reproduces it with `paracord::model::scenario::parse`.
 
 #[path = "support/roadmap_search.rs"]
 mod roadmap_search;
@@ -29,10 +29,10 @@ mod roadmap_search;
 use std::cell::Cell;
 
 use paracord::build::{build, BuildOptions, Built};
+use paracord::cspace::roadmap::RoadmapSpace;
+use paracord::model::scenario;
 use paracord::progress::Silent;
-use paracord::roadmap::cspace::RoadmapSpace;
-use paracord::scenario;
-use paracord::select;
+use paracord::table::select;
 use paracord::table::{self, TableView};
 use proptest::prelude::*;
 use proptest::test_runner::{RngSeed, TestRunner};

@@ -282,7 +282,7 @@ fn imported_movingai_instance_is_a_roadmap_scenario_that_solves() {
 #[test]
 fn damaged_roadmap_sections_are_refused_or_checked_never_a_panic() {
     use paracord::table::{self, TableView};
-    let sc = paracord::scenario::load(&root().join("scenarios/h-map.json")).expect("scenario");
+    let sc = paracord::model::scenario::load(&root().join("scenarios/h-map.json")).expect("scenario");
     let built = paracord::build::build(&sc, Default::default(), &paracord::progress::Silent).expect("build");
     let bytes = table::to_bytes(built.parts());
     let view = TableView::parse(&bytes).expect("intact table parses");
@@ -308,7 +308,7 @@ fn damaged_roadmap_sections_are_refused_or_checked_never_a_panic() {
                 Err(_) => refused += 1,
                 Ok(v) => {
                     accepted += 1;
-                    let _ = paracord::select::all_from(&v, v.start_state());
+                    let _ = paracord::table::select::all_from(&v, v.start_state());
                     assert!(
                         v.verify_body().is_err(),
                         "a flipped bit at {k} passed the body checksum"

@@ -51,7 +51,7 @@ fn errors(validator: &jsonschema::Validator, instance: &Value) -> Vec<String> {
 #[test]
 fn checked_in_schema_is_the_generated_schema_byte_for_byte() {
     let on_disk = std::fs::read_to_string(schema_file()).unwrap_or_default();
-    let generated = paracord::scenario::json_schema_text();
+    let generated = paracord::model::scenario::json_schema_text();
     assert!(
         on_disk == generated,
         "{} is out of date with the code; regenerate it with\n\n    \
@@ -84,7 +84,7 @@ fn every_bundled_scenario_validates_against_the_schema_and_loads() {
             file.display(),
             errs.join("\n")
         );
-        if let Err(e) = paracord::scenario::load(&file) {
+        if let Err(e) = paracord::model::scenario::load(&file) {
             panic!(
                 "{} validates against the schema but does not load:\n{e}",
                 file.display()
@@ -138,7 +138,7 @@ fn schema_is_never_stricter_than_the_loader() {
         };
         if !validator.is_valid(&instance) {
             assert!(
-                paracord::scenario::load(&file).is_err(),
+                paracord::model::scenario::load(&file).is_err(),
                 "{} fails the schema but loads",
                 file.display()
             );

@@ -30,9 +30,9 @@ use super::lookup::{bench_weights, decide};
 use super::report::{self, fmt_bytes, fmt_ns, fmt_ratio, Series, Stats};
 use super::{parse_peer, parse_spec, peer_output, BenchError, Peer, Pinning, Scratch};
 use crate::build::{self, BuildOptions};
-use crate::ipc::{self, TableReceiver, Wakeup};
+use crate::fleet::ipc::{self, TableReceiver, Wakeup};
+use crate::model::scenario::CollisionModel;
 use crate::progress::Silent;
-use crate::scenario::CollisionModel;
 use crate::table::{self, TableBuf};
 
 /// What an attaching process is told.
@@ -179,8 +179,9 @@ fn measure(
     let path = scratch.dir.join(format!("star{label}.table"));
     let t = Instant::now();
     let (states, bytes) = {
-        let file = crate::synthetic::crossing_star(robots, cells, 1, CollisionModel::Synchronous);
-        let scenario = crate::synthetic::validated(&file).map_err(|e| BenchError::input(&file.name, e))?;
+        let file = crate::model::synthetic::crossing_star(robots, cells, 1, CollisionModel::Synchronous);
+        let scenario =
+            crate::model::synthetic::validated(&file).map_err(|e| BenchError::input(&file.name, e))?;
         let built = build::build(&scenario, BuildOptions { threads: 0 }, &Silent)
             .map_err(|e| BenchError::input(&file.name, e))?;
         let bytes = table::write_file(&path, built.parts())
@@ -232,7 +233,7 @@ fn measure(
     if publisher.exited() {
         return Err(publisher_failed("exited during the measurement"));
     }
-    crate::control::stop(fleet).map_err(|e| BenchError::peer(format!("stopping fleet {fleet}"), e))?;
+    crate::fleet::control::stop(fleet).map_err(|e| BenchError::peer(format!("stopping fleet {fleet}"), e))?;
     publisher.finish(Duration::from_secs(30))?;
     let _ = std::fs::remove_file(&path);
 

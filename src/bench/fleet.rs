@@ -8,8 +8,8 @@ use std::path::PathBuf;
 use serde::{Deserialize, Serialize};
 
 use super::BenchError;
-use crate::demo::{self, DemoOptions};
-use crate::report::Latency;
+use crate::fleet::demo::{self, DemoOptions};
+use crate::fleet::report::Latency;
 
 /// The fleet the suite runs: `scenarios/four-crossing.json`.
 pub const SCENARIO: &str = include_str!("../../scenarios/four-crossing.json");

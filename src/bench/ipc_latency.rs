@@ -35,7 +35,7 @@ use serde::{Deserialize, Serialize};
 
 use super::report::{self, fmt_ns, fmt_ratio, Latency};
 use super::{parse_peer, parse_spec, peer_output, BenchError, Peer, Pinning};
-use crate::ipc::{self, Command, IpcError, Progress, Receiver, Sender, Svc, Wakeup};
+use crate::fleet::ipc::{self, Command, IpcError, Progress, Receiver, Sender, Svc, Wakeup};
 
 /// How the bytes travel.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]

@@ -2,7 +2,7 @@
 //! joint state's cells to the command for its robot (look up M(s), select by
 //! weights, read the action and the target pose).
 //!
-//! Two tables from [`crate::synthetic::crossing_star`] (seed 1):
+//! Two tables from [`crate::model::synthetic::crossing_star`] (seed 1):
 //!
 //! - small (3 robots × 25 cells, 17,576 states, about 400 kB): random
 //!   states, over and over, so the table stays in cache (hot);
@@ -25,9 +25,9 @@ use serde::{Deserialize, Serialize};
 use super::report::{self, fmt_bytes, fmt_ns, Latency};
 use super::{BenchError, Rng};
 use crate::build::{self, BuildOptions};
-use crate::ipc::{command_kind, Command};
+use crate::fleet::ipc::{command_kind, Command};
+use crate::model::scenario::CollisionModel;
 use crate::progress::Silent;
-use crate::scenario::CollisionModel;
 use crate::table::{self, TableLayout, TableLoadError, TableLookupError};
 
 /// Why a decision could not be made.
@@ -43,7 +43,7 @@ pub enum DecisionError {
 
 /// The executor's per-stage path for robot `me` at the joint state `cells`,
 /// with `weights`: `table.view()`, `state_index`, the goal check and
-/// [`crate::executor::decide`], then the command it would send (timestamps
+/// [`crate::fleet::executor::decide`], then the command it would send (timestamps
 /// left 0). `None` at the goal or where no strategy exists. Allocates nothing.
 pub fn decide(
     layout: &TableLayout,
@@ -57,7 +57,7 @@ pub fn decide(
     if state == view.goal_state() {
         return Ok(None);
     }
-    let Some(d) = crate::executor::decide(&view, state, me, cells[me], weights)? else {
+    let Some(d) = crate::fleet::executor::decide(&view, state, me, cells[me], weights)? else {
         return Ok(None);
     };
     let [x, y, theta] = d.pose;
@@ -86,8 +86,8 @@ pub fn decide(
 
 /// The table bytes of `crossing_star(robots, cells, 1, synchronous)`, built in memory.
 pub fn synthetic_table(robots: usize, cells: u32) -> Result<Vec<u8>, BenchError> {
-    let file = crate::synthetic::crossing_star(robots, cells, 1, CollisionModel::Synchronous);
-    let scenario = crate::synthetic::validated(&file).map_err(|e| BenchError::input(&file.name, e))?;
+    let file = crate::model::synthetic::crossing_star(robots, cells, 1, CollisionModel::Synchronous);
+    let scenario = crate::model::synthetic::validated(&file).map_err(|e| BenchError::input(&file.name, e))?;
     let built = build::build(&scenario, BuildOptions { threads: 0 }, &Silent)
         .map_err(|e| BenchError::input(&file.name, e))?;
     Ok(table::to_bytes(built.parts()))

@@ -32,7 +32,7 @@ use std::time::{Duration, Instant};
 
 use serde::{Deserialize, Serialize};
 
-use crate::ipc::IpcError;
+use crate::fleet::ipc::IpcError;
 
 /// Environment variable that turns `paracord bench` into a peer process (its role).
 pub const PEER_ENV: &str = "PARACORD_BENCH_PEER";
@@ -440,8 +440,8 @@ fn peer_output(result: &impl Serialize) -> Result<String, BenchError> {
 /// Removes the iceoryx2 resources of bench processes that died (a killed
 /// peer leaves its node behind), using a short-lived node of `fleet`.
 fn clean_up_dead_peers(fleet: &str) {
-    if let Ok(node) = crate::ipc::node(fleet, "bench-cleanup") {
-        crate::ipc::clean_dead_nodes(&node);
+    if let Ok(node) = crate::fleet::ipc::node(fleet, "bench-cleanup") {
+        crate::fleet::ipc::clean_dead_nodes(&node);
     }
 }
 

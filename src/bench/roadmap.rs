@@ -24,7 +24,7 @@ use super::report::{fmt_bytes, fmt_ns};
 use super::BenchError;
 use crate::build::{self, BuildOptions};
 use crate::progress::Silent;
-use crate::select;
+use crate::table::select;
 use crate::table::{self, TableView};
 
 /// One input.
@@ -99,7 +99,8 @@ pub fn run(quick: bool) -> Result<RoadmapResults, BenchError> {
     };
     let mut cases = Vec::new();
     for (file, runs, queries) in inputs {
-        let scenario = crate::scenario::load(&root.join(file)).map_err(|e| BenchError::input(file, e))?;
+        let scenario =
+            crate::model::scenario::load(&root.join(file)).map_err(|e| BenchError::input(file, e))?;
         let (mut pairwise, mut dp) = (Vec::new(), Vec::new());
         let mut last = None;
         for _ in 0..runs {

@@ -15,8 +15,8 @@
 use std::cmp::Reverse;
 use std::collections::{BinaryHeap, HashMap};
 
-use crate::roadmap::cspace::RoadmapSpace;
-use crate::scenario::LossConvention;
+use crate::cspace::roadmap::RoadmapSpace;
+use crate::model::scenario::LossConvention;
 
 /// What one A* query found: the optimal sum and the states it expanded.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

@@ -3,7 +3,7 @@
 //! bytes per joint state.
 //!
 //! Inputs are the criterion benches' (`benches/dp.rs`, `benches/pairwise_tables.rs`):
-//! [`crate::synthetic::crossing_star`] with seed 1, synchronous model. Each
+//! [`crate::model::synthetic::crossing_star`] with seed 1, synchronous model. Each
 //! figure is the median of a few runs (one with `--quick`); the criterion
 //! benches give the careful per-size statistics, this suite the sweep in one
 //! command and its log-log plot.
@@ -15,9 +15,9 @@ use serde::{Deserialize, Serialize};
 use super::report::{self, fmt_bytes, fmt_ns, Series};
 use super::BenchError;
 use crate::build::{self, BuildOptions};
-use crate::cspace;
+use crate::cspace::fixed_path as cspace;
+use crate::model::scenario::CollisionModel;
 use crate::progress::Silent;
-use crate::scenario::CollisionModel;
 
 /// One size.
 #[derive(Clone, Debug, Serialize, Deserialize)]
@@ -81,9 +81,9 @@ pub fn run(quick: bool) -> Result<SolverResults, BenchError> {
     let mut cases = Vec::new();
     for (robots, cells_list) in sizes(quick) {
         for cells in cells_list {
-            let file = crate::synthetic::crossing_star(robots, cells, 1, CollisionModel::Synchronous);
+            let file = crate::model::synthetic::crossing_star(robots, cells, 1, CollisionModel::Synchronous);
             let scenario =
-                crate::synthetic::validated(&file).map_err(|e| BenchError::input(&file.name, e))?;
+                crate::model::synthetic::validated(&file).map_err(|e| BenchError::input(&file.name, e))?;
             let (mut one, mut all, mut dp) = (Vec::new(), Vec::new(), Vec::new());
             let mut last = None;
             for _ in 0..runs {

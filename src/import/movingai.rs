@@ -17,7 +17,7 @@
 
 use std::collections::{BTreeMap, VecDeque};
 
-use crate::scenario::{
+use crate::model::scenario::{
     CollisionModel, DiscFile, EdgeFile, LossConvention, RoadmapFile, RoadmapRef, RobotFile, ScenarioFile,
     ShapeFile, MAX_ROBOTS,
 };
@@ -615,7 +615,7 @@ mod tests {
             (1.0, Some(LossConvention::Arrival), true)
         );
         let json = serde_json::to_string_pretty(&file).unwrap();
-        let s = crate::scenario::parse("x.json", &json).unwrap();
+        let s = crate::model::scenario::parse("x.json", &json).unwrap();
         assert_eq!(s.robots.len(), 4);
         assert!(s.is_roadmap());
         assert_eq!(s.robots[1].name, "a1");
@@ -627,7 +627,10 @@ mod tests {
         assert_eq!((grid.nodes.len(), grid.edges.len()), (52, 70));
         let json = serde_json::to_string(&file).unwrap();
         assert_eq!(
-            crate::scenario::parse("room.json", &json).unwrap().robots.len(),
+            crate::model::scenario::parse("room.json", &json)
+                .unwrap()
+                .robots
+                .len(),
             4
         );
     }

@@ -32,17 +32,17 @@ use std::path::{Path, PathBuf};
 use plotters::style::{HSLColor, RGBColor};
 
 use crate::build::{self, BuildOptions, Space};
-use crate::cspace::STATE_FREE;
+use crate::cspace::fixed_path::STATE_FREE;
+use crate::model::cells::RoadmapGeometry;
+use crate::model::scenario::{self, ScenarioError};
 use crate::progress::Silent;
-use crate::roadmap::cells::RoadmapGeometry;
-use crate::scenario::{self, ScenarioError};
-use crate::select::{self, WeightsError};
 use crate::solver::SolveError;
+use crate::table::select::{self, WeightsError};
 use crate::table::{
     self, LossKind, ProblemKind, TableBuf, TableFileError, TableLookupError, TableMeta, TableView,
 };
 
-pub use replay::{Trace, TraceError};
+pub use crate::fleet::trace::{Trace, TraceError};
 
 /// Which figure `paracord plot` draws.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
@@ -521,7 +521,7 @@ impl Scene {
             .collect::<Result<Vec<_>, _>>()?;
         let pose = |i: usize, c: u32| {
             let [x, y, theta] = self.poses[i][c as usize];
-            crate::geometry::Pose { x, y, theta }
+            crate::model::geometry::Pose { x, y, theta }
         };
         let mut grids = Vec::new();
         for i in 0..n {
@@ -531,7 +531,7 @@ impl Scene {
                 for &ci in &axes[i] {
                     let pi = pose(i, ci);
                     for &cj in &axes[j] {
-                        invalid.push(!crate::geometry::static_clear(
+                        invalid.push(!crate::model::geometry::static_clear(
                             &shapes[i],
                             &pi,
                             &shapes[j],
@@ -785,7 +785,7 @@ pub fn replay_command(input: &Path, trace: Option<&Path>, output: &Path) -> Resu
                 what: "strategy to replay",
             })?;
             (
-                Trace::from_strategy(&scene, k)?,
+                replay::trace_of_strategy(&scene, k)?,
                 format!(
                     "{} ({} stages)",
                     scene.choice_text(),

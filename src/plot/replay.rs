@@ -1,50 +1,14 @@
-//! The replay page and the run-trace format it animates.
+//! The replay page: an animation of a [`Trace`] (its file format is in [`crate::fleet::trace`]).
 //!
 //! [`html`] writes one self-contained HTML page (inline CSS, JavaScript and
 //! SVG; no network access) that animates the robots of a [`Trace`]: play and
 //! pause, a stage slider, playback speed, and the robots held during the
 //! current stage outlined in red. A trace comes either from a strategy of the
-//! table ([`Trace::from_strategy`]: the robots move along their paths, or
+//! table ([`trace_of_strategy`]: the robots move along their paths, or
 //! along their roadmaps' edges, at their speeds, one stage per `dt`) or from
 //! a recorded run of the executive ([`Trace::from_recording`], written by
 //! `paracord demo --trace RUN`). On roadmap tables the page draws every
 //! roadmap's edges and nodes (each distinct roadmap once) instead of a path.
-//!
-//! # The trace file (`--trace RUN`)
-//!
-//! JSON, version 1:
-//!
-//! ```json
-//! {
-//!   "format": "paracord-trace",
-//!   "version": 1,
-//!   "scenario": "demo-three-crossing",
-//!   "scenario_hash": "0123456789abcdef",
-//!   "dt": 0.5,
-//!   "robots": [
-//!     { "name": "a", "poses": [ { "t": 0.0, "x": -5.0, "y": 0.0, "theta": 0.0 },
-//!                               { "t": 0.02, "x": -4.98, "y": 0.0, "theta": 0.0 } ] }
-//!   ],
-//!   "stages": [
-//!     { "stage": 1, "t_start": 0.001, "t_end": 0.52,
-//!       "decisions": ["move", "halt", "move"], "held": ["b"] }
-//!   ]
-//! }
-//! ```
-//!
-//! - `robots`: the table's robots, same names, same order; `poses` are the
-//!   positions the trackers reported, `t` in seconds from the start of the
-//!   run, in non-decreasing order (at least one per robot).
-//! - `stages`: numbered 1, 2, .. in order; `t_start` is when the first
-//!   command of the stage was sent, `t_end` when the last robot reported the
-//!   stage done; `decisions` has one entry per robot, in robot order:
-//!   `move`, `halt` or `none` (no command recorded); `held` names the robots
-//!   told to halt before reaching their goal.
-//! - `scenario_hash` (optional) is the table's scenario hash in 16 hex
-//!   digits; when present it must match the table being replayed on.
-//! - Roadmap runs use the same format: poses are the recorded `x`, `y`,
-//!   `theta` (the trackers' arc lengths along the current edge are not
-//!   needed), and a robot halted anywhere but at its goal cell is held.
 //!
 //! # The page
 //!
@@ -54,492 +18,113 @@
 //! writes any script error into `<pre id="errors">`. Robot i's body is the
 //! element `id="robot-i"`, placed by its `transform` attribute in metres.
 
-use std::path::Path;
-
-use serde::{Deserialize, Serialize};
 use serde_json::json;
 
 use super::{hex, roadmap, robot_colour, PlotError, Scene};
-use crate::geometry;
-use crate::ipc::command_kind;
-use crate::report::Recording;
-use crate::table::{ShapeMeta, TableMeta};
+use crate::fleet::trace::{Decision, Trace, TracePose, TraceRobot, TraceStage, TRACE_FORMAT, TRACE_VERSION};
+use crate::model::geometry;
+use crate::table::ShapeMeta;
 
-/// `format` of every trace file.
-pub const TRACE_FORMAT: &str = "paracord-trace";
-/// The trace version this build reads and writes.
-pub const TRACE_VERSION: u32 = 1;
-/// Poses sampled per stage of a moving robot in [`Trace::from_strategy`].
+/// Poses sampled per stage of a moving robot in [`trace_of_strategy`].
 pub const SAMPLES_PER_STAGE: usize = 8;
 
-/// A run of the fleet: where every robot was when, and what each stage decided.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Trace {
-    /// Always [`TRACE_FORMAT`].
-    pub format: String,
-    /// Always [`TRACE_VERSION`].
-    pub version: u32,
-    /// Scenario name.
-    pub scenario: String,
-    /// Scenario hash of the table the run used, 16 hex digits.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub scenario_hash: Option<String>,
-    /// Seconds per stage.
-    pub dt: f64,
-    /// Per robot, in table order.
-    pub robots: Vec<TraceRobot>,
-    /// Per stage, in order from stage 1.
-    pub stages: Vec<TraceStage>,
-}
-
-/// One robot's reported positions.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct TraceRobot {
-    /// Robot name, as in the table.
-    pub name: String,
-    /// Positions in time order.
-    pub poses: Vec<TracePose>,
-}
-
-/// A robot's position at one instant.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct TracePose {
-    /// Seconds from the start of the run.
-    pub t: f64,
-    /// Metres.
-    pub x: f64,
-    /// Metres.
-    pub y: f64,
-    /// Radians.
-    pub theta: f64,
-}
-
-/// What one stage decided.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct TraceStage {
-    /// Stage number (1 = the first).
-    pub stage: u64,
-    /// Seconds from the start of the run when the stage was commanded.
-    pub t_start: f64,
-    /// Seconds from the start of the run when every robot had finished it.
-    pub t_end: f64,
-    /// Per robot, in table order.
-    pub decisions: Vec<Decision>,
-    /// Robots told to halt before reaching their goal.
-    pub held: Vec<String>,
-}
-
-/// One robot's command for one stage.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Decision {
-    /// Move to another cell (the next one on a fixed path, a neighbouring
-    /// one along an edge on a roadmap).
-    Move,
-    /// Stay at the current cell.
-    Halt,
-    /// No command was recorded.
-    None,
-}
-
-/// Why a trace file cannot be replayed.
-#[derive(Debug, thiserror::Error)]
-pub enum TraceError {
-    /// The file could not be read.
-    #[error("cannot read: {0}")]
-    Read(std::io::Error),
-    /// Not JSON of the trace format.
-    #[error("{path}: {message}")]
-    Parse {
-        /// Where in the document.
-        path: String,
-        /// What the parser said.
-        message: String,
-    },
-    /// A value the format does not allow.
-    #[error("{path}: {message}")]
-    Invalid {
-        /// Where in the document, e.g. `robots[1].poses[3].t`.
-        path: String,
-        /// What is wrong.
-        message: String,
-    },
-    /// Recorded with other robots than the table has.
-    #[error("robots {trace:?} do not match the table's {table:?}")]
-    Robots {
-        /// Names in the trace.
-        trace: Vec<String>,
-        /// Names in the table.
-        table: Vec<String>,
-    },
-    /// Recorded on another scenario.
-    #[error("recorded on scenario {trace:?} (hash {trace_hash}), but the table is built from {table:?} (hash {table_hash})")]
-    Scenario {
-        /// Scenario in the trace.
-        trace: String,
-        /// Its hash.
-        trace_hash: String,
-        /// Scenario of the table.
-        table: String,
-        /// Its hash.
-        table_hash: String,
-    },
-}
-
-fn invalid(path: String, message: impl Into<String>) -> TraceError {
-    TraceError::Invalid {
-        path,
-        message: message.into(),
-    }
-}
-
-impl Trace {
-    /// Reads and checks a trace file against the table it is replayed on.
-    pub fn load(file: &Path, meta: &TableMeta) -> Result<Trace, TraceError> {
-        let text = std::fs::read_to_string(file).map_err(TraceError::Read)?;
-        Trace::parse(&text, meta)
-    }
-
-    /// Parses and checks trace JSON against the table it is replayed on.
-    pub fn parse(text: &str, meta: &TableMeta) -> Result<Trace, TraceError> {
-        let de = &mut serde_json::Deserializer::from_str(text);
-        let trace: Trace = serde_path_to_error::deserialize(de).map_err(|e| TraceError::Parse {
-            path: match e.path().to_string() {
-                p if p == "." => "trace".to_string(),
-                p => p,
-            },
-            message: e.inner().to_string(),
-        })?;
-        trace.check(meta)?;
-        Ok(trace)
-    }
-
-    /// Checks every rule of the format, and that the trace fits `meta`.
-    pub fn check(&self, meta: &TableMeta) -> Result<(), TraceError> {
-        if self.format != TRACE_FORMAT {
-            return Err(invalid(
-                "format".into(),
-                format!("must be {TRACE_FORMAT:?}, got {:?}", self.format),
-            ));
-        }
-        if self.version != TRACE_VERSION {
-            return Err(invalid(
-                "version".into(),
-                format!(
-                    "this paracord reads version {TRACE_VERSION}, got {}",
-                    self.version
-                ),
-            ));
-        }
-        let table_hash = format!("{:016x}", meta.scenario_hash);
-        if let Some(h) = &self.scenario_hash {
-            if !h.eq_ignore_ascii_case(&table_hash) {
-                return Err(TraceError::Scenario {
-                    trace: self.scenario.clone(),
-                    trace_hash: h.clone(),
-                    table: meta.scenario.clone(),
-                    table_hash,
-                });
-            }
-        }
-        if !(self.dt.is_finite() && self.dt > 0.0) {
-            return Err(invalid("dt".into(), format!("must be > 0, got {}", self.dt)));
-        }
-        let names: Vec<String> = self.robots.iter().map(|r| r.name.clone()).collect();
-        let table: Vec<String> = meta.robots.iter().map(|r| r.name.clone()).collect();
-        if names != table {
-            return Err(TraceError::Robots { trace: names, table });
-        }
-        for (i, r) in self.robots.iter().enumerate() {
-            if r.poses.is_empty() {
-                return Err(invalid(format!("robots[{i}].poses"), "needs at least one pose"));
-            }
-            let mut prev = f64::NEG_INFINITY;
-            for (k, p) in r.poses.iter().enumerate() {
-                for (field, v) in [("t", p.t), ("x", p.x), ("y", p.y), ("theta", p.theta)] {
-                    if !v.is_finite() {
-                        return Err(invalid(
-                            format!("robots[{i}].poses[{k}].{field}"),
-                            format!("must be a finite number, got {v}"),
-                        ));
-                    }
-                }
-                if p.t < prev {
-                    return Err(invalid(
-                        format!("robots[{i}].poses[{k}].t"),
-                        format!("{} s is earlier than the pose before it ({prev} s)", p.t),
-                    ));
-                }
-                prev = p.t;
-            }
-        }
-        for (k, s) in self.stages.iter().enumerate() {
-            let at = |f: &str| format!("stages[{k}].{f}");
-            if s.stage != k as u64 + 1 {
-                return Err(invalid(
-                    at("stage"),
-                    format!("expected {}, got {}", k + 1, s.stage),
-                ));
-            }
-            if !(s.t_start.is_finite() && s.t_end.is_finite()) {
-                return Err(invalid(at("t_start"), "times must be finite numbers"));
-            }
-            if s.t_end < s.t_start {
-                return Err(invalid(
-                    at("t_end"),
-                    format!("{} s is before t_start {} s", s.t_end, s.t_start),
-                ));
-            }
-            if s.decisions.len() != table.len() {
-                return Err(invalid(
-                    at("decisions"),
-                    format!("needs one per robot ({}), got {}", table.len(), s.decisions.len()),
-                ));
-            }
-            for (h, name) in s.held.iter().enumerate() {
-                if !table.contains(name) {
-                    return Err(invalid(
-                        format!("stages[{k}].held[{h}]"),
-                        format!("no robot named {name:?} (robots: {})", table.join(", ")),
-                    ));
-                }
-            }
-        }
-        Ok(())
-    }
-
-    /// Writes the trace as JSON.
-    pub fn write(&self, file: &Path) -> std::io::Result<()> {
-        let text = serde_json::to_string_pretty(self).map_err(std::io::Error::other)?;
-        std::fs::write(file, text + "\n")
-    }
-
-    /// The trace of strategy `k` of a scene executed exactly: stage s spans
-    /// [(s−1)·dt, s·dt]; a robot that advances moves along its path at its
-    /// speed ([`SAMPLES_PER_STAGE`] poses per stage), one that halts stays.
-    pub fn from_strategy(scene: &Scene, k: usize) -> Result<Trace, PlotError> {
-        let meta = &scene.meta;
-        let s = &scene.strategies[k];
-        let dt = meta.dt;
-        let mut robots = Vec::new();
-        let shape_err = |r: &crate::table::RobotMeta, error: String| PlotError::Shape {
-            file: scene.source.clone(),
-            robot: r.name.clone(),
-            error,
+/// The trace of strategy `k` of a scene executed exactly: stage s spans
+/// [(s−1)·dt, s·dt]; a robot that advances moves along its path at its
+/// speed ([`SAMPLES_PER_STAGE`] poses per stage), one that halts stays.
+pub fn trace_of_strategy(scene: &Scene, k: usize) -> Result<Trace, PlotError> {
+    let meta = &scene.meta;
+    let s = &scene.strategies[k];
+    let dt = meta.dt;
+    let mut robots = Vec::new();
+    let shape_err = |r: &crate::table::RobotMeta, error: String| PlotError::Shape {
+        file: scene.source.clone(),
+        robot: r.name.clone(),
+        error,
+    };
+    for (i, r) in meta.robots.iter().enumerate() {
+        let per_stage = r.speed * dt;
+        let pose = |t: f64, p: [f64; 3]| TracePose {
+            t,
+            x: p[0],
+            y: p[1],
+            theta: p[2],
         };
-        for (i, r) in meta.robots.iter().enumerate() {
-            let per_stage = r.speed * dt;
-            let pose = |t: f64, p: [f64; 3]| TracePose {
-                t,
-                x: p[0],
-                y: p[1],
-                theta: p[2],
-            };
-            let mut poses = vec![pose(0.0, scene.poses[i][s.cells[0][i] as usize])];
-            // Where robot i is a fraction u of the way through stage st.
-            let along: Box<dyn Fn(usize, f64) -> [f64; 3]> = match &scene.roadmaps {
-                None => {
-                    let waypoints: Vec<Vec<f64>> = r.path.iter().map(|p| p.to_vec()).collect();
-                    let path = geometry::Path::from_waypoints(&waypoints)
-                        .map_err(|(_, error)| shape_err(r, format!("path: {error}")))?;
-                    let (last, length) = (r.cells - 1, path.length());
-                    let arc = move |c: u32| crate::cspace::cell_arc(c, last, length, per_stage);
-                    Box::new(move |st: usize, u: f64| {
-                        let (a0, a1) = (arc(s.cells[st - 1][i]), arc(s.cells[st][i]));
-                        path.pose_at(a0 + (u * per_stage).min(a1 - a0)).to_array()
-                    })
-                }
-                Some(maps) => {
-                    let g = &maps[i];
-                    let paths = roadmap::edge_paths(g).map_err(|error| shape_err(r, error))?;
-                    Box::new(move |st: usize, u: f64| {
-                        let (c0, c1) = (s.cells[st - 1][i], s.cells[st][i]);
-                        match roadmap::step(g, c0, c1) {
-                            Some(step) => roadmap::pose_along(&paths, step, u * per_stage),
-                            // Not neighbours (a corrupted table): jump at the stage's end.
-                            None => scene.poses[i][c0 as usize],
-                        }
-                    })
-                }
-            };
-            for st in 1..=s.stages() {
-                let (c0, c1) = (s.cells[st - 1][i], s.cells[st][i]);
-                let t0 = (st - 1) as f64 * dt;
-                if c0 != c1 {
-                    for m in 1..SAMPLES_PER_STAGE {
-                        let u = m as f64 / SAMPLES_PER_STAGE as f64;
-                        poses.push(pose(t0 + u * dt, along(st, u)));
+        let mut poses = vec![pose(0.0, scene.poses[i][s.cells[0][i] as usize])];
+        // Where robot i is a fraction u of the way through stage st.
+        let along: Box<dyn Fn(usize, f64) -> [f64; 3]> = match &scene.roadmaps {
+            None => {
+                let waypoints: Vec<Vec<f64>> = r.path.iter().map(|p| p.to_vec()).collect();
+                let path = geometry::Path::from_waypoints(&waypoints)
+                    .map_err(|(_, error)| shape_err(r, format!("path: {error}")))?;
+                let (last, length) = (r.cells - 1, path.length());
+                let arc = move |c: u32| crate::model::cells::cell_arc(c, last, length, per_stage);
+                Box::new(move |st: usize, u: f64| {
+                    let (a0, a1) = (arc(s.cells[st - 1][i]), arc(s.cells[st][i]));
+                    path.pose_at(a0 + (u * per_stage).min(a1 - a0)).to_array()
+                })
+            }
+            Some(maps) => {
+                let g = &maps[i];
+                let paths = roadmap::edge_paths(g).map_err(|error| shape_err(r, error))?;
+                Box::new(move |st: usize, u: f64| {
+                    let (c0, c1) = (s.cells[st - 1][i], s.cells[st][i]);
+                    match roadmap::step(g, c0, c1) {
+                        Some(step) => roadmap::pose_along(&paths, step, u * per_stage),
+                        // Not neighbours (a corrupted table): jump at the stage's end.
+                        None => scene.poses[i][c0 as usize],
                     }
-                }
-                poses.push(pose(st as f64 * dt, scene.poses[i][c1 as usize]));
+                })
             }
-            robots.push(TraceRobot {
-                name: r.name.clone(),
-                poses,
-            });
-        }
-        let stages = (1..=s.stages())
-            .map(|st| {
-                let decisions: Vec<Decision> = (0..meta.robots.len())
-                    .map(|i| {
-                        if s.moves(i, st) {
-                            Decision::Move
-                        } else {
-                            Decision::Halt
-                        }
-                    })
-                    .collect();
-                let held = (0..meta.robots.len())
-                    .filter(|&i| !s.moves(i, st) && s.cells[st - 1][i] != scene.goal_cell(i))
-                    .map(|i| meta.robots[i].name.clone())
-                    .collect();
-                TraceStage {
-                    stage: st as u64,
-                    t_start: (st - 1) as f64 * dt,
-                    t_end: st as f64 * dt,
-                    decisions,
-                    held,
+        };
+        for st in 1..=s.stages() {
+            let (c0, c1) = (s.cells[st - 1][i], s.cells[st][i]);
+            let t0 = (st - 1) as f64 * dt;
+            if c0 != c1 {
+                for m in 1..SAMPLES_PER_STAGE {
+                    let u = m as f64 / SAMPLES_PER_STAGE as f64;
+                    poses.push(pose(t0 + u * dt, along(st, u)));
                 }
-            })
-            .collect();
-        Ok(Trace {
-            format: TRACE_FORMAT.to_string(),
-            version: TRACE_VERSION,
-            scenario: meta.scenario.clone(),
-            scenario_hash: Some(format!("{:016x}", meta.scenario_hash)),
-            dt,
-            robots,
-            stages,
-        })
+            }
+            poses.push(pose(st as f64 * dt, scene.poses[i][c1 as usize]));
+        }
+        robots.push(TraceRobot {
+            name: r.name.clone(),
+            poses,
+        });
     }
-
-    /// The trace of a recorded run of the executive on the table described by
-    /// `meta`: poses from the trackers' progress reports and pose telemetry,
-    /// stages from the executors' commands and the progress reports that
-    /// ended them. Times are seconds from `rec.start_ns`. Each robot's goal
-    /// cell (to tell waiting from resting) is its last cell on a fixed path;
-    /// on a roadmap, where the table's meta does not say, the cell it last
-    /// reported ([`Trace::from_recording_to`] takes the goals instead).
-    pub fn from_recording(meta: &TableMeta, rec: &Recording) -> Trace {
-        let goals: Vec<u32> = (0..meta.robots.len() as u32)
-            .map(|i| match meta.problem {
-                crate::table::ProblemKind::FixedPaths => meta.robots[i as usize].cells - 1,
-                crate::table::ProblemKind::Roadmaps => rec
-                    .progress
-                    .iter()
-                    .filter(|p| p.robot == i)
-                    .max_by_key(|p| (p.stage_done, p.sent_ns))
-                    .map_or(u32::MAX, |p| p.cell),
-            })
-            .collect();
-        Trace::from_recording_to(meta, &goals, rec)
-    }
-
-    /// [`Trace::from_recording`] with every robot's goal cell given
-    /// (`TableView::goal_cell`): a robot told to halt anywhere else is held.
-    pub fn from_recording_to(meta: &TableMeta, goals: &[u32], rec: &Recording) -> Trace {
-        let n = meta.robots.len();
-        let secs = |ns: u64| ns.saturating_sub(rec.start_ns) as f64 / 1e9;
-        let mut poses: Vec<Vec<TracePose>> = vec![Vec::new(); n];
-        for p in &rec.progress {
-            if let Some(v) = poses.get_mut(p.robot as usize) {
-                v.push(TracePose {
-                    t: secs(p.sent_ns),
-                    x: p.x,
-                    y: p.y,
-                    theta: p.theta,
-                });
-            }
-        }
-        for p in &rec.poses {
-            if let Some(v) = poses.get_mut(p.robot as usize) {
-                v.push(TracePose {
-                    t: secs(p.t_ns),
-                    x: p.x,
-                    y: p.y,
-                    theta: p.theta,
-                });
-            }
-        }
-        let robots = meta
-            .robots
-            .iter()
-            .zip(poses)
-            .map(|(r, mut v)| {
-                v.retain(|p| [p.t, p.x, p.y, p.theta].iter().all(|x| x.is_finite()));
-                v.sort_by(|a, b| a.t.total_cmp(&b.t));
-                if v.is_empty() {
-                    let p = r.path.first().copied().unwrap_or([0.0; 3]);
-                    v.push(TracePose {
-                        t: 0.0,
-                        x: p[0],
-                        y: p[1],
-                        theta: p[2],
-                    });
-                }
-                TraceRobot {
-                    name: r.name.clone(),
-                    poses: v,
-                }
-            })
-            .collect();
-        let last_stage = rec.commands.iter().map(|c| c.stage).max().unwrap_or(0);
-        let mut stages = Vec::new();
-        for st in 1..=last_stage {
-            let mut decisions = vec![Decision::None; n];
-            let mut held = Vec::new();
-            let mut t_start = f64::INFINITY;
-            for c in rec.commands.iter().filter(|c| c.stage == st) {
-                let i = c.robot as usize;
-                if i >= n {
-                    continue;
-                }
-                t_start = t_start.min(secs(c.sent_ns));
-                decisions[i] = if c.kind == command_kind::MOVE {
-                    Decision::Move
-                } else {
-                    Decision::Halt
-                };
-                let name = &meta.robots[i].name;
-                let goal = goals.get(i).copied().unwrap_or(meta.robots[i].cells - 1);
-                let waits = c.kind == command_kind::HALT && c.from_cell != goal;
-                if waits && !held.contains(name) {
-                    held.push(name.clone());
-                } else if !waits {
-                    held.retain(|h| h != name);
-                }
-            }
-            if !t_start.is_finite() {
-                t_start = stages.last().map(|s: &TraceStage| s.t_end).unwrap_or(0.0);
-            }
-            let t_end = rec
-                .progress
-                .iter()
-                .filter(|p| p.stage_done == st)
-                .map(|p| secs(p.sent_ns))
-                .fold(t_start, f64::max);
-            stages.push(TraceStage {
-                stage: st,
-                t_start,
-                t_end,
+    let stages = (1..=s.stages())
+        .map(|st| {
+            let decisions: Vec<Decision> = (0..meta.robots.len())
+                .map(|i| {
+                    if s.moves(i, st) {
+                        Decision::Move
+                    } else {
+                        Decision::Halt
+                    }
+                })
+                .collect();
+            let held = (0..meta.robots.len())
+                .filter(|&i| !s.moves(i, st) && s.cells[st - 1][i] != scene.goal_cell(i))
+                .map(|i| meta.robots[i].name.clone())
+                .collect();
+            TraceStage {
+                stage: st as u64,
+                t_start: (st - 1) as f64 * dt,
+                t_end: st as f64 * dt,
                 decisions,
                 held,
-            });
-        }
-        Trace {
-            format: TRACE_FORMAT.to_string(),
-            version: TRACE_VERSION,
-            scenario: meta.scenario.clone(),
-            scenario_hash: Some(format!("{:016x}", meta.scenario_hash)),
-            dt: meta.dt,
-            robots,
-            stages,
-        }
-    }
+            }
+        })
+        .collect();
+    Ok(Trace {
+        format: TRACE_FORMAT.to_string(),
+        version: TRACE_VERSION,
+        scenario: meta.scenario.clone(),
+        scenario_hash: Some(format!("{:016x}", meta.scenario_hash)),
+        dt,
+        robots,
+        stages,
+    })
 }
 
 fn escape_html(text: &str) -> String {

@@ -3,8 +3,8 @@
 //! stage's move between two cells, the route a strategy takes, the roadmaps
 //! the robots share, and short names for cells.
 
-use crate::geometry::Path;
-use crate::roadmap::cells::{RoadmapGeometry, StepMeta};
+use crate::model::cells::{RoadmapGeometry, StepMeta};
+use crate::model::geometry::Path;
 
 use super::Strategy;
 

@@ -12,7 +12,7 @@
 //! is appended in reverse, and the whole arrays are reversed once at the end,
 //! which leaves blocks in state order and each block sorted by loss vector.
 
-use crate::cspace::{CSpace, BOTH_MOVE, I_MOVES, J_MOVES, STATE_FREE};
+use crate::cspace::fixed_path::{CSpace, BOTH_MOVE, I_MOVES, J_MOVES, STATE_FREE};
 use crate::progress::Progress;
 
 use super::{Solution, SolveError, NO_NEXT};

@@ -31,9 +31,9 @@
 //! Every candidate for a label exists before the label is taken, so the
 //! choice does not depend on the order of the work.
 
+use crate::cspace::roadmap::RoadmapSpace;
+use crate::model::scenario::LossConvention;
 use crate::progress::Progress;
-use crate::roadmap::cspace::RoadmapSpace;
-use crate::scenario::LossConvention;
 
 use super::{Solution, SolveError, NO_NEXT};
 

@@ -10,8 +10,8 @@
 
 use std::collections::VecDeque;
 
-use paracord::cspace::{CSpace, BOTH_MOVE, I_MOVES, J_MOVES, STATE_FREE};
-use paracord::scenario::{self, Scenario};
+use paracord::cspace::fixed_path::{CSpace, BOTH_MOVE, I_MOVES, J_MOVES, STATE_FREE};
+use paracord::model::scenario::{self, Scenario};
 use parry2d_f64::math::{Isometry, Point, Vector};
 use parry2d_f64::query;
 use parry2d_f64::shape::{Ball, ConvexPolygon, Shape as ParryShape};
@@ -261,7 +261,7 @@ impl Spec {
 pub struct Geo<'a> {
     /// The instance.
     pub spec: &'a Spec,
-    /// Its scenario as paracord parsed it (for `paracord::geometry::signed_distance`).
+    /// Its scenario as paracord parsed it (for `paracord::model::geometry::signed_distance`).
     pub scen: &'a Scenario,
     /// Own layouts.
     pub layouts: Vec<Layout>,
@@ -377,12 +377,12 @@ impl<'a> Geo<'a> {
 
     /// paracord's `geometry::signed_distance`.
     pub fn paracord_sd(&self, i: usize, pi: [f64; 3], j: usize, pj: [f64; 3]) -> f64 {
-        let pose = |p: [f64; 3]| paracord::geometry::Pose {
+        let pose = |p: [f64; 3]| paracord::model::geometry::Pose {
             x: p[0],
             y: p[1],
             theta: p[2],
         };
-        paracord::geometry::signed_distance(
+        paracord::model::geometry::signed_distance(
             &self.scen.robots[i].shape,
             &pose(pi),
             &self.scen.robots[j].shape,

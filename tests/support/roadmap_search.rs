@@ -14,7 +14,7 @@
 use std::cmp::Reverse;
 use std::collections::{BTreeMap, BinaryHeap, VecDeque};
 
-use paracord::roadmap::cspace::RoadmapSpace;
+use paracord::cspace::roadmap::RoadmapSpace;
 use serde_json::{json, Value};
 
 /// Interiors overlapping by more than this count as a collision in the

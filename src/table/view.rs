@@ -1,170 +1,13 @@
-//! The table: the product of the offline build and the one thing executors
-//! read (DESIGN.md §4).
-//!
-//! One flat, position-independent byte layout serves on disk, in an iceoryx2
-//! shared-memory sample and in memory:
-//!
-//! ```text
-//! 0   header, 64 bytes, little-endian:
-//!       magic "PARACORD" | format version u32 | header length u32 (64)
-//!       metadata length u64 | body offset u64 | body length u64
-//!       metadata CRC-32 u32 | body CRC-32 u32 | 12 reserved bytes | header CRC-32 u32
-//! 64  metadata: bincode (serde, standard config) of [`TableMeta`]
-//!     padding to a multiple of 8
-//!     body: named sections at 8-aligned offsets given in the metadata
-//!       "offsets"  u32 × (states + 1)  entries of state s are offsets[s]..offsets[s+1]
-//!       "losses"   u32 × entries × N   loss vector of each entry, in stages
-//!       "next"     u16 × entries       index of the continuing entry in the successor
-//!       "actions"  u8  × entries × N   per-robot action: 0 halt, k > 0 the k-th move
-//!       "poses"    f64 × 3 × Σ cells   [x, y, theta] of every robot's every cell
-//!       "roadmap"  (roadmap tables only) bincode of one
-//!                  [`RoadmapGeometry`] per robot: its cell graph, start and goal
-//! ```
-//!
-//! State index is lexicographic over the robots' cells, robot 0 most
-//! significant. Fixed-path tables have one move per robot (1 = advance one
-//! cell; start = every robot at cell 0, goal = every robot at its last cell).
-//! Roadmap tables add the "roadmap" section: action k > 0 moves a robot along
-//! the k-th step out of its cell, and start and goal cells are recorded per
-//! robot. The section is small (it grows with cells, not joint states) and is
-//! decoded and checked once when the layout is parsed.
-//!
-//! [`TableView::parse`] checks the header, the metadata and every section's
-//! bounds in time independent of the table's size; every offset and
-//! next-index is checked again when a lookup follows it. The body checksum is
-//! verified by [`TableView::verify_body`] (done when loading a file).
+//! The validated, zero-copy reader: parse a table's layout once, then look
+//! entries up in O(1) with every index checked before it is followed.
 
 use std::borrow::Cow;
-use std::io::{Seek, SeekFrom, Write};
 use std::ops::Range;
 use std::path::Path as FsPath;
 
-use serde::{Deserialize, Serialize};
-
-use crate::roadmap::cells::RoadmapGeometry;
-use crate::scenario::CollisionModel;
-use crate::solver::{Solution, NO_NEXT};
-
-/// First eight bytes of every table.
-pub const MAGIC: [u8; 8] = *b"PARACORD";
-/// The format version this build reads and writes.
-pub const FORMAT_VERSION: u32 = 1;
-/// Bytes of the fixed header.
-pub const HEADER_LEN: usize = 64;
-/// Largest metadata block accepted (guards allocation from a hostile length).
-const MAX_META: u64 = 16 << 20;
-
-/// Which problem class a table solves (DESIGN.md §2).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-pub enum ProblemKind {
-    /// Robots on fixed paths (paper §III).
-    FixedPaths,
-    /// Robots on independent roadmaps (paper §IV); the body has a "roadmap" section.
-    Roadmaps,
-}
-
-/// Which loss each robot counts.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-pub enum LossKind {
-    /// A stage costs a robot unless it is at its goal and stays (the paper's).
-    TimeAway,
-    /// A robot's loss is the stage of its final arrival (multi-agent path finding's sum of costs).
-    Arrival,
-}
-
-impl LossKind {
-    /// The scenario-file name of this convention.
-    pub fn as_str(self) -> &'static str {
-        match self {
-            LossKind::TimeAway => "time_away",
-            LossKind::Arrival => "arrival",
-        }
-    }
-}
-
-/// What the table says about one robot.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct RobotMeta {
-    /// Name from the scenario.
-    pub name: String,
-    /// Number of cells (goal cell + 1).
-    pub cells: u32,
-    /// Metres per second.
-    pub speed: f64,
-    /// Body, for trackers and run reports.
-    pub shape: ShapeMeta,
-    /// Waypoints `[x, y, theta]` of the fixed path (empty for a robot on a
-    /// roadmap: its cell graph is in the "roadmap" section).
-    pub path: Vec<[f64; 3]>,
-}
-
-/// A robot body as recorded in a table.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub enum ShapeMeta {
-    /// Disc of this radius.
-    Disc(f64),
-    /// Convex polygon, counter-clockwise vertices in the robot frame.
-    Polygon(Vec<[f64; 2]>),
-}
-
-impl ShapeMeta {
-    /// The body as a geometry shape, or why the recorded shape is unusable.
-    pub fn shape(&self) -> Result<crate::geometry::Shape, String> {
-        match self {
-            ShapeMeta::Disc(r) if r.is_finite() && *r > 0.0 => Ok(crate::geometry::Shape::disc(*r)),
-            ShapeMeta::Disc(r) => Err(format!("disc radius {r}")),
-            ShapeMeta::Polygon(v) => crate::geometry::Shape::convex_polygon(v),
-        }
-    }
-}
-
-/// Where one named section of the body lies, relative to the body's start.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct Section {
-    /// Section name.
-    pub name: String,
-    /// Byte offset from the body's start.
-    pub offset: u64,
-    /// Length in bytes.
-    pub len: u64,
-}
-
-/// The self-description of a table.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct TableMeta {
-    /// Scenario name.
-    pub scenario: String,
-    /// Hash of the scenario it was built from.
-    pub scenario_hash: u64,
-    /// Problem class.
-    pub problem: ProblemKind,
-    /// Collision model the table is valid for.
-    pub collision_model: CollisionModel,
-    /// Loss convention.
-    pub loss: LossKind,
-    /// Seconds per stage.
-    pub dt: f64,
-    /// The robots, in scenario order.
-    pub robots: Vec<RobotMeta>,
-    /// Default priorities from the scenario.
-    pub weights: Vec<f64>,
-    /// Joint states (product of cell counts).
-    pub states: u64,
-    /// States whose robots are clear of each other.
-    pub valid_states: u64,
-    /// Entries (minimal strategies summed over states).
-    pub entries: u64,
-    /// Largest number of entries at one state.
-    pub max_entries: u32,
-    /// Pairwise collision checks made by the build.
-    pub collision_checks: u64,
-    /// Wall-clock seconds the build took.
-    pub build_seconds: f64,
-    /// Program and version that built it.
-    pub built_by: String,
-    /// The body's sections.
-    pub sections: Vec<Section>,
-}
+use super::header::{pad8, u32_at, u64_at, Header, HEADER_LEN, MAX_META};
+use super::meta::{ProblemKind, TableMeta};
+use crate::model::cells::RoadmapGeometry;
 
 /// Why bytes are not a usable table.
 #[derive(Debug, PartialEq, thiserror::Error)]
@@ -360,57 +203,17 @@ impl TableLayout {
     }
 }
 
-fn u32_at(b: &[u8], at: usize) -> u32 {
-    let mut w = [0u8; 4];
-    w.copy_from_slice(&b[at..at + 4]);
-    u32::from_le_bytes(w)
-}
-
-fn u64_at(b: &[u8], at: usize) -> u64 {
-    let mut w = [0u8; 8];
-    w.copy_from_slice(&b[at..at + 8]);
-    u64::from_le_bytes(w)
-}
-
-fn pad8(x: u64) -> u64 {
-    x.div_ceil(8) * 8
-}
-
 fn parse_layout(bytes: &[u8]) -> Result<TableLayout, TableLoadError> {
     let len = bytes.len() as u64;
-    if bytes.len() < 8 || bytes[..8] != MAGIC {
-        return Err(TableLoadError::BadMagic {
-            found: bytes[..bytes.len().min(8)].to_vec(),
-        });
-    }
-    if bytes.len() < HEADER_LEN {
-        return Err(TableLoadError::Truncated {
-            len,
-            need: HEADER_LEN as u64,
-        });
-    }
-    let version = u32_at(bytes, 8);
-    if version != FORMAT_VERSION {
-        return Err(TableLoadError::UnsupportedVersion {
-            found: version,
-            supported: FORMAT_VERSION,
-        });
-    }
-    let stored = u32_at(bytes, 60);
-    let computed = crc32fast::hash(&bytes[..60]);
-    if stored != computed {
-        return Err(TableLoadError::Checksum {
-            part: "header",
-            stored,
-            computed,
-        });
-    }
-    let header_len = u32_at(bytes, 12) as u64;
-    let meta_len = u64_at(bytes, 16);
-    let body_offset = u64_at(bytes, 24);
-    let body_len = u64_at(bytes, 32);
-    let meta_crc = u32_at(bytes, 40);
-    let body_crc = u32_at(bytes, 44);
+    let Header {
+        header_len,
+        meta_len,
+        body_offset,
+        body_len,
+        meta_crc,
+        body_crc,
+    } = Header::decode(bytes)?;
+    let header_len = header_len as u64;
     if header_len != HEADER_LEN as u64 {
         return Err(TableLoadError::Inconsistent(format!(
             "header length {header_len}, expected {HEADER_LEN}"
@@ -464,7 +267,7 @@ fn layout_from_parts(
 ) -> Result<TableLayout, TableLoadError> {
     let bad = |s: String| Err(TableLoadError::Inconsistent(s));
     let n = meta.robots.len();
-    if n == 0 || n > crate::scenario::MAX_ROBOTS {
+    if n == 0 || n > crate::model::scenario::MAX_ROBOTS {
         return bad(format!("{n} robots"));
     }
     if meta.weights.len() != n {
@@ -477,7 +280,7 @@ fn layout_from_parts(
         }
         states = states
             .checked_mul(r.cells as u64)
-            .filter(|s| *s <= crate::scenario::MAX_STATES)
+            .filter(|s| *s <= crate::model::scenario::MAX_STATES)
             .ok_or_else(|| TableLoadError::Inconsistent("too many joint states".into()))?;
     }
     if states != meta.states {
@@ -805,7 +608,7 @@ impl<'a> TableView<'a> {
         self.body[self.layout.actions.start + g as usize * self.robots() + robot]
     }
 
-    /// Raw continuation index of global entry `g` ([`NO_NEXT`] at the goal).
+    /// Raw continuation index of global entry `g` ([`super::NO_NEXT`] at the goal).
     #[inline]
     pub fn next_raw(&self, g: u64) -> u16 {
         let at = self.layout.next.start + g as usize * 2;
@@ -837,7 +640,7 @@ impl<'a> TableView<'a> {
             moves = true;
         }
         if !moves {
-            if next != NO_NEXT || state != self.goal_state() {
+            if next != super::NO_NEXT || state != self.goal_state() {
                 return Err(TableLookupError::Corrupt {
                     state,
                     what: format!("entry {entry} halts every robot away from the goal"),
@@ -910,214 +713,4 @@ impl TableBuf {
     pub fn into_bytes(self) -> Vec<u8> {
         self.bytes
     }
-}
-
-/// What the writer needs besides the solution: the self-description (its
-/// `sections`, `states`, `entries` are filled in by the writer) and the pose
-/// of every robot's every cell.
-pub struct TableParts<'s> {
-    /// Self-description.
-    pub meta: TableMeta,
-    /// The DP's arrays.
-    pub solution: &'s Solution,
-    /// Per robot, `[x, y, theta]` of each cell.
-    pub poses: Vec<Vec<[f64; 3]>>,
-    /// Per robot, for roadmap tables: its cell graph.
-    pub roadmaps: Option<Vec<RoadmapGeometry>>,
-}
-
-trait ToLe {
-    fn put_le<W: Write>(&self, w: &mut CrcWriter<W>) -> std::io::Result<()>;
-}
-
-impl ToLe for u32 {
-    fn put_le<W: Write>(&self, w: &mut CrcWriter<W>) -> std::io::Result<()> {
-        w.put(&self.to_le_bytes())
-    }
-}
-
-impl ToLe for u16 {
-    fn put_le<W: Write>(&self, w: &mut CrcWriter<W>) -> std::io::Result<()> {
-        w.put(&self.to_le_bytes())
-    }
-}
-
-struct CrcWriter<W: Write> {
-    inner: W,
-    crc: crc32fast::Hasher,
-    buf: Vec<u8>,
-}
-
-impl<W: Write> CrcWriter<W> {
-    fn put(&mut self, bytes: &[u8]) -> std::io::Result<()> {
-        if bytes.len() >= 1 << 15 {
-            self.flush_buf()?;
-            self.crc.update(bytes);
-            return self.inner.write_all(bytes);
-        }
-        self.buf.extend_from_slice(bytes);
-        if self.buf.len() >= 1 << 16 {
-            self.flush_buf()?;
-        }
-        Ok(())
-    }
-    /// Writes numbers as little-endian bytes: straight from memory on
-    /// little-endian machines, converted one by one elsewhere.
-    fn put_all<T: bytemuck::Pod + ToLe>(&mut self, xs: &[T]) -> std::io::Result<()> {
-        if cfg!(target_endian = "little") {
-            for chunk in xs.chunks(1 << 14) {
-                self.put(bytemuck::cast_slice(chunk))?;
-            }
-        } else {
-            for x in xs {
-                x.put_le(self)?;
-            }
-        }
-        Ok(())
-    }
-    fn flush_buf(&mut self) -> std::io::Result<()> {
-        self.crc.update(&self.buf);
-        self.inner.write_all(&self.buf)?;
-        self.buf.clear();
-        Ok(())
-    }
-    fn pad_to(&mut self, written: &mut u64, to: u64) -> std::io::Result<()> {
-        while *written < to {
-            self.put(&[0])?;
-            *written += 1;
-        }
-        Ok(())
-    }
-}
-
-/// Writes a table to `out`; returns its length in bytes.
-pub fn write<W: Write + Seek>(mut out: W, parts: TableParts<'_>) -> std::io::Result<u64> {
-    let sol = parts.solution;
-    let n = sol.robots as u64;
-    let entries = sol.entries();
-    let states = sol.offsets.len() as u64 - 1;
-    let cells_total: u64 = parts.poses.iter().map(|p| p.len() as u64).sum();
-    let mut meta = parts.meta;
-    meta.states = states;
-    meta.entries = entries;
-    meta.valid_states = sol.valid_states;
-    meta.max_entries = sol.max_entries;
-    let roadmap_bytes = match &parts.roadmaps {
-        Some(g) => bincode::serde::encode_to_vec(g, bincode::config::standard())
-            .map_err(|e| std::io::Error::other(format!("cannot encode the roadmap section: {e}")))?,
-        None => Vec::new(),
-    };
-    let mut at = 0u64;
-    let mut sections = Vec::new();
-    let mut list = vec![
-        ("offsets", (states + 1) * 4),
-        ("losses", entries * n * 4),
-        ("next", entries * 2),
-        ("actions", entries * n),
-        ("poses", cells_total * 24),
-    ];
-    if parts.roadmaps.is_some() {
-        list.push(("roadmap", roadmap_bytes.len() as u64));
-    }
-    for (name, len) in list {
-        sections.push(Section {
-            name: name.into(),
-            offset: at,
-            len,
-        });
-        at = pad8(at + len);
-    }
-    let body_len = sections.last().map(|s| s.offset + s.len).unwrap_or(0);
-    meta.sections = sections.clone();
-    let meta_bytes = bincode::serde::encode_to_vec(&meta, bincode::config::standard())
-        .map_err(|e| std::io::Error::other(format!("cannot encode table metadata: {e}")))?;
-    let body_offset = pad8(HEADER_LEN as u64 + meta_bytes.len() as u64);
-
-    let start = out.stream_position()?;
-    out.write_all(&[0u8; HEADER_LEN])?;
-    out.write_all(&meta_bytes)?;
-    out.write_all(&vec![
-        0u8;
-        (body_offset - HEADER_LEN as u64 - meta_bytes.len() as u64)
-            as usize
-    ])?;
-
-    let mut w = CrcWriter {
-        inner: &mut out,
-        crc: crc32fast::Hasher::new(),
-        buf: Vec::with_capacity(1 << 17),
-    };
-    let mut written = 0u64;
-    w.put_all(&sol.offsets)?;
-    written += sections[0].len;
-    w.pad_to(&mut written, sections[1].offset)?;
-    w.put_all(&sol.losses)?;
-    written += sections[1].len;
-    w.pad_to(&mut written, sections[2].offset)?;
-    w.put_all(&sol.next)?;
-    written += sections[2].len;
-    w.pad_to(&mut written, sections[3].offset)?;
-    w.put(&sol.actions)?;
-    written += sections[3].len;
-    w.pad_to(&mut written, sections[4].offset)?;
-    for robot in &parts.poses {
-        for p in robot {
-            for v in p {
-                w.put(&v.to_bits().to_le_bytes())?;
-            }
-        }
-    }
-    written += sections[4].len;
-    if let Some(s) = sections.get(5) {
-        w.pad_to(&mut written, s.offset)?;
-        w.put(&roadmap_bytes)?;
-    }
-    w.flush_buf()?;
-    let body_crc = w.crc.finalize();
-
-    let mut header = [0u8; HEADER_LEN];
-    header[..8].copy_from_slice(&MAGIC);
-    header[8..12].copy_from_slice(&FORMAT_VERSION.to_le_bytes());
-    header[12..16].copy_from_slice(&(HEADER_LEN as u32).to_le_bytes());
-    header[16..24].copy_from_slice(&(meta_bytes.len() as u64).to_le_bytes());
-    header[24..32].copy_from_slice(&body_offset.to_le_bytes());
-    header[32..40].copy_from_slice(&body_len.to_le_bytes());
-    header[40..44].copy_from_slice(&crc32fast::hash(&meta_bytes).to_le_bytes());
-    header[44..48].copy_from_slice(&body_crc.to_le_bytes());
-    let hcrc = crc32fast::hash(&header[..60]);
-    header[60..64].copy_from_slice(&hcrc.to_le_bytes());
-    out.seek(SeekFrom::Start(start))?;
-    out.write_all(&header)?;
-    out.seek(SeekFrom::Start(start + body_offset + body_len))?;
-    out.flush()?;
-    Ok(body_offset + body_len)
-}
-
-/// Writes a table into memory.
-pub fn to_bytes(parts: TableParts<'_>) -> Vec<u8> {
-    let mut cur = std::io::Cursor::new(Vec::new());
-    // Writing into a Vec cannot fail except on metadata encoding, which cannot fail for these types.
-    let _ = write(&mut cur, parts);
-    cur.into_inner()
-}
-
-/// Writes a table file atomically (a temporary file renamed into place), so a
-/// failed or interrupted build never leaves a partial table behind.
-pub fn write_file(path: &FsPath, parts: TableParts<'_>) -> std::io::Result<u64> {
-    let mut tmp = path.as_os_str().to_owned();
-    tmp.push(".partial");
-    let tmp = std::path::PathBuf::from(tmp);
-    let result = (|| {
-        let file = std::fs::File::create(&tmp)?;
-        let mut bw = std::io::BufWriter::with_capacity(1 << 20, file);
-        let len = write(&mut bw, parts)?;
-        let file = bw.into_inner().map_err(|e| e.into_error())?;
-        file.sync_all()?;
-        std::fs::rename(&tmp, path)?;
-        Ok(len)
-    })();
-    if result.is_err() {
-        let _ = std::fs::remove_file(&tmp);
-    }
-    result
 }

@@ -10,7 +10,7 @@ use std::time::{Duration, Instant};
 use iceoryx2::port::update_connections::UpdateConnections;
 use iceoryx2::prelude::*;
 
-use crate::ipc::{self, control_kind, Control, IpcError, Receiver, Sender, TableHeader, Wakeup};
+use crate::fleet::ipc::{self, control_kind, Control, IpcError, Receiver, Sender, TableHeader, Wakeup};
 use crate::table::{TableBuf, TableFileError};
 
 /// Why publishing failed.

@@ -1,5 +1,11 @@
-//! A robot's cell graph on its roadmap (INTERFACE.md, "Roadmap scenarios").
+//! The cells of every robot: the one place that cuts a path or a roadmap
+//! into the cells a robot occupies at stage boundaries.
 //!
+//! On a fixed path, cell `c` lies at arc length `min(c * speed * dt, length)`
+//! for `c = 0..=n`, `n = ceil(length / (speed * dt))` ([`cell_count`],
+//! [`cell_arc`]).
+//!
+//! On a roadmap (INTERFACE.md, "Roadmap scenarios"):
 //! Cells `0..nodes` are the roadmap's nodes, in node order. Each edge of
 //! length l is cut into `k = ceil(l / (speed * dt))` steps from its `from`
 //! node; its `k - 1` interior cells follow, edge by edge. A *step* is one
@@ -14,11 +20,27 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::cspace::cell_count;
-use crate::geometry::{Motion, Path, Pose};
-use crate::math::Real;
+use crate::model::geometry::{Motion, Path, Pose};
+use crate::model::math::Real;
 
-use super::{RobotRoadmap, MAX_DEGREE};
+use super::roadmap::{RobotRoadmap, MAX_DEGREE};
+
+/// Index of the last cell of a path of `length` metres at `speed` and `dt`:
+/// `ceil(length / (speed * dt))`, guarding exact multiples against rounding up.
+pub fn cell_count(length: Real, speed: Real, dt: Real) -> u64 {
+    let steps = length / (speed * dt);
+    ((steps - 1e-9).ceil().max(1.0)) as u64
+}
+
+/// Arc length of cell `c` of a robot whose last cell is `last`, on a path of
+/// `length` metres covering `per_stage` metres per stage.
+pub fn cell_arc(c: u32, last: u32, length: Real, per_stage: Real) -> Real {
+    if c >= last {
+        length
+    } else {
+        (c as Real * per_stage).min(length)
+    }
+}
 
 /// One step out of a cell: where it leads and where along which edge.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]

@@ -8,15 +8,15 @@ use std::process::{Child, Command as Process, Stdio};
 use std::time::{Duration, Instant};
 
 use crate::build::{self, BuildOptions};
-use crate::ipc::{self, control_kind, Control, IpcError, Receiver, Sender, Wakeup};
+use crate::fleet::ipc::{self, control_kind, Control, IpcError, Receiver, Sender, Wakeup};
+use crate::fleet::report::{self, Recording, RunReport};
+use crate::model::scenario::{self, ScenarioError};
 use crate::progress::Silent;
-use crate::report::{self, Recording, RunReport};
-use crate::scenario::{self, ScenarioError};
-use crate::select;
+use crate::table::select;
 use crate::table::{self, TableView};
 
 /// The scenario `paracord demo` runs when given none.
-pub const DEFAULT_SCENARIO: &str = include_str!("../scenarios/demo-three-crossing.json");
+pub const DEFAULT_SCENARIO: &str = include_str!("../../scenarios/demo-three-crossing.json");
 
 /// How a demo is run.
 #[derive(Clone, Debug, Default)]
@@ -363,7 +363,7 @@ pub fn run(opts: &DemoOptions) -> Result<RunReport, DemoError> {
         eprintln!("paracord demo: interrupted; every robot was halted");
     }
     if let Some(p) = &opts.trace {
-        crate::plot::replay::Trace::from_recording_to(&meta, &goal, &rec)
+        crate::fleet::trace::Trace::from_recording_to(&meta, &goal, &rec)
             .write(p)
             .map_err(io(format!("writing the trace {}", p.display())))?;
     }

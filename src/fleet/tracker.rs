@@ -9,13 +9,13 @@
 
 use std::time::{Duration, Instant};
 
-use crate::cspace::cell_arc;
-use crate::geometry::{Path, Pose};
-use crate::ipc::{
+use crate::fleet::ipc::{
     self, command_kind, control_kind, progress_status, Command, IpcError, PoseReport, Progress, Receiver,
     Sender, TableReceiver, Wakeup,
 };
-use crate::roadmap::cells::CellGraph;
+use crate::model::cells::cell_arc;
+use crate::model::cells::CellGraph;
+use crate::model::geometry::{Path, Pose};
 use crate::table::TableMeta;
 
 /// How a simulated tracker is started.
@@ -59,7 +59,7 @@ enum GroundKind {
 impl Ground {
     fn new(
         meta: &TableMeta,
-        roadmaps: Option<&[crate::roadmap::cells::RoadmapGeometry]>,
+        roadmaps: Option<&[crate::model::cells::RoadmapGeometry]>,
         me: usize,
     ) -> Result<Ground, String> {
         let rm = &meta.robots[me];
@@ -184,7 +184,7 @@ pub fn run(opts: &TrackOptions) -> Result<(), TrackerError> {
     })?;
     let Some(table) = table else { return Ok(()) };
     let meta = table.layout().meta().clone();
-    let roadmaps: Option<Vec<crate::roadmap::cells::RoadmapGeometry>> =
+    let roadmaps: Option<Vec<crate::model::cells::RoadmapGeometry>> =
         table.layout().roadmaps().map(|r| r.to_vec());
     drop(table);
     let me = meta

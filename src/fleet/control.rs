@@ -3,8 +3,10 @@
 
 use std::time::{Duration, Instant};
 
-use crate::ipc::{self, control_kind, Control, IpcError, Progress, Receiver, Sender, TableReceiver, Wakeup};
-use crate::select::{check_weights, WeightsError};
+use crate::fleet::ipc::{
+    self, control_kind, Control, IpcError, Progress, Receiver, Sender, TableReceiver, Wakeup,
+};
+use crate::table::select::{check_weights, WeightsError};
 
 /// Why a control request failed.
 #[derive(Debug, thiserror::Error)]

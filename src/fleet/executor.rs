@@ -5,7 +5,7 @@
 //! The stage protocol: stage k+1 is decided only once every robot has
 //! reported the end of stage k. The decision is a pure function of the joint
 //! state at that boundary and the weights in force for stage k+1 (see
-//! [`crate::select`]), so every executor makes the same one without talking
+//! [`crate::table::select`]), so every executor makes the same one without talking
 //! to the others, and an executor that restarts mid-run rejoins the same
 //! plan. A robot that is late or silent keeps the others at their cells.
 //!
@@ -16,7 +16,7 @@ use std::time::{Duration, Instant};
 
 use crate::table::{TableLookupError, TableView};
 
-use crate::ipc::{
+use crate::fleet::ipc::{
     self, command_kind, control_kind, Command, Control, IpcError, Progress, Receiver, Sender, TableReceiver,
     Wakeup, MAX_FLEET_ROBOTS,
 };
@@ -85,7 +85,7 @@ pub fn decide(
     cell: u32,
     weights: &[f64],
 ) -> Result<Option<Decision>, TableLookupError> {
-    let Some(entry) = crate::select::select(view, state, weights)? else {
+    let Some(entry) = crate::table::select::select(view, state, weights)? else {
         return Ok(None);
     };
     let g = view.entry_index(state, entry)?;

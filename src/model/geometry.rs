@@ -13,7 +13,7 @@ use parry2d_f64::query;
 use parry2d_f64::shape::{Ball, Capsule, ConvexPolygon, Shape as ParryShape};
 use serde::{Deserialize, Serialize};
 
-use crate::math::{isometry, Isometry, Point, Real, Vector, TOUCH_TOLERANCE};
+use crate::model::math::{isometry, Isometry, Point, Real, Vector, TOUCH_TOLERANCE};
 
 /// Conservative advancement gives up (and reports a collision) after this many steps.
 const MAX_ADVANCE_STEPS: usize = 20_000;

@@ -1,20 +1,17 @@
 //! Robots on independent roadmaps (DESIGN.md §2 item 2, paper §IV).
 //!
 //! A roadmap is a graph of named nodes joined by undirected polyline edges.
-//! [`Roadmap`] is the validated form of a scenario's roadmap; [`cells`] cuts
+//! [`Roadmap`] is the validated form of a scenario's roadmap; [`crate::model::cells`] cuts
 //! each robot's roadmap into the cells of its *cell graph* (a robot halts or
 //! moves to a neighbouring cell each stage, either way along an edge, any
-//! incident edge at a node); [`cspace`] builds the pairwise validity tables
+//! incident edge at a node); [`crate::cspace::roadmap`] builds the pairwise validity tables
 //! over those cell graphs, so the roadmap solver never calls geometry.
-
-pub mod cells;
-pub mod cspace;
 
 use std::collections::{BTreeMap, VecDeque};
 use std::sync::Arc;
 
-use crate::geometry::Path;
-use crate::scenario::{Problem, RoadmapFile};
+use crate::model::geometry::Path;
+use crate::model::scenario::{Problem, RoadmapFile};
 
 /// Most incident steps one cell may have: actions are one byte, 0 = halt.
 pub const MAX_DEGREE: usize = 254;

@@ -6,10 +6,11 @@
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Mutex;
 
-use crate::geometry::{self, CheckStats, Motion, Path, Pose};
-use crate::math::Real;
+use crate::model::cells::{cell_arc, cell_count};
+use crate::model::geometry::{self, CheckStats, Motion, Path, Pose};
+use crate::model::math::Real;
+use crate::model::scenario::{CollisionModel, Scenario};
 use crate::progress::Progress;
-use crate::scenario::{CollisionModel, Scenario};
 
 /// Pair bit: the two robots are clear of each other at cells (ci, cj).
 pub const STATE_FREE: u8 = 1;
@@ -19,23 +20,6 @@ pub const I_MOVES: u8 = 2;
 pub const J_MOVES: u8 = 4;
 /// Pair bit: both may advance in the same stage.
 pub const BOTH_MOVE: u8 = 8;
-
-/// Index of the last cell of a path of `length` metres at `speed` and `dt`:
-/// `ceil(length / (speed * dt))`, guarding exact multiples against rounding up.
-pub fn cell_count(length: Real, speed: Real, dt: Real) -> u64 {
-    let steps = length / (speed * dt);
-    ((steps - 1e-9).ceil().max(1.0)) as u64
-}
-
-/// Arc length of cell `c` of a robot whose last cell is `last`, on a path of
-/// `length` metres covering `per_stage` metres per stage.
-pub fn cell_arc(c: u32, last: u32, length: Real, per_stage: Real) -> Real {
-    if c >= last {
-        length
-    } else {
-        (c as Real * per_stage).min(length)
-    }
-}
 
 /// The cells of one robot along its path.
 #[derive(Clone, Debug)]

@@ -12,12 +12,12 @@
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Mutex;
 
-use crate::cspace::CspaceStats;
-use crate::geometry::{self, CheckStats, Motion, Shape};
+use crate::cspace::fixed_path::CspaceStats;
+use crate::model::geometry::{self, CheckStats, Motion, Shape};
+use crate::model::scenario::{CollisionModel, Route, Scenario};
 use crate::progress::Progress;
-use crate::scenario::{CollisionModel, Route, Scenario};
 
-use super::cells::CellGraph;
+use crate::model::cells::CellGraph;
 
 /// Validity of every motion pair of robots i < j.
 #[derive(Clone, Debug)]
@@ -107,8 +107,11 @@ pub fn build(scenario: &Scenario, threads: usize, progress: &dyn Progress) -> Ro
         .map(|r| match &r.route {
             Route::Roadmap(rr) => CellGraph::layout(rr, r.speed, scenario.dt),
             Route::Path(p) => CellGraph::layout(
-                &super::RobotRoadmap {
-                    map: std::sync::Arc::new(super::Roadmap::from_path(r.name.clone(), p.clone())),
+                &crate::model::roadmap::RobotRoadmap {
+                    map: std::sync::Arc::new(crate::model::roadmap::Roadmap::from_path(
+                        r.name.clone(),
+                        p.clone(),
+                    )),
                     start: 0,
                     goal: 1,
                 },

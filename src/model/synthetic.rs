@@ -10,18 +10,18 @@
 //! - the robots really interact: every pair of paths crosses near the centre
 //!   and the bodies are large enough that each pairwise table has obstacles;
 //! - starts and goals are clear of each other, so the file validates for 1 to
-//!   [`MAX_ROBOTS`](crate::scenario::MAX_ROBOTS) robots whenever the joint
-//!   states fit in [`MAX_STATES`](crate::scenario::MAX_STATES).
+//!   [`MAX_ROBOTS`](crate::model::scenario::MAX_ROBOTS) robots whenever the joint
+//!   states fit in [`MAX_STATES`](crate::model::scenario::MAX_STATES).
 //!
 //! The geometry is fixed in metres (paths about [`PATH_LENGTH`] long, bodies
 //! about a metre across) and `dt` shrinks as `cells_per_robot` grows, so a
 //! finer discretisation of the same scene is what a larger size measures.
 //!
 //! ```
-//! use paracord::cspace::{self, STATE_FREE};
+//! use paracord::cspace::fixed_path::{self as cspace, STATE_FREE};
 //! use paracord::progress::Silent;
-//! use paracord::scenario::CollisionModel;
-//! use paracord::synthetic;
+//! use paracord::model::scenario::CollisionModel;
+//! use paracord::model::synthetic;
 //!
 //! let file = synthetic::crossing_star(3, 40, 7, CollisionModel::Synchronous);
 //! let scenario = synthetic::validated(&file)?;
@@ -30,12 +30,12 @@
 //! assert!(cs.robots.iter().all(|r| r.last == 40));
 //! // Every pair has cell pairs where the robots overlap.
 //! assert!(cs.pairs.iter().all(|p| p.bits.iter().any(|b| b & STATE_FREE == 0)));
-//! # Ok::<(), paracord::scenario::ScenarioError>(())
+//! # Ok::<(), paracord::model::scenario::ScenarioError>(())
 //! ```
 
 use std::f64::consts::{FRAC_PI_2, PI};
 
-use crate::scenario::{
+use crate::model::scenario::{
     self, CollisionModel, DiscFile, PolygonFile, RobotFile, Scenario, ScenarioError, ScenarioFile, ShapeFile,
 };
 
@@ -71,8 +71,8 @@ pub fn rotating_star(robots: usize, cells_per_robot: u32, seed: u64, model: Coll
 /// Validates a generated file into a [`Scenario`], labelled by its name.
 ///
 /// Fails only when the coordination space is too large
-/// ([`MAX_STATES`](crate::scenario::MAX_STATES)) or there are no robots or too
-/// many ([`MAX_ROBOTS`](crate::scenario::MAX_ROBOTS)).
+/// ([`MAX_STATES`](crate::model::scenario::MAX_STATES)) or there are no robots or too
+/// many ([`MAX_ROBOTS`](crate::model::scenario::MAX_ROBOTS)).
 pub fn validated(file: &ScenarioFile) -> Result<Scenario, ScenarioError> {
     scenario::validate(&file.name, file)
 }

@@ -13,9 +13,9 @@ use std::sync::Arc;
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
-use crate::geometry::{Path, Pose, Shape};
-use crate::math::Real;
-use crate::roadmap::{Roadmap, RobotRoadmap};
+use crate::model::geometry::{Path, Pose, Shape};
+use crate::model::math::Real;
+use crate::model::roadmap::{Roadmap, RobotRoadmap};
 
 /// The most robots one scenario may hold (the coordination space grows as the
 /// product of the robots' cell counts, and joint actions as 2^N).
@@ -471,7 +471,7 @@ pub fn validate(label: &str, raw: &ScenarioFile) -> Result<Scenario, ScenarioErr
 
     let mut maps: BTreeMap<String, Option<Arc<Roadmap>>> = BTreeMap::new();
     for (name, file) in raw.roadmaps.iter().flatten() {
-        let map = crate::roadmap::check(&format!("roadmaps.{name}"), file, &mut problems);
+        let map = crate::model::roadmap::check(&format!("roadmaps.{name}"), file, &mut problems);
         maps.insert(name.clone(), map.map(Arc::new));
     }
 
@@ -572,13 +572,16 @@ pub fn validate(label: &str, raw: &ScenarioFile) -> Result<Scenario, ScenarioErr
         let mut states: u64 = 1;
         for (i, r) in robots.iter().enumerate() {
             let (cells, field) = match &r.route {
-                Route::Path(p) => (crate::cspace::cell_count(p.length(), r.speed, raw.dt), "path"),
+                Route::Path(p) => (
+                    crate::model::cells::cell_count(p.length(), r.speed, raw.dt),
+                    "path",
+                ),
                 Route::Roadmap(m) => (
                     m.map.nodes.len() as u64
                         + m.map
                             .edges
                             .iter()
-                            .map(|e| crate::cspace::cell_count(e.path.length(), r.speed, raw.dt) - 1)
+                            .map(|e| crate::model::cells::cell_count(e.path.length(), r.speed, raw.dt) - 1)
                             .sum::<u64>()
                         - 1,
                     "roadmap",
@@ -613,7 +616,7 @@ pub fn validate(label: &str, raw: &ScenarioFile) -> Result<Scenario, ScenarioErr
                 for (what, pick) in [("start", 0usize), ("goal", 1usize)] {
                     let pose = |r: &Robot| if pick == 0 { r.start_pose() } else { r.goal_pose() };
                     let (pa, pb) = (pose(&robots[a]), pose(&robots[b]));
-                    if !crate::geometry::static_clear(&robots[a].shape, &pa, &robots[b].shape, &pb) {
+                    if !crate::model::geometry::static_clear(&robots[a].shape, &pa, &robots[b].shape, &pb) {
                         bad(
                             &mut problems,
                             "robots".into(),
@@ -711,7 +714,7 @@ fn route_of(
                 },
                 RoadmapRef::Inline(file) => {
                     let mut own = Vec::new();
-                    let m = crate::roadmap::check(&format!("{at}.roadmap"), file, &mut own);
+                    let m = crate::model::roadmap::check(&format!("{at}.roadmap"), file, &mut own);
                     let failed = m.is_none();
                     for p in own {
                         bad(p.field, p.message);

@@ -9,9 +9,9 @@ use clap::{Parser, Subcommand};
 use serde::Serialize;
 
 use crate::build::{self, BuildOptions, Built};
+use crate::model::scenario::{self, Scenario};
 use crate::progress::{Bar, Progress, Silent};
-use crate::scenario::{self, Scenario};
-use crate::select::{self, Walk};
+use crate::table::select::{self, Walk};
 use crate::table::{self, TableBuf, TableView, MAGIC};
 
 /// Exit code for errors (bad input, I/O). Usage errors exit with 2 (clap).
@@ -299,13 +299,13 @@ pub fn run(cli: Cli) -> Result<i32> {
             replace,
         } => {
             if replace {
-                let v = crate::publisher::replace(&table, &fleet)?;
+                let v = crate::fleet::publisher::replace(&table, &fleet)?;
                 println!(
                     "fleet {fleet}: table version {v} published from {}",
                     table.display()
                 );
             } else {
-                crate::publisher::run(&table, &fleet)?;
+                crate::fleet::publisher::run(&table, &fleet)?;
             }
             Ok(0)
         }
@@ -319,7 +319,7 @@ pub fn run(cli: Cli) -> Result<i32> {
                     bail!("--silence: must be > 0 seconds, got {s}");
                 }
             }
-            crate::executor::run(&crate::executor::ExecOptions {
+            crate::fleet::executor::run(&crate::fleet::executor::ExecOptions {
                 fleet,
                 robot,
                 silence: silence.map(std::time::Duration::from_secs_f64),
@@ -351,7 +351,7 @@ pub fn run(cli: Cli) -> Result<i32> {
             if !(pose_hz.is_finite() && pose_hz > 0.0) {
                 bail!("--pose-hz: must be > 0, got {pose_hz}");
             }
-            crate::tracker::run(&crate::tracker::TrackOptions {
+            crate::fleet::tracker::run(&crate::fleet::tracker::TrackOptions {
                 fleet,
                 robot,
                 delays,
@@ -367,7 +367,7 @@ pub fn run(cli: Cli) -> Result<i32> {
         } => {
             let w =
                 select::parse_weights(&weights).map_err(|e| anyhow::anyhow!("--weights {weights}: {e}"))?;
-            let change = crate::control::set_weights(&fleet, &w, at_stage)?;
+            let change = crate::fleet::control::set_weights(&fleet, &w, at_stage)?;
             println!(
                 "fleet {fleet}: weights {w:?} from stage {} (the fleet had finished stage {})",
                 change.apply_at_stage, change.fleet_stage
@@ -375,7 +375,7 @@ pub fn run(cli: Cli) -> Result<i32> {
             Ok(0)
         }
         Command::Stop { fleet } => {
-            crate::control::stop(&fleet)?;
+            crate::fleet::control::stop(&fleet)?;
             Ok(0)
         }
         Command::Demo {
@@ -389,18 +389,18 @@ pub fn run(cli: Cli) -> Result<i32> {
         } => {
             let delays = delays
                 .iter()
-                .map(|d| crate::demo::parse_delay(d).map_err(anyhow::Error::msg))
+                .map(|d| crate::fleet::demo::parse_delay(d).map_err(anyhow::Error::msg))
                 .collect::<Result<Vec<_>>>()?;
             let stalls = stalls
                 .iter()
-                .map(|d| crate::demo::parse_stall(d).map_err(anyhow::Error::msg))
+                .map(|d| crate::fleet::demo::parse_stall(d).map_err(anyhow::Error::msg))
                 .collect::<Result<Vec<_>>>()?;
             if let Some(d) = deadline {
                 if !(d.is_finite() && d > 0.0) {
                     bail!("--deadline: must be > 0 seconds, got {d}");
                 }
             }
-            let report = crate::demo::run(&crate::demo::DemoOptions {
+            let report = crate::fleet::demo::run(&crate::fleet::demo::DemoOptions {
                 scenario,
                 fleet,
                 delays,
@@ -700,7 +700,7 @@ fn cmd_solve(
                 lock,
                 "  {k:>3}  losses {:?}  weighted {}  stages {}{mark}",
                 s.losses,
-                crate::pareto::weighted(&s.losses, &weights),
+                crate::model::pareto::weighted(&s.losses, &weights),
                 s.cells.len().saturating_sub(1)
             )?;
         }
@@ -715,12 +715,12 @@ fn colliding_pair(view: &TableView<'_>, cells: &[u32]) -> Option<(usize, usize)>
     let shapes: Vec<_> = robots.iter().map(|r| r.shape.shape().ok()).collect();
     let pose = |i: usize| {
         let [x, y, theta] = view.pose(i, cells[i]);
-        crate::geometry::Pose { x, y, theta }
+        crate::model::geometry::Pose { x, y, theta }
     };
     for a in 0..robots.len() {
         for b in a + 1..robots.len() {
             if let (Some(sa), Some(sb)) = (&shapes[a], &shapes[b]) {
-                if !crate::geometry::static_clear(sa, &pose(a), sb, &pose(b)) {
+                if !crate::model::geometry::static_clear(sa, &pose(a), sb, &pose(b)) {
                     return Some((a, b));
                 }
             }

@@ -4,8 +4,8 @@
 
 use serde::Serialize;
 
-use crate::geometry::{self, Path, Pose, Shape};
-use crate::ipc::{Command, PoseReport, Progress};
+use crate::fleet::ipc::{Command, PoseReport, Progress};
+use crate::model::geometry::{self, Path, Pose, Shape};
 use crate::table::TableMeta;
 
 /// Overlap deeper than this (metres) counts as a collision in a run report.
@@ -173,7 +173,7 @@ pub fn build(meta: &TableMeta, goals: &[u32], fleet: &str, planned: &[u32], rec:
         let mut at_end: std::collections::BTreeMap<u64, &Progress> = std::collections::BTreeMap::new();
         for p in mine
             .iter()
-            .filter(|p| p.status == crate::ipc::progress_status::DONE)
+            .filter(|p| p.status == crate::fleet::ipc::progress_status::DONE)
         {
             at_end.insert(p.stage_done, p);
         }
@@ -210,7 +210,9 @@ pub fn build(meta: &TableMeta, goals: &[u32], fleet: &str, planned: &[u32], rec:
         let stages_held = cmds
             .iter()
             .filter(|c| {
-                c.kind == crate::ipc::command_kind::HALT && c.stage <= arrived_stage && c.from_cell != goal
+                c.kind == crate::fleet::ipc::command_kind::HALT
+                    && c.stage <= arrived_stage
+                    && c.from_cell != goal
             })
             .count() as u32;
         // Waiting at a boundary: from our report of stage k to our command for k+1.
@@ -218,7 +220,9 @@ pub fn build(meta: &TableMeta, goals: &[u32], fleet: &str, planned: &[u32], rec:
         for c in &cmds {
             if let Some(p) = mine
                 .iter()
-                .filter(|p| p.stage_done + 1 == c.stage && p.status == crate::ipc::progress_status::DONE)
+                .filter(|p| {
+                    p.stage_done + 1 == c.stage && p.status == crate::fleet::ipc::progress_status::DONE
+                })
                 .min_by_key(|p| p.sent_ns)
             {
                 let waited = c.sent_ns.saturating_sub(p.sent_ns);
@@ -323,7 +327,7 @@ pub fn build(meta: &TableMeta, goals: &[u32], fleet: &str, planned: &[u32], rec:
     let lat: Vec<u64> = {
         let mut seen = std::collections::BTreeMap::new();
         for c in &rec.commands {
-            if c.kind != crate::ipc::command_kind::HALT_NOW {
+            if c.kind != crate::fleet::ipc::command_kind::HALT_NOW {
                 seen.entry((c.robot, c.stage)).or_insert(c.decision_ns);
             }
         }
@@ -341,7 +345,9 @@ pub fn build(meta: &TableMeta, goals: &[u32], fleet: &str, planned: &[u32], rec:
         }
         let mut seen = std::collections::BTreeSet::new();
         for c in &rec.commands {
-            if c.kind == crate::ipc::command_kind::HALT_NOW || c.stage < 2 || !seen.insert((c.robot, c.stage))
+            if c.kind == crate::fleet::ipc::command_kind::HALT_NOW
+                || c.stage < 2
+                || !seen.insert((c.robot, c.stage))
             {
                 continue;
             }

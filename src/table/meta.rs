@@ -1,0 +1,117 @@
+//! The self-description every table carries in its metadata block.
+
+use serde::{Deserialize, Serialize};
+
+use crate::model::scenario::CollisionModel;
+
+/// Which problem class a table solves (DESIGN.md §2).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum ProblemKind {
+    /// Robots on fixed paths (paper §III).
+    FixedPaths,
+    /// Robots on independent roadmaps (paper §IV); the body has a "roadmap" section.
+    Roadmaps,
+}
+
+/// Which loss each robot counts.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum LossKind {
+    /// A stage costs a robot unless it is at its goal and stays (the paper's).
+    TimeAway,
+    /// A robot's loss is the stage of its final arrival (multi-agent path finding's sum of costs).
+    Arrival,
+}
+
+impl LossKind {
+    /// The scenario-file name of this convention.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            LossKind::TimeAway => "time_away",
+            LossKind::Arrival => "arrival",
+        }
+    }
+}
+
+/// What the table says about one robot.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RobotMeta {
+    /// Name from the scenario.
+    pub name: String,
+    /// Number of cells (goal cell + 1).
+    pub cells: u32,
+    /// Metres per second.
+    pub speed: f64,
+    /// Body, for trackers and run reports.
+    pub shape: ShapeMeta,
+    /// Waypoints `[x, y, theta]` of the fixed path (empty for a robot on a
+    /// roadmap: its cell graph is in the "roadmap" section).
+    pub path: Vec<[f64; 3]>,
+}
+
+/// A robot body as recorded in a table.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub enum ShapeMeta {
+    /// Disc of this radius.
+    Disc(f64),
+    /// Convex polygon, counter-clockwise vertices in the robot frame.
+    Polygon(Vec<[f64; 2]>),
+}
+
+impl ShapeMeta {
+    /// The body as a geometry shape, or why the recorded shape is unusable.
+    pub fn shape(&self) -> Result<crate::model::geometry::Shape, String> {
+        match self {
+            ShapeMeta::Disc(r) if r.is_finite() && *r > 0.0 => Ok(crate::model::geometry::Shape::disc(*r)),
+            ShapeMeta::Disc(r) => Err(format!("disc radius {r}")),
+            ShapeMeta::Polygon(v) => crate::model::geometry::Shape::convex_polygon(v),
+        }
+    }
+}
+
+/// Where one named section of the body lies, relative to the body's start.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Section {
+    /// Section name.
+    pub name: String,
+    /// Byte offset from the body's start.
+    pub offset: u64,
+    /// Length in bytes.
+    pub len: u64,
+}
+
+/// The self-description of a table.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct TableMeta {
+    /// Scenario name.
+    pub scenario: String,
+    /// Hash of the scenario it was built from.
+    pub scenario_hash: u64,
+    /// Problem class.
+    pub problem: ProblemKind,
+    /// Collision model the table is valid for.
+    pub collision_model: CollisionModel,
+    /// Loss convention.
+    pub loss: LossKind,
+    /// Seconds per stage.
+    pub dt: f64,
+    /// The robots, in scenario order.
+    pub robots: Vec<RobotMeta>,
+    /// Default priorities from the scenario.
+    pub weights: Vec<f64>,
+    /// Joint states (product of cell counts).
+    pub states: u64,
+    /// States whose robots are clear of each other.
+    pub valid_states: u64,
+    /// Entries (minimal strategies summed over states).
+    pub entries: u64,
+    /// Largest number of entries at one state.
+    pub max_entries: u32,
+    /// Pairwise collision checks made by the build.
+    pub collision_checks: u64,
+    /// Wall-clock seconds the build took.
+    pub build_seconds: f64,
+    /// Program and version that built it.
+    pub built_by: String,
+    /// The body's sections.
+    pub sections: Vec<Section>,
+}

@@ -1,0 +1,49 @@
+//! The table: the product of the offline build and the one thing executors
+//! read (DESIGN.md §4).
+//!
+//! One flat, position-independent byte layout serves on disk, in an iceoryx2
+//! shared-memory sample and in memory:
+//!
+//! ```text
+//! 0   header, 64 bytes, little-endian:
+//!       magic "PARACORD" | format version u32 | header length u32 (64)
+//!       metadata length u64 | body offset u64 | body length u64
+//!       metadata CRC-32 u32 | body CRC-32 u32 | 12 reserved bytes | header CRC-32 u32
+//! 64  metadata: bincode (serde, standard config) of [`TableMeta`]
+//!     padding to a multiple of 8
+//!     body: named sections at 8-aligned offsets given in the metadata
+//!       "offsets"  u32 × (states + 1)  entries of state s are offsets[s]..offsets[s+1]
+//!       "losses"   u32 × entries × N   loss vector of each entry, in stages
+//!       "next"     u16 × entries       index of the continuing entry in the successor
+//!       "actions"  u8  × entries × N   per-robot action: 0 halt, k > 0 the k-th move
+//!       "poses"    f64 × 3 × Σ cells   [x, y, theta] of every robot's every cell
+//!       "roadmap"  (roadmap tables only) bincode of one
+//!                  [`RoadmapGeometry`] per robot: its cell graph, start and goal
+//! ```
+//!
+//! State index is lexicographic over the robots' cells, robot 0 most
+//! significant. Fixed-path tables have one move per robot (1 = advance one
+//! cell; start = every robot at cell 0, goal = every robot at its last cell).
+//! Roadmap tables add the "roadmap" section: action k > 0 moves a robot along
+//! the k-th step out of its cell, and start and goal cells are recorded per
+//! robot. The section is small (it grows with cells, not joint states) and is
+//! decoded and checked once when the layout is parsed.
+//!
+//! [`TableView::parse`] checks the header, the metadata and every section's
+//! bounds in time independent of the table's size; every offset and
+//! next-index is checked again when a lookup follows it. The body checksum is
+//! verified by [`TableView::verify_body`] (done when loading a file).
+
+mod header;
+mod meta;
+pub mod select;
+mod view;
+mod write;
+
+pub use header::{FORMAT_VERSION, HEADER_LEN, MAGIC};
+
+/// The next-index of an entry with no continuation: the goal's halt-all.
+pub const NO_NEXT: u16 = u16::MAX;
+pub use meta::{LossKind, ProblemKind, RobotMeta, Section, ShapeMeta, TableMeta};
+pub use view::{TableBuf, TableFileError, TableLayout, TableLoadError, TableLookupError, TableView};
+pub use write::{to_bytes, write, write_file, TableArrays, TableParts};

@@ -1,0 +1,235 @@
+//! The writer: a solution's arrays and the self-description, out as one
+//! table (to any `Write + Seek`, into memory, or atomically to a file).
+
+use std::io::{Seek, SeekFrom, Write};
+use std::path::Path as FsPath;
+
+use super::header::{pad8, Header, HEADER_LEN};
+use super::meta::{Section, TableMeta};
+use crate::model::cells::RoadmapGeometry;
+
+/// The solved arrays a table stores, as plain slices (the solvers produce
+/// them; the table does not depend on their types).
+#[derive(Clone, Copy, Debug)]
+pub struct TableArrays<'s> {
+    /// Number of robots N.
+    pub robots: usize,
+    /// States + 1 entry offsets: state s owns entries `offsets[s]..offsets[s+1]`.
+    pub offsets: &'s [u32],
+    /// N losses per entry.
+    pub losses: &'s [u32],
+    /// Continuation index per entry ([`super::NO_NEXT`] at the goal).
+    pub next: &'s [u16],
+    /// N action bytes per entry.
+    pub actions: &'s [u8],
+    /// States whose robots are clear of each other.
+    pub valid_states: u64,
+    /// Largest number of minimal strategies at one state.
+    pub max_entries: u32,
+}
+
+/// What the writer needs: the self-description (its `sections`, `states`,
+/// `entries` are filled in by the writer), the solved arrays and the pose of
+/// every robot's every cell.
+pub struct TableParts<'s> {
+    /// Self-description.
+    pub meta: TableMeta,
+    /// The solved arrays.
+    pub arrays: TableArrays<'s>,
+    /// Per robot, `[x, y, theta]` of each cell.
+    pub poses: Vec<Vec<[f64; 3]>>,
+    /// Per robot, for roadmap tables: its cell graph.
+    pub roadmaps: Option<Vec<RoadmapGeometry>>,
+}
+
+trait ToLe {
+    fn put_le<W: Write>(&self, w: &mut CrcWriter<W>) -> std::io::Result<()>;
+}
+
+impl ToLe for u32 {
+    fn put_le<W: Write>(&self, w: &mut CrcWriter<W>) -> std::io::Result<()> {
+        w.put(&self.to_le_bytes())
+    }
+}
+
+impl ToLe for u16 {
+    fn put_le<W: Write>(&self, w: &mut CrcWriter<W>) -> std::io::Result<()> {
+        w.put(&self.to_le_bytes())
+    }
+}
+
+struct CrcWriter<W: Write> {
+    inner: W,
+    crc: crc32fast::Hasher,
+    buf: Vec<u8>,
+}
+
+impl<W: Write> CrcWriter<W> {
+    fn put(&mut self, bytes: &[u8]) -> std::io::Result<()> {
+        if bytes.len() >= 1 << 15 {
+            self.flush_buf()?;
+            self.crc.update(bytes);
+            return self.inner.write_all(bytes);
+        }
+        self.buf.extend_from_slice(bytes);
+        if self.buf.len() >= 1 << 16 {
+            self.flush_buf()?;
+        }
+        Ok(())
+    }
+    /// Writes numbers as little-endian bytes: straight from memory on
+    /// little-endian machines, converted one by one elsewhere.
+    fn put_all<T: bytemuck::Pod + ToLe>(&mut self, xs: &[T]) -> std::io::Result<()> {
+        if cfg!(target_endian = "little") {
+            for chunk in xs.chunks(1 << 14) {
+                self.put(bytemuck::cast_slice(chunk))?;
+            }
+        } else {
+            for x in xs {
+                x.put_le(self)?;
+            }
+        }
+        Ok(())
+    }
+    fn flush_buf(&mut self) -> std::io::Result<()> {
+        self.crc.update(&self.buf);
+        self.inner.write_all(&self.buf)?;
+        self.buf.clear();
+        Ok(())
+    }
+    fn pad_to(&mut self, written: &mut u64, to: u64) -> std::io::Result<()> {
+        while *written < to {
+            self.put(&[0])?;
+            *written += 1;
+        }
+        Ok(())
+    }
+}
+
+/// Writes a table to `out`; returns its length in bytes.
+pub fn write<W: Write + Seek>(mut out: W, parts: TableParts<'_>) -> std::io::Result<u64> {
+    let sol = parts.arrays;
+    let n = sol.robots as u64;
+    let entries = sol.next.len() as u64;
+    let states = sol.offsets.len() as u64 - 1;
+    let cells_total: u64 = parts.poses.iter().map(|p| p.len() as u64).sum();
+    let mut meta = parts.meta;
+    meta.states = states;
+    meta.entries = entries;
+    meta.valid_states = sol.valid_states;
+    meta.max_entries = sol.max_entries;
+    let roadmap_bytes = match &parts.roadmaps {
+        Some(g) => bincode::serde::encode_to_vec(g, bincode::config::standard())
+            .map_err(|e| std::io::Error::other(format!("cannot encode the roadmap section: {e}")))?,
+        None => Vec::new(),
+    };
+    let mut at = 0u64;
+    let mut sections = Vec::new();
+    let mut list = vec![
+        ("offsets", (states + 1) * 4),
+        ("losses", entries * n * 4),
+        ("next", entries * 2),
+        ("actions", entries * n),
+        ("poses", cells_total * 24),
+    ];
+    if parts.roadmaps.is_some() {
+        list.push(("roadmap", roadmap_bytes.len() as u64));
+    }
+    for (name, len) in list {
+        sections.push(Section {
+            name: name.into(),
+            offset: at,
+            len,
+        });
+        at = pad8(at + len);
+    }
+    let body_len = sections.last().map(|s| s.offset + s.len).unwrap_or(0);
+    meta.sections = sections.clone();
+    let meta_bytes = bincode::serde::encode_to_vec(&meta, bincode::config::standard())
+        .map_err(|e| std::io::Error::other(format!("cannot encode table metadata: {e}")))?;
+    let body_offset = pad8(HEADER_LEN as u64 + meta_bytes.len() as u64);
+
+    let start = out.stream_position()?;
+    out.write_all(&[0u8; HEADER_LEN])?;
+    out.write_all(&meta_bytes)?;
+    out.write_all(&vec![
+        0u8;
+        (body_offset - HEADER_LEN as u64 - meta_bytes.len() as u64)
+            as usize
+    ])?;
+
+    let mut w = CrcWriter {
+        inner: &mut out,
+        crc: crc32fast::Hasher::new(),
+        buf: Vec::with_capacity(1 << 17),
+    };
+    let mut written = 0u64;
+    w.put_all(sol.offsets)?;
+    written += sections[0].len;
+    w.pad_to(&mut written, sections[1].offset)?;
+    w.put_all(sol.losses)?;
+    written += sections[1].len;
+    w.pad_to(&mut written, sections[2].offset)?;
+    w.put_all(sol.next)?;
+    written += sections[2].len;
+    w.pad_to(&mut written, sections[3].offset)?;
+    w.put(sol.actions)?;
+    written += sections[3].len;
+    w.pad_to(&mut written, sections[4].offset)?;
+    for robot in &parts.poses {
+        for p in robot {
+            for v in p {
+                w.put(&v.to_bits().to_le_bytes())?;
+            }
+        }
+    }
+    written += sections[4].len;
+    if let Some(s) = sections.get(5) {
+        w.pad_to(&mut written, s.offset)?;
+        w.put(&roadmap_bytes)?;
+    }
+    w.flush_buf()?;
+    let body_crc = w.crc.finalize();
+
+    let header = Header::new(
+        meta_bytes.len() as u64,
+        body_len,
+        crc32fast::hash(&meta_bytes),
+        body_crc,
+    )
+    .encode();
+    out.seek(SeekFrom::Start(start))?;
+    out.write_all(&header)?;
+    out.seek(SeekFrom::Start(start + body_offset + body_len))?;
+    out.flush()?;
+    Ok(body_offset + body_len)
+}
+
+/// Writes a table into memory.
+pub fn to_bytes(parts: TableParts<'_>) -> Vec<u8> {
+    let mut cur = std::io::Cursor::new(Vec::new());
+    // Writing into a Vec cannot fail except on metadata encoding, which cannot fail for these types.
+    let _ = write(&mut cur, parts);
+    cur.into_inner()
+}
+
+/// Writes a table file atomically (a temporary file renamed into place), so a
+/// failed or interrupted build never leaves a partial table behind.
+pub fn write_file(path: &FsPath, parts: TableParts<'_>) -> std::io::Result<u64> {
+    let mut tmp = path.as_os_str().to_owned();
+    tmp.push(".partial");
+    let tmp = std::path::PathBuf::from(tmp);
+    let result = (|| {
+        let file = std::fs::File::create(&tmp)?;
+        let mut bw = std::io::BufWriter::with_capacity(1 << 20, file);
+        let len = write(&mut bw, parts)?;
+        let file = bw.into_inner().map_err(|e| e.into_error())?;
+        file.sync_all()?;
+        std::fs::rename(&tmp, path)?;
+        Ok(len)
+    })();
+    if result.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    result
+}
