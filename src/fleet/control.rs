@@ -21,8 +21,8 @@ pub enum ControlError {
     #[error("fleet {0:?} has no table published (is `paracord publish` running?)")]
     NoFleet(String),
     /// The fleet name is unusable.
-    #[error("{0}")]
-    BadFleet(String),
+    #[error(transparent)]
+    BadFleet(#[from] crate::fleet::ipc::FleetNameError),
 }
 
 /// Where the weight change takes effect.
@@ -45,7 +45,7 @@ pub fn set_weights(
     weights: &[f64],
     apply_at: Option<u64>,
 ) -> Result<WeightsChange, ControlError> {
-    ipc::check_fleet_name(fleet).map_err(ControlError::BadFleet)?;
+    ipc::check_fleet_name(fleet)?;
     let node = ipc::node(fleet, &format!("set-weights.{}", std::process::id()))?;
     let wake = Wakeup::new(&node, fleet)?;
     let tables = TableReceiver::new(&node, fleet)?;
@@ -113,7 +113,7 @@ pub fn set_weights(
 
 /// Tells every process of the fleet to halt its robot and exit.
 pub fn stop(fleet: &str) -> Result<(), ControlError> {
-    ipc::check_fleet_name(fleet).map_err(ControlError::BadFleet)?;
+    ipc::check_fleet_name(fleet)?;
     let node = ipc::node(fleet, &format!("stop.{}", std::process::id()))?;
     let wake = Wakeup::new(&node, fleet)?;
     let tx = Sender::new(ipc::control_service(&node, fleet)?, "control")?;

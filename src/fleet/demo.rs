@@ -84,8 +84,43 @@ pub enum DemoError {
         log: String,
     },
     /// The table could not be read back.
-    #[error("{0}")]
-    Table(String),
+    #[error(transparent)]
+    Table(#[from] crate::table::TableLoadError),
+    /// The table could not answer for the start state.
+    #[error(transparent)]
+    Lookup(#[from] crate::table::TableLookupError),
+    /// The fleet name is unusable.
+    #[error(transparent)]
+    BadFleet(#[from] ipc::FleetNameError),
+}
+
+/// Why a `--delay` or `--stall` value cannot be used.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum FaultFlagError {
+    /// Not of the form the flag takes.
+    #[error("{flag} {text}: expected {form}, e.g. {example}")]
+    Form {
+        /// The flag.
+        flag: &'static str,
+        /// The value given.
+        text: String,
+        /// The form it takes.
+        form: &'static str,
+        /// An example.
+        example: &'static str,
+    },
+    /// A part that must be a whole number is not.
+    #[error("{flag} {text}: {part} {value:?} is not a whole number")]
+    Number {
+        /// The flag.
+        flag: &'static str,
+        /// The value given.
+        text: String,
+        /// Which part: `stage` or `milliseconds`.
+        part: &'static str,
+        /// That part as given.
+        value: String,
+    },
 }
 
 fn io(what: impl Into<String>) -> impl FnOnce(std::io::Error) -> DemoError {
@@ -195,7 +230,7 @@ pub fn run(opts: &DemoOptions) -> Result<RunReport, DemoError> {
         .fleet
         .clone()
         .unwrap_or_else(|| format!("demo-{}", std::process::id()));
-    ipc::check_fleet_name(&fleet_name).map_err(DemoError::Table)?;
+    ipc::check_fleet_name(&fleet_name)?;
     let dir = std::env::temp_dir().join(format!("paracord-{fleet_name}"));
     std::fs::create_dir_all(&dir).map_err(io(format!("creating {}", dir.display())))?;
     let table_path = dir.join("table.paracord");
@@ -205,13 +240,10 @@ pub fn run(opts: &DemoOptions) -> Result<RunReport, DemoError> {
     let bytes = table::to_bytes(built.parts());
     std::fs::write(&table_path, &bytes).map_err(io(format!("writing {}", table_path.display())))?;
     drop(built);
-    let view = TableView::parse(&bytes).map_err(|e| DemoError::Table(e.to_string()))?;
+    let view = TableView::parse(&bytes)?;
     let start = view.start_state();
     let planned: Vec<u32> = match select::select(&view, start, &scenario.weights) {
-        Ok(Some(e)) => view
-            .entry_index(start, e)
-            .map(|g| view.losses(g))
-            .map_err(|e| DemoError::Table(e.to_string()))?,
+        Ok(Some(e)) => view.entry_index(start, e).map(|g| view.losses(g))?,
         _ => return Err(DemoError::NoPlan(scenario.name.clone())),
     };
     let meta = view.meta().clone();
@@ -372,29 +404,42 @@ pub fn run(opts: &DemoOptions) -> Result<RunReport, DemoError> {
     Ok(report)
 }
 
+fn whole(flag: &'static str, text: &str, part: &'static str, value: &str) -> Result<u64, FaultFlagError> {
+    value.parse().map_err(|_| FaultFlagError::Number {
+        flag,
+        text: text.to_string(),
+        part,
+        value: value.to_string(),
+    })
+}
+
 /// Parses `ROBOT:STAGE:MS`.
-pub fn parse_delay(text: &str) -> Result<(String, u64, u64), String> {
+pub fn parse_delay(text: &str) -> Result<(String, u64, u64), FaultFlagError> {
     let parts: Vec<&str> = text.split(':').collect();
     match parts.as_slice() {
         [r, s, ms] if !r.is_empty() => Ok((
             r.to_string(),
-            s.parse()
-                .map_err(|_| format!("--delay {text}: stage {s:?} is not a whole number"))?,
-            ms.parse()
-                .map_err(|_| format!("--delay {text}: milliseconds {ms:?} is not a whole number"))?,
+            whole("--delay", text, "stage", s)?,
+            whole("--delay", text, "milliseconds", ms)?,
         )),
-        _ => Err(format!("--delay {text}: expected ROBOT:STAGE:MS, e.g. r0:3:400")),
+        _ => Err(FaultFlagError::Form {
+            flag: "--delay",
+            text: text.to_string(),
+            form: "ROBOT:STAGE:MS",
+            example: "r0:3:400",
+        }),
     }
 }
 
 /// Parses `ROBOT:STAGE`.
-pub fn parse_stall(text: &str) -> Result<(String, u64), String> {
+pub fn parse_stall(text: &str) -> Result<(String, u64), FaultFlagError> {
     match text.split_once(':') {
-        Some((r, s)) if !r.is_empty() => Ok((
-            r.to_string(),
-            s.parse()
-                .map_err(|_| format!("--stall {text}: stage {s:?} is not a whole number"))?,
-        )),
-        _ => Err(format!("--stall {text}: expected ROBOT:STAGE, e.g. r1:4")),
+        Some((r, s)) if !r.is_empty() => Ok((r.to_string(), whole("--stall", text, "stage", s)?)),
+        _ => Err(FaultFlagError::Form {
+            flag: "--stall",
+            text: text.to_string(),
+            form: "ROBOT:STAGE",
+            example: "r1:4",
+        }),
     }
 }

@@ -257,19 +257,41 @@ pub fn now_ns() -> u64 {
 }
 
 /// Checks a fleet name: 1 to 48 of `A-Z a-z 0-9 _ -`.
-pub fn check_fleet_name(fleet: &str) -> Result<(), String> {
+pub fn check_fleet_name(fleet: &str) -> Result<(), FleetNameError> {
     if fleet.is_empty() || fleet.len() > 48 {
-        return Err(format!("--fleet: must be 1 to 48 characters, got {:?}", fleet));
+        return Err(FleetNameError::Length {
+            fleet: fleet.to_string(),
+        });
     }
     if let Some(c) = fleet
         .chars()
         .find(|c| !(c.is_ascii_alphanumeric() || *c == '_' || *c == '-'))
     {
-        return Err(format!(
-            "--fleet: {fleet:?} has {c:?}; use letters, digits, '_' and '-'"
-        ));
+        return Err(FleetNameError::Character {
+            fleet: fleet.to_string(),
+            c,
+        });
     }
     Ok(())
+}
+
+/// Why a fleet name is unusable.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum FleetNameError {
+    /// Empty, or longer than 48 characters.
+    #[error("--fleet: must be 1 to 48 characters, got {fleet:?}")]
+    Length {
+        /// The name given.
+        fleet: String,
+    },
+    /// A character outside `A-Z a-z 0-9 _ -`.
+    #[error("--fleet: {fleet:?} has {c:?}; use letters, digits, '_' and '-'")]
+    Character {
+        /// The name given.
+        fleet: String,
+        /// The first character not allowed.
+        c: char,
+    },
 }
 
 /// Where iceoryx2 keeps its node and service files. On tmpfs, because the

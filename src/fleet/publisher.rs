@@ -23,8 +23,8 @@ pub enum PublishError {
     #[error(transparent)]
     Table(#[from] TableFileError),
     /// The fleet name is unusable.
-    #[error("{0}")]
-    BadFleet(String),
+    #[error(transparent)]
+    BadFleet(#[from] crate::fleet::ipc::FleetNameError),
     /// Another publisher already serves the fleet.
     #[error("fleet {fleet:?} already has a table publisher; use --replace to publish a new version to it")]
     AlreadyPublished {
@@ -79,7 +79,7 @@ const ROLE: &str = "publisher";
 
 /// Publishes `table` for `fleet` until STOP or a termination signal.
 pub fn run(table: &Path, fleet: &str) -> Result<(), PublishError> {
-    ipc::check_fleet_name(fleet).map_err(PublishError::BadFleet)?;
+    ipc::check_fleet_name(fleet)?;
     if ipc::node_alive(fleet, ROLE) {
         return Err(PublishError::AlreadyPublished { fleet: fleet.into() });
     }
@@ -197,7 +197,7 @@ pub fn run(table: &Path, fleet: &str) -> Result<(), PublishError> {
 /// Asks the running publisher of `fleet` to publish `table` as a new
 /// version, after checking the file here; waits until it is published.
 pub fn replace(table: &Path, fleet: &str) -> Result<u64, PublishError> {
-    ipc::check_fleet_name(fleet).map_err(PublishError::BadFleet)?;
+    ipc::check_fleet_name(fleet)?;
     if !ipc::node_alive(fleet, ROLE) {
         return Err(PublishError::NothingToReplace { fleet: fleet.into() });
     }

@@ -42,6 +42,84 @@ pub fn cell_arc(c: u32, last: u32, length: Real, per_stage: Real) -> Real {
     }
 }
 
+/// Why a roadmap cell graph recorded in a table cannot be trusted.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum RoadmapGeometryError {
+    /// The graph and the metadata disagree on the robot's cells.
+    #[error("{graph} cells in the graph, {meta} in the metadata")]
+    CellCount {
+        /// Cells in the graph.
+        graph: u32,
+        /// Cells in the metadata.
+        meta: u32,
+    },
+    /// Start or goal is not a cell.
+    #[error("start {start} / goal {goal} outside {cells} cells")]
+    StartGoal {
+        /// Start cell.
+        start: u32,
+        /// Goal cell.
+        goal: u32,
+        /// Cells.
+        cells: u32,
+    },
+    /// Node names, node positions and cells do not fit together.
+    #[error("{nodes} nodes, {positions} node positions, {cells} cells")]
+    Nodes {
+        /// Node names.
+        nodes: usize,
+        /// Node positions.
+        positions: usize,
+        /// Cells.
+        cells: u32,
+    },
+    /// A node position is NaN or infinite.
+    #[error("a node position is not finite")]
+    NodePosition,
+    /// The per-cell step offsets do not partition the steps.
+    #[error("step offsets are not a partition of the {steps} steps")]
+    StepOffsets {
+        /// Steps recorded.
+        steps: usize,
+    },
+    /// A cell has more steps than an action byte can name.
+    #[error("cell {cell} has {steps} steps")]
+    Degree {
+        /// The cell.
+        cell: usize,
+        /// Its steps.
+        steps: u32,
+    },
+    /// The step offsets stop short of (or past) the steps.
+    #[error("step offsets end at {end}, not at {steps}")]
+    StepOffsetsEnd {
+        /// Where they end.
+        end: u32,
+        /// Steps recorded.
+        steps: usize,
+    },
+    /// An edge without two finite waypoints.
+    #[error("edge {edge} does not have two finite waypoints")]
+    Edge {
+        /// Edge index.
+        edge: usize,
+    },
+    /// An edge's waypoints do not make a path.
+    #[error("edge {edge}: {problem}")]
+    EdgePath {
+        /// Edge index.
+        edge: usize,
+        /// What the path check said.
+        problem: String,
+    },
+    /// A step points outside the cells or edges, or has a non-finite arc.
+    #[error("step {step:?} out of range")]
+    Step {
+        /// The step.
+        step: StepMeta,
+    },
+}
+
 /// One step out of a cell: where it leads and where along which edge.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct StepMeta {
@@ -93,48 +171,55 @@ impl RoadmapGeometry {
 
     /// Checks every index and number, so a table's recorded geometry can be
     /// trusted; says what is wrong otherwise.
-    pub fn check(&self, cells: u32) -> Result<(), String> {
+    pub fn check(&self, cells: u32) -> Result<(), RoadmapGeometryError> {
+        use RoadmapGeometryError as E;
         if self.cells() != cells {
-            return Err(format!(
-                "{} cells in the graph, {cells} in the metadata",
-                self.cells()
-            ));
+            return Err(E::CellCount {
+                graph: self.cells(),
+                meta: cells,
+            });
         }
         if self.start >= cells || self.goal >= cells {
-            return Err(format!(
-                "start {} / goal {} outside {cells} cells",
-                self.start, self.goal
-            ));
+            return Err(E::StartGoal {
+                start: self.start,
+                goal: self.goal,
+                cells,
+            });
         }
         if self.nodes.len() > cells as usize || self.node_at.len() != self.nodes.len() {
-            return Err(format!(
-                "{} nodes, {} node positions, {cells} cells",
-                self.nodes.len(),
-                self.node_at.len()
-            ));
+            return Err(E::Nodes {
+                nodes: self.nodes.len(),
+                positions: self.node_at.len(),
+                cells,
+            });
         }
         if self.node_at.iter().flatten().any(|v| !v.is_finite()) {
-            return Err("a node position is not finite".into());
+            return Err(E::NodePosition);
         }
         let mut prev = 0u32;
         for (c, w) in self.step_offsets.iter().enumerate() {
             if (c == 0 && *w != 0) || *w < prev || *w as usize > self.steps.len() {
-                return Err(format!(
-                    "step offsets are not a partition of the {} steps",
-                    self.steps.len()
-                ));
+                return Err(E::StepOffsets {
+                    steps: self.steps.len(),
+                });
             }
             if *w - prev > MAX_DEGREE as u32 {
-                return Err(format!("cell {} has {} steps", c - 1, w - prev));
+                return Err(E::Degree {
+                    cell: c - 1,
+                    steps: w - prev,
+                });
             }
             prev = *w;
         }
         if prev as usize != self.steps.len() {
-            return Err(format!("step offsets end at {prev}, not at {}", self.steps.len()));
+            return Err(E::StepOffsetsEnd {
+                end: prev,
+                steps: self.steps.len(),
+            });
         }
-        for e in &self.edges {
+        for (k, e) in self.edges.iter().enumerate() {
             if e.len() < 2 || e.iter().flatten().any(|v| !v.is_finite()) {
-                return Err("an edge without two finite waypoints".into());
+                return Err(E::Edge { edge: k });
             }
         }
         for s in &self.steps {
@@ -143,7 +228,7 @@ impl RoadmapGeometry {
                 || !s.from_arc.is_finite()
                 || !s.to_arc.is_finite()
             {
-                return Err(format!("step {s:?} out of range"));
+                return Err(E::Step { step: *s });
             }
         }
         Ok(())
@@ -229,11 +314,16 @@ impl CellGraph {
 
     /// Rebuilds the cell graph a table recorded (`geometry` must have passed
     /// [`RoadmapGeometry::check`]).
-    pub fn from_geometry(geometry: RoadmapGeometry, speed: Real, dt: Real) -> Result<CellGraph, String> {
+    pub fn from_geometry(
+        geometry: RoadmapGeometry,
+        speed: Real,
+        dt: Real,
+    ) -> Result<CellGraph, RoadmapGeometryError> {
         let mut paths = Vec::with_capacity(geometry.edges.len());
         for (k, e) in geometry.edges.iter().enumerate() {
             let w: Vec<Vec<f64>> = e.iter().map(|p| p.to_vec()).collect();
-            let path = Path::from_waypoints(&w).map_err(|(_, m)| format!("edge {k}: {m}"))?;
+            let path = Path::from_waypoints(&w)
+                .map_err(|(_, problem)| RoadmapGeometryError::EdgePath { edge: k, problem })?;
             let back = reversed(&path);
             paths.push((path, back));
         }

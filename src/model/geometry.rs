@@ -43,19 +43,21 @@ impl Shape {
         }
     }
 
-    /// A convex polygon from counter-clockwise vertices, or a message saying why not.
-    pub fn convex_polygon(vertices: &[[Real; 2]]) -> Result<Shape, String> {
+    /// A convex polygon from counter-clockwise vertices, or why not.
+    pub fn convex_polygon(vertices: &[[Real; 2]]) -> Result<Shape, PolygonError> {
         if vertices.len() < 3 {
-            return Err(format!(
-                "a polygon needs at least 3 vertices, got {}",
-                vertices.len()
-            ));
+            return Err(PolygonError::TooFewVertices {
+                count: vertices.len(),
+            });
         }
         if let Some(k) = vertices
             .iter()
             .position(|v| !(v[0].is_finite() && v[1].is_finite()))
         {
-            return Err(format!("vertex {k} is not a finite point: {:?}", vertices[k]));
+            return Err(PolygonError::NotFinite {
+                vertex: k,
+                at: vertices[k],
+            });
         }
         let n = vertices.len();
         let mut area2 = 0.0;
@@ -69,10 +71,10 @@ impl Shape {
             .map(|v| v[0].abs().max(v[1].abs()))
             .fold(0.0, Real::max);
         if area2.abs() <= 1e-12 * scale * scale {
-            return Err("the polygon has zero area".into());
+            return Err(PolygonError::ZeroArea);
         }
         if area2 < 0.0 {
-            return Err("vertices run clockwise; they must be counter-clockwise".into());
+            return Err(PolygonError::Clockwise);
         }
         for k in 0..n {
             let a = vertices[(k + n - 1) % n];
@@ -80,10 +82,10 @@ impl Shape {
             let c = vertices[(k + 1) % n];
             let cross = (b[0] - a[0]) * (c[1] - b[1]) - (b[1] - a[1]) * (c[0] - b[0]);
             if cross < -1e-12 * scale * scale {
-                return Err(format!(
-                    "the polygon is not convex at vertex {k} {:?}",
-                    vertices[k]
-                ));
+                return Err(PolygonError::NotConvex {
+                    vertex: k,
+                    at: vertices[k],
+                });
             }
         }
         // Left turns everywhere are not enough: a star turns left at every
@@ -97,11 +99,10 @@ impl Shape {
             turning += (e1.0 * e2.1 - e1.1 * e2.0).atan2(e1.0 * e2.0 + e1.1 * e2.1);
         }
         if turning > 2.0 * std::f64::consts::PI + 1e-6 {
-            return Err("the polygon crosses itself (its edges wind around more than once)".into());
+            return Err(PolygonError::SelfIntersecting);
         }
         let points: Vec<Point> = vertices.iter().map(|v| Point::new(v[0], v[1])).collect();
-        let poly = ConvexPolygon::from_convex_polyline(points)
-            .ok_or_else(|| "the polygon is degenerate".to_string())?;
+        let poly = ConvexPolygon::from_convex_polyline(points).ok_or(PolygonError::Degenerate)?;
         let reach = poly.points().iter().map(|p| p.coords.norm()).fold(0.0, Real::max);
         Ok(Shape {
             kind: ShapeKind::Polygon(poly),
@@ -707,6 +708,45 @@ pub fn segment_segment_distance(p: Point, d: Vector, q: Point, e: Vector) -> Rea
     let c = segment_min_norm(r, d); // v = 0
     let g = segment_min_norm(r - e, d); // v = 1
     a.min(b).min(c).min(g)
+}
+
+/// Why vertices do not make a convex, counter-clockwise polygon.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum PolygonError {
+    /// Fewer than three vertices.
+    #[error("a polygon needs at least 3 vertices, got {count}")]
+    TooFewVertices {
+        /// Vertices given.
+        count: usize,
+    },
+    /// A coordinate is NaN or infinite.
+    #[error("vertex {vertex} is not a finite point: {at:?}")]
+    NotFinite {
+        /// Which vertex.
+        vertex: usize,
+        /// Its coordinates.
+        at: [Real; 2],
+    },
+    /// The vertices enclose no area.
+    #[error("the polygon has zero area")]
+    ZeroArea,
+    /// The vertices run clockwise.
+    #[error("vertices run clockwise; they must be counter-clockwise")]
+    Clockwise,
+    /// A right turn at a vertex.
+    #[error("the polygon is not convex at vertex {vertex} {at:?}")]
+    NotConvex {
+        /// Which vertex.
+        vertex: usize,
+        /// Its coordinates.
+        at: [Real; 2],
+    },
+    /// The edges wind around more than once.
+    #[error("the polygon crosses itself (its edges wind around more than once)")]
+    SelfIntersecting,
+    /// parry could not make a convex polygon of the points.
+    #[error("the polygon is degenerate")]
+    Degenerate,
 }
 
 #[cfg(test)]

@@ -509,8 +509,12 @@ pub fn validate(label: &str, raw: &ScenarioFile) -> Result<Scenario, ScenarioErr
             }
             ShapeFile::Polygon(p) => match Shape::convex_polygon(&p.vertices) {
                 Ok(s) => Some(s),
-                Err(msg) => {
-                    bad(&mut problems, format!("{at}.shape.polygon.vertices"), msg);
+                Err(e) => {
+                    bad(
+                        &mut problems,
+                        format!("{at}.shape.polygon.vertices"),
+                        e.to_string(),
+                    );
                     None
                 }
             },

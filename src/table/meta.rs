@@ -63,7 +63,9 @@ impl ShapeMeta {
         match self {
             ShapeMeta::Disc(r) if r.is_finite() && *r > 0.0 => Ok(crate::model::geometry::Shape::disc(*r)),
             ShapeMeta::Disc(r) => Err(format!("disc radius {r}")),
-            ShapeMeta::Polygon(v) => crate::model::geometry::Shape::convex_polygon(v),
+            ShapeMeta::Polygon(v) => {
+                crate::model::geometry::Shape::convex_polygon(v).map_err(|e| e.to_string())
+            }
         }
     }
 }

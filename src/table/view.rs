@@ -130,6 +130,37 @@ pub enum TableLookupError {
     },
 }
 
+/// An action byte that names no move of the robot from its cell.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum BadAction {
+    /// Advances a fixed-path robot past its last cell.
+    #[error("moves robot {robot} past its goal")]
+    PastGoal {
+        /// Robot index.
+        robot: usize,
+    },
+    /// A fixed-path robot has only action 1 (advance).
+    #[error("has action {action} for robot {robot} on a fixed path")]
+    FixedPath {
+        /// Robot index.
+        robot: usize,
+        /// The action byte.
+        action: u8,
+    },
+    /// The roadmap cell has fewer steps than the action names.
+    #[error("has action {action} for robot {robot}, whose cell {cell} has {steps} steps")]
+    NoSuchStep {
+        /// Robot index.
+        robot: usize,
+        /// The action byte.
+        action: u8,
+        /// The robot's cell.
+        cell: u32,
+        /// Steps out of it.
+        steps: usize,
+    },
+}
+
 /// Everything learnt from a table's header and metadata: owned, so it can
 /// live beside the bytes it describes (a file buffer or a shared-memory
 /// sample) and hand out views of them without allocating.
@@ -466,25 +497,27 @@ impl<'a> TableView<'a> {
 
     /// The cell robot `robot` reaches from `cell` with action byte `action`
     /// (0 halts), or why that action does not exist there.
-    pub fn step_target(&self, robot: usize, cell: u32, action: u8) -> Result<u32, String> {
+    pub fn step_target(&self, robot: usize, cell: u32, action: u8) -> Result<u32, BadAction> {
         if action == 0 {
             return Ok(cell);
         }
         match &self.layout.roadmaps {
             None if action == 1 => {
                 if cell + 1 >= self.layout.meta.robots[robot].cells {
-                    Err(format!("moves robot {robot} past its goal"))
+                    Err(BadAction::PastGoal { robot })
                 } else {
                     Ok(cell + 1)
                 }
             }
-            None => Err(format!("has action {action} for robot {robot} on a fixed path")),
+            None => Err(BadAction::FixedPath { robot, action }),
             Some(g) => match g[robot].steps_from(cell).get(action as usize - 1) {
                 Some(step) => Ok(step.to),
-                None => Err(format!(
-                    "has action {action} for robot {robot}, whose cell {cell} has {} steps",
-                    g[robot].steps_from(cell).len()
-                )),
+                None => Err(BadAction::NoSuchStep {
+                    robot,
+                    action,
+                    cell,
+                    steps: g[robot].steps_from(cell).len(),
+                }),
             },
         }
     }

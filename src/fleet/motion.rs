@@ -1,0 +1,495 @@
+//! The simulated tracker's motion as a pure state machine: where the robot
+//! is along its path or roadmap edges, how a command moves it over time, and
+//! what it reports. It reads no clock and does no I/O; the process loop
+//! ([`crate::fleet::tracker::run`]) feeds it commands and the time, and sends
+//! the progress reports and pose telemetry it returns.
+
+use std::time::Duration;
+
+use crate::fleet::ipc::{command_kind, progress_status, Command, PoseReport, Progress};
+use crate::fleet::stage::Clock;
+use crate::model::cells::{cell_arc, CellGraph, RoadmapGeometry, RoadmapGeometryError};
+use crate::model::geometry::{Path, Pose};
+use crate::table::TableMeta;
+
+/// Why the robot's ground (path or roadmap) in a table is unusable.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum GroundError {
+    /// The robot's fixed path does not make a path.
+    #[error("path in the table: {problem}")]
+    Path {
+        /// What the path check said.
+        problem: String,
+    },
+    /// The roadmap section has no cell graph for this robot.
+    #[error("roadmap section has {robots} cell graphs, none for this robot")]
+    NoRoadmap {
+        /// Graphs in the section.
+        robots: usize,
+    },
+    /// The robot's cell graph is unusable.
+    #[error("roadmap in the table: {0}")]
+    Roadmap(#[from] RoadmapGeometryError),
+    /// A roadmap edge does not make a path.
+    #[error("roadmap edge {edge} in the table: {problem}")]
+    Edge {
+        /// Edge index.
+        edge: usize,
+        /// What the path check said.
+        problem: String,
+    },
+}
+
+/// Where a robot moves, as the table describes it: its fixed path, or its
+/// roadmap's edges. A place is `(path, arc length along it)`.
+#[derive(Clone, Debug)]
+pub(crate) struct Ground {
+    paths: Vec<Path>,
+    kind: GroundKind,
+}
+
+#[derive(Clone, Debug)]
+enum GroundKind {
+    Path { last: u32, per_stage: f64 },
+    Roadmap(CellGraph),
+}
+
+impl Ground {
+    pub(crate) fn new(
+        meta: &TableMeta,
+        roadmaps: Option<&[RoadmapGeometry]>,
+        me: usize,
+    ) -> Result<Ground, GroundError> {
+        let rm = &meta.robots[me];
+        match roadmaps {
+            None => {
+                let waypoints: Vec<Vec<f64>> = rm.path.iter().map(|w| w.to_vec()).collect();
+                let path =
+                    Path::from_waypoints(&waypoints).map_err(|(_, problem)| GroundError::Path { problem })?;
+                Ok(Ground {
+                    paths: vec![path],
+                    kind: GroundKind::Path {
+                        last: rm.cells - 1,
+                        per_stage: rm.speed * meta.dt,
+                    },
+                })
+            }
+            Some(g) => {
+                let geometry = g.get(me).ok_or(GroundError::NoRoadmap { robots: g.len() })?;
+                let graph = CellGraph::from_geometry(geometry.clone(), rm.speed, meta.dt)?;
+                let mut paths = Vec::with_capacity(graph.geometry.edges.len());
+                for e in &graph.geometry.edges {
+                    let w: Vec<Vec<f64>> = e.iter().map(|p| p.to_vec()).collect();
+                    paths.push(
+                        Path::from_waypoints(&w).map_err(|(_, problem)| GroundError::Edge {
+                            edge: paths.len(),
+                            problem,
+                        })?,
+                    );
+                }
+                Ok(Ground {
+                    paths,
+                    kind: GroundKind::Roadmap(graph),
+                })
+            }
+        }
+    }
+
+    fn cells(&self) -> u32 {
+        match &self.kind {
+            GroundKind::Path { last, .. } => last + 1,
+            GroundKind::Roadmap(g) => g.cells(),
+        }
+    }
+
+    /// A place for a robot standing at `cell` (`None`: a roadmap node without edges).
+    fn rest(&self, cell: u32) -> Option<(usize, f64)> {
+        match &self.kind {
+            GroundKind::Path { last, per_stage } => {
+                Some((0, cell_arc(cell, *last, self.paths[0].length(), *per_stage)))
+            }
+            GroundKind::Roadmap(g) => g
+                .geometry
+                .steps_from(cell)
+                .first()
+                .map(|s| (s.edge as usize, s.from_arc)),
+        }
+    }
+
+    /// The leg from `a` to its neighbour `b`: the path it runs along and its arcs.
+    fn leg(&self, a: u32, b: u32) -> Option<(usize, f64, f64)> {
+        match &self.kind {
+            GroundKind::Path { .. } => {
+                let (_, from) = self.rest(a)?;
+                let (_, to) = self.rest(b)?;
+                Some((0, from, to))
+            }
+            GroundKind::Roadmap(g) => {
+                let k = g.step_between(a, b)?;
+                let s = g.geometry.steps[k];
+                Some((s.edge as usize, s.from_arc, s.to_arc))
+            }
+        }
+    }
+
+    fn pose(&self, place: Option<(usize, f64)>, cell: u32) -> Pose {
+        match (place, &self.kind) {
+            (Some((k, arc)), _) => self.paths[k].pose_at(arc),
+            (None, GroundKind::Roadmap(g)) => g.poses.get(cell as usize).copied().unwrap_or(Pose {
+                x: 0.0,
+                y: 0.0,
+                theta: 0.0,
+            }),
+            (None, GroundKind::Path { .. }) => self.paths[0].pose_at(0.0),
+        }
+    }
+}
+
+/// A command being carried out.
+#[derive(Clone, Copy, Debug)]
+struct Motion {
+    cmd: Command,
+    started: Duration,
+    path: usize,
+    from_arc: f64,
+    to_arc: f64,
+    /// Seconds the move takes.
+    travel: f64,
+    /// Seconds the whole stage takes.
+    stage: f64,
+}
+
+impl Motion {
+    fn arc_at(&self, now: Duration) -> f64 {
+        let t = now.saturating_sub(self.started).as_secs_f64();
+        if self.travel <= 0.0 || t >= self.travel {
+            self.to_arc
+        } else {
+            self.from_arc + (self.to_arc - self.from_arc) * (t / self.travel)
+        }
+    }
+
+    fn end(&self) -> Duration {
+        self.started + Duration::from_secs_f64(self.stage)
+    }
+}
+
+/// How a simulated robot misbehaves when told to.
+#[derive(Clone, Debug, Default)]
+pub struct Faults {
+    /// `(stage, extra milliseconds)`: that stage takes this much longer.
+    pub delays: Vec<(u64, u64)>,
+    /// From this stage on the robot stops moving and reporting.
+    pub stall: Option<u64>,
+}
+
+/// What the tracker machine asks its caller to do.
+#[derive(Clone, Copy, Debug)]
+pub enum TrackOutput {
+    /// Send this progress report (and wake the executors).
+    Progress(Progress),
+    /// Send this pose telemetry.
+    Pose(PoseReport),
+    /// Log this.
+    Note(TrackNote),
+}
+
+/// Something worth a log line.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum TrackNote {
+    /// Restarted: resuming the last command heard.
+    Resuming {
+        /// Cell it resumes at.
+        cell: u32,
+        /// The stage executed again.
+        stage: u64,
+    },
+    /// Halted between cells by HALT_NOW.
+    HaltedNow {
+        /// The stage interrupted.
+        stage: u64,
+        /// Where along its path.
+        arc: f64,
+    },
+    /// Stalling, as told by the fault settings.
+    Stalling {
+        /// The stage it stalls at.
+        stage: u64,
+    },
+    /// A MOVE to a cell that is not a neighbour (a valid table never sends one).
+    NotANeighbour {
+        /// The stage.
+        stage: u64,
+        /// The target.
+        target: u32,
+        /// Where the robot is.
+        cell: u32,
+    },
+}
+
+impl std::fmt::Display for TrackNote {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            TrackNote::Resuming { cell, stage } => {
+                write!(
+                    f,
+                    "resuming at cell {cell}, executing stage {stage} again (the last command)"
+                )
+            }
+            TrackNote::HaltedNow { stage, arc } => write!(f, "halted now on stage {stage} at arc {arc:.3} m"),
+            TrackNote::Stalling { stage } => write!(f, "stalling at stage {stage} (as told)"),
+            TrackNote::NotANeighbour { stage, target, cell } => {
+                write!(
+                    f,
+                    "stage {stage}: cell {target} is not next to cell {cell}; holding"
+                )
+            }
+        }
+    }
+}
+
+/// One simulated robot: its place, the command it carries out, its reports.
+#[derive(Clone, Debug)]
+pub struct TrackerMachine {
+    me: u32,
+    ground: Ground,
+    last: u32,
+    dt: f64,
+    speed: f64,
+    faults: Faults,
+    stage_done: u64,
+    cell: u32,
+    prev_cell: u32,
+    place: Option<(usize, f64)>,
+    motion: Option<Motion>,
+    stalled: bool,
+    resume: Option<Command>,
+    newest: Option<Command>,
+    halt_now: bool,
+}
+
+impl TrackerMachine {
+    /// The tracker of robot `me` of a table (`meta`, and its roadmap section
+    /// when it has one), with `faults`. `last_heard` is the newest command
+    /// already waiting when it starts: a restarted tracker resumes from it,
+    /// at its start cell, executing it again. Returns the machine after it
+    /// has emitted its first progress report and pose.
+    pub fn new(
+        meta: &TableMeta,
+        roadmaps: Option<&[RoadmapGeometry]>,
+        me: usize,
+        faults: Faults,
+        last_heard: Option<Command>,
+        now: Clock,
+        out: &mut impl FnMut(TrackOutput),
+    ) -> Result<TrackerMachine, GroundError> {
+        let ground = Ground::new(meta, roadmaps, me)?;
+        let last = ground.cells() - 1;
+        let start = roadmaps.and_then(|g| g.get(me)).map_or(0, |g| g.start);
+        let mut m = TrackerMachine {
+            me: me as u32,
+            ground,
+            last,
+            dt: meta.dt,
+            speed: meta.robots[me].speed,
+            faults,
+            stage_done: 0,
+            cell: start,
+            prev_cell: start,
+            place: None,
+            motion: None,
+            stalled: false,
+            resume: None,
+            newest: None,
+            halt_now: false,
+        };
+        if let Some(c) = last_heard {
+            m.stage_done = c.stage.saturating_sub(1);
+            m.cell = c.from_cell.min(last);
+            m.prev_cell = m.cell;
+            // A HALT_NOW (its executor gave up waiting) only says where the robot
+            // was; the executor sends the stage again once it hears from us.
+            m.resume = (c.kind != command_kind::HALT_NOW).then_some(c);
+            out(TrackOutput::Note(TrackNote::Resuming {
+                cell: m.cell,
+                stage: c.stage,
+            }));
+        }
+        m.place = m.ground.rest(m.cell);
+        m.report(progress_status::DONE, now, out);
+        m.telemetry(m.stage_done, m.place, now, out);
+        Ok(m)
+    }
+
+    /// The last stage finished.
+    pub fn stage_done(&self) -> u64 {
+        self.stage_done
+    }
+
+    /// The cell the robot is at (or left, while moving).
+    pub fn cell(&self) -> u32 {
+        self.cell
+    }
+
+    /// The robot's pose at `now`.
+    pub fn pose(&self, now: Clock) -> Pose {
+        let place = self
+            .motion
+            .filter(|m| m.path != usize::MAX)
+            .map(|m| (m.path, m.arc_at(now.mono)));
+        self.ground.pose(place.or(self.place), self.cell)
+    }
+
+    /// Whether a command is being carried out.
+    pub fn moving(&self) -> bool {
+        self.motion.is_some()
+    }
+
+    /// A command from the executor; acted on at the next [`TrackerMachine::step`].
+    pub fn command(&mut self, c: Command) {
+        if c.kind == command_kind::HALT_NOW {
+            self.halt_now = true;
+        } else if c.stage == self.stage_done + 1 {
+            self.newest = Some(c);
+        }
+    }
+
+    /// How long the caller may wait before the next step: until the current
+    /// stage ends or the next telemetry tick, whichever is first.
+    pub fn wait(&self, now: Clock, tick: Duration) -> Duration {
+        match &self.motion {
+            Some(m) => tick.min(m.end().saturating_sub(now.mono)),
+            None => Duration::from_millis(500),
+        }
+    }
+
+    /// Acts on the commands heard and the time: halts now, starts the
+    /// stage's motion, sends telemetry, ends the stage when its time is up.
+    pub fn step(&mut self, now: Clock, out: &mut impl FnMut(TrackOutput)) {
+        let resume = self.resume.take();
+        let newest = self.newest.take().or(resume);
+        let halt_now = std::mem::take(&mut self.halt_now);
+        if self.stalled {
+            return;
+        }
+        if halt_now {
+            if let Some(m) = self.motion.take() {
+                let arc = m.arc_at(now.mono);
+                self.place = Some((m.path, arc));
+                out(TrackOutput::Note(TrackNote::HaltedNow {
+                    stage: m.cmd.stage,
+                    arc,
+                }));
+                self.report(progress_status::HALTED, now, out);
+            }
+        }
+        if self.motion.is_none() {
+            if let Some(c) = newest {
+                if self.faults.stall.is_some_and(|s| c.stage >= s) {
+                    out(TrackOutput::Note(TrackNote::Stalling { stage: c.stage }));
+                    self.stalled = true;
+                    return;
+                }
+                self.start(c, now, out);
+            }
+        }
+        if let Some(m) = self.motion {
+            let at = (m.path != usize::MAX).then(|| (m.path, m.arc_at(now.mono)));
+            self.telemetry(m.cmd.stage, at.or(self.place), now, out);
+            if now.mono >= m.end() {
+                if m.path != usize::MAX {
+                    self.place = Some((m.path, m.to_arc));
+                }
+                self.prev_cell = self.cell;
+                if m.cmd.kind == command_kind::MOVE {
+                    self.cell = m.cmd.target_cell.min(self.last);
+                }
+                self.stage_done = m.cmd.stage;
+                self.motion = None;
+                self.report(progress_status::DONE, now, out);
+            }
+        }
+    }
+
+    fn start(&mut self, c: Command, now: Clock, out: &mut impl FnMut(TrackOutput)) {
+        let extra = self
+            .faults
+            .delays
+            .iter()
+            .filter(|(s, _)| *s == c.stage)
+            .map(|(_, ms)| *ms as f64 / 1000.0)
+            .sum::<f64>();
+        // The leg this command asks for; a halt (or a target that is
+        // not a neighbour, which a valid table never sends) stays put.
+        let target = c.target_cell.min(self.last);
+        let here = self.place.map_or(0.0, |p| p.1);
+        let wants_move = c.kind == command_kind::MOVE && target != self.cell;
+        let (path_k, from_arc, to_arc) =
+            match wants_move.then(|| self.ground.leg(self.cell, target)).flatten() {
+                Some(leg) => leg,
+                None => {
+                    if wants_move {
+                        out(TrackOutput::Note(TrackNote::NotANeighbour {
+                            stage: c.stage,
+                            target,
+                            cell: self.cell,
+                        }));
+                    }
+                    (self.place.map_or(usize::MAX, |p| p.0), here, here)
+                }
+            };
+        let dist = (to_arc - from_arc).abs();
+        let speed = if c.speed > 0.0 { c.speed } else { self.speed };
+        let travel = dist / speed + if dist > 0.0 { extra } else { 0.0 };
+        let stage = (self.dt + extra).max(travel);
+        self.motion = Some(Motion {
+            cmd: Command {
+                target_cell: if dist > 0.0 { target } else { self.cell },
+                ..c
+            },
+            started: now.mono,
+            path: path_k,
+            from_arc,
+            to_arc,
+            travel,
+            stage,
+        });
+        self.report(progress_status::MOVING, now, out);
+    }
+
+    fn report(&self, status: u32, now: Clock, out: &mut impl FnMut(TrackOutput)) {
+        let p = self.ground.pose(self.place, self.cell);
+        out(TrackOutput::Progress(Progress {
+            stage_done: self.stage_done,
+            robot: self.me,
+            cell: self.cell,
+            prev_cell: self.prev_cell,
+            status,
+            arc: self.place.map_or(0.0, |p| p.1),
+            x: p.x,
+            y: p.y,
+            theta: p.theta,
+            sent_ns: now.wall_ns,
+        }));
+    }
+
+    fn telemetry(
+        &self,
+        stage: u64,
+        place: Option<(usize, f64)>,
+        now: Clock,
+        out: &mut impl FnMut(TrackOutput),
+    ) {
+        let p = self.ground.pose(place, self.cell);
+        out(TrackOutput::Pose(PoseReport {
+            stage,
+            robot: self.me,
+            reserved: 0,
+            arc: place.map_or(0.0, |p| p.1),
+            x: p.x,
+            y: p.y,
+            theta: p.theta,
+            t_ns: now.wall_ns,
+        }));
+    }
+}
