@@ -128,7 +128,7 @@ impl BenchError {
 }
 
 /// The machine the figures come from.
-#[derive(Clone, Debug, Serialize, Deserialize)]
+#[derive(Clone, Debug, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct Machine {
     /// CPUs available to this process.
     pub cpus: usize,
@@ -136,8 +136,10 @@ pub struct Machine {
     pub pinning: String,
 }
 
-/// Everything one `paracord bench` run measured (the `--json` file).
-#[derive(Clone, Debug, Serialize, Deserialize)]
+/// Everything one `paracord bench` run measured (the `--json` file). Its
+/// schema takes the suites' parts from the mirrors in [`report`]'s `schema`
+/// module.
+#[derive(Clone, Debug, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct BenchResults {
     /// The command that produced these figures.
     pub command: String,
@@ -149,21 +151,27 @@ pub struct BenchResults {
     pub machine: Machine,
     /// The IPC latency suite.
     #[serde(skip_serializing_if = "Option::is_none")]
+    #[schemars(with = "report::schema::IpcResults")]
     pub ipc: Option<ipc_latency::IpcResults>,
     /// The lookup suite.
     #[serde(skip_serializing_if = "Option::is_none")]
+    #[schemars(with = "report::schema::LookupResults")]
     pub lookup: Option<lookup::LookupResults>,
     /// The attach suite.
     #[serde(skip_serializing_if = "Option::is_none")]
+    #[schemars(with = "report::schema::AttachResults")]
     pub attach: Option<attach::AttachResults>,
     /// The solver suite.
     #[serde(skip_serializing_if = "Option::is_none")]
+    #[schemars(with = "report::schema::SolverResults")]
     pub solver: Option<solver::SolverResults>,
     /// The fleet suite.
     #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schemars(with = "report::schema::FleetResults")]
     pub fleet: Option<fleet::FleetResults>,
     /// The roadmap suite.
     #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schemars(with = "report::schema::RoadmapResults")]
     pub roadmap: Option<roadmap::RoadmapResults>,
 }
 

@@ -4,11 +4,13 @@
 use std::fmt::Write as _;
 
 use hdrhistogram::Histogram;
+use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
 /// Percentiles of a latency distribution, in nanoseconds. Promises
 /// `p50_ns <= p99_ns <= p99_9_ns <= max_ns` and `count > 0`.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[schemars(rename = "LatencyNs")]
 pub struct Latency {
     /// Values recorded.
     pub count: u64,
@@ -51,7 +53,8 @@ impl Latency {
 
 /// A summary of a few timed repetitions, in nanoseconds. Promises
 /// `min_ns <= median_ns <= max_ns` and `count > 0`.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[schemars(rename = "StatsNs")]
 pub struct Stats {
     /// Repetitions.
     pub count: u64,
@@ -347,6 +350,628 @@ pub fn bars_svg(title: &str, y_label: &str, groups: &[(String, Vec<(String, f64)
     }
     out.push_str("</svg>\n");
     out
+}
+
+/// The JSON Schema side of the suites' result types (`bench --json`).
+///
+/// The result types of the suite modules (`ipc_latency`, `lookup`, `attach`,
+/// `solver`, `fleet`, `roadmap`) do not derive [`JsonSchema`]; these types
+/// mirror them field for field, with the same serde names, and
+/// [`super::super::BenchResults`] takes its schema from them. Every mirror is
+/// built from the real type by an exhaustive destructuring (the `From`
+/// impls), so a field added, removed, renamed or retyped in a suite fails to
+/// compile here until the mirror follows; `tests/schema.rs` checks a real
+/// `bench --quick --json` file against the generated schema. (Once the suite
+/// types derive `JsonSchema` themselves, their mirrors can go.)
+#[allow(dead_code)] // the mirrors' fields are described, never read
+pub(crate) mod schema {
+    use schemars::JsonSchema;
+
+    use super::{Latency, Stats};
+    use crate::bench::{attach, fleet, ipc_latency, lookup, roadmap, solver};
+
+    /// How the bytes travel.
+    #[derive(JsonSchema)]
+    #[serde(rename_all = "kebab-case")]
+    pub(crate) enum Transport {
+        /// iceoryx2 shared memory, as the executive uses it.
+        Iceoryx2,
+        /// A Unix domain stream socket.
+        UnixSocket,
+    }
+
+    impl From<&ipc_latency::Transport> for Transport {
+        fn from(t: &ipc_latency::Transport) -> Transport {
+            match t {
+                ipc_latency::Transport::Iceoryx2 => Transport::Iceoryx2,
+                ipc_latency::Transport::UnixSocket => Transport::UnixSocket,
+            }
+        }
+    }
+
+    /// Which message is sent.
+    #[derive(JsonSchema)]
+    #[serde(rename_all = "kebab-case")]
+    pub(crate) enum MsgPath {
+        /// `Command`, executor → tracker.
+        Command,
+        /// `Progress`, tracker → executors.
+        Progress,
+    }
+
+    impl From<&ipc_latency::MsgPath> for MsgPath {
+        fn from(p: &ipc_latency::MsgPath) -> MsgPath {
+            match p {
+                ipc_latency::MsgPath::Command => MsgPath::Command,
+                ipc_latency::MsgPath::Progress => MsgPath::Progress,
+            }
+        }
+    }
+
+    /// How often a message is sent.
+    #[derive(JsonSchema)]
+    pub(crate) enum Rate {
+        /// Every 10 ms.
+        #[serde(rename = "100Hz")]
+        Hz100,
+        /// Every 1 ms.
+        #[serde(rename = "1kHz")]
+        Khz1,
+        /// The next as soon as the echo is back.
+        #[serde(rename = "flat-out")]
+        FlatOut,
+    }
+
+    impl From<&ipc_latency::Rate> for Rate {
+        fn from(r: &ipc_latency::Rate) -> Rate {
+            match r {
+                ipc_latency::Rate::Hz100 => Rate::Hz100,
+                ipc_latency::Rate::Khz1 => Rate::Khz1,
+                ipc_latency::Rate::FlatOut => Rate::FlatOut,
+            }
+        }
+    }
+
+    /// How a receiver learns that a message is there.
+    #[derive(JsonSchema)]
+    #[serde(rename_all = "kebab-case")]
+    pub(crate) enum WaitMode {
+        /// Spinning on the subscriber or a non-blocking socket.
+        BusyPoll,
+        /// Sleeping until woken: iceoryx2 event + wait set, or a blocking `read`.
+        Event,
+    }
+
+    impl From<&ipc_latency::WaitMode> for WaitMode {
+        fn from(w: &ipc_latency::WaitMode) -> WaitMode {
+            match w {
+                ipc_latency::WaitMode::BusyPoll => WaitMode::BusyPoll,
+                ipc_latency::WaitMode::Event => WaitMode::Event,
+            }
+        }
+    }
+
+    /// One case's figures.
+    #[derive(JsonSchema)]
+    pub(crate) struct CaseResult {
+        /// Transport.
+        transport: Transport,
+        /// Message.
+        path: MsgPath,
+        /// Send rate.
+        rate: Rate,
+        /// Wait mode.
+        wait: WaitMode,
+        /// Bytes of one message.
+        message_bytes: usize,
+        /// One-way latency (round trip / 2), all rounds merged.
+        one_way: Latency,
+    }
+
+    impl From<&ipc_latency::CaseResult> for CaseResult {
+        fn from(c: &ipc_latency::CaseResult) -> CaseResult {
+            let ipc_latency::CaseResult {
+                transport,
+                path,
+                rate,
+                wait,
+                message_bytes,
+                one_way,
+            } = c;
+            CaseResult {
+                transport: transport.into(),
+                path: path.into(),
+                rate: rate.into(),
+                wait: wait.into(),
+                message_bytes: *message_bytes,
+                one_way: *one_way,
+            }
+        }
+    }
+
+    /// iceoryx2 against the Unix socket for one (path, rate, wait).
+    #[derive(JsonSchema)]
+    pub(crate) struct Comparison {
+        /// Message.
+        path: MsgPath,
+        /// Send rate.
+        rate: Rate,
+        /// Wait mode.
+        wait: WaitMode,
+        /// iceoryx2 one-way p99.
+        iceoryx2_p99_ns: u64,
+        /// Unix socket one-way p99.
+        unix_socket_p99_ns: u64,
+        /// Unix socket p99 / iceoryx2 p99 (the target asks for at least 5).
+        p99_speedup: f64,
+        /// iceoryx2 one-way p50.
+        iceoryx2_p50_ns: u64,
+        /// Unix socket one-way p50.
+        unix_socket_p50_ns: u64,
+        /// Whether iceoryx2's p99 is at most a fifth of the socket's.
+        target_met: bool,
+    }
+
+    impl From<&ipc_latency::Comparison> for Comparison {
+        fn from(c: &ipc_latency::Comparison) -> Comparison {
+            let ipc_latency::Comparison {
+                path,
+                rate,
+                wait,
+                iceoryx2_p99_ns,
+                unix_socket_p99_ns,
+                p99_speedup,
+                iceoryx2_p50_ns,
+                unix_socket_p50_ns,
+                target_met,
+            } = c;
+            Comparison {
+                path: path.into(),
+                rate: rate.into(),
+                wait: wait.into(),
+                iceoryx2_p99_ns: *iceoryx2_p99_ns,
+                unix_socket_p99_ns: *unix_socket_p99_ns,
+                p99_speedup: *p99_speedup,
+                iceoryx2_p50_ns: *iceoryx2_p50_ns,
+                unix_socket_p50_ns: *unix_socket_p50_ns,
+                target_met: *target_met,
+            }
+        }
+    }
+
+    /// The IPC suite's figures.
+    #[derive(JsonSchema)]
+    pub(crate) struct IpcResults {
+        /// How the peers were placed.
+        pinning: String,
+        /// The target.
+        target: String,
+        /// Rounds per case: each transport's samples are split into this many
+        /// runs, alternating with the other transport's.
+        rounds: u64,
+        /// Every case.
+        cases: Vec<CaseResult>,
+        /// iceoryx2 against the socket, case by case.
+        comparisons: Vec<Comparison>,
+    }
+
+    impl From<&ipc_latency::IpcResults> for IpcResults {
+        fn from(r: &ipc_latency::IpcResults) -> IpcResults {
+            let ipc_latency::IpcResults {
+                pinning,
+                target,
+                rounds,
+                cases,
+                comparisons,
+            } = r;
+            IpcResults {
+                pinning: pinning.clone(),
+                target: target.clone(),
+                rounds: *rounds,
+                cases: cases.iter().map(Into::into).collect(),
+                comparisons: comparisons.iter().map(Into::into).collect(),
+            }
+        }
+    }
+
+    /// One table's decision latency.
+    #[derive(JsonSchema)]
+    pub(crate) struct LookupCase {
+        /// `3x200`: robots × cells per robot.
+        table: String,
+        /// Joint states.
+        states: u64,
+        /// Table bytes.
+        bytes: u64,
+        /// How states were drawn and how warm the caches were.
+        access: String,
+        /// Decisions at states with a strategy.
+        decision: Latency,
+        /// Sampled states without a strategy (timed, not counted).
+        skipped_no_strategy: u64,
+        /// Whether p99 < 1 µs.
+        target_met: bool,
+    }
+
+    impl From<&lookup::LookupCase> for LookupCase {
+        fn from(c: &lookup::LookupCase) -> LookupCase {
+            let lookup::LookupCase {
+                table,
+                states,
+                bytes,
+                access,
+                decision,
+                skipped_no_strategy,
+                target_met,
+            } = c;
+            LookupCase {
+                table: table.clone(),
+                states: *states,
+                bytes: *bytes,
+                access: access.clone(),
+                decision: *decision,
+                skipped_no_strategy: *skipped_no_strategy,
+                target_met: *target_met,
+            }
+        }
+    }
+
+    /// The lookup suite's figures.
+    #[derive(JsonSchema)]
+    pub(crate) struct LookupResults {
+        /// The target.
+        target: String,
+        /// Cost of the two clock reads around each decision (included in the figures).
+        timer_overhead: Latency,
+        /// Every table.
+        cases: Vec<LookupCase>,
+    }
+
+    impl From<&lookup::LookupResults> for LookupResults {
+        fn from(r: &lookup::LookupResults) -> LookupResults {
+            let lookup::LookupResults {
+                target,
+                timer_overhead,
+                cases,
+            } = r;
+            LookupResults {
+                target: target.clone(),
+                timer_overhead: *timer_overhead,
+                cases: cases.iter().map(Into::into).collect(),
+            }
+        }
+    }
+
+    /// One table size.
+    #[derive(JsonSchema)]
+    pub(crate) struct AttachCase {
+        /// `3x355`: robots × cells per robot.
+        table: String,
+        /// Joint states.
+        states: u64,
+        /// Table bytes.
+        bytes: u64,
+        /// Seconds to build and write the table (for orientation).
+        build_s: f64,
+        /// Attach: start to first valid decision.
+        attach: Stats,
+        /// Attach: opening the iceoryx2 node and ports.
+        attach_setup: Stats,
+        /// Attach setup, part 1: creating the node.
+        attach_node: Stats,
+        /// Attach setup, part 2: the events service and ports.
+        attach_events: Stats,
+        /// Attach setup, part 3: the table service and subscriber.
+        attach_subscriber: Stats,
+        /// Attach: hello, receive and parse.
+        attach_receive_parse: Stats,
+        /// Attach: the first decision.
+        attach_lookup: Stats,
+        /// Attach without the node and port setup: hello, receive, parse, first decision.
+        attach_without_setup: Stats,
+        /// Load: start to first valid decision.
+        load: Stats,
+        /// Load: reading and verifying the file.
+        load_read_verify: Stats,
+        /// Load: the first decision.
+        load_lookup: Stats,
+        /// Load median / attach median.
+        speedup: f64,
+        /// Load median / median of attach without the node and port setup.
+        speedup_excluding_setup: f64,
+        /// For the 1 GB table: whether the speed-up is at least 100.
+        #[serde(skip_serializing_if = "Option::is_none")]
+        #[schemars(with = "bool")]
+        target_met: Option<bool>,
+    }
+
+    impl From<&attach::AttachCase> for AttachCase {
+        fn from(c: &attach::AttachCase) -> AttachCase {
+            let attach::AttachCase {
+                table,
+                states,
+                bytes,
+                build_s,
+                attach,
+                attach_setup,
+                attach_node,
+                attach_events,
+                attach_subscriber,
+                attach_receive_parse,
+                attach_lookup,
+                attach_without_setup,
+                load,
+                load_read_verify,
+                load_lookup,
+                speedup,
+                speedup_excluding_setup,
+                target_met,
+            } = c;
+            AttachCase {
+                table: table.clone(),
+                states: *states,
+                bytes: *bytes,
+                build_s: *build_s,
+                attach: *attach,
+                attach_setup: *attach_setup,
+                attach_node: *attach_node,
+                attach_events: *attach_events,
+                attach_subscriber: *attach_subscriber,
+                attach_receive_parse: *attach_receive_parse,
+                attach_lookup: *attach_lookup,
+                attach_without_setup: *attach_without_setup,
+                load: *load,
+                load_read_verify: *load_read_verify,
+                load_lookup: *load_lookup,
+                speedup: *speedup,
+                speedup_excluding_setup: *speedup_excluding_setup,
+                target_met: *target_met,
+            }
+        }
+    }
+
+    /// The attach suite's figures.
+    #[derive(JsonSchema)]
+    pub(crate) struct AttachResults {
+        /// The target.
+        target: String,
+        /// The shared-memory service used and what it costs.
+        service: String,
+        /// The state of the file baseline.
+        baseline: String,
+        /// Every size.
+        cases: Vec<AttachCase>,
+    }
+
+    impl From<&attach::AttachResults> for AttachResults {
+        fn from(r: &attach::AttachResults) -> AttachResults {
+            let attach::AttachResults {
+                target,
+                service,
+                baseline,
+                cases,
+            } = r;
+            AttachResults {
+                target: target.clone(),
+                service: service.clone(),
+                baseline: baseline.clone(),
+                cases: cases.iter().map(Into::into).collect(),
+            }
+        }
+    }
+
+    /// One size.
+    #[derive(JsonSchema)]
+    pub(crate) struct SolverCase {
+        /// Robots.
+        robots: usize,
+        /// Cells per robot (steps of the synthetic generator).
+        cells_per_robot: u32,
+        /// Joint states.
+        states: u64,
+        /// Entries (minimal strategies summed over states).
+        entries: u64,
+        /// Bytes of the written table.
+        table_bytes: u64,
+        /// Table bytes per joint state.
+        bytes_per_state: f64,
+        /// Pairwise tables on one thread, seconds.
+        cspace_1_thread_s: f64,
+        /// Pairwise tables on all cores, seconds.
+        cspace_all_cores_s: f64,
+        /// The DP, seconds.
+        dp_s: f64,
+        /// Joint states per second of the DP.
+        dp_states_per_s: f64,
+        /// Joint states per second of pairwise tables (all cores) + DP.
+        build_states_per_s: f64,
+    }
+
+    impl From<&solver::SolverCase> for SolverCase {
+        fn from(c: &solver::SolverCase) -> SolverCase {
+            let solver::SolverCase {
+                robots,
+                cells_per_robot,
+                states,
+                entries,
+                table_bytes,
+                bytes_per_state,
+                cspace_1_thread_s,
+                cspace_all_cores_s,
+                dp_s,
+                dp_states_per_s,
+                build_states_per_s,
+            } = c;
+            SolverCase {
+                robots: *robots,
+                cells_per_robot: *cells_per_robot,
+                states: *states,
+                entries: *entries,
+                table_bytes: *table_bytes,
+                bytes_per_state: *bytes_per_state,
+                cspace_1_thread_s: *cspace_1_thread_s,
+                cspace_all_cores_s: *cspace_all_cores_s,
+                dp_s: *dp_s,
+                dp_states_per_s: *dp_states_per_s,
+                build_states_per_s: *build_states_per_s,
+            }
+        }
+    }
+
+    /// The solver suite's figures.
+    #[derive(JsonSchema)]
+    pub(crate) struct SolverResults {
+        /// Threads used for "all cores".
+        cores: usize,
+        /// Runs per figure (the median is reported).
+        runs: usize,
+        /// Every size.
+        cases: Vec<SolverCase>,
+    }
+
+    impl From<&solver::SolverResults> for SolverResults {
+        fn from(r: &solver::SolverResults) -> SolverResults {
+            let solver::SolverResults { cores, runs, cases } = r;
+            SolverResults {
+                cores: *cores,
+                runs: *runs,
+                cases: cases.iter().map(Into::into).collect(),
+            }
+        }
+    }
+
+    /// What the fleet suite measured.
+    #[derive(JsonSchema)]
+    pub(crate) struct FleetResults {
+        /// Scenario name.
+        scenario: String,
+        /// Robots in the fleet.
+        robots: usize,
+        /// How the run ended.
+        #[schemars(with = "crate::fleet::report::Outcome")]
+        outcome: String,
+        /// Wall-clock seconds of the run.
+        wall_seconds: f64,
+        /// Stage boundary (the completing report sent) → command sent, across processes.
+        boundary_to_command: crate::fleet::report::Latency,
+        /// Last progress report received → command sent, inside the executor.
+        progress_to_command: crate::fleet::report::Latency,
+    }
+
+    impl From<&fleet::FleetResults> for FleetResults {
+        fn from(r: &fleet::FleetResults) -> FleetResults {
+            let fleet::FleetResults {
+                scenario,
+                robots,
+                outcome,
+                wall_seconds,
+                boundary_to_command,
+                progress_to_command,
+            } = r;
+            FleetResults {
+                scenario: scenario.clone(),
+                robots: *robots,
+                outcome: outcome.clone(),
+                wall_seconds: *wall_seconds,
+                boundary_to_command: boundary_to_command.clone(),
+                progress_to_command: progress_to_command.clone(),
+            }
+        }
+    }
+
+    /// One input.
+    #[derive(JsonSchema)]
+    pub(crate) struct RoadmapCase {
+        /// Scenario file.
+        file: String,
+        /// Robots.
+        robots: usize,
+        /// Cells per robot.
+        cells: Vec<u32>,
+        /// Joint states.
+        states: u64,
+        /// Entries.
+        entries: u64,
+        /// Table bytes.
+        table_bytes: u64,
+        /// Builds timed (the median is reported).
+        runs: usize,
+        /// Pairwise motion tables, seconds (median).
+        pairwise_s: f64,
+        /// The DP, seconds (median).
+        dp_s: f64,
+        /// Peak resident memory of this process after the build, bytes (Linux VmHWM).
+        peak_rss_bytes: Option<u64>,
+        /// Start states answered in the comparison.
+        queries: usize,
+        /// Median seconds of one A* query.
+        astar_median_s: f64,
+        /// Median search nodes A* expanded.
+        astar_median_expanded: u64,
+        /// Median seconds of one table answer (select + walk to the goal).
+        table_answer_median_s: f64,
+        /// Queries after which build + table answers cost less than A* queries.
+        break_even_queries: Option<u64>,
+        /// Whether every A* optimum equalled the table's minimal equal-weight sum.
+        sums_agree: bool,
+    }
+
+    impl From<&roadmap::RoadmapCase> for RoadmapCase {
+        fn from(c: &roadmap::RoadmapCase) -> RoadmapCase {
+            let roadmap::RoadmapCase {
+                file,
+                robots,
+                cells,
+                states,
+                entries,
+                table_bytes,
+                runs,
+                pairwise_s,
+                dp_s,
+                peak_rss_bytes,
+                queries,
+                astar_median_s,
+                astar_median_expanded,
+                table_answer_median_s,
+                break_even_queries,
+                sums_agree,
+            } = c;
+            RoadmapCase {
+                file: file.clone(),
+                robots: *robots,
+                cells: cells.clone(),
+                states: *states,
+                entries: *entries,
+                table_bytes: *table_bytes,
+                runs: *runs,
+                pairwise_s: *pairwise_s,
+                dp_s: *dp_s,
+                peak_rss_bytes: *peak_rss_bytes,
+                queries: *queries,
+                astar_median_s: *astar_median_s,
+                astar_median_expanded: *astar_median_expanded,
+                table_answer_median_s: *table_answer_median_s,
+                break_even_queries: *break_even_queries,
+                sums_agree: *sums_agree,
+            }
+        }
+    }
+
+    /// The roadmap suite's figures.
+    #[derive(JsonSchema)]
+    pub(crate) struct RoadmapResults {
+        /// Every input.
+        cases: Vec<RoadmapCase>,
+    }
+
+    impl From<&roadmap::RoadmapResults> for RoadmapResults {
+        fn from(r: &roadmap::RoadmapResults) -> RoadmapResults {
+            let roadmap::RoadmapResults { cases } = r;
+            RoadmapResults {
+                cases: cases.iter().map(Into::into).collect(),
+            }
+        }
+    }
 }
 
 #[cfg(test)]

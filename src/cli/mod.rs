@@ -1,5 +1,12 @@
 //! The `paracord` command-line program: argument definitions and the
 //! commands behind them. `src/bin/paracord.rs` only calls [`main`].
+//!
+//! [`output`] holds the types `solve --json` and `inspect --json` print;
+//! [`schema`] generates the JSON Schemas of those and of the run report and
+//! the bench file (`paracord schema --output ...`).
+
+pub mod output;
+pub mod schema;
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -12,7 +19,8 @@ use crate::build::{self, BuildOptions, Built};
 use crate::model::scenario::{self, Scenario};
 use crate::progress::{Bar, Progress, Silent};
 use crate::table::select::{self, Walk};
-use crate::table::{self, TableBuf, TableView, MAGIC};
+use crate::table::{self, TableBuf, TableView};
+use output::{InspectOutput, InspectRobot, SolveOutput, StrategyOutput};
 
 /// Exit code for errors (bad input, I/O). Usage errors exit with 2 (clap).
 pub const EXIT_ERROR: i32 = 1;
@@ -93,8 +101,13 @@ pub enum Command {
         #[arg(long)]
         json: bool,
     },
-    /// Print the JSON Schema of scenario files.
-    Schema,
+    /// Print the JSON Schema of scenario files, or of a JSON output.
+    Schema {
+        /// Print the schema of this output instead: `solve --json`, `inspect
+        /// --json`, the `demo --json` run report or the `bench --json` file.
+        #[arg(long, value_enum, value_name = "OUTPUT")]
+        output: Option<schema::Output>,
+    },
     /// Turn another tool's problem files into a paracord scenario.
     #[command(subcommand)]
     Import(ImportCommand),
@@ -261,8 +274,11 @@ pub fn run(cli: Cli) -> Result<i32> {
             threads,
         } => cmd_solve(&input, json, from.as_deref(), weights.as_deref(), threads),
         Command::Inspect { table, json } => cmd_inspect(&table, json),
-        Command::Schema => {
-            print!("{}", scenario::json_schema_text());
+        Command::Schema { output } => {
+            match output {
+                None => print!("{}", scenario::json_schema_text()),
+                Some(o) => print!("{}", schema::json_schema_text(o)),
+            }
             Ok(0)
         }
         Command::Import(ImportCommand::Movingai {
@@ -565,39 +581,6 @@ fn cmd_build(scenario_file: &Path, output: &Path, threads: usize, json: bool) ->
     Ok(0)
 }
 
-/// The `solve --json` output of INTERFACE.md.
-#[derive(Debug, Serialize)]
-pub struct SolveOutput {
-    /// Scenario name.
-    pub scenario: String,
-    /// Robot names.
-    pub robots: Vec<String>,
-    /// Seconds per stage.
-    pub dt: f64,
-    /// `synchronous` or `delay_robust`.
-    pub collision_model: String,
-    /// The joint state the strategies start from.
-    pub from: Vec<u32>,
-    /// Weights used for `selected`.
-    pub weights: Vec<f64>,
-    /// Index into `strategies` of the one minimising the weighted sum (absent when there are none).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub selected: Option<usize>,
-    /// The minimal strategies, ascending by losses.
-    pub strategies: Vec<StrategyOutput>,
-}
-
-/// One minimal strategy.
-#[derive(Debug, Serialize)]
-pub struct StrategyOutput {
-    /// Stages each robot spends before it is at its goal for good.
-    pub losses: Vec<u32>,
-    /// Joint state at every stage boundary.
-    pub cells: Vec<Vec<u32>>,
-    /// `[x, y, theta]` of every robot at every stage boundary.
-    pub poses: Vec<Vec<[f64; 3]>>,
-}
-
 fn parse_cells(text: &str) -> Result<Vec<u32>> {
     text.split(',')
         .map(|t| {
@@ -615,20 +598,9 @@ fn cmd_solve(
     weights: Option<&str>,
     threads: usize,
 ) -> Result<i32> {
-    let head = std::fs::File::open(input)
-        .and_then(|mut f| {
-            let mut b = [0u8; 8];
-            std::io::Read::read(&mut f, &mut b).map(|n| b[..n].to_vec())
-        })
-        .with_context(|| format!("{}: cannot read", input.display()))?;
-    let bytes = if head == MAGIC {
-        TableBuf::load(input)?.into_bytes()
-    } else {
-        let sc = scenario::load(input)?;
-        let built = build_scenario(&sc, threads, json)?;
-        table::to_bytes(built.parts())
-    };
-    let view = TableView::parse(&bytes).context("the freshly built table does not parse")?;
+    let progress = progress_for(json);
+    let loaded = crate::plot::load_input(input, threads, progress.as_ref())?;
+    let view = loaded.table.view();
     let meta = view.meta();
 
     let weights = match weights {
@@ -660,7 +632,7 @@ fn cmd_solve(
         scenario: meta.scenario.clone(),
         robots: meta.robots.iter().map(|r| r.name.clone()).collect(),
         dt: meta.dt,
-        collision_model: meta.collision_model.as_str().to_string(),
+        collision_model: meta.collision_model,
         from: from_cells.clone(),
         weights: weights.clone(),
         selected,
@@ -747,43 +719,6 @@ fn strategy_output(view: &TableView<'_>, w: &Walk) -> StrategyOutput {
     }
 }
 
-#[derive(Serialize)]
-struct InspectOutput {
-    file: String,
-    format_version: u32,
-    scenario: String,
-    scenario_hash: String,
-    problem: String,
-    collision_model: String,
-    loss: String,
-    dt: f64,
-    robots: Vec<InspectRobot>,
-    weights: Vec<f64>,
-    states: u64,
-    valid_states: u64,
-    entries: u64,
-    max_entries_per_state: u32,
-    bytes: u64,
-    collision_checks: u64,
-    build_seconds: f64,
-    built_by: String,
-    start_strategies: u64,
-}
-
-#[derive(Serialize)]
-struct InspectRobot {
-    name: String,
-    cells: u32,
-    speed: f64,
-    start_cell: u32,
-    goal_cell: u32,
-    /// Roadmap tables: the robot's roadmap nodes and edges.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    roadmap_nodes: Option<usize>,
-    #[serde(skip_serializing_if = "Option::is_none")]
-    roadmap_edges: Option<usize>,
-}
-
 fn cmd_inspect(file: &Path, json: bool) -> Result<i32> {
     let buf = TableBuf::load(file)?;
     let view = buf.view();
@@ -793,8 +728,8 @@ fn cmd_inspect(file: &Path, json: bool) -> Result<i32> {
         format_version: table::FORMAT_VERSION,
         scenario: m.scenario.clone(),
         scenario_hash: format!("{:016x}", m.scenario_hash),
-        problem: format!("{:?}", m.problem),
-        collision_model: m.collision_model.as_str().into(),
+        problem: m.problem.into(),
+        collision_model: m.collision_model,
         loss: m.loss.as_str().into(),
         dt: m.dt,
         robots: m

@@ -2,6 +2,7 @@
 //! achieved, how close robots came (computed geometrically from the poses the
 //! trackers reported, between reports too), collisions, and decision latency.
 
+use schemars::JsonSchema;
 use serde::Serialize;
 
 use crate::fleet::ipc::{Command, PoseReport, Progress};
@@ -27,7 +28,7 @@ pub struct Recording {
 }
 
 /// One robot's part of the report.
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, Serialize, JsonSchema)]
 pub struct RobotReport {
     /// Name.
     pub name: String,
@@ -44,7 +45,7 @@ pub struct RobotReport {
     pub barrier_wait_seconds: f64,
     /// Last stage it reported finished.
     pub last_stage: u64,
-    /// Last cell it reported, and its goal cell.
+    /// Last cell it reported.
     pub last_cell: u32,
     /// Its goal cell.
     pub goal_cell: u32,
@@ -57,7 +58,8 @@ pub struct RobotReport {
 }
 
 /// Percentiles of a latency in microseconds.
-#[derive(Clone, Debug, Default, Serialize, serde::Deserialize)]
+#[derive(Clone, Debug, Default, Serialize, serde::Deserialize, JsonSchema)]
+#[schemars(rename = "LatencyUs")]
 pub struct Latency {
     /// Decisions measured.
     pub count: usize,
@@ -69,14 +71,47 @@ pub struct Latency {
     pub max_us: f64,
 }
 
-/// The whole report of a run.
-#[derive(Clone, Debug, Serialize)]
+/// How a run ended (the `outcome` of a [`RunReport`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, JsonSchema)]
+#[serde(rename_all = "lowercase")]
+pub enum Outcome {
+    /// Every robot arrived; exit code 0.
+    Arrived,
+    /// A robot did not arrive and nothing collided; exit code 3.
+    Lost,
+    /// Robots collided; exit code 1.
+    Collision,
+}
+
+impl Outcome {
+    /// The name in the report.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Outcome::Arrived => "arrived",
+            Outcome::Lost => "lost",
+            Outcome::Collision => "collision",
+        }
+    }
+
+    /// The exit code of `paracord demo`.
+    pub fn exit_code(self) -> i32 {
+        match self {
+            Outcome::Arrived => 0,
+            Outcome::Collision => 1,
+            Outcome::Lost => 3,
+        }
+    }
+}
+
+/// The whole report of a run (what `paracord demo --json` prints).
+#[derive(Clone, Debug, Serialize, JsonSchema)]
 pub struct RunReport {
     /// Scenario name.
     pub scenario: String,
     /// Fleet name.
     pub fleet: String,
     /// Collision model of the table.
+    #[schemars(with = "crate::model::scenario::CollisionModel")]
     pub collision_model: String,
     /// Seconds per stage.
     pub dt: f64,
@@ -97,8 +132,10 @@ pub struct RunReport {
     /// Wall-clock seconds of the run.
     pub wall_seconds: f64,
     /// `arrived`, `lost` or `collision`.
+    #[schemars(with = "Outcome")]
     pub outcome: String,
     /// 0 arrived, 3 lost without collision, 1 collision.
+    #[schemars(range(min = 0, max = 3))]
     pub exit_code: i32,
 }
 
@@ -363,12 +400,12 @@ pub fn build(meta: &TableMeta, goals: &[u32], fleet: &str, planned: &[u32], rec:
     let boundary_latency = latency_of(boundary);
 
     let any_lost = robots.iter().any(|r| r.lost);
-    let (outcome, exit_code) = if collisions > 0 {
-        ("collision", 1)
+    let outcome = if collisions > 0 {
+        Outcome::Collision
     } else if any_lost {
-        ("lost", 3)
+        Outcome::Lost
     } else {
-        ("arrived", 0)
+        Outcome::Arrived
     };
     RunReport {
         scenario: meta.scenario.clone(),
@@ -386,8 +423,8 @@ pub fn build(meta: &TableMeta, goals: &[u32], fleet: &str, planned: &[u32], rec:
         decision_latency,
         boundary_latency,
         wall_seconds: rec.end_ns.saturating_sub(rec.start_ns) as f64 * 1e-9,
-        outcome: outcome.to_string(),
-        exit_code,
+        outcome: outcome.as_str().to_string(),
+        exit_code: outcome.exit_code(),
     }
 }
 

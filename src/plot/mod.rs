@@ -35,7 +35,7 @@ use crate::build::{self, BuildOptions, Space};
 use crate::cspace::fixed_path::STATE_FREE;
 use crate::model::cells::RoadmapGeometry;
 use crate::model::scenario::{self, ScenarioError};
-use crate::progress::Silent;
+use crate::progress::{Progress, Silent};
 use crate::solver::SolveError;
 use crate::table::select::{self, WeightsError};
 use crate::table::{
@@ -199,6 +199,106 @@ pub(crate) fn draw_err<E: fmt::Display>(what: &'static str) -> impl Fn(E) -> Plo
     }
 }
 
+/// Why a scenario or table given on the command line could not be loaded
+/// (`paracord solve`, `plot` and `replay` take either).
+#[derive(Debug, thiserror::Error)]
+pub enum InputError {
+    /// The file could not be read.
+    #[error("{file}: cannot read: {error}")]
+    Read {
+        /// File name.
+        file: String,
+        /// I/O error.
+        error: std::io::Error,
+    },
+    /// The input is a bad scenario.
+    #[error(transparent)]
+    Scenario(#[from] ScenarioError),
+    /// The scenario could not be solved.
+    #[error(transparent)]
+    Solve(#[from] SolveError),
+    /// The input is a bad table file (or the freshly built table is).
+    #[error(transparent)]
+    TableFile(#[from] TableFileError),
+}
+
+impl From<InputError> for PlotError {
+    fn from(e: InputError) -> PlotError {
+        match e {
+            InputError::Read { file, error } => PlotError::Read { file, error },
+            InputError::Scenario(e) => PlotError::Scenario(e),
+            InputError::Solve(e) => PlotError::Solve(e),
+            InputError::TableFile(e) => PlotError::TableFile(e),
+        }
+    }
+}
+
+/// What a file given as "scenario or table" holds, told by its first bytes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum InputKind {
+    /// A table file (it starts with [`table::MAGIC`]).
+    Table,
+    /// Anything else, to be read as a scenario.
+    Scenario,
+}
+
+/// A scenario or table file, loaded as a verified table.
+#[derive(Debug)]
+pub struct Input {
+    /// The table: read from the file, or built from the scenario.
+    pub table: TableBuf,
+    /// The coordination space, when the table was built here from a scenario.
+    pub space: Option<Space>,
+}
+
+impl InputKind {
+    /// Reads the first bytes of `input`.
+    pub fn of(input: &Path) -> Result<InputKind, InputError> {
+        let mut head = Vec::with_capacity(8);
+        std::fs::File::open(input)
+            .and_then(|f| f.take(8).read_to_end(&mut head))
+            .map_err(|error| InputError::Read {
+                file: input.display().to_string(),
+                error,
+            })?;
+        Ok(if head == table::MAGIC {
+            InputKind::Table
+        } else {
+            InputKind::Scenario
+        })
+    }
+
+    /// Loads `input` as this kind: a table as it is, a scenario built on the
+    /// spot with `threads` threads for the pairwise tables (0 = all cores).
+    pub fn load(self, input: &Path, threads: usize, progress: &dyn Progress) -> Result<Input, InputError> {
+        match self {
+            InputKind::Table => Ok(Input {
+                table: TableBuf::load(input)?,
+                space: None,
+            }),
+            InputKind::Scenario => {
+                let sc = scenario::load(input)?;
+                let built = build::build(&sc, BuildOptions { threads }, progress)?;
+                let table = TableBuf::from_bytes(table::to_bytes(built.parts())).map_err(|error| {
+                    TableFileError::Invalid {
+                        file: input.display().to_string(),
+                        error,
+                    }
+                })?;
+                Ok(Input {
+                    table,
+                    space: Some(built.space),
+                })
+            }
+        }
+    }
+}
+
+/// Loads a file that may be a scenario or a table ([`InputKind`]).
+pub fn load_input(input: &Path, threads: usize, progress: &dyn Progress) -> Result<Input, InputError> {
+    InputKind::of(input)?.load(input, threads, progress)
+}
+
 /// One minimal strategy from the start, walked out.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct Strategy {
@@ -346,59 +446,33 @@ impl Scene {
         })
     }
 
-    /// Loads a scenario (built on the spot) or a table file, and picks the
-    /// strategy `choice` names. `weights` of [`Choice::Weights`] are checked
-    /// against the robot count; `None` weights mean the table's defaults.
+    /// Loads a scenario (built on the spot) or a table file ([`InputKind`]),
+    /// and picks the strategy `choice` names. `weights` of [`Choice::Weights`]
+    /// are checked against the robot count; `None` weights mean the table's
+    /// defaults.
     pub fn load(input: &Path, strategy: Option<usize>, weights: Option<&str>) -> Result<Scene, PlotError> {
         let file = input.display().to_string();
-        let mut head = Vec::with_capacity(8);
-        std::fs::File::open(input)
-            .and_then(|f| f.take(8).read_to_end(&mut head))
-            .map_err(|error| PlotError::Read {
-                file: file.clone(),
-                error,
-            })?;
-        let parsed_weights = weights
-            .map(|text| {
-                select::parse_weights(text).map_err(|error| PlotError::Weights {
-                    text: text.to_string(),
-                    error,
-                })
-            })
-            .transpose()?;
-        let choose = |meta: &TableMeta| -> Result<Choice, PlotError> {
-            if let Some(k) = strategy {
-                return Ok(Choice::Strategy(k));
-            }
-            match (&parsed_weights, weights) {
-                (Some(w), Some(text)) => {
-                    select::check_weights(w, meta.robots.len()).map_err(|error| PlotError::Weights {
-                        text: text.to_string(),
-                        error,
-                    })?;
-                    Ok(Choice::Weights(w.clone()))
-                }
-                _ => Ok(Choice::Weights(meta.weights.clone())),
-            }
+        let kind = InputKind::of(input)?;
+        let weights_err = |text: &str| {
+            let text = text.to_string();
+            move |error| PlotError::Weights { text, error }
         };
-        if head == table::MAGIC {
-            let buf = TableBuf::load(input)?;
-            let view = buf.view();
-            let choice = choose(view.meta())?;
-            Scene::from_view(&view, None, choice, &file)
-        } else {
-            let sc = scenario::load(input)?;
-            let built = build::build(&sc, BuildOptions::default(), &Silent)?;
-            let bytes = table::to_bytes(built.parts());
-            let view = TableView::parse(&bytes).map_err(|error| {
-                PlotError::TableFile(TableFileError::Invalid {
-                    file: file.clone(),
-                    error,
-                })
-            })?;
-            let choice = choose(view.meta())?;
-            Scene::from_view(&view, Some(built.space), choice, &file)
-        }
+        // Malformed weights are refused before a scenario is built.
+        let parsed_weights = weights
+            .map(|text| select::parse_weights(text).map_err(weights_err(text)))
+            .transpose()?;
+        let loaded = kind.load(input, 0, &Silent)?;
+        let view = loaded.table.view();
+        let meta = view.meta();
+        let choice = match (strategy, parsed_weights, weights) {
+            (Some(k), _, _) => Choice::Strategy(k),
+            (None, Some(w), Some(text)) => {
+                select::check_weights(&w, meta.robots.len()).map_err(weights_err(text))?;
+                Choice::Weights(w)
+            }
+            _ => Choice::Weights(meta.weights.clone()),
+        };
+        Scene::from_view(&view, loaded.space, choice, &file)
     }
 
     /// Number of robots.

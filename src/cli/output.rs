@@ -1,0 +1,150 @@
+//! The JSON that `paracord solve --json` and `paracord inspect --json` print,
+//! as typed structs. The same types generate the JSON Schemas in `schemas/`
+//! ([`super::schema`]), so a field added here is a field in the schema.
+//!
+//! The JSON is a contract scripts rely on (INTERFACE.md): field names and
+//! order, and how numbers are written, must not change.
+
+use schemars::JsonSchema;
+use serde::Serialize;
+
+use crate::model::scenario::{CollisionModel, LossConvention};
+use crate::table::ProblemKind;
+
+/// What `paracord solve --json` prints (INTERFACE.md, "`solve --json` output"): the
+/// minimal strategies from one joint state.
+#[derive(Debug, Serialize, JsonSchema)]
+pub struct SolveOutput {
+    /// Scenario name.
+    pub scenario: String,
+    /// Robot names.
+    pub robots: Vec<String>,
+    /// Seconds per stage.
+    pub dt: f64,
+    /// How collisions between moving robots were judged.
+    pub collision_model: CollisionModel,
+    /// The joint state the strategies start from, one cell per robot.
+    pub from: Vec<u32>,
+    /// Weights used for `selected`.
+    pub weights: Vec<f64>,
+    /// Index into `strategies` of the one minimising the weighted sum (absent when there are none).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    #[schemars(with = "usize")]
+    pub selected: Option<usize>,
+    /// The minimal strategies, ascending by losses (empty when no
+    /// collision-free plan takes every robot to its goal).
+    pub strategies: Vec<StrategyOutput>,
+}
+
+/// One minimal strategy.
+#[derive(Debug, Serialize, JsonSchema)]
+pub struct StrategyOutput {
+    /// Stages each robot spends before it is at its goal for good.
+    pub losses: Vec<u32>,
+    /// Joint state at every stage boundary.
+    pub cells: Vec<Vec<u32>>,
+    /// `[x, y, theta]` of every robot at every stage boundary.
+    pub poses: Vec<Vec<[f64; 3]>>,
+}
+
+/// Which problem class a table solves, as `inspect` names it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, JsonSchema)]
+pub enum ProblemName {
+    /// Robots on fixed paths.
+    FixedPaths,
+    /// Robots on independent roadmaps.
+    Roadmaps,
+}
+
+impl ProblemName {
+    /// The name as printed.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            ProblemName::FixedPaths => "FixedPaths",
+            ProblemName::Roadmaps => "Roadmaps",
+        }
+    }
+}
+
+impl std::fmt::Display for ProblemName {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
+impl From<ProblemKind> for ProblemName {
+    fn from(p: ProblemKind) -> ProblemName {
+        match p {
+            ProblemKind::FixedPaths => ProblemName::FixedPaths,
+            ProblemKind::Roadmaps => ProblemName::Roadmaps,
+        }
+    }
+}
+
+/// What `paracord inspect --json` prints: what a table file holds.
+#[derive(Debug, Serialize, JsonSchema)]
+pub struct InspectOutput {
+    /// The table file, as given on the command line.
+    pub file: String,
+    /// Table format version.
+    pub format_version: u32,
+    /// Scenario name.
+    pub scenario: String,
+    /// Hash of the scenario the table was built from: 16 hexadecimal digits.
+    #[schemars(regex(pattern = r"^[0-9a-f]{16}$"))]
+    pub scenario_hash: String,
+    /// Problem class.
+    pub problem: ProblemName,
+    /// How collisions between moving robots were judged.
+    pub collision_model: CollisionModel,
+    /// Which loss each robot counts.
+    #[schemars(with = "LossConvention")]
+    pub loss: String,
+    /// Seconds per stage.
+    pub dt: f64,
+    /// Per robot.
+    pub robots: Vec<InspectRobot>,
+    /// Default weights.
+    pub weights: Vec<f64>,
+    /// Joint states.
+    pub states: u64,
+    /// Joint states where no two robots overlap.
+    pub valid_states: u64,
+    /// Entries (minimal strategies summed over states).
+    pub entries: u64,
+    /// The most entries of any one state.
+    pub max_entries_per_state: u32,
+    /// Size of the table file.
+    pub bytes: u64,
+    /// Collision checks made while building it.
+    pub collision_checks: u64,
+    /// Seconds the build took.
+    pub build_seconds: f64,
+    /// `paracord VERSION`.
+    pub built_by: String,
+    /// Minimal strategies from the start state.
+    pub start_strategies: u64,
+}
+
+/// One robot of an `inspect --json` report.
+#[derive(Debug, Serialize, JsonSchema)]
+pub struct InspectRobot {
+    /// Name.
+    pub name: String,
+    /// Cells on its path (fixed paths) or in its cell graph (roadmaps).
+    pub cells: u32,
+    /// Metres per second.
+    pub speed: f64,
+    /// Its cell in the start state.
+    pub start_cell: u32,
+    /// Its goal cell.
+    pub goal_cell: u32,
+    /// Roadmap tables: the robot's roadmap nodes.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    #[schemars(with = "usize")]
+    pub roadmap_nodes: Option<usize>,
+    /// Roadmap tables: the robot's roadmap edges.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    #[schemars(with = "usize")]
+    pub roadmap_edges: Option<usize>,
+}
