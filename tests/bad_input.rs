@@ -7,105 +7,55 @@
 //! `bad/<fixture>.json`. Tables are built at test time into a private
 //! temporary directory and then damaged.
 
-use std::io::Read;
+#[path = "support/harness.rs"]
+mod harness;
+
 use std::path::{Path, PathBuf};
-use std::process::{Command, Stdio};
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
+use harness::{Output, TestCommand, TestDir};
 use paracord::table::{TableLoadError, TableView, FORMAT_VERSION, HEADER_LEN, MAGIC};
-
-const BIN: &str = env!("CARGO_BIN_EXE_paracord");
 
 /// Generous deadline for one run of the binary: a watchdog against hangs, not
 /// a performance assertion.
 const WATCHDOG: Duration = Duration::from_secs(120);
 
 fn data_dir() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests").join("data")
+    harness::root().join("tests").join("data")
 }
 
 fn scenarios_dir() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios")
-}
-
-/// What one run of the binary did.
-struct Outcome {
-    args: Vec<String>,
-    code: Option<i32>,
-    stdout: String,
-    stderr: String,
+    harness::root().join("scenarios")
 }
 
 /// Runs the binary with `args` in `cwd`, with backtraces enabled so that any
 /// panic would show one; kills it and fails the test after [`WATCHDOG`].
-fn run_in(cwd: &Path, args: &[&str]) -> Outcome {
-    let mut child = Command::new(BIN)
+fn run_in(cwd: &Path, args: &[&str]) -> Output {
+    TestCommand::paracord()
         .args(args)
         .current_dir(cwd)
         .env("RUST_BACKTRACE", "1")
-        .stdin(Stdio::null())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap_or_else(|e| panic!("cannot start {BIN}: {e}"));
-    let mut out = child.stdout.take().expect("stdout is piped");
-    let mut err = child.stderr.take().expect("stderr is piped");
-    let out_reader = std::thread::spawn(move || {
-        let mut s = Vec::new();
-        let _ = out.read_to_end(&mut s);
-        s
-    });
-    let err_reader = std::thread::spawn(move || {
-        let mut s = Vec::new();
-        let _ = err.read_to_end(&mut s);
-        s
-    });
-    let started = Instant::now();
-    let status = loop {
-        match child.try_wait() {
-            Ok(Some(status)) => break status,
-            Ok(None) if started.elapsed() > WATCHDOG => {
-                let _ = child.kill();
-                let _ = child.wait();
-                panic!(
-                    "watchdog: `paracord {}` still running after {WATCHDOG:?}",
-                    args.join(" ")
-                );
-            }
-            Ok(None) => std::thread::sleep(Duration::from_millis(10)),
-            Err(e) => panic!("cannot wait for `paracord {}`: {e}", args.join(" ")),
-        }
-    };
-    let stdout = String::from_utf8_lossy(&out_reader.join().expect("stdout reader")).into_owned();
-    let stderr = String::from_utf8_lossy(&err_reader.join().expect("stderr reader")).into_owned();
-    Outcome {
-        args: args.iter().map(|s| s.to_string()).collect(),
-        code: status.code(),
-        stdout,
-        stderr,
-    }
+        .deadline(WATCHDOG)
+        .run()
 }
 
 /// Runs the binary in `tests/data`.
-fn run(args: &[&str]) -> Outcome {
+fn run(args: &[&str]) -> Output {
     run_in(&data_dir(), args)
 }
 
-impl Outcome {
-    fn describe(&self) -> String {
-        format!(
-            "`paracord {}` exited with {:?}\n--- stderr ---\n{}--- stdout ---\n{}",
-            self.args.join(" "),
-            self.code,
-            self.stderr,
-            self.stdout
-        )
-    }
-
+/// Assertions on a run of bad input.
+trait Rejection {
     /// Asserts a clean rejection: a normal non-zero exit, no panic and no
     /// backtrace, and one stderr line containing every one of `needles`.
+    fn assert_rejected(&self, needles: &[&str]) -> &Self;
+    /// Asserts that one stderr line contains every one of `needles`.
+    fn assert_line(&self, needles: &[&str]) -> &Self;
+}
+
+impl Rejection for Output {
     fn assert_rejected(&self, needles: &[&str]) -> &Self {
-        match self.code {
+        match self.code() {
             Some(0) => panic!("bad input was accepted:\n{}", self.describe()),
             None => panic!("killed by a signal instead of exiting:\n{}", self.describe()),
             Some(_) => {}
@@ -120,7 +70,6 @@ impl Outcome {
         self.assert_line(needles)
     }
 
-    /// Asserts that one stderr line contains every one of `needles`.
     fn assert_line(&self, needles: &[&str]) -> &Self {
         assert!(
             self.stderr
@@ -150,14 +99,6 @@ fn solve_fixture_is_rejected(fixture: &str, needles: &[&str]) {
     );
 }
 
-/// A fresh, private scratch directory for one test.
-fn scratch(test: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("paracord-bad-input-{test}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap_or_else(|e| panic!("cannot create {}: {e}", dir.display()));
-    dir
-}
-
 /// Builds `scenarios/crossing.json` into `dir/name` and returns its bytes.
 fn build_crossing(dir: &Path, name: &str) -> Vec<u8> {
     let scenario = scenarios_dir().join("crossing.json");
@@ -172,7 +113,7 @@ fn build_crossing(dir: &Path, name: &str) -> Vec<u8> {
         ],
     );
     assert_eq!(
-        out.code,
+        out.code(),
         Some(0),
         "building the table failed:\n{}",
         out.describe()
@@ -455,7 +396,7 @@ fn nonexistent_file_error_states_the_os_error_once() {
 
 #[test]
 fn every_bad_fixture_is_rejected_by_build_without_writing_a_table() {
-    let dir = scratch("every-bad-fixture");
+    let dir = TestDir::new("every-bad-fixture");
     let ignored = [
         "star-polygon.json",
         "trailing-text.json",
@@ -480,7 +421,6 @@ fn every_bad_fixture_is_rejected_by_build_without_writing_a_table() {
         out.assert_rejected(&[&format!("{file}: ")]);
         assert!(!table.exists(), "build wrote a table for {file}");
     }
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 // ---------------------------------------------------------------- weights
@@ -606,7 +546,7 @@ fn from_flag_in_a_colliding_state_is_rejected_naming_both_robots() {
 
 #[test]
 fn from_flag_in_a_colliding_state_of_a_table_is_rejected() {
-    let dir = scratch("colliding-from-table");
+    let dir = TestDir::new("colliding-from-table");
     let scenario = scenarios_dir().join("two-discs.json");
     let built = run_in(
         &dir,
@@ -618,37 +558,34 @@ fn from_flag_in_a_colliding_state_of_a_table_is_rejected() {
             "--json",
         ],
     );
-    assert_eq!(built.code, Some(0), "{}", built.describe());
+    assert_eq!(built.code(), Some(0), "{}", built.describe());
     run_in(&dir, &["solve", "t.tbl", "--json", "--from", "8,8"]).assert_rejected(&["--from", "overlap"]);
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 // ---------------------------------------------------------------- tables
 
 #[test]
 fn truncated_table_is_rejected_with_its_length() {
-    let dir = scratch("truncated-table");
+    let dir = TestDir::new("truncated-table");
     let bytes = build_crossing(&dir, "good.tbl");
     let cut = bytes.len() - 100;
     let have = cut.to_string();
     let need = bytes.len().to_string();
     damaged_table_is_rejected(&dir, "truncated.tbl", &bytes[..cut], &["truncated", &have, &need]);
     damaged_table_is_rejected(&dir, "header-only.tbl", &bytes[..40], &["truncated", "40", "64"]);
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]
 fn table_with_trailing_bytes_is_rejected_with_their_count() {
-    let dir = scratch("trailing-bytes");
+    let dir = TestDir::new("trailing-bytes");
     let mut bytes = build_crossing(&dir, "good.tbl");
     bytes.extend_from_slice(&[0u8; 8]);
     damaged_table_is_rejected(&dir, "trailing.tbl", &bytes, &["8 unexpected bytes"]);
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]
 fn bit_flipped_in_the_body_is_reported_as_a_body_checksum_mismatch() {
-    let dir = scratch("body-bit-flip");
+    let dir = TestDir::new("body-bit-flip");
     let mut bytes = build_crossing(&dir, "good.tbl");
     let at = bytes.len() - 5; // inside the last section ("poses")
     bytes[at] ^= 0x10;
@@ -658,30 +595,27 @@ fn bit_flipped_in_the_body_is_reported_as_a_body_checksum_mismatch() {
         &bytes,
         &["body checksum mismatch", "corrupted"],
     );
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]
 fn bit_flipped_in_the_metadata_is_reported_as_a_metadata_checksum_mismatch() {
-    let dir = scratch("meta-bit-flip");
+    let dir = TestDir::new("meta-bit-flip");
     let mut bytes = build_crossing(&dir, "good.tbl");
     bytes[HEADER_LEN + 6] ^= 0x01;
     damaged_table_is_rejected(&dir, "meta-flip.tbl", &bytes, &["metadata checksum mismatch"]);
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]
 fn bit_flipped_in_the_header_is_reported_as_a_header_checksum_mismatch() {
-    let dir = scratch("header-bit-flip");
+    let dir = TestDir::new("header-bit-flip");
     let mut bytes = build_crossing(&dir, "good.tbl");
     bytes[20] ^= 0x04; // metadata length, covered by the header CRC
     damaged_table_is_rejected(&dir, "header-flip.tbl", &bytes, &["header checksum mismatch"]);
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]
 fn table_of_another_format_version_is_rejected_naming_both_versions() {
-    let dir = scratch("format-version");
+    let dir = TestDir::new("format-version");
     let mut bytes = build_crossing(&dir, "good.tbl");
     assert_eq!(
         crc32(&bytes[..60]),
@@ -695,12 +629,11 @@ fn table_of_another_format_version_is_rejected_naming_both_versions() {
     let found = format!("version {other}");
     let supported = format!("reads version {FORMAT_VERSION}");
     damaged_table_is_rejected(&dir, "version.tbl", &bytes, &[&found, &supported]);
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]
 fn format_version_is_checked_before_the_header_checksum() {
-    let dir = scratch("version-before-crc");
+    let dir = TestDir::new("version-before-crc");
     let mut bytes = build_crossing(&dir, "good.tbl");
     bytes[8..12].copy_from_slice(&7u32.to_le_bytes()); // header CRC left stale
     assert_eq!(
@@ -710,12 +643,11 @@ fn format_version_is_checked_before_the_header_checksum() {
             supported: FORMAT_VERSION
         })
     );
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]
 fn file_that_is_not_a_table_is_rejected_by_inspect() {
-    let dir = scratch("not-a-table");
+    let dir = TestDir::new("not-a-table");
     let text = b"hello, this is plain text and certainly not a paracord table\n".repeat(4);
     std::fs::write(dir.join("text.tbl"), &text).expect("write");
     for args in [vec!["inspect", "text.tbl"], vec!["inspect", "text.tbl", "--json"]] {
@@ -728,12 +660,11 @@ fn file_that_is_not_a_table_is_rejected_by_inspect() {
     let mut fake = MAGIC.to_vec();
     fake.extend_from_slice(&[0xAB; 100]);
     damaged_table_is_rejected(&dir, "fake.tbl", &fake, &["version"]);
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]
 fn empty_file_is_rejected_as_a_table_and_as_a_scenario() {
-    let dir = scratch("empty-file");
+    let dir = TestDir::new("empty-file");
     std::fs::write(dir.join("empty.tbl"), b"").expect("write");
     for args in [
         vec!["inspect", "empty.tbl"],
@@ -742,18 +673,16 @@ fn empty_file_is_rejected_as_a_table_and_as_a_scenario() {
         run_in(&dir, &args).assert_rejected(&["empty.tbl: ", "not a paracord table"]);
     }
     run_in(&dir, &["solve", "empty.tbl", "--json"]).assert_rejected(&["empty.tbl: ", "the file is empty"]);
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]
 fn table_errors_are_stated_once() {
-    let dir = scratch("stated-once");
+    let dir = TestDir::new("stated-once");
     let bytes = build_crossing(&dir, "good.tbl");
     std::fs::write(dir.join("cut.tbl"), &bytes[..bytes.len() - 1]).expect("write");
     let out = run_in(&dir, &["inspect", "cut.tbl"]);
     out.assert_rejected(&["truncated"]);
     assert_eq!(out.stderr.matches("truncated").count(), 1, "{}", out.describe());
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 // ---------------------------------------------------------------- roadmaps
@@ -865,8 +794,8 @@ fn unknown_loss_convention_is_rejected_listing_the_known_ones() {
 // ---------------------------------------------------------------- movingai import
 
 /// `paracord import movingai` on fixture files written into a scratch dir.
-fn import_fixture(test: &str, map: &str, scen: &str, agents: &str) -> (Outcome, PathBuf) {
-    let dir = scratch(test);
+fn import_fixture(test: &str, map: &str, scen: &str, agents: &str) -> (Output, TestDir) {
+    let dir = TestDir::new(test);
     std::fs::write(dir.join("m.map"), map).expect("write map");
     std::fs::write(dir.join("m.scen"), scen).expect("write scen");
     let out = run_in(
