@@ -3,156 +3,47 @@
 //! `--from` and `--weights`, `build` + `inspect --json`, solving from a table,
 //! and a scenario with no plan.
 
-use std::io::Read;
-use std::path::{Path, PathBuf};
-use std::process::{Command, Stdio};
-use std::time::{Duration, Instant};
+#[path = "support/harness.rs"]
+mod harness;
 
+use std::path::Path;
+use std::time::Duration;
+
+use harness::json::{num, read as read_json, u32s};
+use harness::{root, Output, TestCommand, TestDir};
 use serde_json::Value;
-
-const BIN: &str = env!("CARGO_BIN_EXE_paracord");
 
 /// Generous deadline for one run of the binary: a watchdog against hangs, not
 /// a performance assertion.
 const WATCHDOG: Duration = Duration::from_secs(300);
 
-/// What one run of the binary did.
-struct Outcome {
-    args: Vec<String>,
-    code: Option<i32>,
-    stdout: String,
-    stderr: String,
-}
-
-impl Outcome {
-    fn describe(&self) -> String {
-        format!(
-            "`paracord {}` exited with {:?}\n--- stderr ---\n{}--- stdout ---\n{}",
-            self.args.join(" "),
-            self.code,
-            self.stderr,
-            self.stdout
-        )
-    }
-
-    /// Asserts exit 0 and returns stdout parsed as JSON.
-    fn json(&self) -> Value {
-        assert_eq!(self.code, Some(0), "command failed:\n{}", self.describe());
-        assert!(!self.stderr.contains("panicked"), "{}", self.describe());
-        serde_json::from_str(&self.stdout)
-            .unwrap_or_else(|e| panic!("stdout is not JSON ({e}):\n{}", self.describe()))
-    }
+/// Asserts exit 0 and returns stdout parsed as JSON.
+fn json(out: &Output) -> Value {
+    assert_eq!(out.code(), Some(0), "command failed:\n{}", out.describe());
+    assert!(!out.stderr.contains("panicked"), "{}", out.describe());
+    out.stdout_json()
 }
 
 /// Runs the binary in `cwd`; kills it and fails the test after [`WATCHDOG`].
-fn run_in(cwd: &Path, args: &[&str]) -> Outcome {
-    let mut child = Command::new(BIN)
+fn run_in(cwd: &Path, args: &[&str]) -> Output {
+    TestCommand::paracord()
         .args(args)
         .current_dir(cwd)
-        .stdin(Stdio::null())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap_or_else(|e| panic!("cannot start {BIN}: {e}"));
-    let mut out = child.stdout.take().expect("stdout is piped");
-    let mut err = child.stderr.take().expect("stderr is piped");
-    let out_reader = std::thread::spawn(move || {
-        let mut s = Vec::new();
-        let _ = out.read_to_end(&mut s);
-        s
-    });
-    let err_reader = std::thread::spawn(move || {
-        let mut s = Vec::new();
-        let _ = err.read_to_end(&mut s);
-        s
-    });
-    let started = Instant::now();
-    let status = loop {
-        match child.try_wait() {
-            Ok(Some(status)) => break status,
-            Ok(None) if started.elapsed() > WATCHDOG => {
-                let _ = child.kill();
-                let _ = child.wait();
-                panic!(
-                    "watchdog: `paracord {}` still running after {WATCHDOG:?}",
-                    args.join(" ")
-                );
-            }
-            Ok(None) => std::thread::sleep(Duration::from_millis(10)),
-            Err(e) => panic!("cannot wait for `paracord {}`: {e}", args.join(" ")),
-        }
-    };
-    let stdout = String::from_utf8_lossy(&out_reader.join().expect("stdout reader")).into_owned();
-    let stderr = String::from_utf8_lossy(&err_reader.join().expect("stderr reader")).into_owned();
-    Outcome {
-        args: args.iter().map(|s| s.to_string()).collect(),
-        code: status.code(),
-        stdout,
-        stderr,
-    }
-}
-
-fn root() -> &'static Path {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .deadline(WATCHDOG)
+        .run()
 }
 
 /// Runs the binary in the crate root (so `scenarios/x.json` resolves).
-fn run(args: &[&str]) -> Outcome {
+fn run(args: &[&str]) -> Output {
     run_in(root(), args)
 }
 
 /// The bundled fixed-path scenarios, as paths relative to the crate root
 /// (roadmap scenarios have their own contract tests in `tests/roadmaps.rs`).
 fn scenarios() -> Vec<String> {
-    let mut files: Vec<String> = std::fs::read_dir(root().join("scenarios"))
-        .expect("scenarios/ exists")
-        .map(|e| e.expect("directory entry").path())
-        .filter(|p| p.extension().is_some_and(|x| x == "json"))
-        .filter(|p| {
-            let text = std::fs::read_to_string(p).expect("readable scenario");
-            let v: Value = serde_json::from_str(&text).expect("scenario JSON");
-            v["robots"]
-                .as_array()
-                .expect("robots")
-                .iter()
-                .all(|r| r.get("path").is_some())
-        })
-        .map(|p| {
-            format!(
-                "scenarios/{}",
-                p.file_name().and_then(|n| n.to_str()).expect("utf-8 name")
-            )
-        })
-        .collect();
-    files.sort();
+    let files = harness::json::bundled_scenarios(false);
     assert!(!files.is_empty(), "no bundled scenarios");
     files
-}
-
-/// A fresh, private scratch directory for one test.
-fn scratch(test: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("paracord-cli-contract-{test}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap_or_else(|e| panic!("cannot create {}: {e}", dir.display()));
-    dir
-}
-
-fn read_json(file: &str) -> Value {
-    let path = root().join(file);
-    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("cannot read {file}: {e}"));
-    serde_json::from_str(&text).unwrap_or_else(|e| panic!("{file} is not JSON: {e}"))
-}
-
-fn num(v: &Value) -> f64 {
-    v.as_f64().unwrap_or_else(|| panic!("not a number: {v}"))
-}
-
-fn u32s(v: &Value) -> Vec<u32> {
-    v.as_array()
-        .unwrap_or_else(|| panic!("not an array: {v}"))
-        .iter()
-        .map(|x| x.as_u64().unwrap_or_else(|| panic!("not a cell index: {x}")) as u32)
-        .collect()
 }
 
 /// What the scenario file says about one robot, computed here from
@@ -332,7 +223,7 @@ fn expected_selection(losses: &[Vec<u32>], weights: &[f64]) -> Option<usize> {
 fn solve_json_follows_the_interface_on_every_bundled_scenario() {
     for file in scenarios() {
         let scenario = read_json(&file);
-        let out = run(&["solve", &file, "--json"]).json();
+        let out = json(&run(&["solve", &file, "--json"]));
         let n = scenario["robots"].as_array().expect("robots").len();
         let losses = check_solve_output(&file, &out, &scenario, &vec![0; n]);
         assert!(!losses.is_empty(), "{file}: a bundled scenario has no strategy");
@@ -342,7 +233,7 @@ fn solve_json_follows_the_interface_on_every_bundled_scenario() {
 #[test]
 fn default_selection_minimises_the_unweighted_sum() {
     for file in scenarios() {
-        let out = run(&["solve", &file, "--json"]).json();
+        let out = json(&run(&["solve", &file, "--json"]));
         let losses: Vec<Vec<u32>> = out["strategies"]
             .as_array()
             .expect("strategies")
@@ -363,12 +254,12 @@ fn default_selection_minimises_the_unweighted_sum() {
 fn from_flag_answers_from_another_state_on_the_way() {
     for file in scenarios() {
         let scenario = read_json(&file);
-        let start = run(&["solve", &file, "--json"]).json();
+        let start = json(&run(&["solve", &file, "--json"]));
         let first = &start["strategies"][0];
         let k = 2;
         let via = u32s(&first["cells"][k]);
         let arg = via.iter().map(|c| c.to_string()).collect::<Vec<_>>().join(",");
-        let out = run(&["solve", &file, "--json", "--from", &arg]).json();
+        let out = json(&run(&["solve", &file, "--json", "--from", &arg]));
         let label = format!("{file} --from {arg}");
         let losses = check_solve_output(&label, &out, &scenario, &via);
         if let Some(from) = out.get("from") {
@@ -391,7 +282,7 @@ fn from_flag_answers_from_another_state_on_the_way() {
 fn weights_flag_changes_the_selected_strategy() {
     let mut changed = false;
     for file in scenarios() {
-        let out = run(&["solve", &file, "--json"]).json();
+        let out = json(&run(&["solve", &file, "--json"]));
         let losses: Vec<Vec<u32>> = out["strategies"]
             .as_array()
             .expect("strategies")
@@ -407,7 +298,7 @@ fn weights_flag_changes_the_selected_strategy() {
                 .map(|w| w.to_string())
                 .collect::<Vec<_>>()
                 .join(",");
-            let out = run(&["solve", &file, "--json", "--weights", &arg]).json();
+            let out = json(&run(&["solve", &file, "--json", "--weights", &arg]));
             let selected = out["selected"].as_u64().map(|k| k as usize);
             assert_eq!(
                 selected,
@@ -424,7 +315,7 @@ fn weights_flag_changes_the_selected_strategy() {
 
 #[test]
 fn built_table_is_described_by_inspect_and_solves_like_the_scenario() {
-    let dir = scratch("build-inspect-solve");
+    let dir = TestDir::new("build-inspect-solve");
     for file in scenarios() {
         let scenario = read_json(&file);
         let facts = robot_facts(&scenario);
@@ -435,9 +326,9 @@ fn built_table_is_described_by_inspect_and_solves_like_the_scenario() {
         let table = dir.join(format!("{stem}.tbl"));
         let table_arg = table.to_str().expect("utf-8 path");
         let built = run(&["build", &file, "-o", table_arg, "--json"]);
-        assert_eq!(built.code, Some(0), "{}", built.describe());
+        assert_eq!(built.code(), Some(0), "{}", built.describe());
 
-        let info = run(&["inspect", table_arg, "--json"]).json();
+        let info = json(&run(&["inspect", table_arg, "--json"]));
         for key in [
             "format_version",
             "robots",
@@ -476,8 +367,8 @@ fn built_table_is_described_by_inspect_and_solves_like_the_scenario() {
         assert_eq!(info["bytes"], size, "{file}: bytes");
         assert!(num(&info["build_seconds"]) >= 0.0, "{file}: build_seconds");
 
-        let from_table = run(&["solve", table_arg, "--json"]).json();
-        let from_scenario = run(&["solve", &file, "--json"]).json();
+        let from_table = json(&run(&["solve", table_arg, "--json"]));
+        let from_scenario = json(&run(&["solve", &file, "--json"]));
         for key in [
             "scenario",
             "robots",
@@ -492,7 +383,6 @@ fn built_table_is_described_by_inspect_and_solves_like_the_scenario() {
             );
         }
     }
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 /// Two discs swapping ends of one corridor, head-on: both ends are clear,
@@ -509,13 +399,13 @@ const HEAD_ON: &str = r#"{
 
 #[test]
 fn scenario_without_a_plan_exits_zero_with_no_strategies_and_says_so() {
-    let dir = scratch("no-plan");
+    let dir = TestDir::new("no-plan");
     std::fs::write(dir.join("head-on.json"), HEAD_ON).expect("write the scenario");
     let built = run_in(&dir, &["build", "head-on.json", "-o", "head-on.tbl", "--json"]);
-    assert_eq!(built.code, Some(0), "{}", built.describe());
+    assert_eq!(built.code(), Some(0), "{}", built.describe());
     for input in ["head-on.json", "head-on.tbl"] {
         let out = run_in(&dir, &["solve", input, "--json"]);
-        let json = out.json();
+        let json = json(&out);
         assert_eq!(
             json["strategies"],
             serde_json::json!([]),
@@ -534,5 +424,4 @@ fn scenario_without_a_plan_exits_zero_with_no_strategies_and_says_so() {
             out.describe()
         );
     }
-    let _ = std::fs::remove_dir_all(&dir);
 }
