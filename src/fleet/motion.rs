@@ -493,3 +493,179 @@ impl TrackerMachine {
         }));
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::fleet::stage::tests::table_bytes;
+    use crate::table::TableView;
+
+    fn at(ms: u64) -> Clock {
+        Clock {
+            mono: Duration::from_millis(ms),
+            wall_ns: 1_000_000_000 + ms * 1_000_000,
+        }
+    }
+
+    fn machine(
+        view: &TableView<'_>,
+        faults: Faults,
+        last: Option<Command>,
+    ) -> (TrackerMachine, Vec<TrackOutput>) {
+        let mut out = Vec::new();
+        let m = TrackerMachine::new(view.meta(), view.roadmaps(), 0, faults, last, at(0), &mut |o| {
+            out.push(o)
+        })
+        .expect("robot 0 has a usable path");
+        (m, out)
+    }
+
+    fn progress(out: &[TrackOutput]) -> Vec<Progress> {
+        out.iter()
+            .filter_map(|o| match o {
+                TrackOutput::Progress(p) => Some(*p),
+                _ => None,
+            })
+            .collect()
+    }
+
+    fn step(m: &mut TrackerMachine, ms: u64) -> Vec<TrackOutput> {
+        let mut out = Vec::new();
+        m.step(at(ms), &mut |o| out.push(o));
+        out
+    }
+
+    fn advance(stage: u64, from: u32, view: &TableView<'_>) -> Command {
+        let [x, y, theta] = view.pose(0, from + 1);
+        Command {
+            stage,
+            robot: 0,
+            kind: command_kind::MOVE,
+            from_cell: from,
+            target_cell: from + 1,
+            x,
+            y,
+            theta,
+            speed: view.meta().robots[0].speed,
+            dt: view.meta().dt,
+            ..Command::default()
+        }
+    }
+
+    #[test]
+    fn a_new_tracker_reports_where_it_stands() {
+        let bytes = table_bytes("scenarios/crossing.json");
+        let view = TableView::parse(&bytes).expect("table");
+        let (_, out) = machine(&view, Faults::default(), None);
+        let p = progress(&out);
+        assert_eq!(p.len(), 1);
+        assert_eq!(
+            (p[0].stage_done, p[0].cell, p[0].status),
+            (0, 0, progress_status::DONE)
+        );
+        assert!(out.iter().any(|o| matches!(o, TrackOutput::Pose(_))));
+    }
+
+    #[test]
+    fn a_move_takes_one_stage_at_the_robot_speed_and_ends_at_the_target() {
+        let bytes = table_bytes("scenarios/crossing.json");
+        let view = TableView::parse(&bytes).expect("table");
+        let (mut m, _) = machine(&view, Faults::default(), None);
+        m.command(advance(1, 0, &view));
+        let started = progress(&step(&mut m, 0));
+        assert_eq!(started[0].status, progress_status::MOVING);
+        // r0 moves at 1 m/s along x for dt = 0.5 s: half-way at 0.25 s.
+        assert!((m.pose(at(250)).x - 0.25).abs() < 1e-9, "{:?}", m.pose(at(250)));
+        assert!(progress(&step(&mut m, 499)).is_empty(), "not done before dt");
+        let end = progress(&step(&mut m, 500));
+        assert_eq!(end.len(), 1);
+        assert_eq!(
+            (end[0].stage_done, end[0].cell, end[0].prev_cell, end[0].status),
+            (1, 1, 0, progress_status::DONE)
+        );
+        let [x, y, _] = view.pose(0, 1);
+        assert!((end[0].x - x).abs() < 1e-9 && (end[0].y - y).abs() < 1e-9);
+    }
+
+    #[test]
+    fn a_delay_lengthens_its_stage_by_that_much() {
+        let bytes = table_bytes("scenarios/crossing.json");
+        let view = TableView::parse(&bytes).expect("table");
+        let faults = Faults {
+            delays: vec![(1, 300)],
+            stall: None,
+        };
+        let (mut m, _) = machine(&view, faults, None);
+        m.command(advance(1, 0, &view));
+        step(&mut m, 0);
+        assert!(progress(&step(&mut m, 700)).is_empty(), "0.5 s + 0.3 s late");
+        assert_eq!(progress(&step(&mut m, 800))[0].stage_done, 1);
+    }
+
+    #[test]
+    fn halt_now_stops_the_robot_between_cells() {
+        let bytes = table_bytes("scenarios/crossing.json");
+        let view = TableView::parse(&bytes).expect("table");
+        let (mut m, _) = machine(&view, Faults::default(), None);
+        m.command(advance(1, 0, &view));
+        step(&mut m, 0);
+        m.command(Command {
+            kind: command_kind::HALT_NOW,
+            ..advance(1, 0, &view)
+        });
+        let out = step(&mut m, 200);
+        let p = progress(&out);
+        assert_eq!(
+            (p[0].status, p[0].stage_done, p[0].cell),
+            (progress_status::HALTED, 0, 0)
+        );
+        assert!((p[0].arc - 0.2).abs() < 1e-9, "halted 0.2 m along: {}", p[0].arc);
+        assert!(!m.moving());
+        assert!(progress(&step(&mut m, 900)).is_empty(), "it stays halted");
+    }
+
+    #[test]
+    fn a_restarted_tracker_resumes_its_last_command() {
+        let bytes = table_bytes("scenarios/crossing.json");
+        let view = TableView::parse(&bytes).expect("table");
+        let (mut m, out) = machine(&view, Faults::default(), Some(advance(3, 2, &view)));
+        assert!(out
+            .iter()
+            .any(|o| matches!(o, TrackOutput::Note(TrackNote::Resuming { cell: 2, stage: 3 }))));
+        assert_eq!((m.stage_done(), m.cell()), (2, 2));
+        assert_eq!(progress(&step(&mut m, 0))[0].status, progress_status::MOVING);
+        assert_eq!(progress(&step(&mut m, 500))[0].stage_done, 3);
+        assert_eq!(m.cell(), 3);
+    }
+
+    #[test]
+    fn a_command_for_another_stage_is_ignored() {
+        let bytes = table_bytes("scenarios/crossing.json");
+        let view = TableView::parse(&bytes).expect("table");
+        let (mut m, _) = machine(&view, Faults::default(), None);
+        m.command(advance(5, 0, &view));
+        assert!(progress(&step(&mut m, 0)).is_empty());
+        assert!(!m.moving());
+    }
+
+    #[test]
+    fn a_stalled_tracker_stops_reporting() {
+        let bytes = table_bytes("scenarios/crossing.json");
+        let view = TableView::parse(&bytes).expect("table");
+        let faults = Faults {
+            delays: Vec::new(),
+            stall: Some(2),
+        };
+        let (mut m, _) = machine(&view, faults, None);
+        m.command(advance(1, 0, &view));
+        step(&mut m, 0);
+        assert_eq!(progress(&step(&mut m, 500))[0].stage_done, 1);
+        m.command(advance(2, 1, &view));
+        let out = step(&mut m, 510);
+        assert!(out
+            .iter()
+            .any(|o| matches!(o, TrackOutput::Note(TrackNote::Stalling { stage: 2 }))));
+        m.command(advance(2, 1, &view));
+        assert!(step(&mut m, 5000).is_empty(), "nothing more, ever");
+    }
+}

@@ -585,3 +585,462 @@ impl ExecutorMachine {
         out(ExecOutput::Send(cmd));
     }
 }
+
+#[cfg(test)]
+pub(crate) mod tests {
+    use super::*;
+    use crate::fleet::ipc::{control_kind, progress_status};
+    use crate::table::TableView;
+
+    /// The bytes of a table built in memory from a bundled scenario.
+    pub(crate) fn table_bytes(scenario: &str) -> Vec<u8> {
+        let text = std::fs::read_to_string(format!("{}/{scenario}", env!("CARGO_MANIFEST_DIR")))
+            .expect("scenario file");
+        let sc = crate::model::scenario::parse(scenario, &text).expect("valid scenario");
+        let built = crate::build::build(&sc, Default::default(), &crate::progress::Silent).expect("builds");
+        crate::table::to_bytes(built.parts())
+    }
+
+    fn at(ms: u64) -> Clock {
+        Clock {
+            mono: Duration::from_millis(ms),
+            wall_ns: 1_000_000_000 + ms * 1_000_000,
+        }
+    }
+
+    fn done(robot: u32, stage_done: u64, cell: u32, prev_cell: u32, now: Clock) -> Progress {
+        Progress {
+            stage_done,
+            robot,
+            cell,
+            prev_cell,
+            status: progress_status::DONE,
+            sent_ns: now.wall_ns,
+            ..Progress::default()
+        }
+    }
+
+    fn weights(seq: u64, apply_at: u64, w: &[f64]) -> Control {
+        let mut c = Control {
+            seq,
+            apply_at_stage: apply_at,
+            kind: control_kind::WEIGHTS,
+            count: w.len() as u32,
+            ..Control::default()
+        };
+        c.weights[..w.len()].copy_from_slice(w);
+        c
+    }
+
+    /// Steps a machine and returns what it said.
+    fn step(m: &mut ExecutorMachine, view: &TableView<'_>, now: Clock) -> Vec<ExecOutput> {
+        let mut out = Vec::new();
+        m.step(view, 1, now, &mut |o| out.push(o));
+        out
+    }
+
+    fn sent(out: &[ExecOutput]) -> Vec<Command> {
+        out.iter()
+            .filter_map(|o| match o {
+                ExecOutput::Send(c) => Some(*c),
+                _ => None,
+            })
+            .collect()
+    }
+
+    /// A fleet of executor machines with trackers that carry out every command
+    /// at once: the protocol alone, in virtual time.
+    struct Fleet<'a> {
+        view: TableView<'a>,
+        machines: Vec<ExecutorMachine>,
+        cells: Vec<u32>,
+        stage_done: Vec<u64>,
+        /// Every command sent, in order, per robot.
+        log: Vec<Vec<Command>>,
+        now_ms: u64,
+    }
+
+    impl<'a> Fleet<'a> {
+        fn new(bytes: &'a [u8]) -> Fleet<'a> {
+            let view = TableView::parse(bytes).expect("table parses");
+            let n = view.robots();
+            let machines: Vec<ExecutorMachine> = view
+                .meta()
+                .robots
+                .iter()
+                .map(|r| ExecutorMachine::new(view.meta(), &r.name, None, at(0)).expect("robot in table"))
+                .collect();
+            let cells: Vec<u32> = (0..n).map(|i| view.cell_of(view.start_state(), i)).collect();
+            let mut f = Fleet {
+                view,
+                machines,
+                cells,
+                stage_done: vec![0; n],
+                log: vec![Vec::new(); n],
+                now_ms: 0,
+            };
+            for r in 0..n {
+                f.report(r, f.cells[r]);
+            }
+            f
+        }
+
+        fn report(&mut self, r: usize, prev: u32) {
+            let p = done(r as u32, self.stage_done[r], self.cells[r], prev, at(self.now_ms));
+            for m in &mut self.machines {
+                m.progress(p, at(self.now_ms));
+            }
+        }
+
+        /// Steps every machine once and carries out the commands; false when
+        /// nobody was told anything new.
+        fn round(&mut self) -> bool {
+            self.now_ms += 10;
+            let mut any = false;
+            for i in 0..self.machines.len() {
+                let out = step(&mut self.machines[i], &self.view, at(self.now_ms));
+                for c in sent(&out) {
+                    assert_eq!(c.robot as usize, i, "a machine commands only its own robot");
+                    if c.kind != command_kind::HALT_NOW && c.stage == self.stage_done[i] + 1 {
+                        any = true;
+                        self.log[i].push(c);
+                        let prev = self.cells[i];
+                        self.cells[i] = c.target_cell;
+                        self.stage_done[i] = c.stage;
+                        self.report(i, prev);
+                    }
+                }
+            }
+            any
+        }
+
+        fn run(&mut self) {
+            for _ in 0..1000 {
+                if !self.round() {
+                    return;
+                }
+            }
+            panic!("the fleet did not settle in 1000 rounds");
+        }
+
+        /// Per robot, the last stage at which it moved (its loss on fixed paths).
+        fn losses(&self) -> Vec<u32> {
+            self.log
+                .iter()
+                .map(|l| {
+                    l.iter()
+                        .filter(|c| c.kind == command_kind::MOVE)
+                        .map(|c| c.stage as u32)
+                        .max()
+                        .unwrap_or(0)
+                })
+                .collect()
+        }
+    }
+
+    fn planned(view: &TableView<'_>, weights: &[f64]) -> Vec<u32> {
+        let s = view.start_state();
+        let e = crate::table::select::select(view, s, weights)
+            .expect("lookup")
+            .expect("a plan");
+        view.losses(view.entry_index(s, e).expect("entry"))
+    }
+
+    #[test]
+    fn the_barrier_waits_for_every_robot_before_the_first_stage() {
+        let bytes = table_bytes("scenarios/crossing.json");
+        let view = TableView::parse(&bytes).expect("table");
+        let mut m = ExecutorMachine::new(view.meta(), "r0", None, at(0)).expect("r0");
+        m.progress(done(0, 0, 0, 0, at(1)), at(1));
+        assert!(
+            sent(&step(&mut m, &view, at(2))).is_empty(),
+            "r1 has not reported yet"
+        );
+        m.progress(done(1, 0, 0, 0, at(3)), at(3));
+        let cmds = sent(&step(&mut m, &view, at(4)));
+        assert_eq!(cmds.len(), 1);
+        assert_eq!((cmds[0].stage, cmds[0].robot, cmds[0].from_cell), (1, 0, 0));
+    }
+
+    #[test]
+    fn a_late_robot_makes_the_others_hold() {
+        let bytes = table_bytes("scenarios/crossing.json");
+        let view = TableView::parse(&bytes).expect("table");
+        let mut m = ExecutorMachine::new(view.meta(), "r0", None, at(0)).expect("r0");
+        m.progress(done(0, 0, 0, 0, at(1)), at(1));
+        m.progress(done(1, 0, 0, 0, at(1)), at(1));
+        let first = sent(&step(&mut m, &view, at(2)));
+        assert_eq!(first[0].stage, 1);
+        // r0 finishes stage 1; r1 is late.
+        m.progress(done(0, 1, first[0].target_cell, 0, at(500)), at(500));
+        for t in [600, 800, 1200] {
+            assert!(
+                sent(&step(&mut m, &view, at(t))).is_empty(),
+                "no stage 2 while r1 is on stage 1 (t = {t} ms)"
+            );
+        }
+        // A robot more than one stage ahead of another is no boundary either.
+        m.progress(done(1, 1, 1, 0, at(1300)), at(1300));
+        let second = sent(&step(&mut m, &view, at(1310)));
+        assert_eq!(second.len(), 1);
+        assert_eq!(second[0].stage, 2);
+    }
+
+    #[test]
+    fn a_silent_tracker_is_halted_and_its_stage_sent_again_when_it_is_back() {
+        let bytes = table_bytes("scenarios/crossing.json");
+        let view = TableView::parse(&bytes).expect("table");
+        let mut m = ExecutorMachine::new(view.meta(), "r0", Some(Duration::from_secs(2)), at(0)).expect("r0");
+        m.progress(done(0, 0, 0, 0, at(1)), at(1));
+        m.progress(done(1, 0, 0, 0, at(1)), at(1));
+        let cmd = sent(&step(&mut m, &view, at(10)))[0];
+        assert!(
+            sent(&step(&mut m, &view, at(1500))).is_empty(),
+            "inside the deadline nothing happens"
+        );
+        let out = step(&mut m, &view, at(2100));
+        let halts = sent(&out);
+        assert_eq!(halts.len(), 1);
+        assert_eq!(halts[0].kind, command_kind::HALT_NOW);
+        assert_eq!(
+            halts[0].stage, cmd.stage,
+            "the halt names the stage it interrupts"
+        );
+        assert!(out
+            .iter()
+            .any(|o| matches!(o, ExecOutput::Note(ExecNote::TrackerSilent { stage: 1, .. }))));
+        assert!(sent(&step(&mut m, &view, at(2500))).is_empty(), "halted once");
+        // The tracker reports again (restarted), without having done stage 1.
+        m.progress(done(0, 0, 0, 0, at(3000)), at(3000));
+        let again = sent(&step(&mut m, &view, at(3010)));
+        assert_eq!(again.len(), 1);
+        assert_eq!(
+            (again[0].stage, again[0].kind, again[0].target_cell),
+            (cmd.stage, cmd.kind, cmd.target_cell)
+        );
+    }
+
+    #[test]
+    fn the_fleet_runs_to_the_planned_losses() {
+        let bytes = table_bytes("scenarios/crossing.json");
+        let mut f = Fleet::new(&bytes);
+        f.run();
+        let goal: Vec<u32> = (0..2).map(|i| f.view.goal_cell(i)).collect();
+        assert_eq!(f.cells, goal, "every robot at its goal");
+        assert_eq!(f.losses(), planned(&f.view, &f.view.meta().weights.clone()));
+    }
+
+    #[test]
+    fn an_executor_rebuilt_mid_run_from_observed_progress_makes_the_same_decisions() {
+        let bytes = table_bytes("scenarios/demo-three-crossing.json");
+        let mut whole = Fleet::new(&bytes);
+        whole.run();
+        for rebuild_at in [1u64, 4, 9] {
+            let mut f = Fleet::new(&bytes);
+            while f.stage_done.iter().min().copied().unwrap_or(0) < rebuild_at {
+                assert!(f.round(), "the run ended before stage {rebuild_at}");
+            }
+            // Executor 1 restarts with its state lost; it hears each robot's
+            // newest progress again (as iceoryx2's history gives it).
+            let name = f.view.meta().robots[1].name.clone();
+            let mut fresh = ExecutorMachine::new(f.view.meta(), &name, None, at(f.now_ms)).expect("robot");
+            for r in 0..f.cells.len() {
+                fresh.progress(
+                    done(r as u32, f.stage_done[r], f.cells[r], f.cells[r], at(f.now_ms)),
+                    at(f.now_ms),
+                );
+            }
+            f.machines[1] = fresh;
+            f.run();
+            let key = |l: &Vec<Command>| {
+                l.iter()
+                    .map(|c| (c.stage, c.kind, c.target_cell))
+                    .collect::<Vec<_>>()
+            };
+            for r in 0..f.cells.len() {
+                assert_eq!(
+                    key(&f.log[r]),
+                    key(&whole.log[r]),
+                    "robot {r}, executor 1 rebuilt at stage {rebuild_at}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn a_weight_change_for_stage_k_is_applied_at_k_by_every_machine() {
+        let bytes = table_bytes("scenarios/crossing.json");
+        let mut base = Fleet::new(&bytes);
+        base.run();
+        let mut f = Fleet::new(&bytes);
+        let k = 3;
+        let change = weights(7, k, &[1.0, 10.0]);
+        for m in &mut f.machines {
+            m.control(&change, at(0), &mut |_| {});
+        }
+        f.run();
+        for (r, log) in f.log.iter().enumerate() {
+            for c in log {
+                let expect = if c.stage >= k { 7 } else { 0 };
+                assert_eq!(c.weights_seq, expect, "robot {r} stage {}", c.stage);
+            }
+        }
+        assert_ne!(f.losses(), base.losses(), "priority to r1 changes the plan");
+        assert!(
+            f.losses()[1] < base.losses()[1],
+            "r1 arrives earlier: {:?} vs {:?}",
+            f.losses(),
+            base.losses()
+        );
+    }
+
+    #[test]
+    fn a_weight_change_that_arrives_late_applies_from_the_next_undecided_stage() {
+        let bytes = table_bytes("scenarios/crossing.json");
+        let mut f = Fleet::new(&bytes);
+        for _ in 0..4 {
+            f.round();
+        }
+        let next = f.machines[0].last_sent().expect("commanded").stage + 1;
+        let mut notes = Vec::new();
+        f.machines[0].control(&weights(9, 1, &[1.0, 10.0]), at(f.now_ms), &mut |o| notes.push(o));
+        assert!(
+            matches!(notes.as_slice(), [ExecOutput::Note(ExecNote::LateWeights { apply_at: 1, from })] if *from == next),
+            "{notes:?}"
+        );
+    }
+
+    #[test]
+    fn duplicated_reordered_and_stale_progress_are_harmless() {
+        let bytes = table_bytes("scenarios/crossing.json");
+        let mut whole = Fleet::new(&bytes);
+        whole.run();
+        let mut f = Fleet::new(&bytes);
+        let mut history: Vec<Progress> = Vec::new();
+        for _ in 0..200 {
+            // Replay every earlier report again, newest first, before each round.
+            for p in history.iter().rev() {
+                for m in &mut f.machines {
+                    m.progress(*p, at(f.now_ms));
+                }
+            }
+            for r in 0..f.cells.len() {
+                history.push(done(
+                    r as u32,
+                    f.stage_done[r],
+                    f.cells[r],
+                    f.cells[r],
+                    at(f.now_ms),
+                ));
+            }
+            if !f.round() {
+                break;
+            }
+        }
+        let key = |l: &Vec<Command>| {
+            l.iter()
+                .map(|c| (c.stage, c.kind, c.target_cell))
+                .collect::<Vec<_>>()
+        };
+        for r in 0..f.cells.len() {
+            assert_eq!(key(&f.log[r]), key(&whole.log[r]), "robot {r}");
+            let stages: Vec<u64> = f.log[r].iter().map(|c| c.stage).collect();
+            assert_eq!(
+                stages,
+                (1..=stages.len() as u64).collect::<Vec<_>>(),
+                "each stage commanded once, in order"
+            );
+        }
+    }
+
+    #[test]
+    fn progress_from_an_unknown_robot_index_is_ignored() {
+        let bytes = table_bytes("scenarios/crossing.json");
+        let view = TableView::parse(&bytes).expect("table");
+        let mut m = ExecutorMachine::new(view.meta(), "r0", None, at(0)).expect("r0");
+        m.progress(done(0, 0, 0, 0, at(1)), at(1));
+        m.progress(done(7, 0, 0, 0, at(1)), at(1));
+        assert!(
+            sent(&step(&mut m, &view, at(2))).is_empty(),
+            "robot 7 does not stand in for r1"
+        );
+    }
+
+    #[test]
+    fn a_new_table_version_is_taken_only_for_the_same_scenario_and_robots() {
+        let bytes = table_bytes("scenarios/crossing.json");
+        let view = TableView::parse(&bytes).expect("table");
+        let mut m = ExecutorMachine::new(view.meta(), "r0", None, at(0)).expect("r0");
+        let mut out = Vec::new();
+        assert!(m.offer_table(view.meta(), 2, &mut |o| out.push(o)));
+        assert!(matches!(
+            out.as_slice(),
+            [ExecOutput::Note(ExecNote::SwitchedTable { version: 2 })]
+        ));
+        let mut other = view.meta().clone();
+        other.scenario_hash ^= 1;
+        out.clear();
+        assert!(!m.offer_table(&other, 3, &mut |o| out.push(o)));
+        assert!(matches!(
+            out.as_slice(),
+            [ExecOutput::Note(ExecNote::RefusedTable { version: 3, .. })]
+        ));
+        let mut renamed = view.meta().clone();
+        renamed.robots[1].name = "someone-else".into();
+        assert!(!m.offer_table(&renamed, 4, &mut |_| {}));
+    }
+
+    #[test]
+    fn a_table_version_swap_mid_run_keeps_the_plan() {
+        let bytes = table_bytes("scenarios/crossing.json");
+        let again = table_bytes("scenarios/crossing.json");
+        let mut whole = Fleet::new(&bytes);
+        whole.run();
+        let mut f = Fleet::new(&bytes);
+        for _ in 0..3 {
+            f.round();
+        }
+        let v2 = TableView::parse(&again).expect("table");
+        for m in &mut f.machines {
+            assert!(m.offer_table(v2.meta(), 2, &mut |_| {}));
+        }
+        f.view = v2;
+        f.run();
+        let key = |l: &Vec<Command>| {
+            l.iter()
+                .map(|c| (c.stage, c.kind, c.target_cell))
+                .collect::<Vec<_>>()
+        };
+        for r in 0..f.cells.len() {
+            assert_eq!(key(&f.log[r]), key(&whole.log[r]), "robot {r}");
+        }
+    }
+
+    #[test]
+    fn stop_halts_the_robot_then_exits() {
+        let bytes = table_bytes("scenarios/crossing.json");
+        let view = TableView::parse(&bytes).expect("table");
+        let mut m = ExecutorMachine::new(view.meta(), "r1", None, at(0)).expect("r1");
+        let stop = Control {
+            kind: control_kind::STOP,
+            ..Control::default()
+        };
+        let mut out = Vec::new();
+        m.control(&stop, at(5), &mut |o| out.push(o));
+        assert!(
+            matches!(out.first(), Some(ExecOutput::Send(c)) if c.kind == command_kind::HALT_NOW && c.robot == 1)
+        );
+        assert!(matches!(out.last(), Some(ExecOutput::Exit(ExecExit::Stopped))));
+    }
+
+    #[test]
+    fn an_unknown_robot_is_refused_naming_the_known_ones() {
+        let bytes = table_bytes("scenarios/crossing.json");
+        let view = TableView::parse(&bytes).expect("table");
+        let e = ExecutorMachine::new(view.meta(), "r9", None, at(0)).expect_err("no r9");
+        assert_eq!(
+            e.to_string(),
+            "robot \"r9\" is not in the fleet's table (robots: r0, r1)"
+        );
+    }
+}
