@@ -3,22 +3,17 @@
 //! belong to the benchmark report, and this only keeps the suites from
 //! rotting.
 
-use std::path::PathBuf;
-use std::process::{Command, Stdio};
-use std::time::{Duration, Instant};
+#[path = "support/harness.rs"]
+mod harness;
 
+use std::time::Duration;
+
+use harness::{TestCommand, TestDir};
 use serde_json::Value;
 
 /// A watchdog against a hung peer, not a speed limit: quick mode takes well
 /// under a minute in release builds, a few minutes in debug builds.
 const WATCHDOG: Duration = Duration::from_secs(900);
-
-fn scratch(test: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("paracord-test-{test}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).expect("creating the scratch directory");
-    dir
-}
 
 /// Every object with a `p50_ns` (a latency) or a `median_ns` (a summary),
 /// with the path that leads to it.
@@ -57,41 +52,25 @@ fn cases<'a>(results: &'a Value, suite: &str) -> &'a Vec<Value> {
 
 #[test]
 fn quick_bench_runs_every_suite_and_writes_ordered_percentiles() {
-    let dir = scratch("bench-quick");
+    // The fleet suite starts a real fleet.
+    let _one = harness::one_fleet_at_a_time();
+    let dir = TestDir::new("bench-quick");
     let json = dir.join("bench.json");
     let svg = dir.join("svg");
-    let mut child = Command::new(env!("CARGO_BIN_EXE_paracord"))
+    let output = TestCommand::paracord()
         .arg("bench")
         .arg("--quick")
         .arg("--json")
         .arg(&json)
         .arg("--svg")
         .arg(&svg)
-        .stdin(Stdio::null())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("starting paracord bench");
-    let started = Instant::now();
-    let status = loop {
-        if let Some(status) = child.try_wait().expect("waiting for paracord bench") {
-            break status;
-        }
-        if started.elapsed() > WATCHDOG {
-            let _ = child.kill();
-            let _ = child.wait();
-            panic!("watchdog: `paracord bench --quick` still running after {WATCHDOG:?}");
-        }
-        std::thread::sleep(Duration::from_millis(50));
-    };
-    let output = child
-        .wait_with_output()
-        .expect("reading the output of paracord bench");
-    let stdout = String::from_utf8_lossy(&output.stdout);
-    let stderr = String::from_utf8_lossy(&output.stderr);
+        .deadline(WATCHDOG)
+        .run();
+    let stdout = &output.stdout;
     assert!(
-        status.success(),
-        "paracord bench --quick failed ({status}):\n{stdout}\n{stderr}"
+        output.success(),
+        "paracord bench --quick failed:\n{}",
+        output.describe()
     );
 
     let text = std::fs::read_to_string(&json).expect("reading the --json file");
@@ -213,5 +192,4 @@ fn quick_bench_runs_every_suite_and_writes_ordered_percentiles() {
             "{plot} is not an SVG document"
         );
     }
-    let _ = std::fs::remove_dir_all(&dir);
 }

@@ -4,100 +4,44 @@
 //! 4 robots on fixed paths and on roadmaps, from scenarios and from tables;
 //! bad flags and traces are rejected with messages that name them.
 
-use std::path::{Path, PathBuf};
-use std::process::Command;
+#[path = "support/harness.rs"]
+mod harness;
 
+use std::path::Path;
+
+use harness::json::u32s;
+use harness::{root, solve_json as solve, Output, TestDir};
 use paracord::cspace::fixed_path::{self as cspace, STATE_FREE};
 use paracord::model::scenario::{self, CollisionModel};
 use paracord::progress::Silent;
 use roxmltree::{Document, Node};
 use serde_json::{json, Value};
 
-fn root() -> &'static Path {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
+/// `paracord ARGS` in the crate root.
+fn run(args: &[&str]) -> Output {
+    harness::paracord(args)
 }
 
-struct Out {
-    code: i32,
-    stdout: String,
-    stderr: String,
-}
-
-fn run(args: &[&str]) -> Out {
-    let out = Command::new(env!("CARGO_BIN_EXE_paracord"))
-        .args(args)
-        .current_dir(root())
-        .output()
-        .unwrap_or_else(|e| panic!("cannot run paracord {args:?}: {e}"));
-    Out {
-        code: out.status.code().unwrap_or(-1),
-        stdout: String::from_utf8_lossy(&out.stdout).into_owned(),
-        stderr: String::from_utf8_lossy(&out.stderr).into_owned(),
-    }
-}
-
-fn ok(args: &[&str]) -> Out {
+/// `paracord ARGS` in the crate root, which must exit 0.
+fn ok(args: &[&str]) -> Output {
     let out = run(args);
-    assert_eq!(out.code, 0, "paracord {args:?} failed: {}", out.stderr);
+    assert_eq!(out.code(), Some(0), "paracord {args:?} failed: {}", out.stderr);
     out
-}
-
-/// A fresh, private scratch directory for one test.
-fn scratch(test: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("paracord-plots-{test}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap_or_else(|e| panic!("cannot create {}: {e}", dir.display()));
-    dir
 }
 
 /// Every bundled fixed-path scenario and the 4-robot fixture, as paths
 /// relative to the crate (roadmap scenarios: [`roadmap_inputs`]).
 fn inputs() -> Vec<String> {
-    let mut v: Vec<String> = std::fs::read_dir(root().join("scenarios"))
-        .expect("scenarios/")
-        .filter_map(|e| e.ok())
-        .map(|e| format!("scenarios/{}", e.file_name().to_string_lossy()))
-        .filter(|p| p.ends_with(".json") && !is_roadmap(p))
-        .collect();
-    v.sort();
+    let mut v = harness::json::bundled_scenarios(false);
     v.push("tests/data/plots/four-crossing.json".to_string());
     v
 }
 
 /// Every bundled roadmap scenario (2, 3 and 4 robots) and the tiny fixture.
 fn roadmap_inputs() -> Vec<String> {
-    let mut v: Vec<String> = std::fs::read_dir(root().join("scenarios"))
-        .expect("scenarios/")
-        .filter_map(|e| e.ok())
-        .map(|e| format!("scenarios/{}", e.file_name().to_string_lossy()))
-        .filter(|p| p.ends_with(".json") && is_roadmap(p))
-        .collect();
-    v.sort();
+    let mut v = harness::json::bundled_scenarios(true);
     v.push("tests/data/plots/tiny-roadmap.json".to_string());
     v
-}
-
-fn scenario_json(input: &str) -> Value {
-    let text = std::fs::read_to_string(root().join(input)).expect("readable scenario");
-    serde_json::from_str(&text).expect("scenario JSON")
-}
-
-/// Whether a bundled scenario has robots on roadmaps.
-fn is_roadmap(file: &str) -> bool {
-    let text = std::fs::read_to_string(root().join(file)).expect("readable scenario");
-    let v: Value = serde_json::from_str(&text).expect("scenario JSON");
-    v["robots"]
-        .as_array()
-        .expect("robots")
-        .iter()
-        .any(|r| r.get("roadmap").is_some())
-}
-
-fn solve(input: &str, extra: &[&str]) -> Value {
-    let mut args = vec!["solve", input, "--json"];
-    args.extend_from_slice(extra);
-    let out = ok(&args);
-    serde_json::from_str(&out.stdout).unwrap_or_else(|e| panic!("solve {input}: not JSON: {e}"))
 }
 
 fn plot(input: &str, kind: &str, extra: &[&str], out: &Path) -> String {
@@ -162,14 +106,6 @@ fn points(node: Node<'_, '_>) -> Vec<(f64, f64)> {
             let xy = nums(p);
             (xy[0], xy[1])
         })
-        .collect()
-}
-
-fn u32s(v: &Value) -> Vec<u32> {
-    v.as_array()
-        .expect("array")
-        .iter()
-        .map(|x| x.as_u64().expect("integer") as u32)
         .collect()
 }
 
@@ -257,7 +193,7 @@ fn check_strategy_groups(label: &str, within: Node<'_, '_>, sol: &Value) -> Vec<
 
 #[test]
 fn cspace_planes_shade_exactly_the_overlapping_cells_and_draw_every_strategy_through_them() {
-    let dir = scratch("cspace");
+    let dir = TestDir::new("cspace");
     let mut robots_seen = Vec::new();
     for input in inputs() {
         let sc = scenario::load(&root().join(&input)).expect("scenario");
@@ -388,7 +324,7 @@ fn first_visits(cells: &[Vec<u32>], i: usize) -> Vec<u32> {
 #[test]
 fn roadmap_planes_shade_where_the_bodies_overlap_at_the_cells_of_the_chosen_route() {
     use paracord::model::geometry::static_clear;
-    let dir = scratch("roadmap-cspace");
+    let dir = TestDir::new("roadmap-cspace");
     let mut robots_seen = Vec::new();
     for input in roadmap_inputs() {
         let sc = scenario::load(&root().join(&input)).expect("scenario");
@@ -539,12 +475,12 @@ fn roadmap_planes_shade_where_the_bodies_overlap_at_the_cells_of_the_chosen_rout
 
 #[test]
 fn timing_cells_match_each_strategys_moves_and_waits() {
-    let dir = scratch("timing");
+    let dir = TestDir::new("timing");
     let mut roadmap_robots = Vec::new();
     for input in inputs().into_iter().chain(roadmap_inputs()) {
-        let spec = scenario_json(&input);
+        let spec = harness::json::read(&input);
         let arrival = spec["loss"].as_str() == Some("arrival");
-        if is_roadmap(&input) {
+        if harness::json::is_roadmap(&input) {
             roadmap_robots.push(spec["robots"].as_array().expect("robots").len());
         }
         let sol = solve(&input, &[]);
@@ -639,8 +575,7 @@ fn pose_of(v: &Value) -> [f64; 3] {
 
 fn check_workspace(input: &str, svg: &str, sol: &Value, chosen: usize) {
     let doc = parse(svg, input);
-    let scenario: Value =
-        serde_json::from_str(&std::fs::read_to_string(root().join(input)).expect("scenario")).expect("JSON");
+    let scenario = harness::json::read(input);
     let ws = one(doc.root_element(), "workspace");
     let map = Map::of(ws);
     let sy = (map.px[3] - map.px[2]) / (map.world[3] - map.world[2]);
@@ -837,7 +772,7 @@ fn check_roadmap_edges(input: &str, scenario: &Value, ws: Node<'_, '_>, map: &Ma
 
 #[test]
 fn workspace_outlines_sit_at_the_chosen_strategys_poses() {
-    let dir = scratch("workspace");
+    let dir = TestDir::new("workspace");
     for input in inputs().into_iter().chain(roadmap_inputs()) {
         let sol = solve(&input, &[]);
         let chosen = sol["selected"].as_u64().expect("a selected strategy") as usize;
@@ -848,7 +783,7 @@ fn workspace_outlines_sit_at_the_chosen_strategys_poses() {
 
 #[test]
 fn strategy_and_weights_flags_single_out_the_strategy_drawn() {
-    let dir = scratch("choice");
+    let dir = TestDir::new("choice");
     let input = "scenarios/crossing.json";
     let sol = solve(input, &[]);
     let svg = plot(input, "workspace", &["--strategy", "1"], &dir.join("w.svg"));
@@ -871,7 +806,7 @@ fn strategy_and_weights_flags_single_out_the_strategy_drawn() {
 
 #[test]
 fn plots_of_a_table_are_the_plots_of_its_scenario() {
-    let dir = scratch("table");
+    let dir = TestDir::new("table");
     // three-roadmaps: from a table the roadmap planes are recomputed with the
     // static check, from the scenario read from the motion tables.
     for input in [
@@ -894,7 +829,7 @@ fn plots_of_a_table_are_the_plots_of_its_scenario() {
 
 #[test]
 fn three_robots_of_200_cells_plot_in_well_under_5_mb() {
-    let dir = scratch("large");
+    let dir = TestDir::new("large");
     let file = paracord::model::synthetic::crossing_star(3, 200, 7, CollisionModel::Synchronous);
     let sc_path = dir.join("star3x200.json");
     std::fs::write(&sc_path, serde_json::to_string(&file).expect("JSON")).expect("write scenario");
@@ -924,7 +859,7 @@ fn three_robots_of_200_cells_plot_in_well_under_5_mb() {
 
 #[test]
 fn bad_plot_flags_and_inputs_are_named_in_the_error() {
-    let dir = scratch("bad");
+    let dir = TestDir::new("bad");
     let out = dir.join("x.svg");
     let o = out.to_str().expect("path");
     let cases: Vec<(Vec<&str>, i32, &str)> = vec![
@@ -976,7 +911,7 @@ fn bad_plot_flags_and_inputs_are_named_in_the_error() {
     ];
     for (args, code, message) in cases {
         let r = run(&args);
-        assert_eq!(r.code, code, "{args:?}: exit code; stderr {}", r.stderr);
+        assert_eq!(r.code(), Some(code), "{args:?}: exit code; stderr {}", r.stderr);
         assert!(
             r.stderr.contains(message),
             "{args:?}: expected {message:?} in {:?}",
@@ -1044,7 +979,7 @@ fn trace_of(sol: &Value, k: usize, late: usize, delay: f64) -> Value {
 
 #[test]
 fn replay_page_is_self_contained_and_bad_traces_are_named() {
-    let dir = scratch("replay");
+    let dir = TestDir::new("replay");
     let input = "scenarios/fig6-s-curves.json";
     let page = dir.join("r.html");
     let p = page.to_str().expect("path");
@@ -1103,7 +1038,7 @@ fn replay_page_is_self_contained_and_bad_traces_are_named() {
     for (v, message) in bad_cases {
         std::fs::write(&trace, v.to_string()).expect("trace");
         let r = run(&["replay", input, "--trace", t, "-o", p]);
-        assert_eq!(r.code, 1, "{message}: {}", r.stderr);
+        assert_eq!(r.code(), Some(1), "{message}: {}", r.stderr);
         let want = format!("--trace {t}: {message}");
         assert!(r.stderr.contains(&want), "expected {want:?} in {:?}", r.stderr);
     }
@@ -1170,7 +1105,7 @@ fn a_recording_of_the_executive_becomes_a_trace_that_checks() {
     let xs: Vec<f64> = trace.robots[0].poses.iter().map(|p| p.x).collect();
     assert_eq!(xs, [0.0, 0.5, 1.0], "progress and telemetry merged in time order");
     // And what it writes reads back.
-    let dir = scratch("recording");
+    let dir = TestDir::new("recording");
     let file = dir.join("run.json");
     trace.write(&file).expect("write");
     assert_eq!(Trace::load(&file, &meta).expect("reads back"), trace);
@@ -1242,7 +1177,7 @@ fn a_roadmap_recording_tells_waiting_from_resting_at_the_goal() {
 
 #[test]
 fn a_roadmap_replay_page_carries_the_roadmaps_and_moves_along_the_edges() {
-    let dir = scratch("roadmap-replay");
+    let dir = TestDir::new("roadmap-replay");
     let input = "scenarios/three-roadmaps.json";
     let page = dir.join("r.html");
     let r = ok(&["replay", input, "-o", page.to_str().expect("path")]);
@@ -1251,7 +1186,7 @@ fn a_roadmap_replay_page_carries_the_roadmaps_and_moves_along_the_edges() {
     let start = html.find("id=\"paracord-data\">").expect("data block") + "id=\"paracord-data\">".len();
     let end = start + html[start..].find("</script>").expect("end of data");
     let data: Value = serde_json::from_str(&html[start..end]).expect("data JSON");
-    let spec = scenario_json(input);
+    let spec = harness::json::read(input);
     let maps = data["roadmaps"].as_array().expect("roadmaps");
     assert_eq!(maps.len(), 3, "three inline roadmaps, each drawn once");
     let mut route_points = Vec::new();
