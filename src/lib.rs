@@ -6,6 +6,27 @@
 //! [`model`] → [`cspace`] → [`solver`] → [`table`] → [`build`] →
 //! [`fleet`] → [`plot`]; [`import`] reads foreign formats into scenarios,
 //! [`bench`] holds the benchmark suites and [`cli`] is the command line.
+//!
+//! From a scenario to its minimal strategies, in memory:
+//!
+//! ```
+//! use paracord::build::{build, BuildOptions};
+//! use paracord::model::scenario;
+//! use paracord::progress::Silent;
+//! use paracord::table::{self, select, TableView};
+//!
+//! let text = std::fs::read_to_string("scenarios/crossing.json")?;
+//! let scenario = scenario::parse("crossing.json", &text)?;
+//! let built = build(&scenario, BuildOptions::default(), &Silent)?;
+//! let bytes = table::to_bytes(built.parts()); // the same bytes as a table file
+//! let view = TableView::parse(&bytes)?; // zero-copy, validated, O(1) in table size
+//! let losses: Vec<Vec<u32>> = select::all_from(&view, view.start_state())?
+//!     .into_iter()
+//!     .map(|walk| walk.losses)
+//!     .collect();
+//! assert_eq!(losses, vec![vec![10, 12], vec![14, 10]]);
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
 
 #![forbid(unsafe_code)]
 #![deny(missing_docs)]
