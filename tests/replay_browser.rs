@@ -5,44 +5,23 @@
 //! its own input handler), for fixed paths and roadmaps, strategies and
 //! recorded runs. Without chromium these tests fail, saying so.
 
-use std::io::Read;
-use std::os::unix::process::CommandExt;
-use std::path::{Path, PathBuf};
-use std::process::{Command, Stdio};
-use std::time::{Duration, Instant};
+#[path = "support/harness.rs"]
+mod harness;
 
+use std::path::{Path, PathBuf};
+use std::time::Duration;
+
+use harness::{paracord_ok as paracord, root, TestCommand, TestDir};
 use serde_json::{json, Value};
 
 /// Chromium gets this long per page before it is killed and the test fails.
 const WATCHDOG: Duration = Duration::from_secs(60);
 
-fn root() -> &'static Path {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-}
-
-fn scratch(test: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("paracord-replay-browser-{test}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap_or_else(|e| panic!("cannot create {}: {e}", dir.display()));
-    dir
-}
-
-fn paracord(args: &[&str]) -> String {
-    let out = Command::new(env!("CARGO_BIN_EXE_paracord"))
-        .args(args)
-        .current_dir(root())
-        .output()
-        .unwrap_or_else(|e| panic!("cannot run paracord {args:?}: {e}"));
-    assert!(
-        out.status.success(),
-        "paracord {args:?} failed: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    String::from_utf8_lossy(&out.stdout).into_owned()
-}
+/// A `paracord demo` run (a few seconds; this is against hangs).
+const DEMO_WATCHDOG: Duration = Duration::from_secs(90);
 
 fn solve(input: &str) -> Value {
-    serde_json::from_str(&paracord(&["solve", input, "--json"])).expect("solve --json is JSON")
+    harness::solve_json(input, &[])
 }
 
 /// The browser: Debian's `chromium` on the PATH.
@@ -68,12 +47,10 @@ fn dump_dom(page: &Path, fragment: &str) -> String {
     let browser = chromium();
     // A profile of its own for every start: the tests run in parallel and load the
     // same fragments, and chromium refuses a profile in use (exit status 21).
-    static STARTS: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
-    let start = STARTS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-    let profile = scratch(&format!("profile-{start}-{}", fragment.replace(['=', '&'], "-")));
+    let profile = TestDir::new(&format!("profile-{}", fragment.replace(['=', '&'], "-")));
     let url = format!("file://{}#{fragment}", page.display());
-    let stderr_file = profile.join("chromium.log");
-    let mut child = Command::new(&browser)
+    // The harness kills chromium's whole process group after the deadline.
+    let out = TestCommand::new(&browser)
         .args([
             "--headless",
             "--no-sandbox",
@@ -86,44 +63,12 @@ fn dump_dom(page: &Path, fragment: &str) -> String {
         .arg(format!("--user-data-dir={}", profile.join("data").display()))
         .arg("--dump-dom")
         .arg(&url)
-        .stdin(Stdio::null())
-        .stdout(Stdio::piped())
-        .stderr(std::fs::File::create(&stderr_file).expect("log file"))
-        // Its own process group, so the watchdog can stop every process it started.
-        .process_group(0)
-        .spawn()
-        .unwrap_or_else(|e| panic!("cannot start {}: {e}", browser.display()));
-    let mut stdout = child.stdout.take().expect("piped stdout");
-    let reader = std::thread::spawn(move || {
-        let mut s = String::new();
-        let _ = stdout.read_to_string(&mut s);
-        s
-    });
-    let deadline = Instant::now() + WATCHDOG;
-    let status = loop {
-        match child.try_wait() {
-            Ok(Some(status)) => break status,
-            Ok(None) if Instant::now() < deadline => std::thread::sleep(Duration::from_millis(50)),
-            other => {
-                let _ = Command::new("kill")
-                    .args(["-KILL", "--", &format!("-{}", child.id())])
-                    .status();
-                let _ = child.kill();
-                let _ = child.wait();
-                panic!(
-                    "chromium did not finish loading {url} within {} s ({other:?}); its log: {}",
-                    WATCHDOG.as_secs(),
-                    std::fs::read_to_string(&stderr_file).unwrap_or_default()
-                );
-            }
-        }
-    };
-    let dom = reader.join().expect("reader thread");
-    let log = std::fs::read_to_string(&stderr_file).unwrap_or_default();
-    let _ = std::fs::remove_dir_all(&profile);
-    assert!(status.success(), "chromium failed on {url} ({status}): {log}");
+        .deadline(WATCHDOG)
+        .run();
+    let (dom, log) = (&out.stdout, &out.stderr);
+    assert!(out.success(), "chromium failed on {url} ({}): {log}", out.status);
     assert!(!dom.trim().is_empty(), "chromium dumped no DOM for {url}: {log}");
-    dom
+    out.stdout
 }
 
 /// The opening tag of the element with `id`.
@@ -255,7 +200,7 @@ fn assert_poses(label: &str, got: &Shown, want: &[(f64, f64, f64)]) {
 fn replay_page_loads_without_script_errors_and_the_slider_moves_the_robots() {
     // r1 of crossing.json is a rectangle that turns as it goes: headings count.
     let input = "scenarios/crossing.json";
-    let dir = scratch("strategy");
+    let dir = TestDir::new("strategy");
     let page = dir.join("replay.html");
     paracord(&["replay", input, "-o", page.to_str().expect("path")]);
     let sol = solve(input);
@@ -286,7 +231,7 @@ fn replay_page_loads_without_script_errors_and_the_slider_moves_the_robots() {
 #[test]
 fn replay_of_a_recorded_run_shows_the_recorded_poses_at_each_stage_end() {
     let input = "scenarios/fig6-s-curves.json";
-    let dir = scratch("trace");
+    let dir = TestDir::new("trace");
     let sol = solve(input);
     let s = &sol["strategies"][0];
     let c = cells(s);
@@ -366,7 +311,7 @@ fn count_class(dom: &str, class: &str) -> usize {
 fn roadmap_replay_draws_the_edges_and_the_slider_moves_the_robots_to_the_strategys_cells() {
     // Four robots on one warehouse grid: the strategy the default weights select holds one.
     let input = "scenarios/warehouse-four.json";
-    let dir = scratch("roadmap");
+    let dir = TestDir::new("roadmap");
     let page = dir.join("replay.html");
     paracord(&["replay", input, "-o", page.to_str().expect("path")]);
     let sol = solve(input);
@@ -374,8 +319,7 @@ fn roadmap_replay_draws_the_edges_and_the_slider_moves_the_robots_to_the_strateg
     let c = cells(s);
     let poses = s["poses"].as_array().expect("poses");
     let n = c[0].len();
-    let spec: Value = serde_json::from_str(&std::fs::read_to_string(root().join(input)).expect("scenario"))
-        .expect("scenario JSON");
+    let spec = harness::json::read(input);
     let edges = spec["roadmaps"]["warehouse"]["edges"]
         .as_array()
         .expect("edges")
@@ -411,9 +355,24 @@ fn roadmap_replay_draws_the_edges_and_the_slider_moves_the_robots_to_the_strateg
 fn replay_of_a_recorded_roadmap_demo_shows_the_robots_at_their_cells() {
     // A 2-robot roadmap with dt 0.2 s: the whole demo takes about 3 s.
     let input = "tests/data/plots/tiny-roadmap.json";
-    let dir = scratch("roadmap-demo");
+    let dir = TestDir::new("roadmap-demo");
     let run = dir.join("run.json");
-    paracord(&["demo", input, "--trace", run.to_str().expect("path")]);
+    let one = harness::one_fleet_at_a_time();
+    let fleet = one.fleet_name("replay-demo");
+    TestCommand::paracord()
+        .args([
+            "demo",
+            input,
+            "--trace",
+            run.to_str().expect("path"),
+            "--fleet",
+            &fleet,
+        ])
+        .current_dir(root())
+        .deadline(DEMO_WATCHDOG)
+        .run()
+        .assert_success();
+    drop(one);
     let trace: Value =
         serde_json::from_str(&std::fs::read_to_string(&run).expect("trace")).expect("trace JSON");
     let page = dir.join("replay.html");

@@ -7,80 +7,21 @@
 //! solve. Property tests against an independent search are in
 //! `tests/roadmap_properties.rs`.
 
-use std::path::{Path, PathBuf};
-use std::process::Command;
+#[path = "support/harness.rs"]
+mod harness;
 
+use harness::json::{num, u32s};
+use harness::{paracord as run, paracord_ok as run_ok, root, TestDir};
 use serde_json::Value;
-
-fn root() -> &'static Path {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-}
-
-fn run(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_paracord"))
-        .args(args)
-        .current_dir(root())
-        .output()
-        .unwrap_or_else(|e| panic!("cannot run paracord {args:?}: {e}"));
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
-
-fn run_ok(args: &[&str]) -> String {
-    let (code, stdout, stderr) = run(args);
-    assert_eq!(code, 0, "paracord {args:?} failed: {stderr}");
-    stdout
-}
-
-fn scratch(test: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("paracord-roadmaps-{test}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).expect("scratch dir");
-    dir
-}
 
 /// The bundled roadmap scenarios.
 fn roadmap_scenarios() -> Vec<String> {
-    let mut v: Vec<String> = std::fs::read_dir(root().join("scenarios"))
-        .expect("scenarios/")
-        .map(|e| e.expect("entry").path())
-        .filter(|p| p.extension().is_some_and(|x| x == "json"))
-        .filter(|p| {
-            let s: Value = serde_json::from_str(&std::fs::read_to_string(p).expect("read")).expect("json");
-            s["robots"]
-                .as_array()
-                .expect("robots")
-                .iter()
-                .any(|r| r.get("roadmap").is_some())
-        })
-        .map(|p| {
-            format!(
-                "scenarios/{}",
-                p.file_name().and_then(|n| n.to_str()).expect("name")
-            )
-        })
-        .collect();
-    v.sort();
+    let v = harness::json::bundled_scenarios(true);
     assert!(
         v.len() >= 3,
         "expected the bundled roadmap scenarios, found {v:?}"
     );
     v
-}
-
-fn num(v: &Value) -> f64 {
-    v.as_f64().unwrap_or_else(|| panic!("not a number: {v}"))
-}
-
-fn u32s(v: &Value) -> Vec<u32> {
-    v.as_array()
-        .expect("array")
-        .iter()
-        .map(|x| x.as_u64().expect("whole number") as u32)
-        .collect()
 }
 
 /// Robot `r`'s roadmap object in scenario `sc` (named or inline).
@@ -99,8 +40,7 @@ fn node_at(map: &Value, node: &Value) -> [f64; 2] {
 #[test]
 fn solve_json_of_every_roadmap_scenario_walks_from_the_start_nodes_to_the_goal_nodes() {
     for file in roadmap_scenarios() {
-        let sc: Value =
-            serde_json::from_str(&std::fs::read_to_string(root().join(&file)).expect("read")).expect("json");
+        let sc: Value = harness::json::read(&file);
         let out: Value = serde_json::from_str(&run_ok(&["solve", &file, "--json"])).expect("solve json");
         let robots = sc["robots"].as_array().expect("robots");
         let dt = num(&sc["dt"]);
@@ -190,7 +130,7 @@ fn h_map_has_exactly_two_symmetric_minimal_strategies() {
 
 #[test]
 fn roadmap_table_answers_like_the_scenario_and_inspect_describes_it() {
-    let dir = scratch("table");
+    let dir = TestDir::new("table");
     for file in roadmap_scenarios() {
         let table = dir.join("t.paracord");
         let t = table.to_str().expect("utf-8");
@@ -203,8 +143,7 @@ fn roadmap_table_answers_like_the_scenario_and_inspect_describes_it() {
         );
         let inspect: Value = serde_json::from_str(&run_ok(&["inspect", t, "--json"])).expect("inspect json");
         assert_eq!(inspect["problem"], "Roadmaps", "{file}");
-        let sc: Value =
-            serde_json::from_str(&std::fs::read_to_string(root().join(&file)).expect("read")).expect("json");
+        let sc: Value = harness::json::read(&file);
         let loss = sc.get("loss").and_then(|l| l.as_str()).unwrap_or("time_away");
         assert_eq!(inspect["loss"], loss, "{file}");
         let out: Value = serde_json::from_str(&from_table).expect("json");
@@ -228,15 +167,14 @@ fn roadmap_table_answers_like_the_scenario_and_inspect_describes_it() {
             "{file}: nothing from {from}"
         );
     }
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]
 fn imported_movingai_instance_is_a_roadmap_scenario_that_solves() {
-    let dir = scratch("import");
+    let dir = TestDir::new("import");
     let out = dir.join("tiny.json");
     let o = out.to_str().expect("utf-8");
-    let (code, _, stderr) = run(&[
+    let imported = run(&[
         "import",
         "movingai",
         "tests/data/movingai/tiny-4x4.map",
@@ -246,7 +184,8 @@ fn imported_movingai_instance_is_a_roadmap_scenario_that_solves() {
         "-o",
         o,
     ]);
-    assert_eq!(code, 0, "import failed: {stderr}");
+    let stderr = &imported.stderr;
+    assert_eq!(imported.code(), Some(0), "import failed: {stderr}");
     assert!(
         stderr.contains("3 agents on 14 free cells"),
         "import said: {stderr}"
@@ -276,7 +215,6 @@ fn imported_movingai_instance_is_a_roadmap_scenario_that_solves() {
             assert!(l >= o, "loss {l} below the single-agent optimum {o}");
         }
     }
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]
