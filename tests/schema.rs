@@ -8,18 +8,15 @@
 //! `bench --quick --json`), and reject those outputs once a value has the
 //! wrong type or an object holds a field its type does not declare.
 
-use std::os::unix::process::CommandExt;
-use std::path::{Path, PathBuf};
-use std::process::{Command, ExitStatus, Stdio};
-use std::sync::{Mutex, MutexGuard};
-use std::time::{Duration, Instant};
+#[path = "support/harness.rs"]
+mod harness;
 
+use std::path::{Path, PathBuf};
+use std::time::Duration;
+
+use harness::{one_fleet_at_a_time, root, TestCommand, TestDir};
 use paracord::cli::schema::Output;
 use serde_json::Value;
-
-fn root() -> &'static Path {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-}
 
 fn schema_file() -> PathBuf {
     root().join("schemas").join("scenario.schema.json")
@@ -162,21 +159,10 @@ fn schema_is_never_stricter_than_the_loader() {
 // The schemas of what paracord prints
 // ---------------------------------------------------------------------------
 
-const BIN: &str = env!("CARGO_BIN_EXE_paracord");
-
-/// A short command (`solve`, `build`, `inspect`, `schema`); against hangs.
-const TOOL_WATCHDOG: Duration = Duration::from_secs(300);
-/// A `paracord demo` run on a short fixture (a few seconds).
-const DEMO_WATCHDOG: Duration = Duration::from_secs(120);
+/// A `paracord demo` run on a short fixture (a few seconds); against hangs.
+const DEMO_DEADLINE: Duration = Duration::from_secs(120);
 /// `paracord bench --quick` (well under a minute in release builds).
-const BENCH_WATCHDOG: Duration = Duration::from_secs(900);
-
-/// The tests that start fleets (demo, bench) hold this: one at a time.
-static FLEET: Mutex<()> = Mutex::new(());
-
-fn one_fleet_at_a_time() -> MutexGuard<'static, ()> {
-    FLEET.lock().unwrap_or_else(|e| e.into_inner())
-}
+const BENCH_DEADLINE: Duration = Duration::from_secs(900);
 
 fn output_schema_file(output: Output) -> PathBuf {
     root().join("schemas").join(output.file_name())
@@ -192,85 +178,10 @@ fn output_validator(output: Output) -> jsonschema::Validator {
         .unwrap_or_else(|e| panic!("{} is not a valid JSON Schema: {e}", file.display()))
 }
 
-/// A scratch directory for one test.
-fn scratch(test: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("paracord-test-schema-{test}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).expect("creating the scratch directory");
-    dir
-}
-
-/// What a finished `paracord` run printed.
-struct Finished {
-    status: ExitStatus,
-    stdout: String,
-    stderr: String,
-    command: String,
-}
-
-impl Finished {
-    fn describe(&self) -> String {
-        format!(
-            "`{}` exited with {}\n--- stdout\n{}\n--- stderr\n{}",
-            self.command, self.status, self.stdout, self.stderr
-        )
-    }
-
-    /// Its stdout as JSON.
-    fn json(&self) -> Value {
-        serde_json::from_str(&self.stdout)
-            .unwrap_or_else(|e| panic!("stdout is not JSON ({e}):\n{}", self.describe()))
-    }
-
-    fn assert_success(&self) -> &Finished {
-        assert!(self.status.success(), "{}", self.describe());
-        self
-    }
-}
-
-/// Runs `paracord ARGS` in the crate root, its output going to files in
-/// `dir`; kills it (and every process it started: it leads its own process
-/// group) and fails if it runs longer than `limit`.
-fn paracord(dir: &Path, label: &str, args: &[&str], limit: Duration) -> Finished {
-    let command = format!("paracord {}", args.join(" "));
-    let (out, err) = (dir.join(format!("{label}.out")), dir.join(format!("{label}.err")));
-    let file =
-        |p: &Path| std::fs::File::create(p).unwrap_or_else(|e| panic!("creating {}: {e}", p.display()));
-    let mut child = Command::new(BIN)
-        .args(args)
-        .current_dir(root())
-        .stdin(Stdio::null())
-        .stdout(file(&out))
-        .stderr(file(&err))
-        .process_group(0)
-        .spawn()
-        .unwrap_or_else(|e| panic!("starting `{command}`: {e}"));
-    let started = Instant::now();
-    let read = |p: &Path| std::fs::read_to_string(p).unwrap_or_default();
-    let status = loop {
-        if let Some(status) = child.try_wait().expect("waiting for paracord") {
-            break status;
-        }
-        if started.elapsed() > limit {
-            let _ = Command::new("kill")
-                .args(["-KILL", "--", &format!("-{}", child.id())])
-                .stderr(Stdio::null())
-                .status();
-            let _ = child.kill();
-            let _ = child.wait();
-            panic!(
-                "watchdog: `{command}` still running after {limit:?}; killed\n--- stderr\n{}",
-                read(&err)
-            );
-        }
-        std::thread::sleep(Duration::from_millis(20));
-    };
-    Finished {
-        status,
-        stdout: read(&out),
-        stderr: read(&err),
-        command,
-    }
+/// `paracord ARGS` in the crate root under the harness's default deadline
+/// (a watchdog that kills it and fails the test).
+fn paracord(args: &[&str]) -> harness::Output {
+    harness::paracord(args)
 }
 
 /// Fails unless `instance` validates against the schema of `output`.
@@ -401,20 +312,14 @@ fn output_schemas_are_valid_draft_2020_12_schemas() {
 
 #[test]
 fn schema_command_prints_every_schema() {
-    let dir = scratch("command");
-    let out = paracord(&dir, "scenario", &["schema"], TOOL_WATCHDOG);
+    let out = paracord(&["schema"]);
     out.assert_success();
     assert!(
         out.stdout == paracord::model::scenario::json_schema_text(),
         "`paracord schema` no longer prints the scenario schema"
     );
     for output in Output::ALL {
-        let out = paracord(
-            &dir,
-            output.name(),
-            &["schema", "--output", output.name()],
-            TOOL_WATCHDOG,
-        );
+        let out = paracord(&["schema", "--output", output.name()]);
         out.assert_success();
         assert!(
             out.stdout == paracord::cli::schema::json_schema_text(output),
@@ -422,18 +327,12 @@ fn schema_command_prints_every_schema() {
             output.name()
         );
     }
-    let out = paracord(
-        &dir,
-        "unknown",
-        &["schema", "--output", "nonsense"],
-        TOOL_WATCHDOG,
-    );
-    assert_eq!(out.status.code(), Some(2), "{}", out.describe());
+    let out = paracord(&["schema", "--output", "nonsense"]);
+    assert_eq!(out.code(), Some(2), "{}", out.describe());
 }
 
 #[test]
 fn solve_json_of_every_bundled_scenario_validates_against_the_solve_schema() {
-    let dir = scratch("solve");
     let validator = output_validator(Output::Solve);
     let files = json_files(&root().join("scenarios"));
     assert!(
@@ -442,8 +341,8 @@ fn solve_json_of_every_bundled_scenario_validates_against_the_solve_schema() {
     );
     for file in &files {
         let path = file.display().to_string();
-        let out = paracord(&dir, "solve", &["solve", &path, "--json"], TOOL_WATCHDOG);
-        let json = out.assert_success().json();
+        let out = paracord(&["solve", &path, "--json"]);
+        let json = out.assert_success().stdout_json();
         assert_valid(&validator, Output::Solve, &json, &out.command);
         let strategies = json["strategies"].as_array().expect("strategies");
         assert!(
@@ -456,16 +355,11 @@ fn solve_json_of_every_bundled_scenario_validates_against_the_solve_schema() {
         let robots = json["robots"].as_array().map_or(0, Vec::len);
         let weights: Vec<String> = (1..=robots).map(|i| i.to_string()).collect();
         let weights = weights.join(",");
-        let out = paracord(
-            &dir,
-            "weights",
-            &["solve", &path, "--json", "--weights", &weights],
-            TOOL_WATCHDOG,
-        );
+        let out = paracord(&["solve", &path, "--json", "--weights", &weights]);
         assert_valid(
             &validator,
             Output::Solve,
-            &out.assert_success().json(),
+            &out.assert_success().stdout_json(),
             &out.command,
         );
         if let Some(next) = strategies[0]["cells"].get(1) {
@@ -476,13 +370,8 @@ fn solve_json_of_every_bundled_scenario_validates_against_the_solve_schema() {
                 .map(|c| c.to_string())
                 .collect();
             let from = from.join(",");
-            let out = paracord(
-                &dir,
-                "from",
-                &["solve", &path, "--json", "--from", &from],
-                TOOL_WATCHDOG,
-            );
-            let json = out.assert_success().json();
+            let out = paracord(&["solve", &path, "--json", "--from", &from]);
+            let json = out.assert_success().stdout_json();
             assert_valid(&validator, Output::Solve, &json, &out.command);
             assert_eq!(json["from"].to_string(), next.to_string(), "{}", out.describe());
         }
@@ -490,8 +379,8 @@ fn solve_json_of_every_bundled_scenario_validates_against_the_solve_schema() {
 
     // No collision-free plan: no strategies and no `selected`.
     let no_plan = root().join("tests/data/plots/no-plan.json").display().to_string();
-    let out = paracord(&dir, "no-plan", &["solve", &no_plan, "--json"], TOOL_WATCHDOG);
-    let json = out.assert_success().json();
+    let out = paracord(&["solve", &no_plan, "--json"]);
+    let json = out.assert_success().stdout_json();
     assert_eq!(json["strategies"], Value::Array(vec![]), "{}", out.describe());
     assert!(json.get("selected").is_none(), "{}", out.describe());
     assert_valid(&validator, Output::Solve, &json, &out.command);
@@ -499,11 +388,10 @@ fn solve_json_of_every_bundled_scenario_validates_against_the_solve_schema() {
 
 #[test]
 fn solve_schema_rejects_wrong_types_and_unknown_fields() {
-    let dir = scratch("solve-strict");
     let validator = output_validator(Output::Solve);
     for scenario in ["scenarios/crossing.json", "scenarios/h-map.json"] {
-        let out = paracord(&dir, "solve", &["solve", scenario, "--json"], TOOL_WATCHDOG);
-        let json = out.assert_success().json();
+        let out = paracord(&["solve", scenario, "--json"]);
+        let json = out.assert_success().stdout_json();
         assert_valid(&validator, Output::Solve, &json, &out.command);
         assert_rejects_mutations(&validator, Output::Solve, &json, 400);
         let mut bad = json.clone();
@@ -523,16 +411,16 @@ fn solve_schema_rejects_wrong_types_and_unknown_fields() {
 
 #[test]
 fn inspect_json_and_solve_json_of_built_tables_validate() {
-    let dir = scratch("inspect");
+    let dir = TestDir::new("inspect");
     let inspect = output_validator(Output::Inspect);
     let solve = output_validator(Output::Solve);
     for scenario in ["crossing", "h-map", "demo-three-crossing"] {
-        let table = dir.join(format!("{scenario}.tbl")).display().to_string();
+        let table = dir.arg(&format!("{scenario}.tbl"));
         let input = format!("scenarios/{scenario}.json");
-        paracord(&dir, "build", &["build", &input, "-o", &table], TOOL_WATCHDOG).assert_success();
+        paracord(&["build", &input, "-o", &table]).assert_success();
 
-        let out = paracord(&dir, "inspect", &["inspect", &table, "--json"], TOOL_WATCHDOG);
-        let json = out.assert_success().json();
+        let out = paracord(&["inspect", &table, "--json"]);
+        let json = out.assert_success().stdout_json();
         assert_valid(&inspect, Output::Inspect, &json, &out.command);
         assert_rejects_mutations(&inspect, Output::Inspect, &json, 400);
         let mut bad = json.clone();
@@ -545,15 +433,19 @@ fn inspect_json_and_solve_json_of_built_tables_validate() {
             assert!(json["robots"][0]["roadmap_nodes"].is_u64(), "{}", out.describe());
         }
 
-        let out = paracord(&dir, "solve", &["solve", &table, "--json"], TOOL_WATCHDOG);
-        assert_valid(&solve, Output::Solve, &out.assert_success().json(), &out.command);
+        let out = paracord(&["solve", &table, "--json"]);
+        assert_valid(
+            &solve,
+            Output::Solve,
+            &out.assert_success().stdout_json(),
+            &out.command,
+        );
     }
 }
 
 #[test]
 fn demo_json_run_reports_validate_against_the_report_schema() {
-    let _fleet = one_fleet_at_a_time();
-    let dir = scratch("report");
+    let lock = one_fleet_at_a_time();
     let validator = output_validator(Output::Report);
     let fixture = root()
         .join("tests/data/fleet/cross-sync.json")
@@ -563,12 +455,15 @@ fn demo_json_run_reports_validate_against_the_report_schema() {
         ("arrived", &[][..], 0),
         ("stalled", &["--stall", "east:3", "--deadline", "3"][..], 3),
     ] {
-        let fleet = format!("t-schema-{label}-{}", std::process::id());
-        let mut args = vec!["demo", fixture.as_str(), "--json", "--fleet", fleet.as_str()];
-        args.extend_from_slice(extra);
-        let out = paracord(&dir, label, &args, DEMO_WATCHDOG);
-        assert_eq!(out.status.code(), Some(exit), "{}", out.describe());
-        let json = out.json();
+        let fleet = lock.fleet_name(&format!("schema-{label}"));
+        let out = TestCommand::paracord()
+            .args(["demo", fixture.as_str(), "--json", "--fleet", fleet.as_str()])
+            .args(extra)
+            .current_dir(root())
+            .deadline(DEMO_DEADLINE)
+            .run();
+        assert_eq!(out.code(), Some(exit), "{}", out.describe());
+        let json = out.stdout_json();
         assert_valid(&validator, Output::Report, &json, &out.command);
         assert_rejects_mutations(&validator, Output::Report, &json, 400);
         if label == "stalled" {
@@ -584,18 +479,16 @@ fn demo_json_run_reports_validate_against_the_report_schema() {
 #[test]
 fn bench_quick_json_validates_against_the_bench_schema() {
     let _fleet = one_fleet_at_a_time();
-    let dir = scratch("bench");
+    let dir = TestDir::new("bench");
     let validator = output_validator(Output::Bench);
-    let file = dir.join("bench.json");
-    let path = file.display().to_string();
-    let out = paracord(
-        &dir,
-        "bench",
-        &["bench", "--quick", "--json", &path],
-        BENCH_WATCHDOG,
-    );
-    out.assert_success();
-    let json = read_json(&file);
+    let path = dir.arg("bench.json");
+    TestCommand::paracord()
+        .args(["bench", "--quick", "--json", &path])
+        .current_dir(root())
+        .deadline(BENCH_DEADLINE)
+        .run()
+        .assert_success();
+    let json = read_json(Path::new(&path));
     for suite in ["ipc", "lookup", "attach", "solver", "fleet", "roadmap"] {
         assert!(json[suite].is_object(), "suite {suite} missing from {json}");
     }
