@@ -1,37 +1,35 @@
 //! Loss vectors and the Pareto order on them (DESIGN.md §1): one loss per
 //! robot, in whole stages; `a` is no worse than `b` when it is no larger in
-//! every component, better when also smaller in one.
+//! every component.
+//!
+//! This is the one place that compares and weighs loss vectors: the solvers'
+//! dominance tests ([`no_worse`]) and the weighted selection ([`weighted`])
+//! call these functions rather than copies of them. Both are `#[inline]` and
+//! allocate nothing, so the DP kernels compile them over their fixed-size
+//! arrays as if written in place.
 
-/// Whether `a` is no worse than `b`: `a[i] <= b[i]` for every robot.
+use std::borrow::Borrow;
+
+/// Whether `a` is no worse than `b`: `a[i] <= b[i]` for every robot (over
+/// the shorter of the two; callers pass vectors of one length).
+///
+/// `a` may be stored narrower than `b`, as the roadmap DP's compact `u8`
+/// copy of a state's first final label is; it is widened losslessly.
 #[inline]
-pub fn no_worse(a: &[u32], b: &[u32]) -> bool {
-    a.iter().zip(b).all(|(x, y)| x <= y)
+pub fn no_worse<A: Copy + Into<u32>>(a: &[A], b: &[u32]) -> bool {
+    a.iter().zip(b).all(|(x, y)| (*x).into() <= *y)
 }
 
-/// Whether `a` is better than `b`: no worse, and different.
+/// Weighted sum Σ βᵢ·Lᵢ of a loss vector, over the shorter of `losses` and
+/// `weights`, added in robot order starting from `0.0` (the order fixes the
+/// rounding, so every caller gets the same bits for the same vector).
 #[inline]
-pub fn better(a: &[u32], b: &[u32]) -> bool {
-    no_worse(a, b) && a != b
-}
-
-/// The minimal elements of `vectors` with duplicates removed, in ascending
-/// lexicographic order: the loss vectors of the minimal quotient strategies.
-pub fn minimal(vectors: &[Vec<u32>]) -> Vec<Vec<u32>> {
-    let mut sorted: Vec<&Vec<u32>> = vectors.iter().collect();
-    sorted.sort();
-    let mut kept: Vec<Vec<u32>> = Vec::new();
-    for v in sorted {
-        if !kept.iter().any(|k| no_worse(k, v)) {
-            kept.push(v.clone());
-        }
+pub fn weighted<L: Borrow<u32>>(losses: impl IntoIterator<Item = L>, weights: &[f64]) -> f64 {
+    let mut sum = 0.0;
+    for (l, w) in losses.into_iter().zip(weights) {
+        sum += *l.borrow() as f64 * w;
     }
-    kept
-}
-
-/// Weighted sum Σ βᵢ·Lᵢ of a loss vector.
-#[inline]
-pub fn weighted(losses: &[u32], weights: &[f64]) -> f64 {
-    losses.iter().zip(weights).map(|(l, w)| *l as f64 * w).sum()
+    sum
 }
 
 #[cfg(test)]
@@ -39,15 +37,25 @@ mod tests {
     use super::*;
 
     #[test]
-    fn minimal_drops_dominated_and_duplicate_vectors() {
-        let v = vec![
-            vec![3, 5],
-            vec![4, 4],
-            vec![3, 6],
-            vec![4, 4],
-            vec![5, 3],
-            vec![6, 6],
-        ];
-        assert_eq!(minimal(&v), vec![vec![3, 5], vec![4, 4], vec![5, 3]]);
+    fn no_worse_is_componentwise_and_reflexive() {
+        assert!(no_worse(&[3u32, 5], &[3, 5]));
+        assert!(no_worse(&[3u32, 4], &[3, 5]));
+        assert!(!no_worse(&[3u32, 6], &[4, 5]));
+        assert!(!no_worse(&[4u32, 4], &[3, 5]));
+        // A narrow copy compares as its widened values.
+        assert!(no_worse(&[3u8, 5], &[3, 5]));
+        assert!(!no_worse(&[255u8, 0], &[254, 0]));
+    }
+
+    #[test]
+    fn weighted_adds_in_robot_order_from_zero() {
+        let (l, w) = ([3u32, 0, 7], [0.1, 2.0, 0.3]);
+        let expected: f64 = 0.0 + 3.0 * 0.1 + 0.0 * 2.0 + 7.0 * 0.3;
+        // By reference (as the command line passes a `&Vec`), by value, or lazily.
+        assert_eq!(weighted(&l[..], &w).to_bits(), expected.to_bits());
+        assert_eq!(weighted(l, &w).to_bits(), expected.to_bits());
+        assert_eq!(weighted((0..3).map(|i| l[i]), &w).to_bits(), expected.to_bits());
+        // Over the shorter of the two.
+        assert_eq!(weighted(&l[..], &w[..2]), 3.0 * 0.1);
     }
 }

@@ -13,6 +13,7 @@
 //! which leaves blocks in state order and each block sorted by loss vector.
 
 use crate::cspace::fixed_path::{CSpace, BOTH_MOVE, I_MOVES, J_MOVES, STATE_FREE};
+use crate::model::pareto::no_worse;
 use crate::progress::Progress;
 
 use super::{Solution, SolveError, NO_NEXT};
@@ -271,15 +272,13 @@ fn insert_minimal<const N: usize>(kept: &mut Vec<Candidate<N>>, cand: Candidate<
     let mut k = 0;
     while k < kept.len() {
         let other = &kept[k];
-        let other_no_worse = other.losses.iter().zip(&cand.losses).all(|(x, y)| x <= y);
-        if other_no_worse {
+        if no_worse(&other.losses, &cand.losses) {
             if other.losses == cand.losses && precedes(&cand, other) {
                 kept[k] = cand;
             }
             return;
         }
-        let cand_no_worse = cand.losses.iter().zip(&other.losses).all(|(x, y)| x <= y);
-        if cand_no_worse {
+        if no_worse(&cand.losses, &other.losses) {
             kept.swap_remove(k);
         } else {
             k += 1;

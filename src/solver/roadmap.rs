@@ -32,6 +32,7 @@
 //! choice does not depend on the order of the work.
 
 use crate::cspace::roadmap::RoadmapSpace;
+use crate::model::pareto::no_worse;
 use crate::model::scenario::LossConvention;
 use crate::progress::Progress;
 
@@ -316,7 +317,7 @@ fn kernel<const N: usize>(
                 // their state: decide that from a small dense array before
                 // touching the state's slot.
                 let f = &first[s];
-                let dominated = f[0] != NO_FIRST && (0..N).all(|i| f[i] as u32 <= cand[i]);
+                let dominated = f[0] != NO_FIRST && no_worse(f, &cand);
                 if moving > 0 && !dominated {
                     let key = tie_key(progress, moving);
                     insert(
@@ -435,7 +436,7 @@ fn insert<const N: usize>(
     let mut k = 0;
     while k < slot.len as usize {
         let el = slot.losses[k];
-        if (0..N).all(|i| el[i] <= cand[i]) {
+        if no_worse(&el, &cand) {
             if el == cand {
                 let id = slot.ids[k] as usize;
                 let r = &mut labels.rec[id];
@@ -449,7 +450,7 @@ fn insert<const N: usize>(
             }
             return;
         }
-        if (0..N).all(|i| cand[i] <= el[i]) {
+        if no_worse(&cand, &el) {
             // Dominated by the candidate: a tentative label (final ones have smaller sums).
             labels.rec[slot.ids[k] as usize].flag = DEAD;
             let last = slot.len as usize - 1;
@@ -468,8 +469,7 @@ fn insert<const N: usize>(
         let r = &mut labels.rec[k];
         let after = r.link;
         if r.flag != DEAD {
-            let e_no_worse = (0..N).all(|i| r.losses[i] <= cand[i]);
-            if e_no_worse {
+            if no_worse(&r.losses, &cand) {
                 if r.losses == cand
                     && r.flag == TENTATIVE
                     && (key, std::cmp::Reverse(act)) > (r.key, std::cmp::Reverse(r.actions))
@@ -480,8 +480,7 @@ fn insert<const N: usize>(
                 }
                 return;
             }
-            let cand_no_worse = (0..N).all(|i| cand[i] <= r.losses[i]);
-            if !cand_no_worse {
+            if !no_worse(&cand, &r.losses) {
                 prev = e;
                 e = after;
                 continue;

@@ -9,6 +9,7 @@
 //! entry, so an executor that restarts mid-run agrees with the others. Every executor applies the same rule to
 //! the same table, so all agree without talking.
 
+use crate::model::pareto::weighted;
 use crate::table::{TableLookupError, TableView};
 
 /// Why weights were rejected.
@@ -75,10 +76,7 @@ pub fn select(view: &TableView<'_>, state: u64, weights: &[f64]) -> Result<Optio
     let range = view.entry_range(state)?;
     let mut best: Option<(f64, u64)> = None;
     for g in range.clone() {
-        let mut sum = 0.0;
-        for (i, w) in weights.iter().enumerate().take(view.robots()) {
-            sum += view.loss(g, i) as f64 * w;
-        }
+        let sum = weighted((0..view.robots()).map(|i| view.loss(g, i)), weights);
         if best.is_none_or(|(b, _)| sum < b - 1e-9 * b.abs().max(1.0)) {
             best = Some((sum, g - range.start));
         }
