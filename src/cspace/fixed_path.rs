@@ -3,9 +3,7 @@
 //! cylindrical structure (DESIGN.md §1): N(N−1)/2 two-dimensional tables,
 //! built once with continuous checks, so the DP never calls geometry.
 
-use std::sync::atomic::{AtomicU64, Ordering};
-use std::sync::Mutex;
-
+use super::parallel_map;
 use crate::model::cells::{cell_arc, cell_count};
 use crate::model::geometry::{self, CheckStats, Motion, Path, Pose};
 use crate::model::math::Real;
@@ -154,121 +152,124 @@ pub fn build(scenario: &Scenario, threads: usize, progress: &dyn Progress) -> Re
                 i,
                 j,
                 cols: robots[j].len(),
-                bits: vec![0; robots[i].len() * robots[j].len()],
+                bits: Vec::with_capacity(robots[i].len() * robots[j].len()),
             });
         }
     }
-    let threads = if threads == 0 {
-        std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1)
-    } else {
-        threads
-    };
-    let rows: u64 = pairs.iter().map(|p| 2 * robots[p.i].len() as u64).sum();
-    progress.start("pairwise tables", rows);
+    // The work items: every row (pair p, cell ci of robot i), pair by pair.
+    let rows: Vec<(usize, usize)> = pairs
+        .iter()
+        .enumerate()
+        .flat_map(|(p, t)| (0..robots[t.i].len()).map(move |ci| (p, ci)))
+        .collect();
+    progress.start("pairwise tables", 2 * rows.len() as u64);
     let shapes: Vec<&geometry::Shape> = scenario.robots.iter().map(|r| &r.shape).collect();
-    let ids: Vec<(usize, usize)> = pairs.iter().map(|p| (p.i, p.j)).collect();
     let model = scenario.collision_model;
     let mut stats = CspaceStats::default();
 
     // Phase 1: which cell pairs are free.
-    let mut free: Vec<Vec<u8>> = pairs.iter().map(|p| vec![0; p.bits.len()]).collect();
-    {
-        let work = rows_of(&mut free, &pairs);
-        let (c, g) = parallel_rows(threads, work, progress, |p, ci, row, _geo| {
-            let (i, j) = ids[p];
-            for (cj, cell) in row.iter_mut().enumerate() {
-                let clear =
-                    geometry::static_clear(shapes[i], &robots[i].poses[ci], shapes[j], &robots[j].poses[cj]);
-                *cell = clear as u8;
-            }
-            row.len() as u64
-        });
-        stats.collision_checks += c;
-        stats.geometry.add(&g);
-        stats.geometry.distance_queries += c;
+    let (free_rows, _) = parallel_map(threads, rows.len(), |k, _: &mut ()| {
+        let (p, ci) = rows[k];
+        let (i, j) = (pairs[p].i, pairs[p].j);
+        let row: Vec<u8> = robots[j]
+            .poses
+            .iter()
+            .map(|pose_j| geometry::static_clear(shapes[i], &robots[i].poses[ci], shapes[j], pose_j) as u8)
+            .collect();
+        progress.inc(1);
+        row
+    });
+    let mut free: Vec<Vec<u8>> = pairs
+        .iter()
+        .map(|p| Vec::with_capacity(robots[p.i].len() * p.cols))
+        .collect();
+    for (&(p, _), row) in rows.iter().zip(free_rows) {
+        free[p].extend_from_slice(&row);
     }
+    let cells: u64 = free.iter().map(|f| f.len() as u64).sum();
+    stats.collision_checks += cells;
+    stats.geometry.distance_queries += cells;
 
     // Phase 2: which transitions are, reading phase 1.
-    {
-        let free = &free;
-        let cols: Vec<usize> = pairs.iter().map(|p| p.cols).collect();
-        let mut bits: Vec<Vec<u8>> = pairs.iter_mut().map(|p| std::mem::take(&mut p.bits)).collect();
-        let work = rows_of(&mut bits, &pairs);
-        let (c, g) = parallel_rows(threads, work, progress, |p, ci, row, geo| {
-            let (i, j) = ids[p];
-            let (ri, rj) = (&robots[i], &robots[j]);
-            let f = |a: usize, b: usize| free[p][a * cols[p] + b] != 0;
-            let mut checks = 0u64;
-            for (cj, cell) in row.iter_mut().enumerate() {
-                if !f(ci, cj) {
-                    *cell = 0;
-                    continue;
-                }
-                let mut b = STATE_FREE;
-                let i_can = ci < ri.last as usize;
-                let j_can = cj < rj.last as usize;
-                if i_can {
-                    checks += 1;
-                    if f(ci + 1, cj)
-                        && geometry::sync_clear(
-                            shapes[i],
-                            &ri.steps[ci],
-                            shapes[j],
-                            &Motion::stationary(rj.poses[cj]),
-                            geo,
-                        )
-                    {
-                        b |= I_MOVES;
-                    }
-                }
-                if j_can {
-                    checks += 1;
-                    if f(ci, cj + 1)
-                        && geometry::sync_clear(
-                            shapes[i],
-                            &Motion::stationary(ri.poses[ci]),
-                            shapes[j],
-                            &rj.steps[cj],
-                            geo,
-                        )
-                    {
-                        b |= J_MOVES;
-                    }
-                }
-                if i_can && j_can {
-                    checks += 1;
-                    let ends_free = f(ci + 1, cj + 1);
-                    let clear = ends_free
-                        && match model {
-                            CollisionModel::Synchronous => {
-                                geometry::sync_clear(shapes[i], &ri.steps[ci], shapes[j], &rj.steps[cj], geo)
-                            }
-                            CollisionModel::DelayRobust => {
-                                // Either robot may finish first: both single moves must be
-                                // valid, and the swept regions must not meet.
-                                b & (I_MOVES | J_MOVES) == (I_MOVES | J_MOVES)
-                                    && geometry::swept_clear(
-                                        shapes[i],
-                                        &ri.steps[ci],
-                                        shapes[j],
-                                        &rj.steps[cj],
-                                        geo,
-                                    )
-                            }
-                        };
-                    if clear {
-                        b |= BOTH_MOVE;
-                    }
-                }
-                *cell = b;
+    let (bit_rows, geos) = parallel_map(threads, rows.len(), |k, geo: &mut CheckStats| {
+        let (p, ci) = rows[k];
+        let (i, j, cols) = (pairs[p].i, pairs[p].j, pairs[p].cols);
+        let (ri, rj) = (&robots[i], &robots[j]);
+        let f = |a: usize, b: usize| free[p][a * cols + b] != 0;
+        let mut checks = 0u64;
+        let mut row = vec![0u8; cols];
+        for (cj, cell) in row.iter_mut().enumerate() {
+            if !f(ci, cj) {
+                *cell = 0;
+                continue;
             }
-            checks
-        });
-        stats.collision_checks += c;
-        stats.geometry.add(&g);
-        for (pair, b) in pairs.iter_mut().zip(bits) {
-            pair.bits = b;
+            let mut b = STATE_FREE;
+            let i_can = ci < ri.last as usize;
+            let j_can = cj < rj.last as usize;
+            if i_can {
+                checks += 1;
+                if f(ci + 1, cj)
+                    && geometry::sync_clear(
+                        shapes[i],
+                        &ri.steps[ci],
+                        shapes[j],
+                        &Motion::stationary(rj.poses[cj]),
+                        geo,
+                    )
+                {
+                    b |= I_MOVES;
+                }
+            }
+            if j_can {
+                checks += 1;
+                if f(ci, cj + 1)
+                    && geometry::sync_clear(
+                        shapes[i],
+                        &Motion::stationary(ri.poses[ci]),
+                        shapes[j],
+                        &rj.steps[cj],
+                        geo,
+                    )
+                {
+                    b |= J_MOVES;
+                }
+            }
+            if i_can && j_can {
+                checks += 1;
+                let ends_free = f(ci + 1, cj + 1);
+                let clear = ends_free
+                    && match model {
+                        CollisionModel::Synchronous => {
+                            geometry::sync_clear(shapes[i], &ri.steps[ci], shapes[j], &rj.steps[cj], geo)
+                        }
+                        CollisionModel::DelayRobust => {
+                            // Either robot may finish first: both single moves must be
+                            // valid, and the swept regions must not meet.
+                            b & (I_MOVES | J_MOVES) == (I_MOVES | J_MOVES)
+                                && geometry::swept_clear(
+                                    shapes[i],
+                                    &ri.steps[ci],
+                                    shapes[j],
+                                    &rj.steps[cj],
+                                    geo,
+                                )
+                        }
+                    };
+                if clear {
+                    b |= BOTH_MOVE;
+                }
+            }
+            *cell = b;
         }
+        progress.inc(1);
+        (row, checks)
+    });
+    for (&(p, _), (row, checks)) in rows.iter().zip(bit_rows) {
+        pairs[p].bits.extend_from_slice(&row);
+        stats.collision_checks += checks;
+    }
+    for g in &geos {
+        stats.geometry.add(g);
     }
     progress.finish();
     Ok(CSpace {
@@ -277,49 +278,4 @@ pub fn build(scenario: &Scenario, threads: usize, progress: &dyn Progress) -> Re
         pairs,
         stats,
     })
-}
-
-type Row<'a> = (usize, usize, &'a mut [u8]);
-
-fn rows_of<'a>(arrays: &'a mut [Vec<u8>], pairs: &[PairTable]) -> Vec<Row<'a>> {
-    let mut work = Vec::new();
-    for (p, arr) in arrays.iter_mut().enumerate() {
-        for (ci, row) in arr.chunks_mut(pairs[p].cols).enumerate() {
-            work.push((p, ci, row));
-        }
-    }
-    work
-}
-
-/// Runs `f(pair, ci, row, stats)` over every row on `threads` threads; returns
-/// the sum of what `f` returned and the merged geometry counts.
-fn parallel_rows<F>(threads: usize, work: Vec<Row<'_>>, progress: &dyn Progress, f: F) -> (u64, CheckStats)
-where
-    F: Fn(usize, usize, &mut [u8], &mut CheckStats) -> u64 + Sync,
-{
-    let queue = Mutex::new(work.into_iter());
-    let total = AtomicU64::new(0);
-    let geo = Mutex::new(CheckStats::default());
-    std::thread::scope(|s| {
-        for _ in 0..threads.max(1) {
-            s.spawn(|| {
-                let mut local = CheckStats::default();
-                let mut sum = 0u64;
-                loop {
-                    let item = match queue.lock() {
-                        Ok(mut q) => q.next(),
-                        Err(_) => None,
-                    };
-                    let Some((p, ci, row)) = item else { break };
-                    sum += f(p, ci, row, &mut local);
-                    progress.inc(1);
-                }
-                total.fetch_add(sum, Ordering::Relaxed);
-                if let Ok(mut g) = geo.lock() {
-                    g.add(&local);
-                }
-            });
-        }
-    });
-    (total.into_inner(), geo.into_inner().unwrap_or_default())
 }

@@ -9,9 +9,7 @@
 //! scenario's collision model (DESIGN.md §1), checked continuously as for
 //! fixed paths. A joint transition is valid when every pair's bit is set.
 
-use std::sync::atomic::{AtomicUsize, Ordering};
-use std::sync::Mutex;
-
+use super::parallel_map;
 use crate::cspace::fixed_path::CspaceStats;
 use crate::model::geometry::{self, CheckStats, Motion, Shape};
 use crate::model::scenario::{CollisionModel, Route, Scenario};
@@ -120,11 +118,6 @@ pub fn build(scenario: &Scenario, threads: usize, progress: &dyn Progress) -> Ro
             ),
         })
         .collect();
-    let threads = if threads == 0 {
-        std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1)
-    } else {
-        threads
-    };
     let model = scenario.collision_model;
     let shapes: Vec<&Shape> = scenario.robots.iter().map(|r| &r.shape).collect();
     let motions: Vec<Motions> = robots.iter().map(motions_of).collect();
@@ -187,40 +180,17 @@ pub fn build(scenario: &Scenario, threads: usize, progress: &dyn Progress) -> Ro
             }
             (out, checks)
         };
-        let next = AtomicUsize::new(0);
-        let done: Mutex<Vec<(usize, Vec<bool>)>> = Mutex::new(Vec::with_capacity(total_rows));
-        let totals = Mutex::new((0u64, CheckStats::default()));
-        std::thread::scope(|s| {
-            for _ in 0..threads.max(1) {
-                s.spawn(|| {
-                    let mut geo = CheckStats::default();
-                    let mut checks = 0u64;
-                    let mut mine = Vec::new();
-                    loop {
-                        let a = next.fetch_add(1, Ordering::Relaxed);
-                        if a >= total_rows {
-                            break;
-                        }
-                        let (r, c) = row(a, &mut geo);
-                        checks += c;
-                        mine.push((a, r));
-                        progress.inc(1);
-                    }
-                    if let Ok(mut d) = done.lock() {
-                        d.extend(mine);
-                    }
-                    if let Ok(mut t) = totals.lock() {
-                        t.0 += checks;
-                        t.1.add(&geo);
-                    }
-                });
-            }
+        let (done, geos) = parallel_map(threads, total_rows, |a, geo: &mut CheckStats| {
+            let r = row(a, geo);
+            progress.inc(1);
+            r
         });
-        let (checks, geo) = totals.into_inner().unwrap_or_default();
-        stats.collision_checks += checks;
-        stats.geometry.add(&geo);
+        for g in &geos {
+            stats.geometry.add(g);
+        }
         let mut bits = vec![0u64; (total_rows * cols).div_ceil(64)];
-        for (a, r) in done.into_inner().unwrap_or_default() {
+        for (a, (r, checks)) in done.into_iter().enumerate() {
+            stats.collision_checks += checks;
             for (b, ok) in r.into_iter().enumerate() {
                 if ok {
                     let k = a * cols + b;
