@@ -12,7 +12,7 @@ use std::time::Duration;
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use paracord::bench::lookup::{bench_weights, decide, synthetic_table};
-use paracord::bench::Rng;
+use paracord::model::synthetic::SplitMix64;
 use paracord::table::TableLayout;
 
 const ROBOTS: usize = 3;
@@ -34,7 +34,7 @@ fn lookup(c: &mut Criterion) {
             Err(e) => panic!("the {ROBOTS}x{cells} table does not parse: {e}"),
         };
         let per_robot: Vec<u32> = layout.meta().robots.iter().map(|r| r.cells).collect();
-        let mut rng = Rng::new(7);
+        let mut rng = SplitMix64::new(7);
         let states: Vec<Vec<u32>> = (0..STATES)
             .map(|_| per_robot.iter().map(|&n| rng.below(n as u64) as u32).collect())
             .collect();

@@ -23,10 +23,11 @@ use std::time::Instant;
 use serde::{Deserialize, Serialize};
 
 use super::report::{self, fmt_bytes, fmt_ns, Latency};
-use super::{BenchError, Rng};
+use super::BenchError;
 use crate::build::{self, BuildOptions};
 use crate::fleet::ipc::{command_kind, Command};
 use crate::model::scenario::CollisionModel;
+use crate::model::synthetic::SplitMix64;
 use crate::progress::Silent;
 use crate::table::{self, TableLayout, TableLoadError, TableLookupError};
 
@@ -163,7 +164,7 @@ fn measure(
     let layout = TableLayout::parse(&bytes).map_err(|e| BenchError::input(&label, e))?;
     let per_robot: Vec<u32> = layout.meta().robots.iter().map(|r| r.cells).collect();
     let weights = bench_weights(robots);
-    let mut rng = Rng::new(0x5EED ^ cells as u64);
+    let mut rng = SplitMix64::new(0x5EED ^ cells as u64);
     let mut states: Vec<u32> = Vec::with_capacity(samples * robots);
     if cold {
         let mut seen = std::collections::HashSet::with_capacity(samples);

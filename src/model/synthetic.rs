@@ -149,17 +149,21 @@ fn star(robots: usize, cells_per_robot: u32, seed: u64, model: CollisionModel, b
 }
 
 /// Steele, Lea and Flood's splitmix64: tiny, fast, and good enough to perturb
-/// geometry reproducibly.
-struct SplitMix64 {
+/// geometry and draw benchmark inputs reproducibly (the same sequence for a
+/// seed on every run and machine). The benchmarks' `Rng` is this type.
+#[derive(Clone, Debug)]
+pub struct SplitMix64 {
     state: u64,
 }
 
 impl SplitMix64 {
-    fn new(seed: u64) -> SplitMix64 {
+    /// A generator from `seed`.
+    pub fn new(seed: u64) -> SplitMix64 {
         SplitMix64 { state: seed }
     }
 
-    fn next_u64(&mut self) -> u64 {
+    /// The next 64 random bits.
+    pub fn next_u64(&mut self) -> u64 {
         self.state = self.state.wrapping_add(0x9E37_79B9_7F4A_7C15);
         let mut z = self.state;
         z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
@@ -168,8 +172,13 @@ impl SplitMix64 {
     }
 
     /// Uniform in [-0.5, 0.5).
-    fn centred(&mut self) -> f64 {
+    pub fn centred(&mut self) -> f64 {
         (self.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64) - 0.5
+    }
+
+    /// Uniform in `0..n` (`n > 0`), by the high half of a 128-bit product.
+    pub fn below(&mut self, n: u64) -> u64 {
+        ((self.next_u64() as u128 * n as u128) >> 64) as u64
     }
 }
 
@@ -190,5 +199,13 @@ mod tests {
         assert!((0..10_000)
             .map(|_| rng.centred())
             .all(|u| (-0.5..0.5).contains(&u)));
+    }
+
+    #[test]
+    fn below_stays_below_its_bound_and_takes_the_high_half() {
+        let mut rng = SplitMix64::new(0);
+        // The reference's first draw, 0xE220_A839_7B1D_CDAF, scaled into 0..1000.
+        assert_eq!(rng.below(1000), ((0xE220_A839_7B1D_CDAFu128 * 1000) >> 64) as u64);
+        assert!((0..10_000).all(|_| rng.below(7) < 7));
     }
 }
