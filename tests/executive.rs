@@ -3,13 +3,14 @@
 //! executors and trackers killed and restarted, a weight change mid-run,
 //! refused tables, and clean exits on SIGTERM.
 //!
-//! Every test has its own fleet name (`t-NAME-PID`), so no two tests share a
-//! service. Tests that start fleets take [`FLEET`] first and so run one fleet
-//! at a time (the machines have two cores; timing is what the executive is
-//! about). Every process runs under a watchdog: a deadline after which it is
-//! killed and the test fails with the fleet's logs
-//! (`$TMPDIR/paracord-FLEET/ROLE.log`), and a guard that kills whatever is
-//! left when a test ends.
+//! Processes start through the test harness (`tests/support/harness.rs`).
+//! Every test has its own fleet name (`t-NAME-PID-N`), so no two tests share
+//! a service, and takes the harness's fleet lock first, so only one fleet
+//! runs at a time (the machines have two cores; timing is what the executive
+//! is about). Every process runs under a watchdog: a deadline after which it
+//! is killed and the test fails; a failing test shows the fleet's logs
+//! (`$TMPDIR/paracord-FLEET/ROLE.log`, kept), and every process left is
+//! killed when a test ends.
 //!
 //! The fixtures under `tests/data/fleet/` are short (1.5–4 m paths, 2–4 s
 //! runs); `paracord solve FILE` shows their minimal strategies:
@@ -26,29 +27,22 @@
 //! - `step-aside.json`: r0 starts at its goal, a junction r1 must cross, so
 //!   it steps into a pocket and comes back: losses [4, 6] over 7 stages.
 
-use std::fs::{self, File, OpenOptions};
-use std::os::unix::process::CommandExt;
+#[path = "support/harness.rs"]
+mod harness;
+
+use std::fs;
 use std::path::{Path, PathBuf};
-use std::process::{Child, Command as Process, ExitStatus, Stdio};
-use std::sync::{mpsc, Arc, Mutex, MutexGuard};
-use std::thread::JoinHandle;
+use std::process::ExitStatus;
 use std::time::{Duration, Instant};
 
+use harness::json::u32s;
+use harness::{Daemon, FleetLock, Output, TestCommand, TestDir};
 use iceoryx2::node::NodeView;
 use iceoryx2::prelude::*;
 use paracord::fleet::ipc::{self, command_kind, progress_status, Command, Progress, Receiver, Wakeup};
 use serde_json::Value;
 
-const BIN: &str = env!("CARGO_BIN_EXE_paracord");
-
-/// Whole-fleet tests hold this, so only one fleet runs at a time.
-static FLEET: Mutex<()> = Mutex::new(());
-
-fn one_fleet_at_a_time() -> MutexGuard<'static, ()> {
-    FLEET.lock().unwrap_or_else(|e| e.into_inner())
-}
-
-/// Backstop for everything a fleet starts: after this its processes are killed.
+/// Backstop for every daemon a fleet starts: after this its watchdog kills it.
 const FLEET_WATCHDOG: Duration = Duration::from_secs(240);
 /// A `paracord demo` run (its own deadline is a few seconds; this is against hangs).
 const DEMO_WATCHDOG: Duration = Duration::from_secs(90);
@@ -60,112 +54,32 @@ const RUN_WATCHDOG: Duration = Duration::from_secs(40);
 const EXIT_WATCHDOG: Duration = Duration::from_secs(15);
 
 fn fixture(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("tests/data/fleet")
-        .join(name)
-}
-
-fn fleet_name(test: &str) -> String {
-    let name = format!("t-{test}-{}", std::process::id());
-    assert!(name.len() <= 48, "fleet name {name:?} is too long");
-    name
-}
-
-fn kill_group(pid: u32, signal: &str) {
-    // Every child leads its own process group, so this also reaches the
-    // processes a `paracord demo` started.
-    let _ = Process::new("kill")
-        .args([format!("-{signal}"), "--".into(), format!("-{pid}")])
-        .stderr(Stdio::null())
-        .status();
-}
-
-// ---------------------------------------------------------------------------
-// Watchdog
-// ---------------------------------------------------------------------------
-
-/// Pids (process-group leaders) of a fleet that are running and not yet reaped.
-type Pids = Arc<Mutex<Vec<u32>>>;
-
-/// Kills every registered process group when `limit` passes before it is dropped.
-struct Watchdog {
-    disarm: Option<mpsc::Sender<()>>,
-    thread: Option<JoinHandle<()>>,
-}
-
-impl Watchdog {
-    fn new(fleet: &str, pids: Pids, limit: Duration) -> Watchdog {
-        let (tx, rx) = mpsc::channel::<()>();
-        let fleet = fleet.to_string();
-        let thread = std::thread::spawn(move || {
-            if let Err(mpsc::RecvTimeoutError::Timeout) = rx.recv_timeout(limit) {
-                let pids = pids.lock().unwrap_or_else(|e| e.into_inner());
-                eprintln!(
-                    "watchdog: fleet {fleet} ran longer than {limit:?}; killing {} process(es)",
-                    pids.len()
-                );
-                for &pid in pids.iter() {
-                    kill_group(pid, "KILL");
-                }
-            }
-        });
-        Watchdog {
-            disarm: Some(tx),
-            thread: Some(thread),
-        }
-    }
-}
-
-impl Drop for Watchdog {
-    fn drop(&mut self) {
-        drop(self.disarm.take());
-        if let Some(t) = self.thread.take() {
-            let _ = t.join();
-        }
-    }
+    harness::root().join("tests/data/fleet").join(name)
 }
 
 // ---------------------------------------------------------------------------
 // A fleet of processes
 // ---------------------------------------------------------------------------
 
-struct Proc {
-    role: String,
-    args: Vec<String>,
-    child: Child,
-    exited: Option<ExitStatus>,
-}
-
-/// What a finished command printed.
-struct Output {
-    status: ExitStatus,
-    stdout: String,
-    stderr: String,
-}
-
-/// The processes of one fleet, with their logs in `$TMPDIR/paracord-FLEET/`.
+/// The processes of one fleet, with their logs in `$TMPDIR/paracord-FLEET/`
+/// (where `paracord demo` logs the fleet it starts, too).
 struct Fleet {
     name: String,
-    dir: PathBuf,
-    procs: Vec<Proc>,
-    pids: Pids,
-    _watchdog: Watchdog,
+    // Daemons are dropped (killed, and their logs shown if the test fails)
+    // before the directory is.
+    procs: Vec<Daemon>,
+    dir: TestDir,
 }
 
 impl Fleet {
-    fn new(test: &str) -> Fleet {
-        let name = fleet_name(test);
-        let dir = std::env::temp_dir().join(format!("paracord-{name}"));
-        let _ = fs::remove_dir_all(&dir);
-        fs::create_dir_all(&dir).unwrap_or_else(|e| panic!("creating {}: {e}", dir.display()));
-        let pids: Pids = Arc::default();
-        let watchdog = Watchdog::new(&name, pids.clone(), FLEET_WATCHDOG);
+    /// A fleet named after `test`; only a test holding the fleet lock starts one.
+    fn new(lock: &FleetLock, test: &str) -> Fleet {
+        let name = lock.fleet_name(test);
+        let dir = TestDir::at(harness::demo_log_dir(&name));
         Fleet {
             name,
-            dir,
             procs: Vec::new(),
-            pids,
-            _watchdog: watchdog,
+            dir,
         }
     }
 
@@ -173,71 +87,27 @@ impl Fleet {
         self.dir.join(format!("{role}.log"))
     }
 
-    /// The last lines of every log in the fleet's directory.
-    fn logs(&self) -> String {
-        let mut files: Vec<PathBuf> = fs::read_dir(&self.dir)
-            .map(|d| d.flatten().map(|e| e.path()).collect())
-            .unwrap_or_default();
-        files.retain(|p| p.extension().is_some_and(|e| e == "log"));
-        files.sort();
-        let mut s = String::new();
-        for f in files {
-            let text = fs::read_to_string(&f).unwrap_or_default();
-            let lines: Vec<&str> = text.lines().collect();
-            let tail = &lines[lines.len().saturating_sub(40)..];
-            s += &format!("--- {} ---\n{}\n", f.display(), tail.join("\n"));
-        }
-        s
-    }
-
-    /// Fails the test with `msg` and every log of the fleet (Drop kills the rest).
+    /// Fails the test with `msg` and the state of every process (Drop kills
+    /// the rest and shows every log).
     fn fail(&self, msg: &str) -> ! {
         let states: Vec<String> = self
             .procs
             .iter()
-            .map(|p| match p.exited {
-                Some(s) => format!("{} exited with {s}", p.role),
-                None => format!("{} running", p.role),
+            .map(|p| match p.exited() {
+                Some(s) => format!("{} exited with {s}", p.role()),
+                None => format!("{} running", p.role()),
             })
             .collect();
-        panic!(
-            "fleet {}: {msg}\nprocesses: {}\n{}",
-            self.name,
-            states.join(", "),
-            self.logs()
-        );
+        panic!("fleet {}: {msg}\nprocesses: {}", self.name, states.join(", "));
     }
 
-    fn command(&self, args: &[String], stdout: Stdio, stderr: File) -> Child {
-        let mut cmd = Process::new(BIN);
-        cmd.args(args)
-            .stdin(Stdio::null())
-            .stdout(stdout)
-            .stderr(stderr)
-            .process_group(0);
-        let mut pids = self.pids.lock().unwrap_or_else(|e| e.into_inner());
-        let child = cmd
-            .spawn()
-            .unwrap_or_else(|e| panic!("starting paracord {}: {e}", args.join(" ")));
-        pids.push(child.id());
-        child
-    }
-
-    /// Starts a daemon; its stderr goes (appended) to `ROLE.log`.
+    /// Starts a daemon; its stdout and stderr go (appended) to `ROLE.log`.
     fn spawn(&mut self, role: &str, args: &[&str]) {
-        let args: Vec<String> = args.iter().map(|s| s.to_string()).collect();
-        let log = OpenOptions::new()
-            .create(true)
-            .append(true)
-            .open(self.log_path(role))
-            .expect("opening a log");
-        let child = self.command(&args, Stdio::null(), log);
-        self.procs.push(Proc {
-            role: role.to_string(),
-            args,
-            child,
-            exited: None,
-        });
+        let daemon = TestCommand::paracord()
+            .args(args)
+            .deadline(FLEET_WATCHDOG)
+            .spawn(role, &self.log_path(role));
+        self.procs.push(daemon);
     }
 
     fn publisher(&mut self, table: &Path) {
@@ -261,32 +131,14 @@ impl Fleet {
         );
     }
 
-    /// Runs a command to its end (killed after `limit`); output in `ROLE.log` and returned.
+    /// Runs a command to its end (killed after `limit`); stdout in
+    /// `ROLE.stdout`, stderr in `ROLE.log`, both returned.
     fn run(&mut self, role: &str, args: &[&str], limit: Duration) -> Output {
-        let args: Vec<String> = args.iter().map(|s| s.to_string()).collect();
-        let out_path = self.dir.join(format!("{role}.stdout"));
-        let out = File::create(&out_path).expect("creating a stdout file");
-        let err = File::create(self.log_path(role)).expect("creating a log");
-        let mut child = self.command(&args, Stdio::from(out), err);
-        let deadline = Instant::now() + limit;
-        let status = loop {
-            match self.try_reap(&mut child) {
-                Some(s) => break s,
-                None if Instant::now() < deadline => std::thread::sleep(Duration::from_millis(20)),
-                None => {
-                    self.kill_reap(&mut child);
-                    self.fail(&format!(
-                        "watchdog: `paracord {}` did not finish within {limit:?}; killed",
-                        args.join(" ")
-                    ));
-                }
-            }
-        };
-        Output {
-            status,
-            stdout: fs::read_to_string(&out_path).unwrap_or_default(),
-            stderr: fs::read_to_string(self.log_path(role)).unwrap_or_default(),
-        }
+        TestCommand::paracord()
+            .args(args)
+            .deadline(limit)
+            .capture_to(&self.dir, role)
+            .run()
     }
 
     /// Runs a command that must succeed; returns its stdout.
@@ -303,64 +155,47 @@ impl Fleet {
         out.stdout
     }
 
-    fn try_reap(&self, child: &mut Child) -> Option<ExitStatus> {
-        try_reap(&self.pids, child)
-    }
-
-    fn kill_reap(&self, child: &mut Child) -> ExitStatus {
-        kill_reap(&self.pids, child)
-    }
-
     fn index(&self, role: &str) -> usize {
         self.procs
             .iter()
-            .rposition(|p| p.role == role && p.exited.is_none())
+            .rposition(|p| p.role() == role && p.exited().is_none())
             .unwrap_or_else(|| self.fail(&format!("no running process {role}")))
-    }
-
-    fn pid(&self, role: &str) -> u32 {
-        self.procs[self.index(role)].child.id()
     }
 
     /// SIGKILLs a daemon and reaps it.
     fn kill(&mut self, role: &str) {
         let i = self.index(role);
-        let status = kill_reap(&self.pids, &mut self.procs[i].child);
-        self.procs[i].exited = Some(status);
+        self.procs[i].kill();
     }
 
     /// Sends SIGTERM to one daemon (not its group).
     fn terminate(&self, role: &str) {
-        let pid = self.pid(role);
-        let ok = Process::new("kill")
-            .args(["-TERM", &pid.to_string()])
-            .status()
-            .is_ok_and(|s| s.success());
-        if !ok {
-            self.fail(&format!("kill -TERM {pid} ({role}) failed"));
+        let p = &self.procs[self.index(role)];
+        if !p.signal("TERM") {
+            self.fail(&format!("kill -TERM {} ({role}) failed", p.pid()));
         }
     }
 
     /// Starts a daemon again with the arguments it had.
     fn restart(&mut self, role: &str) {
-        let p = self
+        let command = self
             .procs
             .iter()
             .rev()
-            .find(|p| p.role == role)
-            .unwrap_or_else(|| self.fail(&format!("no process {role} to restart")));
-        let args: Vec<String> = p.args.clone();
-        let args: Vec<&str> = args.iter().map(String::as_str).collect();
-        self.spawn(role, &args);
+            .find(|p| p.role() == role)
+            .unwrap_or_else(|| self.fail(&format!("no process {role} to restart")))
+            .command()
+            .clone();
+        let daemon = command.spawn(role, &self.log_path(role));
+        self.procs.push(daemon);
     }
 
     /// Fails if a daemon that should be running has exited.
     fn check_running(&mut self) {
         for i in 0..self.procs.len() {
-            if self.procs[i].exited.is_none() {
-                if let Some(s) = try_reap(&self.pids, &mut self.procs[i].child) {
-                    self.procs[i].exited = Some(s);
-                    let role = self.procs[i].role.clone();
+            if self.procs[i].exited().is_none() {
+                if let Some(s) = self.procs[i].try_wait() {
+                    let role = self.procs[i].role().to_string();
                     self.fail(&format!("{role} exited unexpectedly with {s}"));
                 }
             }
@@ -370,17 +205,9 @@ impl Fleet {
     /// Waits until the daemon `role` exits; its status.
     fn wait_exit(&mut self, role: &str, limit: Duration) -> ExitStatus {
         let i = self.index(role);
-        let deadline = Instant::now() + limit;
-        loop {
-            if let Some(s) = try_reap(&self.pids, &mut self.procs[i].child) {
-                self.procs[i].exited = Some(s);
-                return s;
-            }
-            if Instant::now() > deadline {
-                self.fail(&format!("watchdog: {role} did not exit within {limit:?}"));
-            }
-            std::thread::sleep(Duration::from_millis(20));
-        }
+        self.procs[i]
+            .wait_timeout(limit)
+            .unwrap_or_else(|| self.fail(&format!("watchdog: {role} did not exit within {limit:?}")))
     }
 
     /// `paracord stop`, then every daemon must exit 0.
@@ -390,8 +217,8 @@ impl Fleet {
         let running: Vec<String> = self
             .procs
             .iter()
-            .filter(|p| p.exited.is_none())
-            .map(|p| p.role.clone())
+            .filter(|p| p.exited().is_none())
+            .map(|p| p.role().to_string())
             .collect();
         for role in running {
             let s = self.wait_exit(&role, EXIT_WATCHDOG);
@@ -497,57 +324,19 @@ impl Fleet {
     }
 }
 
-/// The child's exit status if it has exited (then it is no longer the watchdog's).
-fn try_reap(pids: &Pids, child: &mut Child) -> Option<ExitStatus> {
-    let mut pids = pids.lock().unwrap_or_else(|e| e.into_inner());
-    let status = child.try_wait().ok().flatten();
-    if status.is_some() {
-        pids.retain(|&p| p != child.id());
-    }
-    status
-}
-
-/// Kills the child's process group and reaps it.
-fn kill_reap(pids: &Pids, child: &mut Child) -> ExitStatus {
-    let mut pids = pids.lock().unwrap_or_else(|e| e.into_inner());
-    kill_group(child.id(), "KILL");
-    let _ = child.kill();
-    let status = child.wait().expect("waiting for a killed child");
-    pids.retain(|&p| p != child.id());
-    status
-}
-
 impl Drop for Fleet {
     fn drop(&mut self) {
-        let mut pids = self.pids.lock().unwrap_or_else(|e| e.into_inner());
-        for p in &mut self.procs {
-            if p.exited.is_none() {
-                kill_group(p.child.id(), "KILL");
-                let _ = p.child.kill();
-                let _ = p.child.wait();
-            }
-        }
-        for &pid in pids.iter() {
-            kill_group(pid, "KILL");
-        }
-        pids.clear();
-        drop(pids);
-        if !std::thread::panicking() {
-            let _ = fs::remove_dir_all(&self.dir);
+        if std::thread::panicking() {
+            // The logs of the commands run to their end and of the processes
+            // a `paracord demo` started; the daemons show their own.
+            let own: Vec<&Path> = self.procs.iter().map(|p| p.log_path()).collect();
+            eprintln!("{}", harness::log_tails(&self.dir, &own));
         }
     }
 }
 
 fn json(text: &str) -> Value {
-    serde_json::from_str(text).unwrap_or_else(|e| panic!("not JSON ({e}):\n{text}"))
-}
-
-fn u32s(v: &Value) -> Vec<u32> {
-    v.as_array()
-        .unwrap_or_else(|| panic!("not an array: {v}"))
-        .iter()
-        .map(|x| x.as_u64().expect("a whole number") as u32)
-        .collect()
+    harness::json::parse(text)
 }
 
 /// A table built for a test.
@@ -741,8 +530,8 @@ fn names_of(report: &Value) -> Vec<String> {
 
 #[test]
 fn synchronous_fleet_arrives_with_the_planned_losses_and_no_collision() {
-    let _one = one_fleet_at_a_time();
-    let mut fleet = Fleet::new("sync");
+    let one = harness::one_fleet_at_a_time();
+    let mut fleet = Fleet::new(&one, "sync");
     let (status, report) = fleet.demo("cross-sync.json", &[]);
     assert_arrived_as_planned(&fleet, status, &report);
     assert_eq!(report["scenario"], "cross-sync");
@@ -751,8 +540,8 @@ fn synchronous_fleet_arrives_with_the_planned_losses_and_no_collision() {
 
 #[test]
 fn delay_robust_fleet_arrives_with_the_planned_losses_and_no_collision() {
-    let _one = one_fleet_at_a_time();
-    let mut fleet = Fleet::new("robust");
+    let one = harness::one_fleet_at_a_time();
+    let mut fleet = Fleet::new(&one, "robust");
     let (status, report) = fleet.demo("three-robust.json", &[]);
     assert_arrived_as_planned(&fleet, status, &report);
     assert_eq!(report["scenario"], "three-robust");
@@ -796,8 +585,8 @@ fn random_delays(seed: u64, robots: &[&str], stages: u64) -> Vec<String> {
 /// at random; each must arrive as planned without collision.
 fn delayed_runs(seeds: std::ops::Range<u64>) {
     for seed in seeds {
-        let _one = one_fleet_at_a_time();
-        let mut fleet = Fleet::new(&format!("delay{seed}"));
+        let one = harness::one_fleet_at_a_time();
+        let mut fleet = Fleet::new(&one, &format!("delay{seed}"));
         let delays = random_delays(seed, &["a", "b", "c"], 18);
         let mut extra: Vec<&str> = Vec::new();
         for d in &delays {
@@ -833,8 +622,8 @@ fn delay_robust_fleet_stays_collision_free_under_many_seeded_random_delays() {
 
 #[test]
 fn stalled_tracker_is_reported_silent_and_the_others_hold_without_collision() {
-    let _one = one_fleet_at_a_time();
-    let mut fleet = Fleet::new("stall");
+    let one = harness::one_fleet_at_a_time();
+    let mut fleet = Fleet::new(&one, "stall");
     let (status, report) = fleet.demo("three-robust.json", &["--stall", "b:3", "--deadline", "4"]);
     // b's tracker takes the command for stage 3 and never reports again: its
     // last report is the end of stage 2. a and c finish stage 3 and wait at
@@ -888,8 +677,8 @@ fn assert_arrivals_as_planned(fleet: &Fleet, obs: &Observer, table: &Table) {
 
 #[test]
 fn fleet_started_in_reverse_order_completes_and_stops_cleanly() {
-    let _one = one_fleet_at_a_time();
-    let mut fleet = Fleet::new("reverse");
+    let one = harness::one_fleet_at_a_time();
+    let mut fleet = Fleet::new(&one, "reverse");
     let table = fleet.build("cross-sync.json", "table.paracord");
     let mut obs = Observer::new(&fleet.name.clone(), &table);
     for r in &table.robots {
@@ -915,8 +704,8 @@ fn fleet_started_in_reverse_order_completes_and_stops_cleanly() {
 
 #[test]
 fn killed_and_restarted_executor_rejoins_the_plan() {
-    let _one = one_fleet_at_a_time();
-    let mut fleet = Fleet::new("killexec");
+    let one = harness::one_fleet_at_a_time();
+    let mut fleet = Fleet::new(&one, "killexec");
     let table = fleet.build("cross-sync.json", "table.paracord");
     let mut obs = Observer::new(&fleet.name.clone(), &table);
     fleet.start(&table);
@@ -957,8 +746,8 @@ fn killed_and_restarted_executor_rejoins_the_plan() {
 /// ```
 #[test]
 fn killed_and_restarted_tracker_resumes_its_stage() {
-    let _one = one_fleet_at_a_time();
-    let mut fleet = Fleet::new("killtrack");
+    let one = harness::one_fleet_at_a_time();
+    let mut fleet = Fleet::new(&one, "killtrack");
     let table = fleet.build("cross-sync.json", "table.paracord");
     let mut obs = Observer::new(&fleet.name.clone(), &table);
     fleet.start(&table);
@@ -984,9 +773,9 @@ fn killed_and_restarted_tracker_resumes_its_stage() {
 
 #[test]
 fn two_fleets_run_at_once_without_crosstalk() {
-    let _one = one_fleet_at_a_time();
-    let mut first = Fleet::new("twoA");
-    let mut second = Fleet::new("twoB");
+    let one = harness::one_fleet_at_a_time();
+    let mut first = Fleet::new(&one, "twoA");
+    let mut second = Fleet::new(&one, "twoB");
     let (a, b) = std::thread::scope(|s| {
         let a = s.spawn(|| first.demo("cross-sync.json", &[]));
         let b = s.spawn(|| second.demo("three-robust.json", &[]));
@@ -1020,8 +809,8 @@ fn weight_change_mid_run_switches_every_executor_at_the_same_stage() {
     // north does ([17, 14]). Who yields is decided at stage 9, so weights
     // applied from stage 9 turn the run around.
     const K: u64 = 9;
-    let _one = one_fleet_at_a_time();
-    let mut fleet = Fleet::new("weights");
+    let one = harness::one_fleet_at_a_time();
+    let mut fleet = Fleet::new(&one, "weights");
     let table = fleet.build("cross-weights.json", "table.paracord");
     assert_eq!(table.planned, [14, 17], "the fixture's plan with weights 1,1");
     let mut obs = Observer::new(&fleet.name.clone(), &table);
@@ -1083,7 +872,8 @@ fn weight_change_mid_run_switches_every_executor_at_the_same_stage() {
 
 #[test]
 fn corrupted_table_is_refused_by_publish_with_a_checksum_error() {
-    let mut fleet = Fleet::new("corrupt");
+    let one = harness::one_fleet_at_a_time();
+    let mut fleet = Fleet::new(&one, "corrupt");
     let table = fleet.build("cross-sync.json", "table.paracord");
     let mut bytes = fs::read(&table.path).unwrap();
     let last = bytes.len() - 1;
@@ -1107,8 +897,8 @@ fn corrupted_table_is_refused_by_publish_with_a_checksum_error() {
 
 #[test]
 fn foreign_replacement_table_is_refused_naming_both_scenarios() {
-    let _one = one_fleet_at_a_time();
-    let mut fleet = Fleet::new("foreign");
+    let one = harness::one_fleet_at_a_time();
+    let mut fleet = Fleet::new(&one, "foreign");
     let table = fleet.build("cross-sync.json", "table.paracord");
     let foreign = fleet.build("three-robust.json", "foreign.paracord");
     let mut obs = Observer::new(&fleet.name.clone(), &table);
@@ -1144,8 +934,8 @@ fn foreign_replacement_table_is_refused_naming_both_scenarios() {
 
 #[test]
 fn executor_for_a_robot_not_in_the_table_exits_naming_the_robot() {
-    let _one = one_fleet_at_a_time();
-    let mut fleet = Fleet::new("norobot");
+    let one = harness::one_fleet_at_a_time();
+    let mut fleet = Fleet::new(&one, "norobot");
     let table = fleet.build("cross-sync.json", "table.paracord");
     fleet.publisher(&table.path);
     let f = fleet.name.clone();
@@ -1171,8 +961,8 @@ fn executor_for_a_robot_not_in_the_table_exits_naming_the_robot() {
 
 #[test]
 fn sigterm_stops_executor_and_tracker_cleanly_and_the_fleet_name_is_reusable() {
-    let _one = one_fleet_at_a_time();
-    let mut fleet = Fleet::new("sigterm");
+    let one = harness::one_fleet_at_a_time();
+    let mut fleet = Fleet::new(&one, "sigterm");
     let table = fleet.build("cross-sync.json", "table.paracord");
     let mut obs = Observer::new(&fleet.name.clone(), &table);
     fleet.start(&table);
@@ -1209,8 +999,8 @@ fn sigterm_stops_executor_and_tracker_cleanly_and_the_fleet_name_is_reusable() {
 #[test]
 fn roadmap_fleet_arrives_as_planned_under_seeded_random_delays() {
     for seed in 1..3 {
-        let _one = one_fleet_at_a_time();
-        let mut fleet = Fleet::new(&format!("bay{seed}"));
+        let one = harness::one_fleet_at_a_time();
+        let mut fleet = Fleet::new(&one, &format!("bay{seed}"));
         let delays = random_delays(seed, &["west", "east"], 22);
         let mut extra: Vec<&str> = Vec::new();
         for d in &delays {
@@ -1228,8 +1018,8 @@ fn roadmap_fleet_arrives_as_planned_under_seeded_random_delays() {
 
 #[test]
 fn roadmap_fleet_with_a_stalled_tracker_holds_without_collision() {
-    let _one = one_fleet_at_a_time();
-    let mut fleet = Fleet::new("baystall");
+    let one = harness::one_fleet_at_a_time();
+    let mut fleet = Fleet::new(&one, "baystall");
     let (status, report) = fleet.demo("bay-swap.json", &["--stall", "east:5", "--deadline", "4"]);
     let robots = robots_of(&report);
     let ok = status.code() == Some(3)
@@ -1256,8 +1046,8 @@ fn roadmap_weight_change_mid_run_sends_the_other_robot_into_the_bay() {
     // bay-swap: with weights 1,1 east steps into the bay ([19, 22]); with
     // 1,10 west does ([22, 19]). The choice is made at stage 7.
     const K: u64 = 7;
-    let _one = one_fleet_at_a_time();
-    let mut fleet = Fleet::new("bayweights");
+    let one = harness::one_fleet_at_a_time();
+    let mut fleet = Fleet::new(&one, "bayweights");
     let table = fleet.build("bay-swap.json", "table.paracord");
     assert_eq!(table.planned, [19, 22], "the fixture's plan with weights 1,1");
     let mut obs = Observer::new(&fleet.name.clone(), &table);
@@ -1291,8 +1081,8 @@ fn roadmap_weight_change_mid_run_sends_the_other_robot_into_the_bay() {
 
 #[test]
 fn roadmap_robot_that_starts_at_its_goal_steps_aside_and_achieves_its_planned_loss() {
-    let _one = one_fleet_at_a_time();
-    let mut fleet = Fleet::new("stepaside");
+    let one = harness::one_fleet_at_a_time();
+    let mut fleet = Fleet::new(&one, "stepaside");
     let (status, report) = fleet.demo("step-aside.json", &[]);
     assert_arrived_as_planned(&fleet, status, &report);
     let r0 = &robots_of(&report)[0];

@@ -359,6 +359,7 @@ fn replay_of_a_recorded_roadmap_demo_shows_the_robots_at_their_cells() {
     let run = dir.join("run.json");
     let one = harness::one_fleet_at_a_time();
     let fleet = one.fleet_name("replay-demo");
+    let _logs = TestDir::at(harness::demo_log_dir(&fleet));
     TestCommand::paracord()
         .args([
             "demo",

@@ -94,12 +94,17 @@ pub struct TestDir {
 
 impl TestDir {
     pub fn new(name: &str) -> TestDir {
-        let path = std::env::temp_dir().join(format!(
+        TestDir::at(std::env::temp_dir().join(format!(
             "paracord-{}-{name}-{}-{}",
             env!("CARGO_CRATE_NAME"),
             std::process::id(),
             unique()
-        ));
+        )))
+    }
+
+    /// The directory `path`, emptied (for a directory whose name is given,
+    /// such as the one `paracord demo` logs a fleet to: `$TMPDIR/paracord-FLEET`).
+    pub fn at(path: PathBuf) -> TestDir {
         let _ = fs::remove_dir_all(&path);
         fs::create_dir_all(&path).unwrap_or_else(|e| panic!("cannot create {}: {e}", path.display()));
         TestDir { path }
@@ -137,6 +142,22 @@ impl Drop for TestDir {
             let _ = fs::remove_dir_all(&self.path);
         }
     }
+}
+
+/// The last lines of every `*.log` file in `dir` but those in `skip`, each
+/// under a line naming it.
+pub fn log_tails(dir: &Path, skip: &[&Path]) -> String {
+    let mut files: Vec<PathBuf> = fs::read_dir(dir)
+        .map(|d| d.flatten().map(|e| e.path()).collect())
+        .unwrap_or_default();
+    files.retain(|p| p.extension().is_some_and(|e| e == "log") && !skip.contains(&p.as_path()));
+    files.sort();
+    let mut s = String::new();
+    for f in files {
+        let text = String::from_utf8_lossy(&fs::read(&f).unwrap_or_default()).into_owned();
+        s += &format!("--- {} ---\n{}\n", f.display(), tail(&text, LOG_TAIL));
+    }
+    s
 }
 
 // ---------------------------------------------------------------------------
@@ -616,6 +637,12 @@ pub fn one_fleet_at_a_time() -> FleetLock {
         _file: file,
         _guard: guard,
     }
+}
+
+/// Where `paracord demo` keeps the logs of fleet `fleet`'s processes
+/// (`$TMPDIR/paracord-FLEET`, src/fleet/demo.rs).
+pub fn demo_log_dir(fleet: &str) -> PathBuf {
+    std::env::temp_dir().join(format!("paracord-{fleet}"))
 }
 
 impl FleetLock {
