@@ -7,7 +7,7 @@ use crate::cspace::roadmap::RoadmapSpace;
 use crate::model::scenario::{LossConvention, Scenario};
 use crate::progress::Progress;
 use crate::solver::{self, Solution, SolveError};
-use crate::table::{LossKind, ProblemKind, RobotMeta, ShapeMeta, TableArrays, TableMeta, TableParts};
+use crate::table::{ProblemKind, RobotMeta, ShapeMeta, TableArrays, TableMeta, TableParts};
 
 /// How to run a build.
 #[derive(Clone, Copy, Debug, Default)]
@@ -148,8 +148,8 @@ pub fn build(
         collision_model: scenario.collision_model,
         // On fixed paths the two conventions coincide.
         loss: match (problem, scenario.loss) {
-            (ProblemKind::Roadmaps, LossConvention::Arrival) => LossKind::Arrival,
-            _ => LossKind::TimeAway,
+            (ProblemKind::Roadmaps, LossConvention::Arrival) => LossConvention::Arrival,
+            _ => LossConvention::TimeAway,
         },
         dt: scenario.dt,
         robots: scenario

@@ -231,8 +231,8 @@ pub fn build(meta: &TableMeta, goals: &[u32], fleet: &str, planned: &[u32], rec:
         // stage; `time_away` counts the stages that did not begin at the goal
         // and stay there (the same on fixed paths).
         let achieved = home_from.map(|k| match meta.loss {
-            crate::table::LossKind::Arrival => k as u32,
-            crate::table::LossKind::TimeAway => (1..=k)
+            crate::model::scenario::LossConvention::Arrival => k as u32,
+            crate::model::scenario::LossConvention::TimeAway => (1..=k)
                 .filter(|s| {
                     !(at_end.get(&(s - 1)).is_some_and(|p| p.cell == goal)
                         && at_end.get(s).is_some_and(|p| p.cell == goal))

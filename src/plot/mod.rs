@@ -34,13 +34,11 @@ use plotters::style::{HSLColor, RGBColor};
 use crate::build::{self, BuildOptions, Space};
 use crate::cspace::fixed_path::STATE_FREE;
 use crate::model::cells::RoadmapGeometry;
-use crate::model::scenario::{self, ScenarioError};
+use crate::model::scenario::{self, LossConvention, ScenarioError};
 use crate::progress::{Progress, Silent};
 use crate::solver::SolveError;
 use crate::table::select::{self, WeightsError};
-use crate::table::{
-    self, LossKind, ProblemKind, TableBuf, TableFileError, TableLookupError, TableMeta, TableView,
-};
+use crate::table::{self, ProblemKind, TableBuf, TableFileError, TableLookupError, TableMeta, TableView};
 
 pub use crate::fleet::trace::{Trace, TraceError};
 
@@ -73,6 +71,20 @@ pub enum Choice {
     Weights(Vec<f64>),
     /// Entry K of M(start), as listed by `paracord solve` (`--strategy K`).
     Strategy(usize),
+}
+
+/// Why a robot's recorded body or route cannot be drawn.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum BodyError {
+    /// The body.
+    #[error(transparent)]
+    Shape(#[from] crate::table::ShapeMetaError),
+    /// The fixed path.
+    #[error("path: {0}")]
+    Path(String),
+    /// A roadmap edge.
+    #[error("roadmap {0}")]
+    Edge(#[from] crate::model::cells::RoadmapGeometryError),
 }
 
 /// Why a figure or replay page could not be made.
@@ -119,7 +131,7 @@ pub enum PlotError {
         /// Robot name.
         robot: String,
         /// Why.
-        error: String,
+        error: BodyError,
     },
     /// `--strategy K` beyond the start state's list.
     #[error("--strategy {given}: {}", strategy_range(*.count))]
@@ -324,11 +336,11 @@ impl Strategy {
     /// every stage costs unless the robot begins it at its goal and stays;
     /// with `arrival` such a stage costs too when the robot leaves its goal
     /// later. The stages that cost are the robot's loss.
-    pub fn costs(&self, robot: usize, stage: usize, goal: u32, loss: LossKind) -> bool {
+    pub fn costs(&self, robot: usize, stage: usize, goal: u32, loss: LossConvention) -> bool {
         let at_goal = |k: usize| self.cells[k][robot] == goal;
         let rests = at_goal(stage - 1) && at_goal(stage);
         let for_good = || (stage..self.cells.len()).all(at_goal);
-        !(rests && (loss == LossKind::TimeAway || for_good()))
+        !(rests && (loss == LossConvention::TimeAway || for_good()))
     }
 }
 
@@ -589,7 +601,7 @@ impl Scene {
                 r.shape.shape().map_err(|error| PlotError::Shape {
                     file: self.source.clone(),
                     robot: r.name.clone(),
-                    error,
+                    error: error.into(),
                 })
             })
             .collect::<Result<Vec<_>, _>>()?;

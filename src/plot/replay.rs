@@ -36,7 +36,7 @@ pub fn trace_of_strategy(scene: &Scene, k: usize) -> Result<Trace, PlotError> {
     let s = &scene.strategies[k];
     let dt = meta.dt;
     let mut robots = Vec::new();
-    let shape_err = |r: &crate::table::RobotMeta, error: String| PlotError::Shape {
+    let shape_err = |r: &crate::table::RobotMeta, error: super::BodyError| PlotError::Shape {
         file: scene.source.clone(),
         robot: r.name.clone(),
         error,
@@ -55,7 +55,7 @@ pub fn trace_of_strategy(scene: &Scene, k: usize) -> Result<Trace, PlotError> {
             None => {
                 let waypoints: Vec<Vec<f64>> = r.path.iter().map(|p| p.to_vec()).collect();
                 let path = geometry::Path::from_waypoints(&waypoints)
-                    .map_err(|(_, error)| shape_err(r, format!("path: {error}")))?;
+                    .map_err(|(_, error)| shape_err(r, super::BodyError::Path(error)))?;
                 let (last, length) = (r.cells - 1, path.length());
                 let arc = move |c: u32| crate::model::cells::cell_arc(c, last, length, per_stage);
                 Box::new(move |st: usize, u: f64| {
@@ -65,7 +65,7 @@ pub fn trace_of_strategy(scene: &Scene, k: usize) -> Result<Trace, PlotError> {
             }
             Some(maps) => {
                 let g = &maps[i];
-                let paths = roadmap::edge_paths(g).map_err(|error| shape_err(r, error))?;
+                let paths = roadmap::edge_paths(g).map_err(|error| shape_err(r, error.into()))?;
                 Box::new(move |st: usize, u: f64| {
                     let (c0, c1) = (s.cells[st - 1][i], s.cells[st][i]);
                     match roadmap::step(g, c0, c1) {

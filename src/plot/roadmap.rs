@@ -3,19 +3,19 @@
 //! stage's move between two cells, the route a strategy takes, the roadmaps
 //! the robots share, and short names for cells.
 
-use crate::model::cells::{RoadmapGeometry, StepMeta};
+use crate::model::cells::{RoadmapGeometry, RoadmapGeometryError, StepMeta};
 use crate::model::geometry::Path;
 
 use super::Strategy;
 
 /// Each edge of a cell graph as a path from its `from` node to its `to` node.
-pub fn edge_paths(g: &RoadmapGeometry) -> Result<Vec<Path>, String> {
+pub fn edge_paths(g: &RoadmapGeometry) -> Result<Vec<Path>, RoadmapGeometryError> {
     g.edges
         .iter()
         .enumerate()
-        .map(|(k, e)| {
+        .map(|(edge, e)| {
             let w: Vec<Vec<f64>> = e.iter().map(|p| p.to_vec()).collect();
-            Path::from_waypoints(&w).map_err(|(_, m)| format!("roadmap edge {k}: {m}"))
+            Path::from_waypoints(&w).map_err(|(_, problem)| RoadmapGeometryError::EdgePath { edge, problem })
         })
         .collect()
 }

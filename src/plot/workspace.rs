@@ -91,7 +91,7 @@ pub fn svg(scene: &Scene) -> Result<String, PlotError> {
             roadmap::edge_paths(g).map_err(|error| PlotError::Shape {
                 file: scene.source.clone(),
                 robot: r.name.clone(),
-                error,
+                error: error.into(),
             })
         })
         .collect::<Result<Vec<_>, _>>()?;

@@ -2,7 +2,8 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::model::scenario::CollisionModel;
+use crate::model::geometry::{PolygonError, Shape};
+use crate::model::scenario::{CollisionModel, LossConvention};
 
 /// Which problem class a table solves (DESIGN.md §2).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -11,25 +12,6 @@ pub enum ProblemKind {
     FixedPaths,
     /// Robots on independent roadmaps (paper §IV); the body has a "roadmap" section.
     Roadmaps,
-}
-
-/// Which loss each robot counts.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-pub enum LossKind {
-    /// A stage costs a robot unless it is at its goal and stays (the paper's).
-    TimeAway,
-    /// A robot's loss is the stage of its final arrival (multi-agent path finding's sum of costs).
-    Arrival,
-}
-
-impl LossKind {
-    /// The scenario-file name of this convention.
-    pub fn as_str(self) -> &'static str {
-        match self {
-            LossKind::TimeAway => "time_away",
-            LossKind::Arrival => "arrival",
-        }
-    }
 }
 
 /// What the table says about one robot.
@@ -59,15 +41,27 @@ pub enum ShapeMeta {
 
 impl ShapeMeta {
     /// The body as a geometry shape, or why the recorded shape is unusable.
-    pub fn shape(&self) -> Result<crate::model::geometry::Shape, String> {
+    pub fn shape(&self) -> Result<Shape, ShapeMetaError> {
         match self {
-            ShapeMeta::Disc(r) if r.is_finite() && *r > 0.0 => Ok(crate::model::geometry::Shape::disc(*r)),
-            ShapeMeta::Disc(r) => Err(format!("disc radius {r}")),
-            ShapeMeta::Polygon(v) => {
-                crate::model::geometry::Shape::convex_polygon(v).map_err(|e| e.to_string())
-            }
+            ShapeMeta::Disc(r) if r.is_finite() && *r > 0.0 => Ok(Shape::disc(*r)),
+            ShapeMeta::Disc(r) => Err(ShapeMetaError::Radius { radius: *r }),
+            ShapeMeta::Polygon(v) => Ok(Shape::convex_polygon(v)?),
         }
     }
+}
+
+/// Why a robot body recorded in a table is unusable.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum ShapeMetaError {
+    /// A disc radius that is not a positive number.
+    #[error("disc radius {radius}")]
+    Radius {
+        /// The radius recorded.
+        radius: f64,
+    },
+    /// A polygon that is not convex and counter-clockwise.
+    #[error(transparent)]
+    Polygon(#[from] PolygonError),
 }
 
 /// Where one named section of the body lies, relative to the body's start.
@@ -93,7 +87,7 @@ pub struct TableMeta {
     /// Collision model the table is valid for.
     pub collision_model: CollisionModel,
     /// Loss convention.
-    pub loss: LossKind,
+    pub loss: LossConvention,
     /// Seconds per stage.
     pub dt: f64,
     /// The robots, in scenario order.

@@ -44,7 +44,7 @@ pub use header::{FORMAT_VERSION, HEADER_LEN, MAGIC};
 
 /// The next-index of an entry with no continuation: the goal's halt-all.
 pub const NO_NEXT: u16 = u16::MAX;
-pub use meta::{LossKind, ProblemKind, RobotMeta, Section, ShapeMeta, TableMeta};
+pub use meta::{ProblemKind, RobotMeta, Section, ShapeMeta, ShapeMetaError, TableMeta};
 pub use view::{
     BadAction, TableBuf, TableFileError, TableLayout, TableLoadError, TableLookupError, TableView,
 };
