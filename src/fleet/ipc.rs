@@ -669,25 +669,6 @@ impl TableReceiver {
     }
 }
 
-/// Waits on `waitset` for a fleet event or until `timeout`; true when a
-/// termination signal (SIGINT, SIGTERM) arrived. Pending events are left for
-/// the caller to drain together with its subscribers.
-pub fn wait(waitset: &WaitSet<Svc>, timeout: Duration) -> Result<bool, IpcError> {
-    use iceoryx2::waitset::WaitSetRunResult;
-    match waitset.wait_and_process_once_with_timeout(|_| CallbackProgression::Continue, timeout) {
-        Ok(WaitSetRunResult::TerminationRequest) | Ok(WaitSetRunResult::Interrupt) => Ok(true),
-        Ok(_) => Ok(false),
-        Err(e) => Err(iox("waiting for fleet events")(e)),
-    }
-}
-
-/// A wait set with the fleet listener attached, for processes that wait on fleet events.
-pub fn waitset() -> Result<WaitSet<Svc>, IpcError> {
-    WaitSetBuilder::new()
-        .create::<Svc>()
-        .map_err(iox("creating the wait set"))
-}
-
 /// What ended a [`Wakeup::wait`].
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct Woke {
