@@ -9,7 +9,7 @@ mod harness;
 
 use std::path::Path;
 
-use harness::json::u32s;
+use harness::json::{cells as cells_of, u32s};
 use harness::{root, solve_json as solve, Output, TestDir};
 use paracord::cspace::fixed_path::{self as cspace, STATE_FREE};
 use paracord::model::scenario::{self, CollisionModel};
@@ -106,15 +106,6 @@ fn points(node: Node<'_, '_>) -> Vec<(f64, f64)> {
             let xy = nums(p);
             (xy[0], xy[1])
         })
-        .collect()
-}
-
-fn cells_of(strategy: &Value) -> Vec<Vec<u32>> {
-    strategy["cells"]
-        .as_array()
-        .expect("cells")
-        .iter()
-        .map(u32s)
         .collect()
 }
 
@@ -1210,7 +1201,7 @@ fn a_roadmap_replay_page_carries_the_roadmaps_and_moves_along_the_edges() {
     // The trace follows the chosen strategy: at every stage boundary the
     // robots are at its poses, and in between on their roadmaps' edges.
     let sol = solve(input, &[]);
-    let s = &sol["strategies"][sol["selected"].as_u64().expect("selected") as usize];
+    let s = harness::json::selected(&sol);
     let poses = s["poses"].as_array().expect("poses");
     let dt = sol["dt"].as_f64().expect("dt");
     let trace = &data["trace"];

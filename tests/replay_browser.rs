@@ -11,6 +11,7 @@ mod harness;
 use std::path::{Path, PathBuf};
 use std::time::Duration;
 
+use harness::json::cells;
 use harness::{paracord_ok as paracord, root, TestCommand, TestDir};
 use serde_json::{json, Value};
 
@@ -164,23 +165,8 @@ fn pose(v: &Value) -> (f64, f64, f64) {
     (a[0], a[1], a[2].to_degrees())
 }
 
-fn cells(strategy: &Value) -> Vec<Vec<u64>> {
-    strategy["cells"]
-        .as_array()
-        .expect("cells")
-        .iter()
-        .map(|c| {
-            c.as_array()
-                .expect("cell")
-                .iter()
-                .map(|x| x.as_u64().expect("int"))
-                .collect()
-        })
-        .collect()
-}
-
 /// Robots told to halt before their goal during stage `st` (1-based).
-fn held_in(cells: &[Vec<u64>], st: usize) -> Vec<bool> {
+fn held_in(cells: &[Vec<u32>], st: usize) -> Vec<bool> {
     let last = &cells[cells.len() - 1];
     (0..last.len())
         .map(|i| cells[st][i] == cells[st - 1][i] && cells[st - 1][i] != last[i])
@@ -204,7 +190,7 @@ fn replay_page_loads_without_script_errors_and_the_slider_moves_the_robots() {
     let page = dir.join("replay.html");
     paracord(&["replay", input, "-o", page.to_str().expect("path")]);
     let sol = solve(input);
-    let s = &sol["strategies"][sol["selected"].as_u64().expect("selected") as usize];
+    let s = harness::json::selected(&sol);
     let c = cells(s);
     let poses = s["poses"].as_array().expect("poses");
     let n = c[0].len();
@@ -315,7 +301,7 @@ fn roadmap_replay_draws_the_edges_and_the_slider_moves_the_robots_to_the_strateg
     let page = dir.join("replay.html");
     paracord(&["replay", input, "-o", page.to_str().expect("path")]);
     let sol = solve(input);
-    let s = &sol["strategies"][sol["selected"].as_u64().expect("selected") as usize];
+    let s = harness::json::selected(&sol);
     let c = cells(s);
     let poses = s["poses"].as_array().expect("poses");
     let n = c[0].len();
@@ -388,7 +374,7 @@ fn replay_of_a_recorded_roadmap_demo_shows_the_robots_at_their_cells() {
     assert!(out.contains("recorded run"), "{out}");
     // Undisturbed, the run follows the strategy the default weights select.
     let sol = solve(input);
-    let s = &sol["strategies"][sol["selected"].as_u64().expect("selected") as usize];
+    let s = harness::json::selected(&sol);
     let c = cells(s);
     let poses = s["poses"].as_array().expect("poses");
     let n = c[0].len();

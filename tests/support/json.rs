@@ -60,3 +60,21 @@ pub fn bundled_scenarios(roadmap: bool) -> Vec<String> {
     v.sort();
     v
 }
+
+/// The strategy a `solve --json` output selects.
+pub fn selected(solution: &Value) -> &Value {
+    let k = solution["selected"]
+        .as_u64()
+        .unwrap_or_else(|| panic!("nothing selected in {solution}"));
+    &solution["strategies"][k as usize]
+}
+
+/// The joint cells of a strategy of `solve --json`, stage by stage.
+pub fn cells(strategy: &Value) -> Vec<Vec<u32>> {
+    strategy["cells"]
+        .as_array()
+        .unwrap_or_else(|| panic!("no cells in {strategy}"))
+        .iter()
+        .map(u32s)
+        .collect()
+}
