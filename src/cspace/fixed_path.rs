@@ -3,7 +3,7 @@
 //! cylindrical structure (DESIGN.md §1): N(N−1)/2 two-dimensional tables,
 //! built once with continuous checks, so the DP never calls geometry.
 
-use super::parallel_map;
+use super::{parallel_map, thread_count};
 use crate::model::cells::{cell_arc, cell_count};
 use crate::model::geometry::{self, CheckStats, Motion, Path, Pose};
 use crate::model::math::Real;
@@ -156,6 +156,7 @@ pub fn build(scenario: &Scenario, threads: usize, progress: &dyn Progress) -> Re
             });
         }
     }
+    let threads = thread_count(threads);
     // The work items: every row (pair p, cell ci of robot i), pair by pair.
     let rows: Vec<(usize, usize)> = pairs
         .iter()

@@ -9,10 +9,23 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 pub mod fixed_path;
 pub mod roadmap;
 
+/// The thread count `threads` asks for: itself, or every core when it is 0.
+/// Resolve it once per build: asking the system for its cores reads its
+/// affinity mask and cgroup quota files, which can cost more than a small
+/// pair's whole table.
+pub(crate) fn thread_count(threads: usize) -> usize {
+    if threads == 0 {
+        std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1)
+    } else {
+        threads
+    }
+}
+
 /// Runs `f(k, local)` for every work item `k` in `0..n` on `threads` threads
-/// (0 = all cores), each thread taking the next item from a shared counter
-/// and keeping its own `local` state (e.g. geometry counts), and returns what
-/// `f` returned, in order of `k`, with every thread's final `local`.
+/// (at least one; see [`thread_count`]), each thread taking the next item
+/// from a shared counter and keeping its own `local` state (e.g. geometry
+/// counts), and returns what `f` returned, in order of `k`, with every
+/// thread's final `local`.
 ///
 /// The results do not depend on the thread count or on which thread ran
 /// which item, as long as `f(k, _)`'s result depends on `k` only.
@@ -22,14 +35,9 @@ where
     L: Default + Send,
     F: Fn(usize, &mut L) -> T + Sync,
 {
-    let threads = if threads == 0 {
-        std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1)
-    } else {
-        threads
-    };
     let next = AtomicUsize::new(0);
     let per_thread: Vec<(Vec<(usize, T)>, L)> = std::thread::scope(|s| {
-        let workers: Vec<_> = (0..threads)
+        let workers: Vec<_> = (0..threads.max(1))
             .map(|_| {
                 s.spawn(|| {
                     let mut local = L::default();
@@ -63,12 +71,12 @@ where
 
 #[cfg(test)]
 mod tests {
-    use super::parallel_map;
+    use super::{parallel_map, thread_count};
 
     #[test]
     fn parallel_map_returns_every_result_in_order_whatever_the_threads() {
         for threads in [0, 1, 2, 5] {
-            let (out, counts) = parallel_map(threads, 1000, |k, seen: &mut u64| {
+            let (out, counts) = parallel_map(thread_count(threads), 1000, |k, seen: &mut u64| {
                 *seen += 1;
                 k * k
             });

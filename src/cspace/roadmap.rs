@@ -9,7 +9,7 @@
 //! scenario's collision model (DESIGN.md §1), checked continuously as for
 //! fixed paths. A joint transition is valid when every pair's bit is set.
 
-use super::parallel_map;
+use super::{parallel_map, thread_count};
 use crate::cspace::fixed_path::CspaceStats;
 use crate::model::geometry::{self, CheckStats, Motion, Shape};
 use crate::model::scenario::{CollisionModel, Route, Scenario};
@@ -118,6 +118,7 @@ pub fn build(scenario: &Scenario, threads: usize, progress: &dyn Progress) -> Ro
             ),
         })
         .collect();
+    let threads = thread_count(threads);
     let model = scenario.collision_model;
     let shapes: Vec<&Shape> = scenario.robots.iter().map(|r| &r.shape).collect();
     let motions: Vec<Motions> = robots.iter().map(motions_of).collect();
