@@ -68,7 +68,7 @@ impl Built {
     }
 
     /// Counts from the coordination-space build.
-    pub fn cspace_stats(&self) -> CspaceStats {
+    pub(crate) fn cspace_stats(&self) -> CspaceStats {
         match &self.space {
             Space::FixedPaths(cs) => cs.stats,
             Space::Roadmaps(rs) => rs.stats,
@@ -76,7 +76,7 @@ impl Built {
     }
 
     /// Index of the start joint state (fixed paths: 0).
-    pub fn start_state(&self) -> u64 {
+    pub(crate) fn start_state(&self) -> u64 {
         match &self.space {
             Space::FixedPaths(_) => 0,
             Space::Roadmaps(rs) => rs

@@ -5,7 +5,7 @@
 //! folder one layer, imports pointing down only:
 //! [`model`] → [`cspace`] → [`solver`] → [`table`] → [`build`] →
 //! [`fleet`] → [`plot`]; [`import`] reads foreign formats into scenarios,
-//! [`bench`] holds the benchmark suites and [`cli`] is the command line.
+//! [`bench`](mod@bench) holds the benchmark suites and [`cli`] is the command line.
 //!
 //! From a scenario to its minimal strategies, in memory:
 //!

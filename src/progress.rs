@@ -25,13 +25,13 @@ impl Progress for Silent {
 
 /// A progress bar on stderr, drawn only when stderr is a terminal and not muted.
 #[derive(Debug)]
-pub struct Bar {
+pub(crate) struct Bar {
     bar: indicatif::ProgressBar,
 }
 
 impl Bar {
     /// A bar that draws when `enabled` and stderr is a terminal.
-    pub fn new(enabled: bool) -> Bar {
+    pub(crate) fn new(enabled: bool) -> Bar {
         let target = if enabled && std::io::stderr().is_terminal() {
             indicatif::ProgressDrawTarget::stderr()
         } else {

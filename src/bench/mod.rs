@@ -42,7 +42,7 @@ pub const SPEC_ENV: &str = "PARACORD_BENCH_SPEC";
 /// Which suites to run.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
-pub enum Suite {
+pub(crate) enum Suite {
     /// Command and progress latency, iceoryx2 against a Unix socket.
     Ipc,
     /// The executor's decision on small and large tables.
@@ -61,7 +61,7 @@ pub enum Suite {
 
 /// How `paracord bench` was asked to run.
 #[derive(Clone, Debug)]
-pub struct BenchOptions {
+pub(crate) struct BenchOptions {
     /// The suites.
     pub suite: Suite,
     /// Smaller sizes and fewer samples (the whole run in well under a minute).
@@ -129,7 +129,7 @@ impl BenchError {
 
 /// The machine the figures come from.
 #[derive(Clone, Debug, Serialize, Deserialize, schemars::JsonSchema)]
-pub struct Machine {
+pub(crate) struct Machine {
     /// CPUs available to this process.
     pub cpus: usize,
     /// How the two sides of a latency measurement were placed.
@@ -140,7 +140,7 @@ pub struct Machine {
 /// schema takes the suites' parts from the mirrors in [`report`]'s `schema`
 /// module.
 #[derive(Clone, Debug, Serialize, Deserialize, schemars::JsonSchema)]
-pub struct BenchResults {
+pub(crate) struct BenchResults {
     /// The command that produced these figures.
     pub command: String,
     /// paracord version.
@@ -178,7 +178,7 @@ pub struct BenchResults {
 /// Runs `paracord bench`: the suites asked for, printing a Markdown report
 /// on stdout and writing JSON and SVG files when asked; or, when [`PEER_ENV`]
 /// is set, one peer role. Returns the exit code.
-pub fn main(opts: &BenchOptions) -> Result<i32, BenchError> {
+pub(crate) fn main(opts: &BenchOptions) -> Result<i32, BenchError> {
     if let Ok(role) = std::env::var(PEER_ENV) {
         let spec = std::env::var(SPEC_ENV).unwrap_or_default();
         let out = match role.as_str() {
@@ -215,7 +215,7 @@ pub fn main(opts: &BenchOptions) -> Result<i32, BenchError> {
 }
 
 /// Runs the suites `opts` asks for and prints their Markdown tables.
-pub fn run(opts: &BenchOptions) -> Result<BenchResults, BenchError> {
+pub(crate) fn run(opts: &BenchOptions) -> Result<BenchResults, BenchError> {
     let want = |s: Suite| opts.suite == Suite::All || opts.suite == s;
     let pin = Pinning::detect();
     let command = std::iter::once("paracord".to_string())
@@ -282,7 +282,7 @@ pub fn run(opts: &BenchOptions) -> Result<BenchResults, BenchError> {
 }
 
 /// The SVG plots of `results`: file name and document.
-pub fn plots(results: &BenchResults) -> Vec<(String, String)> {
+pub(crate) fn plots(results: &BenchResults) -> Vec<(String, String)> {
     let mut out = Vec::new();
     if let Some(r) = &results.ipc {
         out.push(("ipc.svg".to_string(), r.svg()));
@@ -308,7 +308,7 @@ pub struct Pinning {
 
 impl Pinning {
     /// Checks for two CPUs and a working `taskset`.
-    pub fn detect() -> Pinning {
+    pub(crate) fn detect() -> Pinning {
         let cpus = std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1);
         let works = cpus >= 2
             && std::process::Command::new("taskset")
@@ -321,7 +321,7 @@ impl Pinning {
     }
 
     /// One line for the report.
-    pub fn describe(&self) -> String {
+    pub(crate) fn describe(&self) -> String {
         if self.taskset {
             "latency peers pinned with `taskset -c 0` (sender) and `taskset -c 1` (echo)".into()
         } else {
@@ -469,30 +469,5 @@ impl Scratch {
 impl Drop for Scratch {
     fn drop(&mut self) {
         let _ = std::fs::remove_dir_all(&self.dir);
-    }
-}
-
-/// A seeded splitmix64 generator: the same states on every run and machine.
-#[derive(Clone, Debug)]
-pub struct Rng(u64);
-
-impl Rng {
-    /// A generator from `seed`.
-    pub fn new(seed: u64) -> Rng {
-        Rng(seed)
-    }
-
-    /// The next 64 random bits.
-    pub fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-
-    /// Uniform in `0..n` (`n > 0`).
-    pub fn below(&mut self, n: u64) -> u64 {
-        ((self.next_u64() as u128 * n as u128) >> 64) as u64
     }
 }

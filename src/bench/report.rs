@@ -28,13 +28,13 @@ pub struct Latency {
 
 /// A histogram for nanosecond latencies: 1 ns to 100 s, 3 significant
 /// digits (`saturating_record` clamps anything beyond).
-pub fn histogram() -> Histogram<u64> {
+pub(crate) fn histogram() -> Histogram<u64> {
     Histogram::new_with_bounds(1, 100_000_000_000, 3).expect("constant bounds: 1 <= 2 * 1 <= 1e11, 3 digits")
 }
 
 impl Latency {
     /// The percentiles of `h`, or `None` when it is empty.
-    pub fn from_histogram(h: &Histogram<u64>) -> Option<Latency> {
+    pub(crate) fn from_histogram(h: &Histogram<u64>) -> Option<Latency> {
         if h.is_empty() {
             return None;
         }
@@ -68,7 +68,7 @@ pub struct Stats {
 
 impl Stats {
     /// The summary of `samples`, or `None` when there are none.
-    pub fn from_ns(samples: &[u64]) -> Option<Stats> {
+    pub(crate) fn from_ns(samples: &[u64]) -> Option<Stats> {
         let mut v = samples.to_vec();
         v.sort_unstable();
         Some(Stats {
@@ -81,7 +81,7 @@ impl Stats {
 }
 
 /// `850 ns`, `12.3 µs`, `4.56 ms`, `1.2 s`: three significant digits, trailing zeros dropped.
-pub fn fmt_ns(ns: f64) -> String {
+pub(crate) fn fmt_ns(ns: f64) -> String {
     let (v, unit) = if ns < 1e3 {
         (ns, "ns")
     } else if ns < 1e6 {
@@ -95,7 +95,7 @@ pub fn fmt_ns(ns: f64) -> String {
 }
 
 /// `0.14×`, `2.9×`, `98×`, `1840×`: a ratio to three significant digits.
-pub fn fmt_ratio(r: f64) -> String {
+pub(crate) fn fmt_ratio(r: f64) -> String {
     format!("{}×", sig3(r))
 }
 
@@ -117,7 +117,7 @@ fn sig3(v: f64) -> String {
 }
 
 /// `1 MB`, `176 MB`, `1.07 GB` (decimal units, three significant digits).
-pub fn fmt_bytes(b: u64) -> String {
+pub(crate) fn fmt_bytes(b: u64) -> String {
     let b = b as f64;
     if b < 1e6 {
         format!("{} kB", sig3(b / 1e3))
@@ -130,7 +130,7 @@ pub fn fmt_bytes(b: u64) -> String {
 
 /// One line of a plot: a name and its points.
 #[derive(Clone, Debug)]
-pub struct Series {
+pub(crate) struct Series {
     /// Legend text.
     pub name: String,
     /// `(x, y)` points, both positive.
@@ -190,7 +190,7 @@ fn svg_open(out: &mut String, title: &str) {
 
 /// A log-log line plot; `x_unit`/`y_unit` are `s`, `ns`, `B` or anything
 /// else (plain powers of ten) and pick the tick labels.
-pub fn loglog_svg(
+pub(crate) fn loglog_svg(
     title: &str,
     x_label: &str,
     x_unit: &str,
@@ -279,7 +279,7 @@ pub fn loglog_svg(
 
 /// Grouped bars on a logarithmic nanosecond axis: one group per label, one
 /// bar per `(legend, value)` in it, the same legends in every group.
-pub fn bars_svg(title: &str, y_label: &str, groups: &[(String, Vec<(String, f64)>)]) -> String {
+pub(crate) fn bars_svg(title: &str, y_label: &str, groups: &[(String, Vec<(String, f64)>)]) -> String {
     let (y0, y1) = decades(groups.iter().flat_map(|g| g.1.iter().map(|b| b.1)));
     let legends: Vec<&str> = groups
         .first()

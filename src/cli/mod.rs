@@ -23,12 +23,12 @@ use crate::table::{self, TableBuf, TableView};
 use output::{InspectOutput, InspectRobot, SolveOutput, StrategyOutput};
 
 /// Exit code for errors (bad input, I/O). Usage errors exit with 2 (clap).
-pub const EXIT_ERROR: i32 = 1;
+pub(crate) const EXIT_ERROR: i32 = 1;
 
 /// paracord: Pareto-optimal coordination of robots with independent goals.
 #[derive(Debug, Parser)]
 #[command(name = "paracord", version, about, long_about = None)]
-pub struct Cli {
+pub(crate) struct Cli {
     /// What to do.
     #[command(subcommand)]
     pub command: Command,
@@ -36,7 +36,7 @@ pub struct Cli {
 
 /// The formats `paracord import` reads.
 #[derive(Debug, Subcommand)]
-pub enum ImportCommand {
+pub(crate) enum ImportCommand {
     /// A movingai MAPF benchmark pair (`.map` + `.scen`): a roadmap scenario on
     /// the 4-connected grid of free cells, unit steps, `loss: arrival`.
     Movingai {
@@ -61,7 +61,7 @@ pub enum ImportCommand {
 
 /// The subcommands.
 #[derive(Debug, Subcommand)]
-pub enum Command {
+pub(crate) enum Command {
     /// Build the table of minimal strategies from every joint state.
     Build {
         /// Scenario file (JSON).
@@ -258,7 +258,7 @@ pub fn main() -> i32 {
 }
 
 /// Runs one parsed command; returns the exit code.
-pub fn run(cli: Cli) -> Result<i32> {
+pub(crate) fn run(cli: Cli) -> Result<i32> {
     match cli.command {
         Command::Build {
             scenario,

@@ -14,7 +14,7 @@ use crate::table::ProblemKind;
 /// What `paracord solve --json` prints (INTERFACE.md, "`solve --json` output"): the
 /// minimal strategies from one joint state.
 #[derive(Debug, Serialize, JsonSchema)]
-pub struct SolveOutput {
+pub(crate) struct SolveOutput {
     /// Scenario name.
     pub scenario: String,
     /// Robot names.
@@ -38,7 +38,7 @@ pub struct SolveOutput {
 
 /// One minimal strategy.
 #[derive(Debug, Serialize, JsonSchema)]
-pub struct StrategyOutput {
+pub(crate) struct StrategyOutput {
     /// Stages each robot spends before it is at its goal for good.
     pub losses: Vec<u32>,
     /// Joint state at every stage boundary.
@@ -49,7 +49,7 @@ pub struct StrategyOutput {
 
 /// Which problem class a table solves, as `inspect` names it.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, JsonSchema)]
-pub enum ProblemName {
+pub(crate) enum ProblemName {
     /// Robots on fixed paths.
     FixedPaths,
     /// Robots on independent roadmaps.
@@ -58,7 +58,7 @@ pub enum ProblemName {
 
 impl ProblemName {
     /// The name as printed.
-    pub fn as_str(self) -> &'static str {
+    pub(crate) fn as_str(self) -> &'static str {
         match self {
             ProblemName::FixedPaths => "FixedPaths",
             ProblemName::Roadmaps => "Roadmaps",
@@ -83,7 +83,7 @@ impl From<ProblemKind> for ProblemName {
 
 /// What `paracord inspect --json` prints: what a table file holds.
 #[derive(Debug, Serialize, JsonSchema)]
-pub struct InspectOutput {
+pub(crate) struct InspectOutput {
     /// The table file, as given on the command line.
     pub file: String,
     /// Table format version.
@@ -128,7 +128,7 @@ pub struct InspectOutput {
 
 /// One robot of an `inspect --json` report.
 #[derive(Debug, Serialize, JsonSchema)]
-pub struct InspectRobot {
+pub(crate) struct InspectRobot {
     /// Name.
     pub name: String,
     /// Cells on its path (fixed paths) or in its cell graph (roadmaps).

@@ -84,7 +84,7 @@ fn schema_of<T: JsonSchema>(title: &str) -> serde_json::Value {
 }
 
 /// The JSON Schema of `output`.
-pub fn json_schema(output: Output) -> serde_json::Value {
+pub(crate) fn json_schema(output: Output) -> serde_json::Value {
     let title = output.title();
     match output {
         Output::Solve => schema_of::<super::output::SolveOutput>(title),

@@ -36,7 +36,7 @@ pub struct WeightsChange {
 
 /// Stages between the fleet's current stage and the first stage the new
 /// weights decide, so every executor has the message before that boundary.
-pub const WEIGHTS_MARGIN: u64 = 2;
+pub(crate) const WEIGHTS_MARGIN: u64 = 2;
 
 /// Sends new weights to a running fleet; every executor switches at the same
 /// stage boundary (`apply_at`, default two stages after the current one).

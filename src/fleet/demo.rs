@@ -16,7 +16,7 @@ use crate::table::select;
 use crate::table::{self, TableView};
 
 /// The scenario `paracord demo` runs when given none.
-pub const DEFAULT_SCENARIO: &str = include_str!("../../scenarios/demo-three-crossing.json");
+pub(crate) const DEFAULT_SCENARIO: &str = include_str!("../../scenarios/demo-three-crossing.json");
 
 /// How a demo is run.
 #[derive(Clone, Debug, Default)]
@@ -414,7 +414,7 @@ fn whole(flag: &'static str, text: &str, part: &'static str, value: &str) -> Res
 }
 
 /// Parses `ROBOT:STAGE:MS`.
-pub fn parse_delay(text: &str) -> Result<(String, u64, u64), FaultFlagError> {
+pub(crate) fn parse_delay(text: &str) -> Result<(String, u64, u64), FaultFlagError> {
     let parts: Vec<&str> = text.split(':').collect();
     match parts.as_slice() {
         [r, s, ms] if !r.is_empty() => Ok((
@@ -432,7 +432,7 @@ pub fn parse_delay(text: &str) -> Result<(String, u64, u64), FaultFlagError> {
 }
 
 /// Parses `ROBOT:STAGE`.
-pub fn parse_stall(text: &str) -> Result<(String, u64), FaultFlagError> {
+pub(crate) fn parse_stall(text: &str) -> Result<(String, u64), FaultFlagError> {
     match text.split_once(':') {
         Some((r, s)) if !r.is_empty() => Ok((r.to_string(), whole("--stall", text, "stage", s)?)),
         _ => Err(FaultFlagError::Form {

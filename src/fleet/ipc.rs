@@ -31,20 +31,20 @@ use iceoryx2::service::port_factory::{event, publish_subscribe};
 pub type Svc = ipc::Service;
 
 /// Most robots a fleet may have (fixed-size messages carry one weight per robot).
-pub const MAX_FLEET_ROBOTS: usize = crate::model::scenario::MAX_ROBOTS;
+pub(crate) const MAX_FLEET_ROBOTS: usize = crate::model::scenario::MAX_ROBOTS;
 
 /// A new table version was published.
-pub const EV_TABLE: EventId = EventId::new(1);
+pub(crate) const EV_TABLE: EventId = EventId::new(1);
 /// A process just opened its subscribers and wants the services' history.
 pub const EV_HELLO: EventId = EventId::new(2);
 /// A control message was sent.
-pub const EV_CONTROL: EventId = EventId::new(3);
+pub(crate) const EV_CONTROL: EventId = EventId::new(3);
 /// A tracker sent progress.
-pub const EV_PROGRESS: EventId = EventId::new(4);
+pub(crate) const EV_PROGRESS: EventId = EventId::new(4);
 /// An executor sent a command.
-pub const EV_COMMAND: EventId = EventId::new(5);
+pub(crate) const EV_COMMAND: EventId = EventId::new(5);
 /// A notifier's process died and its resources were cleaned up.
-pub const EV_PEER_DEAD: EventId = EventId::new(12);
+pub(crate) const EV_PEER_DEAD: EventId = EventId::new(12);
 
 /// Why an iceoryx2 operation failed, with what was being done.
 #[derive(Debug, thiserror::Error)]
@@ -59,7 +59,7 @@ pub struct IpcError {
 /// Wraps an iceoryx2 error with a description of the operation. The
 /// description is turned into a `String` only when there is an error, so a
 /// `&'static str` costs nothing on the success path.
-pub fn iox<W: Into<String>, E: Debug>(what: W) -> impl FnOnce(E) -> IpcError {
+pub(crate) fn iox<W: Into<String>, E: Debug>(what: W) -> impl FnOnce(E) -> IpcError {
     move |e| IpcError {
         what: what.into(),
         detail: format!("{e:?}"),
@@ -141,9 +141,9 @@ pub mod progress_status {
     /// At a cell, the stage's command done.
     pub const DONE: u32 = 0;
     /// Executing a command.
-    pub const MOVING: u32 = 1;
+    pub(crate) const MOVING: u32 = 1;
     /// Halted by a HALT_NOW command between cells.
-    pub const HALTED: u32 = 2;
+    pub(crate) const HALTED: u32 = 2;
 }
 
 /// What a tracker reports when a stage ends (and when it starts up).
@@ -199,15 +199,15 @@ pub struct PoseReport {
 /// Control message kinds.
 pub mod control_kind {
     /// New priorities, from stage `apply_at_stage` on.
-    pub const WEIGHTS: u32 = 1;
+    pub(crate) const WEIGHTS: u32 = 1;
     /// Halt every robot and exit.
-    pub const STOP: u32 = 2;
+    pub(crate) const STOP: u32 = 2;
     /// The publisher should load `path` and publish it as a new version.
-    pub const REPLACE_TABLE: u32 = 3;
+    pub(crate) const REPLACE_TABLE: u32 = 3;
 }
 
 /// Longest table path a REPLACE_TABLE message carries.
-pub const MAX_PATH: usize = 512;
+pub(crate) const MAX_PATH: usize = 512;
 
 /// A fleet-wide control message.
 #[derive(Debug, Clone, Copy, ZeroCopySend)]
@@ -249,7 +249,7 @@ impl Default for Control {
 }
 
 /// Wall-clock nanoseconds since the Unix epoch (comparable across processes).
-pub fn now_ns() -> u64 {
+pub(crate) fn now_ns() -> u64 {
     std::time::SystemTime::now()
         .duration_since(std::time::UNIX_EPOCH)
         .map(|d| d.as_nanos() as u64)
@@ -257,7 +257,7 @@ pub fn now_ns() -> u64 {
 }
 
 /// Checks a fleet name: 1 to 48 of `A-Z a-z 0-9 _ -`.
-pub fn check_fleet_name(fleet: &str) -> Result<(), FleetNameError> {
+pub(crate) fn check_fleet_name(fleet: &str) -> Result<(), FleetNameError> {
     if fleet.is_empty() || fleet.len() > 48 {
         return Err(FleetNameError::Length {
             fleet: fleet.to_string(),
@@ -312,7 +312,7 @@ pub fn config() -> Config {
 
 /// Creates this process's node, named `paracord.FLEET.ROLE`, with
 /// termination signals handled from the start.
-pub fn node(fleet: &str, role: &str) -> Result<Node<Svc>, IpcError> {
+pub(crate) fn node(fleet: &str, role: &str) -> Result<Node<Svc>, IpcError> {
     let name = format!("paracord.{fleet}.{role}");
     let node = NodeBuilder::new()
         .name(&NodeName::new(&name).map_err(iox(format!("node name {name:?}")))?)
@@ -332,7 +332,7 @@ fn service_name(fleet: &str, rest: &str) -> Result<ServiceName, IpcError> {
 }
 
 /// The fleet's wake-up service.
-pub fn events(node: &Node<Svc>, fleet: &str) -> Result<event::PortFactory<Svc>, IpcError> {
+pub(crate) fn events(node: &Node<Svc>, fleet: &str) -> Result<event::PortFactory<Svc>, IpcError> {
     node.service_builder(&service_name(fleet, "events")?)
         .event()
         .max_listeners(64)
@@ -344,10 +344,10 @@ pub fn events(node: &Node<Svc>, fleet: &str) -> Result<event::PortFactory<Svc>, 
 }
 
 /// The table service.
-pub type TableService = publish_subscribe::PortFactory<Svc, [u8], TableHeader>;
+pub(crate) type TableService = publish_subscribe::PortFactory<Svc, [u8], TableHeader>;
 
 /// Opens (or creates) the fleet's table service.
-pub fn table_service(node: &Node<Svc>, fleet: &str) -> Result<TableService, IpcError> {
+pub(crate) fn table_service(node: &Node<Svc>, fleet: &str) -> Result<TableService, IpcError> {
     node.service_builder(&service_name(fleet, "table")?)
         .publish_subscribe::<[u8]>()
         .user_header::<TableHeader>()
@@ -381,7 +381,7 @@ fn message_service<T: Debug + ZeroCopySend + 'static>(
 }
 
 /// Opens the fleet's control service.
-pub fn control_service(
+pub(crate) fn control_service(
     node: &Node<Svc>,
     fleet: &str,
 ) -> Result<publish_subscribe::PortFactory<Svc, Control, ()>, IpcError> {
@@ -407,7 +407,7 @@ pub fn progress_service(
 }
 
 /// Opens robot `robot`'s pose telemetry service.
-pub fn pose_service(
+pub(crate) fn pose_service(
     node: &Node<Svc>,
     fleet: &str,
     robot: &str,
@@ -424,7 +424,7 @@ pub struct Sender<T: Debug + ZeroCopySend + Copy + 'static> {
 
 impl<T: Debug + ZeroCopySend + Copy + 'static> Sender<T> {
     /// A publisher on `service`.
-    pub fn new(
+    pub(crate) fn new(
         service: publish_subscribe::PortFactory<Svc, T, ()>,
         what: &'static str,
     ) -> Result<Self, IpcError> {
@@ -440,7 +440,7 @@ impl<T: Debug + ZeroCopySend + Copy + 'static> Sender<T> {
     }
 
     /// Sends one message (copied into shared memory).
-    pub fn send(&self, msg: T) -> Result<(), IpcError> {
+    pub(crate) fn send(&self, msg: T) -> Result<(), IpcError> {
         self.publisher
             .send_copy(msg)
             .map(|_| ())
@@ -448,7 +448,7 @@ impl<T: Debug + ZeroCopySend + Copy + 'static> Sender<T> {
     }
 
     /// Delivers history to subscribers that joined since the last send.
-    pub fn update_connections(&self) -> Result<(), IpcError> {
+    pub(crate) fn update_connections(&self) -> Result<(), IpcError> {
         use iceoryx2::port::update_connections::UpdateConnections;
         self.publisher
             .update_connections()
@@ -528,7 +528,7 @@ impl Wakeup {
     }
 
     /// Consumes pending wake-ups; returns whether one of them was `id`.
-    pub fn drain(&self, id: EventId) -> Result<bool, IpcError> {
+    pub(crate) fn drain(&self, id: EventId) -> Result<bool, IpcError> {
         let mut seen = false;
         self.listener
             .try_wait(|a| seen |= a.id == id)
@@ -539,7 +539,7 @@ impl Wakeup {
 
 /// Removes the resources of dead paracord processes (any node iceoryx2 sees
 /// as dead); returns how many were cleaned.
-pub fn clean_dead_nodes(node: &Node<Svc>) -> usize {
+pub(crate) fn clean_dead_nodes(node: &Node<Svc>) -> usize {
     node.try_cleanup_dead_nodes().cleanups as usize
 }
 
@@ -562,29 +562,29 @@ pub fn node_alive(fleet: &str, role: &str) -> bool {
 
 /// A table received over shared memory and held in place: the sample keeps
 /// the bytes mapped, the layout describes them.
-pub struct AttachedTable {
+pub(crate) struct AttachedTable {
     sample: iceoryx2::sample::Sample<Svc, [u8], TableHeader>,
     layout: crate::table::TableLayout,
 }
 
 impl AttachedTable {
     /// The version number the publisher gave it.
-    pub fn version(&self) -> u64 {
+    pub(crate) fn version(&self) -> u64 {
         self.sample.user_header().version
     }
 
     /// The parsed header and metadata.
-    pub fn layout(&self) -> &crate::table::TableLayout {
+    pub(crate) fn layout(&self) -> &crate::table::TableLayout {
         &self.layout
     }
 
     /// A lookup view of the bytes in shared memory. Allocates nothing.
-    pub fn view(&self) -> Result<crate::table::TableView<'_>, crate::table::TableLoadError> {
+    pub(crate) fn view(&self) -> Result<crate::table::TableView<'_>, crate::table::TableLoadError> {
         self.layout.view(self.sample.payload())
     }
 
     /// The raw bytes in shared memory.
-    pub fn bytes(&self) -> &[u8] {
+    pub(crate) fn bytes(&self) -> &[u8] {
         self.sample.payload()
     }
 }
@@ -592,7 +592,7 @@ impl AttachedTable {
 /// Why a received table sample was refused.
 #[derive(Debug, thiserror::Error)]
 #[error("table version {version} refused: {source}")]
-pub struct RefusedTable {
+pub(crate) struct RefusedTable {
     /// Version in the sample header.
     pub version: u64,
     /// What was wrong with it.
@@ -600,14 +600,14 @@ pub struct RefusedTable {
 }
 
 /// A subscriber to the fleet's table.
-pub struct TableReceiver {
+pub(crate) struct TableReceiver {
     _service: TableService,
     subscriber: Subscriber<Svc, [u8], TableHeader>,
 }
 
 impl TableReceiver {
     /// Subscribes to the table of `fleet`.
-    pub fn new(node: &Node<Svc>, fleet: &str) -> Result<TableReceiver, IpcError> {
+    pub(crate) fn new(node: &Node<Svc>, fleet: &str) -> Result<TableReceiver, IpcError> {
         let service = table_service(node, fleet)?;
         let subscriber = service
             .subscriber_builder()
@@ -625,7 +625,7 @@ impl TableReceiver {
     /// told how long it has waited and which sample (if any) was refused;
     /// it returns true to give up. `None` when `idle` gave up or a
     /// termination signal arrived.
-    pub fn wait_for<E: From<IpcError>>(
+    pub(crate) fn wait_for<E: From<IpcError>>(
         &self,
         wake: &Wakeup,
         mut idle: impl FnMut(Duration, Option<&RefusedTable>) -> Result<bool, E>,
@@ -655,7 +655,7 @@ impl TableReceiver {
 
     /// The newest table sample that arrived since the last call, checked in
     /// time independent of its size (header, metadata, section bounds).
-    pub fn poll(&self) -> Result<Option<Result<AttachedTable, RefusedTable>>, IpcError> {
+    pub(crate) fn poll(&self) -> Result<Option<Result<AttachedTable, RefusedTable>>, IpcError> {
         let mut newest = None;
         while let Some(sample) = self.subscriber.receive().map_err(iox("receiving the table"))? {
             newest = Some(sample);

@@ -55,7 +55,7 @@ enum GroundKind {
 }
 
 impl Ground {
-    pub(crate) fn new(
+    pub fn new(
         meta: &TableMeta,
         roadmaps: Option<&[RoadmapGeometry]>,
         me: usize,

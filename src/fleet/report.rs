@@ -74,7 +74,7 @@ pub struct Latency {
 /// How a run ended (the `outcome` of a [`RunReport`]).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, JsonSchema)]
 #[serde(rename_all = "lowercase")]
-pub enum Outcome {
+pub(crate) enum Outcome {
     /// Every robot arrived; exit code 0.
     Arrived,
     /// A robot did not arrive and nothing collided; exit code 3.
@@ -85,7 +85,7 @@ pub enum Outcome {
 
 impl Outcome {
     /// The name in the report.
-    pub fn as_str(self) -> &'static str {
+    pub(crate) fn as_str(self) -> &'static str {
         match self {
             Outcome::Arrived => "arrived",
             Outcome::Lost => "lost",
@@ -94,7 +94,7 @@ impl Outcome {
     }
 
     /// The exit code of `paracord demo`.
-    pub fn exit_code(self) -> i32 {
+    pub(crate) fn exit_code(self) -> i32 {
         match self {
             Outcome::Arrived => 0,
             Outcome::Collision => 1,
@@ -193,7 +193,13 @@ impl Track {
 /// Builds the report of a recorded run of the fleet described by `meta`
 /// (robot i's goal cell `goals[i]`), whose selected strategy at the start had
 /// losses `planned`.
-pub fn build(meta: &TableMeta, goals: &[u32], fleet: &str, planned: &[u32], rec: &Recording) -> RunReport {
+pub(crate) fn build(
+    meta: &TableMeta,
+    goals: &[u32],
+    fleet: &str,
+    planned: &[u32],
+    rec: &Recording,
+) -> RunReport {
     let n = meta.robots.len();
     let shapes: Vec<Option<Shape>> = meta.robots.iter().map(|r| r.shape.shape().ok()).collect();
     let paths: Vec<Option<Path>> = meta
@@ -429,7 +435,7 @@ pub fn build(meta: &TableMeta, goals: &[u32], fleet: &str, planned: &[u32], rec:
 }
 
 /// Percentiles of nanosecond samples, in microseconds.
-pub fn latency_of(mut ns: Vec<u64>) -> Latency {
+pub(crate) fn latency_of(mut ns: Vec<u64>) -> Latency {
     ns.sort_unstable();
     let pct = |q: f64| -> f64 {
         if ns.is_empty() {
@@ -448,7 +454,7 @@ pub fn latency_of(mut ns: Vec<u64>) -> Latency {
 
 impl RunReport {
     /// A short table for people.
-    pub fn to_text(&self) -> String {
+    pub(crate) fn to_text(&self) -> String {
         use std::fmt::Write;
         let mut s = String::new();
         let _ = writeln!(

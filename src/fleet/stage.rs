@@ -593,7 +593,7 @@ pub(crate) mod tests {
     use crate::table::TableView;
 
     /// The bytes of a table built in memory from a bundled scenario.
-    pub(crate) fn table_bytes(scenario: &str) -> Vec<u8> {
+    pub fn table_bytes(scenario: &str) -> Vec<u8> {
         let text = std::fs::read_to_string(format!("{}/{scenario}", env!("CARGO_MANIFEST_DIR")))
             .expect("scenario file");
         let sc = crate::model::scenario::parse(scenario, &text).expect("valid scenario");

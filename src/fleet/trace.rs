@@ -182,7 +182,7 @@ impl Trace {
     }
 
     /// Parses and checks trace JSON against the table it is replayed on.
-    pub fn parse(text: &str, meta: &TableMeta) -> Result<Trace, TraceError> {
+    pub(crate) fn parse(text: &str, meta: &TableMeta) -> Result<Trace, TraceError> {
         let de = &mut serde_json::Deserializer::from_str(text);
         let trace: Trace = serde_path_to_error::deserialize(de).map_err(|e| TraceError::Parse {
             path: match e.path().to_string() {

@@ -23,9 +23,9 @@ use crate::model::scenario::{
 };
 
 /// Terrain characters treated as passable.
-pub const PASSABLE: &[u8] = b".GS";
+pub(crate) const PASSABLE: &[u8] = b".GS";
 /// Terrain characters treated as blocked.
-pub const BLOCKED: &[u8] = b"@OTW";
+pub(crate) const BLOCKED: &[u8] = b"@OTW";
 /// Name of the shared roadmap of imported scenarios.
 pub const ROADMAP: &str = "grid";
 /// Disc radius of imported robots, in cells.
@@ -34,7 +34,7 @@ pub const RADIUS: f64 = 0.3;
 /// Why a movingai file could not be imported. Displays as `FILE: line N: ...`
 /// (or `FILE: ...` for what concerns the whole file).
 #[derive(Debug, thiserror::Error)]
-pub enum ImportError {
+pub(crate) enum ImportError {
     /// A problem on one line of a file.
     #[error("{file}: line {line}: {message}")]
     Line {
@@ -57,7 +57,7 @@ pub enum ImportError {
 
 /// A parsed `.map` grid.
 #[derive(Clone, Debug, PartialEq, Eq)]
-pub struct GridMap {
+pub(crate) struct GridMap {
     label: String,
     width: usize,
     height: usize,
@@ -67,22 +67,23 @@ pub struct GridMap {
 
 impl GridMap {
     /// The label the map was parsed under.
-    pub fn label(&self) -> &str {
+    #[cfg(test)]
+    fn label(&self) -> &str {
         &self.label
     }
 
     /// Number of columns.
-    pub fn width(&self) -> usize {
+    pub(crate) fn width(&self) -> usize {
         self.width
     }
 
     /// Number of rows.
-    pub fn height(&self) -> usize {
+    pub(crate) fn height(&self) -> usize {
         self.height
     }
 
     /// The terrain character at column `x`, row `y`, or `None` outside the map.
-    pub fn terrain(&self, x: usize, y: usize) -> Option<u8> {
+    pub(crate) fn terrain(&self, x: usize, y: usize) -> Option<u8> {
         if x < self.width && y < self.height {
             self.terrain.get(y * self.width + x).copied()
         } else {
@@ -91,19 +92,20 @@ impl GridMap {
     }
 
     /// Whether the cell at column `x`, row `y` is inside the map and passable.
-    pub fn passable(&self, x: usize, y: usize) -> bool {
+    pub(crate) fn passable(&self, x: usize, y: usize) -> bool {
         self.terrain(x, y).is_some_and(|c| PASSABLE.contains(&c))
     }
 
     /// Number of passable cells.
-    pub fn passable_count(&self) -> usize {
+    #[cfg(test)]
+    fn passable_count(&self) -> usize {
         self.terrain.iter().filter(|c| PASSABLE.contains(c)).count()
     }
 }
 
 /// One agent line of a `.scen` file.
 #[derive(Clone, Debug, PartialEq)]
-pub struct ScenEntry {
+pub(crate) struct ScenEntry {
     /// Label of the `.scen` file it came from.
     pub file: String,
     /// Its 1-based line number there.
@@ -126,7 +128,7 @@ pub struct ScenEntry {
 
 /// Options of [`to_scenario`].
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct ImportOptions {
+pub(crate) struct ImportOptions {
     /// Keep only the connected components holding the agents' starts (default
     /// true): cells no agent can reach only enlarge the state space.
     pub prune: bool,
@@ -139,7 +141,7 @@ impl Default for ImportOptions {
 }
 
 /// The roadmap node name of cell `(x, y)`: `"x,y"`.
-pub fn node_name(x: usize, y: usize) -> String {
+pub(crate) fn node_name(x: usize, y: usize) -> String {
     format!("{x},{y}")
 }
 
@@ -152,7 +154,7 @@ fn numbered(text: &str) -> impl Iterator<Item = (usize, &str)> {
 }
 
 /// Parses a `.map` file; `label` names it in errors.
-pub fn parse_map(label: &str, text: &str) -> Result<GridMap, ImportError> {
+pub(crate) fn parse_map(label: &str, text: &str) -> Result<GridMap, ImportError> {
     let err = |line: usize, message: String| ImportError::Line {
         file: label.to_string(),
         line,
@@ -253,7 +255,7 @@ pub fn parse_map(label: &str, text: &str) -> Result<GridMap, ImportError> {
 
 /// Parses a `.scen` file (`version 1`, then one agent per line of 9 tab- or
 /// space-separated fields); `label` names it in errors and in the entries.
-pub fn parse_scen(label: &str, text: &str) -> Result<Vec<ScenEntry>, ImportError> {
+pub(crate) fn parse_scen(label: &str, text: &str) -> Result<Vec<ScenEntry>, ImportError> {
     let err = |line: usize, message: String| ImportError::Line {
         file: label.to_string(),
         line,
@@ -373,7 +375,7 @@ fn components(map: &GridMap) -> Vec<usize> {
 /// `map`: robots `a0, a1, ...` on the shared roadmap [`ROADMAP`], after
 /// checking that every start and goal is a passable cell inside the map, that
 /// no two agents share a start or a goal, and that each goal is reachable.
-pub fn to_scenario(
+pub(crate) fn to_scenario(
     name: &str,
     map: &GridMap,
     scen: &[ScenEntry],

@@ -171,7 +171,7 @@ impl RoadmapGeometry {
 
     /// Checks every index and number, so a table's recorded geometry can be
     /// trusted; says what is wrong otherwise.
-    pub fn check(&self, cells: u32) -> Result<(), RoadmapGeometryError> {
+    pub(crate) fn check(&self, cells: u32) -> Result<(), RoadmapGeometryError> {
         use RoadmapGeometryError as E;
         if self.cells() != cells {
             return Err(E::CellCount {
@@ -251,7 +251,7 @@ pub struct CellGraph {
 
 impl CellGraph {
     /// Cuts a robot's roadmap into cells at `speed` metres per second and stages of `dt`.
-    pub fn layout(route: &RobotRoadmap, speed: Real, dt: Real) -> CellGraph {
+    pub(crate) fn layout(route: &RobotRoadmap, speed: Real, dt: Real) -> CellGraph {
         let map = &route.map;
         let per_stage = speed * dt;
         let nodes = map.nodes.len();
@@ -314,7 +314,7 @@ impl CellGraph {
 
     /// Rebuilds the cell graph a table recorded (`geometry` must have passed
     /// [`RoadmapGeometry::check`]).
-    pub fn from_geometry(
+    pub(crate) fn from_geometry(
         geometry: RoadmapGeometry,
         speed: Real,
         dt: Real,
@@ -362,7 +362,7 @@ impl CellGraph {
     }
 
     /// The stage motion of a step.
-    pub fn motion(&self, s: &StepMeta) -> Motion {
+    pub(crate) fn motion(&self, s: &StepMeta) -> Motion {
         let (fwd, back) = &self.paths[s.edge as usize];
         if s.to_arc >= s.from_arc {
             Motion::along(fwd, s.from_arc, s.to_arc, self.per_stage)
@@ -374,7 +374,7 @@ impl CellGraph {
 
     /// Stages from every cell to the goal along the cell graph (`u32::MAX`
     /// where the goal cannot be reached).
-    pub fn stages_to_goal(&self) -> Vec<u32> {
+    pub(crate) fn stages_to_goal(&self) -> Vec<u32> {
         let mut dist = vec![u32::MAX; self.cells() as usize];
         let goal = self.geometry.goal;
         dist[goal as usize] = 0;
@@ -392,7 +392,7 @@ impl CellGraph {
     }
 
     /// Index into `geometry.steps` of the step from `from` to `to`, if they are neighbours.
-    pub fn step_between(&self, from: u32, to: u32) -> Option<usize> {
+    pub(crate) fn step_between(&self, from: u32, to: u32) -> Option<usize> {
         let base = *self.geometry.step_offsets.get(from as usize)? as usize;
         self.geometry
             .steps_from(from)

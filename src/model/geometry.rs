@@ -36,7 +36,7 @@ enum ShapeKind {
 
 impl Shape {
     /// A disc of the given radius centred on the reference point.
-    pub fn disc(radius: Real) -> Shape {
+    pub(crate) fn disc(radius: Real) -> Shape {
         Shape {
             kind: ShapeKind::Disc(Ball::new(radius)),
             reach: radius,
@@ -44,7 +44,7 @@ impl Shape {
     }
 
     /// A convex polygon from counter-clockwise vertices, or why not.
-    pub fn convex_polygon(vertices: &[[Real; 2]]) -> Result<Shape, PolygonError> {
+    pub(crate) fn convex_polygon(vertices: &[[Real; 2]]) -> Result<Shape, PolygonError> {
         if vertices.len() < 3 {
             return Err(PolygonError::TooFewVertices {
                 count: vertices.len(),
@@ -110,13 +110,8 @@ impl Shape {
         })
     }
 
-    /// Largest distance of any point of the body from its reference point.
-    pub fn reach(&self) -> Real {
-        self.reach
-    }
-
     /// The disc radius, if this is a disc.
-    pub fn disc_radius(&self) -> Option<Real> {
+    pub(crate) fn disc_radius(&self) -> Option<Real> {
         match &self.kind {
             ShapeKind::Disc(b) => Some(b.radius),
             ShapeKind::Polygon(_) => None,
@@ -124,7 +119,7 @@ impl Shape {
     }
 
     /// The polygon's vertices in the robot's frame (empty for a disc).
-    pub fn polygon_vertices(&self) -> Vec<[Real; 2]> {
+    pub(crate) fn polygon_vertices(&self) -> Vec<[Real; 2]> {
         match &self.kind {
             ShapeKind::Disc(_) => Vec::new(),
             ShapeKind::Polygon(p) => p.points().iter().map(|p| [p.x, p.y]).collect(),
@@ -183,7 +178,7 @@ pub struct Pose {
 
 impl Pose {
     /// The rigid placement of this pose.
-    pub fn isometry(&self) -> Isometry {
+    pub(crate) fn isometry(&self) -> Isometry {
         isometry(self.x, self.y, self.theta)
     }
 
@@ -205,7 +200,7 @@ pub struct Path {
 impl Path {
     /// Builds a path from `[x, y]` / `[x, y, theta]` waypoints, or says which
     /// waypoint (if any) is wrong and why.
-    pub fn from_waypoints(waypoints: &[Vec<Real>]) -> Result<Path, (Option<usize>, String)> {
+    pub(crate) fn from_waypoints(waypoints: &[Vec<Real>]) -> Result<Path, (Option<usize>, String)> {
         if waypoints.len() < 2 {
             return Err((
                 None,
@@ -261,7 +256,7 @@ impl Path {
     }
 
     /// The waypoints as `[x, y, theta]`.
-    pub fn waypoints(&self) -> Vec<[Real; 3]> {
+    pub(crate) fn waypoints(&self) -> Vec<[Real; 3]> {
         self.points
             .iter()
             .zip(&self.headings)
@@ -291,12 +286,12 @@ impl Path {
     }
 
     /// Pose at the start of the path.
-    pub fn start_pose(&self) -> Pose {
+    pub(crate) fn start_pose(&self) -> Pose {
         self.pose_at(0.0)
     }
 
     /// Pose at the end of the path.
-    pub fn end_pose(&self) -> Pose {
+    pub(crate) fn end_pose(&self) -> Pose {
         self.pose_at(self.length())
     }
 }
@@ -305,7 +300,7 @@ impl Path {
 /// 0..1 across the stage): the reference point moves at constant velocity
 /// `v` and the heading turns at constant rate `w`, both per unit stage time.
 #[derive(Clone, Copy, Debug)]
-pub struct Piece {
+pub(crate) struct Piece {
     /// Start, in stage time.
     pub t0: Real,
     /// End, in stage time.
@@ -320,7 +315,7 @@ pub struct Piece {
 
 impl Piece {
     /// Pose at stage time `t` (inside `t0..t1`).
-    pub fn at(&self, t: Real) -> Pose {
+    pub(crate) fn at(&self, t: Real) -> Pose {
         let dt = t - self.t0;
         Pose {
             x: self.start.x + self.v.x * dt,
@@ -361,7 +356,7 @@ pub struct Motion {
 
 impl Motion {
     /// Holding still at `pose` for the whole stage.
-    pub fn stationary(pose: Pose) -> Motion {
+    pub(crate) fn stationary(pose: Pose) -> Motion {
         Motion {
             pieces: vec![Piece {
                 t0: 0.0,
@@ -378,7 +373,7 @@ impl Motion {
     /// Moving along `path` from arc length `s0` to `s1` covering `per_stage`
     /// metres of arc per stage (speed × dt), then waiting if it arrives early.
     /// Corners and heading changes inside the stage split it into pieces.
-    pub fn along(path: &Path, s0: Real, s1: Real, per_stage: Real) -> Motion {
+    pub(crate) fn along(path: &Path, s0: Real, s1: Real, per_stage: Real) -> Motion {
         let mut cuts = vec![s0];
         for &a in &path.arc {
             if a > s0 + 1e-12 && a < s1 - 1e-12 {
@@ -440,22 +435,6 @@ impl Motion {
         }
     }
 
-    /// The pieces, in time order.
-    pub fn pieces(&self) -> &[Piece] {
-        &self.pieces
-    }
-
-    /// Pose at stage time `t` in 0..1.
-    pub fn at(&self, t: Real) -> Pose {
-        let t = t.clamp(0.0, 1.0);
-        let p = self
-            .pieces
-            .iter()
-            .find(|p| t <= p.t1)
-            .unwrap_or(&self.pieces[self.pieces.len() - 1]);
-        p.at(t)
-    }
-
     fn piece_at(&self, t: Real) -> &Piece {
         self.pieces
             .iter()
@@ -479,7 +458,7 @@ pub struct CheckStats {
 
 impl CheckStats {
     /// Adds another tally into this one.
-    pub fn add(&mut self, other: &CheckStats) {
+    pub(crate) fn add(&mut self, other: &CheckStats) {
         self.distance_queries += other.distance_queries;
         self.culled += other.culled;
     }
@@ -517,7 +496,7 @@ fn circles_apart(ca: Point, ra: Real, cb: Point, rb: Real) -> bool {
 
 /// Whether two robots performing `ma` and `mb` in the same clock (the
 /// `synchronous` model) stay clear at every instant of the stage.
-pub fn sync_clear(a: &Shape, ma: &Motion, b: &Shape, mb: &Motion, stats: &mut CheckStats) -> bool {
+pub(crate) fn sync_clear(a: &Shape, ma: &Motion, b: &Shape, mb: &Motion, stats: &mut CheckStats) -> bool {
     if circles_apart(ma.center, ma.radius + a.reach, mb.center, mb.radius + b.reach) {
         stats.culled += 1;
         return true;
@@ -584,7 +563,7 @@ fn sync_interval_clear(
 
 /// Whether the regions two robots sweep during `ma` and `mb` are clear of
 /// each other whatever their relative timing (the `delay_robust` model).
-pub fn swept_clear(a: &Shape, ma: &Motion, b: &Shape, mb: &Motion, stats: &mut CheckStats) -> bool {
+pub(crate) fn swept_clear(a: &Shape, ma: &Motion, b: &Shape, mb: &Motion, stats: &mut CheckStats) -> bool {
     if circles_apart(ma.center, ma.radius + a.reach, mb.center, mb.radius + b.reach) {
         stats.culled += 1;
         return true;
@@ -691,7 +670,7 @@ fn segment_min_norm(r0: Vector, d: Vector) -> Real {
 }
 
 /// Distance between segments `p..p+d` and `q..q+e`.
-pub fn segment_segment_distance(p: Point, d: Vector, q: Point, e: Vector) -> Real {
+pub(crate) fn segment_segment_distance(p: Point, d: Vector, q: Point, e: Vector) -> Real {
     // Minimum of |(p - q) + u d - v e| over the unit square: either interior
     // (segments cross) or on one of the four edges.
     let r = p - q;

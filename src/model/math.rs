@@ -3,21 +3,21 @@
 //! Everything else names `Real`, `Point`, `Vector` and `Isometry` from here,
 //! so moving to 3-D (parry3d) or to another precision touches this module only.
 
-pub use parry2d_f64::math::Real;
+pub(crate) use parry2d_f64::math::Real;
 
 /// A point in the plane (metres).
-pub type Point = parry2d_f64::math::Point<Real>;
+pub(crate) type Point = parry2d_f64::math::Point<Real>;
 /// A displacement or velocity in the plane.
-pub type Vector = parry2d_f64::math::Vector<Real>;
+pub(crate) type Vector = parry2d_f64::math::Vector<Real>;
 /// A rigid placement of a robot: translation and heading.
-pub type Isometry = parry2d_f64::math::Isometry<Real>;
+pub(crate) type Isometry = parry2d_f64::math::Isometry<Real>;
 
 /// Interiors that overlap by less than this many metres count as touching,
 /// not as a collision. Continuous checks guarantee that a transition they
 /// call free never overlaps by more than `2 * TOUCH_TOLERANCE`.
-pub const TOUCH_TOLERANCE: Real = 5e-8;
+pub(crate) const TOUCH_TOLERANCE: Real = 5e-8;
 
 /// Builds the placement of a robot whose reference point is at `(x, y)` with heading `theta`.
-pub fn isometry(x: Real, y: Real, theta: Real) -> Isometry {
+pub(crate) fn isometry(x: Real, y: Real, theta: Real) -> Isometry {
     Isometry::new(Vector::new(x, y), theta)
 }

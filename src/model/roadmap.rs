@@ -14,7 +14,7 @@ use crate::model::geometry::Path;
 use crate::model::scenario::{Problem, RoadmapFile};
 
 /// Most incident steps one cell may have: actions are one byte, 0 = halt.
-pub const MAX_DEGREE: usize = 254;
+pub(crate) const MAX_DEGREE: usize = 254;
 
 /// A node of a validated roadmap.
 #[derive(Clone, Debug, PartialEq)]
@@ -50,12 +50,12 @@ pub struct Roadmap {
 
 impl Roadmap {
     /// Index of the node called `name`.
-    pub fn node(&self, name: &str) -> Option<usize> {
+    pub(crate) fn node(&self, name: &str) -> Option<usize> {
         self.nodes.iter().position(|n| n.name == name)
     }
 
     /// Whether `to` can be reached from `from` along edges.
-    pub fn connected(&self, from: usize, to: usize) -> bool {
+    pub(crate) fn connected(&self, from: usize, to: usize) -> bool {
         let mut adj = vec![Vec::new(); self.nodes.len()];
         for e in &self.edges {
             adj[e.from].push(e.to);
@@ -80,7 +80,7 @@ impl Roadmap {
 
     /// A one-edge roadmap along a fixed path, from node `start` to node `goal`
     /// (how a fixed-path robot takes part in a roadmap scenario: it may also back up).
-    pub fn from_path(label: String, path: Path) -> Roadmap {
+    pub(crate) fn from_path(label: String, path: Path) -> Roadmap {
         let (a, b) = (path.start_pose(), path.end_pose());
         Roadmap {
             label,

@@ -38,7 +38,7 @@ pub enum CollisionModel {
 
 impl CollisionModel {
     /// The name used in scenario files and JSON output.
-    pub fn as_str(self) -> &'static str {
+    pub(crate) fn as_str(self) -> &'static str {
         match self {
             CollisionModel::Synchronous => "synchronous",
             CollisionModel::DelayRobust => "delay_robust",
@@ -91,7 +91,7 @@ pub enum LossConvention {
 
 impl LossConvention {
     /// The name used in scenario files and JSON output.
-    pub fn as_str(self) -> &'static str {
+    pub(crate) fn as_str(self) -> &'static str {
         match self {
             LossConvention::TimeAway => "time_away",
             LossConvention::Arrival => "arrival",
@@ -289,7 +289,7 @@ impl Robot {
     }
 
     /// Pose where the robot starts.
-    pub fn start_pose(&self) -> Pose {
+    pub(crate) fn start_pose(&self) -> Pose {
         match &self.route {
             Route::Path(p) => p.start_pose(),
             Route::Roadmap(r) => node_pose(r, r.start),
@@ -297,7 +297,7 @@ impl Robot {
     }
 
     /// Pose where the robot must end.
-    pub fn goal_pose(&self) -> Pose {
+    pub(crate) fn goal_pose(&self) -> Pose {
         match &self.route {
             Route::Path(p) => p.end_pose(),
             Route::Roadmap(r) => node_pose(r, r.goal),
@@ -347,7 +347,7 @@ pub struct Scenario {
 impl Scenario {
     /// Whether this is a roadmap scenario (some robot moves on a roadmap;
     /// fixed-path robots then take part as one-edge roadmaps).
-    pub fn is_roadmap(&self) -> bool {
+    pub(crate) fn is_roadmap(&self) -> bool {
         self.robots.iter().any(|r| matches!(r.route, Route::Roadmap(_)))
     }
 }
@@ -442,7 +442,7 @@ pub fn parse(label: &str, text: &str) -> Result<Scenario, ScenarioError> {
 }
 
 /// Validates a parsed scenario file into a [`Scenario`], reporting every problem found.
-pub fn validate(label: &str, raw: &ScenarioFile) -> Result<Scenario, ScenarioError> {
+pub(crate) fn validate(label: &str, raw: &ScenarioFile) -> Result<Scenario, ScenarioError> {
     let mut problems: Vec<Problem> = Vec::new();
 
     if raw.name.trim().is_empty() {
@@ -765,7 +765,7 @@ fn route_of(
 }
 
 /// The JSON Schema of scenario files, generated from [`ScenarioFile`].
-pub fn json_schema() -> serde_json::Value {
+pub(crate) fn json_schema() -> serde_json::Value {
     let schema = schemars::schema_for!(ScenarioFile);
     serde_json::to_value(&schema).unwrap_or(serde_json::Value::Null)
 }
@@ -778,7 +778,7 @@ pub fn json_schema_text() -> String {
 }
 
 /// 64-bit FNV-1a: a small, stable, non-cryptographic hash for scenario identity.
-pub fn fnv1a64(bytes: &[u8]) -> u64 {
+pub(crate) fn fnv1a64(bytes: &[u8]) -> u64 {
     let mut h: u64 = 0xcbf2_9ce4_8422_2325;
     for b in bytes {
         h ^= *b as u64;

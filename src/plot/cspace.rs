@@ -183,7 +183,7 @@ fn outline_at(grid: &PairGrid, k: usize) -> Vec<[(f64, f64); 2]> {
 }
 
 /// Draws the coordination-space figure of a scene.
-pub fn svg(scene: &Scene) -> Result<String, PlotError> {
+pub(crate) fn svg(scene: &Scene) -> Result<String, PlotError> {
     let grids = scene.pair_grids()?;
     let simplified: Vec<Simplified> = grids.iter().map(simplify).collect();
     match (scene.robots(), scene.is_roadmap()) {
@@ -196,7 +196,7 @@ pub fn svg(scene: &Scene) -> Result<String, PlotError> {
 
 /// What the planes of a roadmap figure show, in one or two sentences
 /// (none for fixed paths, where every axis holds every cell).
-pub fn roadmap_caption(scene: &Scene) -> Option<Vec<String>> {
+pub(crate) fn roadmap_caption(scene: &Scene) -> Option<Vec<String>> {
     if !scene.is_roadmap() {
         return None;
     }

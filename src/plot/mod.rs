@@ -40,7 +40,7 @@ use crate::solver::SolveError;
 use crate::table::select::{self, WeightsError};
 use crate::table::{self, ProblemKind, TableBuf, TableFileError, TableLookupError, TableMeta, TableView};
 
-pub use crate::fleet::trace::{Trace, TraceError};
+pub(crate) use crate::fleet::trace::{Trace, TraceError};
 
 /// Which figure `paracord plot` draws.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
@@ -53,16 +53,7 @@ pub enum PlotKind {
     Workspace,
 }
 
-impl PlotKind {
-    /// The name used on the command line.
-    pub fn as_str(self) -> &'static str {
-        match self {
-            PlotKind::Cspace => "cspace",
-            PlotKind::Timing => "timing",
-            PlotKind::Workspace => "workspace",
-        }
-    }
-}
+impl PlotKind {}
 
 /// How the strategy a figure singles out is chosen.
 #[derive(Clone, Debug, PartialEq)]
@@ -265,7 +256,7 @@ pub struct Input {
 
 impl InputKind {
     /// Reads the first bytes of `input`.
-    pub fn of(input: &Path) -> Result<InputKind, InputError> {
+    pub(crate) fn of(input: &Path) -> Result<InputKind, InputError> {
         let mut head = Vec::with_capacity(8);
         std::fs::File::open(input)
             .and_then(|f| f.take(8).read_to_end(&mut head))
@@ -282,7 +273,12 @@ impl InputKind {
 
     /// Loads `input` as this kind: a table as it is, a scenario built on the
     /// spot with `threads` threads for the pairwise tables (0 = all cores).
-    pub fn load(self, input: &Path, threads: usize, progress: &dyn Progress) -> Result<Input, InputError> {
+    pub(crate) fn load(
+        self,
+        input: &Path,
+        threads: usize,
+        progress: &dyn Progress,
+    ) -> Result<Input, InputError> {
         match self {
             InputKind::Table => Ok(Input {
                 table: TableBuf::load(input)?,
@@ -322,12 +318,12 @@ pub struct Strategy {
 
 impl Strategy {
     /// Stages from the start to the goal.
-    pub fn stages(&self) -> usize {
+    pub(crate) fn stages(&self) -> usize {
         self.cells.len().saturating_sub(1)
     }
 
     /// Whether robot `robot` moves (changes cell) during stage `stage` (1-based).
-    pub fn moves(&self, robot: usize, stage: usize) -> bool {
+    pub(crate) fn moves(&self, robot: usize, stage: usize) -> bool {
         self.cells[stage][robot] != self.cells[stage - 1][robot]
     }
 
@@ -394,7 +390,7 @@ pub struct Scene {
 impl Scene {
     /// A scene from a table view; `space` (when the table was just built
     /// from a scenario) saves recomputing the invalid sets.
-    pub fn from_view(
+    pub(crate) fn from_view(
         view: &TableView<'_>,
         space: Option<Space>,
         choice: Choice,
@@ -462,7 +458,11 @@ impl Scene {
     /// and picks the strategy `choice` names. `weights` of [`Choice::Weights`]
     /// are checked against the robot count; `None` weights mean the table's
     /// defaults.
-    pub fn load(input: &Path, strategy: Option<usize>, weights: Option<&str>) -> Result<Scene, PlotError> {
+    pub(crate) fn load(
+        input: &Path,
+        strategy: Option<usize>,
+        weights: Option<&str>,
+    ) -> Result<Scene, PlotError> {
         let file = input.display().to_string();
         let kind = InputKind::of(input)?;
         let weights_err = |text: &str| {
@@ -488,22 +488,22 @@ impl Scene {
     }
 
     /// Number of robots.
-    pub fn robots(&self) -> usize {
+    pub(crate) fn robots(&self) -> usize {
         self.meta.robots.len()
     }
 
     /// Whether the robots are on roadmaps.
-    pub fn is_roadmap(&self) -> bool {
+    pub(crate) fn is_roadmap(&self) -> bool {
         self.roadmaps.is_some()
     }
 
     /// The last cell of robot `i` (its goal on a fixed path).
-    pub fn last_cell(&self, i: usize) -> u32 {
+    pub(crate) fn last_cell(&self, i: usize) -> u32 {
         self.meta.robots[i].cells - 1
     }
 
     /// The start cell of robot `i`.
-    pub fn start_cell(&self, i: usize) -> u32 {
+    pub(crate) fn start_cell(&self, i: usize) -> u32 {
         match &self.roadmaps {
             Some(g) => g[i].start,
             None => 0,
@@ -511,7 +511,7 @@ impl Scene {
     }
 
     /// The goal cell of robot `i`.
-    pub fn goal_cell(&self, i: usize) -> u32 {
+    pub(crate) fn goal_cell(&self, i: usize) -> u32 {
         match &self.roadmaps {
             Some(g) => g[i].goal,
             None => self.last_cell(i),
@@ -533,7 +533,7 @@ impl Scene {
     }
 
     /// The chosen strategy, if any.
-    pub fn chosen_strategy(&self) -> Option<&Strategy> {
+    pub(crate) fn chosen_strategy(&self) -> Option<&Strategy> {
         self.chosen.map(|k| &self.strategies[k])
     }
 
@@ -543,7 +543,7 @@ impl Scene {
     /// the motion table's bit for both robots standing still), else
     /// recomputed from the shapes and cell poses the table records (the
     /// same static check).
-    pub fn pair_grids(&self) -> Result<Vec<PairGrid>, PlotError> {
+    pub(crate) fn pair_grids(&self) -> Result<Vec<PairGrid>, PlotError> {
         let axes = self.axes();
         let n = self.robots();
         let cells: usize = (0..n)
@@ -638,7 +638,7 @@ impl Scene {
     }
 
     /// One line saying which strategy is chosen and why, for captions.
-    pub fn choice_text(&self) -> String {
+    pub(crate) fn choice_text(&self) -> String {
         match (self.chosen, &self.choice) {
             (None, _) => "no minimal strategy from the start".to_string(),
             (Some(k), Choice::Strategy(_)) => {
@@ -658,7 +658,7 @@ impl Scene {
 
 /// At most this many cells, summed over the pairs, go into the coordination
 /// planes (a roadmap table without a plan has every cell on its axes).
-pub const MAX_PLANE_CELLS: usize = 50_000_000;
+pub(crate) const MAX_PLANE_CELLS: usize = 50_000_000;
 
 /// The data of a figure's outermost group: what it is and of what.
 pub(crate) fn figure_data(scene: &Scene, kind: &str) -> Vec<(&'static str, String)> {
@@ -696,7 +696,7 @@ pub(crate) fn list<T: fmt::Display>(xs: &[T]) -> String {
 
 /// The colour of minimal strategy `k` (distinct for every k: ten
 /// well-separated hues, then golden-angle steps around the colour wheel).
-pub fn strategy_colour(k: usize) -> RGBColor {
+pub(crate) fn strategy_colour(k: usize) -> RGBColor {
     const TAB10: [RGBColor; 10] = [
         RGBColor(31, 119, 180),
         RGBColor(255, 127, 14),
@@ -717,7 +717,7 @@ pub fn strategy_colour(k: usize) -> RGBColor {
 }
 
 /// The colour of robot `i` in workspace, timing and replay pictures.
-pub fn robot_colour(i: usize) -> RGBColor {
+pub(crate) fn robot_colour(i: usize) -> RGBColor {
     const ROBOTS: [RGBColor; 8] = [
         RGBColor(0, 114, 178),
         RGBColor(213, 94, 0),
@@ -738,13 +738,13 @@ fn hsl_to_rgb(c: HSLColor) -> RGBColor {
 }
 
 /// `#RRGGBB` of a colour, as the SVG backend writes it.
-pub fn hex(c: RGBColor) -> String {
+pub(crate) fn hex(c: RGBColor) -> String {
     format!("#{:02X}{:02X}{:02X}", c.0, c.1, c.2)
 }
 
 /// What a plot or replay command wrote.
 #[derive(Clone, Debug)]
-pub struct Written {
+pub(crate) struct Written {
     /// The output file.
     pub file: PathBuf,
     /// Its size in bytes.
@@ -806,7 +806,7 @@ pub fn svg(scene: &Scene, kind: PlotKind) -> Result<String, PlotError> {
 
 /// `paracord plot INPUT --kind K [--strategy K] [--weights ..] -o FILE.svg`:
 /// loads a scenario or table, draws the figure and writes it.
-pub fn plot_command(
+pub(crate) fn plot_command(
     input: &Path,
     kind: PlotKind,
     strategy: Option<usize>,
@@ -852,7 +852,11 @@ pub fn plot_command(
 /// `paracord replay INPUT [--trace RUN] -o FILE.html`: writes a self-contained
 /// page animating the strategy the table's default weights select, or the
 /// recorded run in `trace` (format: [`Trace`]).
-pub fn replay_command(input: &Path, trace: Option<&Path>, output: &Path) -> Result<Written, PlotError> {
+pub(crate) fn replay_command(
+    input: &Path,
+    trace: Option<&Path>,
+    output: &Path,
+) -> Result<Written, PlotError> {
     check_output(output, "replay", "an HTML page", &["html", "htm"])?;
     let scene = Scene::load(input, None, None)?;
     let (trace, what) = match trace {

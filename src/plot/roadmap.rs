@@ -9,7 +9,7 @@ use crate::model::geometry::Path;
 use super::Strategy;
 
 /// Each edge of a cell graph as a path from its `from` node to its `to` node.
-pub fn edge_paths(g: &RoadmapGeometry) -> Result<Vec<Path>, RoadmapGeometryError> {
+pub(crate) fn edge_paths(g: &RoadmapGeometry) -> Result<Vec<Path>, RoadmapGeometryError> {
     g.edges
         .iter()
         .enumerate()
@@ -21,12 +21,12 @@ pub fn edge_paths(g: &RoadmapGeometry) -> Result<Vec<Path>, RoadmapGeometryError
 }
 
 /// The step of a stage's move from cell `a` to cell `b`, if they are neighbours.
-pub fn step(g: &RoadmapGeometry, a: u32, b: u32) -> Option<&StepMeta> {
+pub(crate) fn step(g: &RoadmapGeometry, a: u32, b: u32) -> Option<&StepMeta> {
     g.steps_from(a).iter().find(|s| s.to == b)
 }
 
 /// The pose after covering `covered` metres of step `s` (clamped to the step).
-pub fn pose_along(paths: &[Path], s: &StepMeta, covered: f64) -> [f64; 3] {
+pub(crate) fn pose_along(paths: &[Path], s: &StepMeta, covered: f64) -> [f64; 3] {
     let span = s.to_arc - s.from_arc;
     let d = covered.clamp(0.0, span.abs());
     paths[s.edge as usize]
@@ -36,7 +36,7 @@ pub fn pose_along(paths: &[Path], s: &StepMeta, covered: f64) -> [f64; 3] {
 
 /// `[x, y]` of step `s` from its start to its end, through every waypoint of
 /// its edge in between.
-pub fn step_polyline(g: &RoadmapGeometry, paths: &[Path], s: &StepMeta) -> Vec<(f64, f64)> {
+pub(crate) fn step_polyline(g: &RoadmapGeometry, paths: &[Path], s: &StepMeta) -> Vec<(f64, f64)> {
     let e = s.edge as usize;
     let path = &paths[e];
     let at = |arc: f64| {
@@ -68,7 +68,7 @@ pub fn step_polyline(g: &RoadmapGeometry, paths: &[Path], s: &StepMeta) -> Vec<(
 }
 
 /// The cells robot `robot` visits in strategy `s`, in order of first visit.
-pub fn first_visits(s: &Strategy, robot: usize) -> Vec<u32> {
+pub(crate) fn first_visits(s: &Strategy, robot: usize) -> Vec<u32> {
     let mut out: Vec<u32> = Vec::new();
     for c in &s.cells {
         if !out.contains(&c[robot]) {
@@ -81,7 +81,7 @@ pub fn first_visits(s: &Strategy, robot: usize) -> Vec<u32> {
 /// The route of robot `robot` in strategy `s` as one polyline along its
 /// edges (`[x, y]`), from its start to its goal; a move between cells that
 /// are not neighbours (a corrupted table) is drawn straight.
-pub fn route(
+pub(crate) fn route(
     g: &RoadmapGeometry,
     paths: &[Path],
     poses: &[[f64; 3]],
@@ -116,7 +116,7 @@ pub fn route(
 
 /// The `from` and `to` node (cell) of every edge, read from the steps out of
 /// the node cells (a step leaving a node at arc 0 starts at its edge's `from`).
-pub fn edge_ends(g: &RoadmapGeometry) -> Vec<(Option<u32>, Option<u32>)> {
+pub(crate) fn edge_ends(g: &RoadmapGeometry) -> Vec<(Option<u32>, Option<u32>)> {
     let mut ends = vec![(None, None); g.edges.len()];
     for c in 0..g.nodes.len() as u32 {
         for s in g.steps_from(c) {
@@ -134,7 +134,7 @@ pub fn edge_ends(g: &RoadmapGeometry) -> Vec<(Option<u32>, Option<u32>)> {
 
 /// A short name of cell `c`: the node's name, or `name>name.k` for the
 /// k-th cell inside the edge between those nodes.
-pub fn cell_name(g: &RoadmapGeometry, c: u32) -> String {
+pub(crate) fn cell_name(g: &RoadmapGeometry, c: u32) -> String {
     if let Some(n) = g.nodes.get(c as usize) {
         return n.clone();
     }
@@ -159,7 +159,7 @@ pub fn cell_name(g: &RoadmapGeometry, c: u32) -> String {
 /// The distinct roadmaps of a fleet: robots whose graphs have the same
 /// nodes, positions and edges share one. Each entry lists its robots, the
 /// first of them the one whose graph is drawn.
-pub fn shared(roadmaps: &[RoadmapGeometry]) -> Vec<Vec<usize>> {
+pub(crate) fn shared(roadmaps: &[RoadmapGeometry]) -> Vec<Vec<usize>> {
     let mut groups: Vec<Vec<usize>> = Vec::new();
     for (i, g) in roadmaps.iter().enumerate() {
         let same = |h: &RoadmapGeometry| h.nodes == g.nodes && h.node_at == g.node_at && h.edges == g.edges;

@@ -51,7 +51,7 @@ impl Groups {
     }
 
     /// Starts `<g class="{class}" data-{k}="{v}"..>` at this point of the drawing.
-    pub fn open<DB: DrawingBackend>(
+    pub(crate) fn open<DB: DrawingBackend>(
         &mut self,
         area: &DrawingArea<DB, Shift>,
         class: &str,
@@ -66,12 +66,15 @@ impl Groups {
     }
 
     /// Ends the innermost open group.
-    pub fn close<DB: DrawingBackend>(&mut self, area: &DrawingArea<DB, Shift>) -> Result<(), PlotError> {
+    pub(crate) fn close<DB: DrawingBackend>(
+        &mut self,
+        area: &DrawingArea<DB, Shift>,
+    ) -> Result<(), PlotError> {
         self.mark(area, "</g>".to_string())
     }
 
     /// Replaces the markers in `svg` (plotters' finished output) by the group tags.
-    pub fn finish(self, svg: &str) -> String {
+    pub(crate) fn finish(self, svg: &str) -> String {
         let mut out = String::with_capacity(svg.len() + self.tags.len() * 40);
         let mut rest = svg;
         while let Some(m) = rest.find(MARK) {

@@ -26,7 +26,7 @@ const MAX_CELL_W: u32 = 28;
 const MIN_CELL_W: u32 = 6;
 
 /// Draws the timing diagrams of every minimal strategy of a scene.
-pub fn svg(scene: &Scene) -> Result<String, PlotError> {
+pub(crate) fn svg(scene: &Scene) -> Result<String, PlotError> {
     if scene.strategies.is_empty() {
         return Err(PlotError::NoPlan {
             scenario: scene.meta.scenario.clone(),

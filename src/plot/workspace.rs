@@ -45,7 +45,7 @@ fn reach(shape: &ShapeMeta) -> f64 {
 }
 
 /// A body's outline at pose `[x, y, theta]`, in metres.
-pub fn outline(shape: &ShapeMeta, pose: [f64; 3]) -> Vec<(f64, f64)> {
+pub(crate) fn outline(shape: &ShapeMeta, pose: [f64; 3]) -> Vec<(f64, f64)> {
     let [x, y, t] = pose;
     let (sin, cos) = t.sin_cos();
     match shape {
@@ -63,7 +63,7 @@ pub fn outline(shape: &ShapeMeta, pose: [f64; 3]) -> Vec<(f64, f64)> {
 }
 
 /// Draws the workspace figure of a scene.
-pub fn svg(scene: &Scene) -> Result<String, PlotError> {
+pub(crate) fn svg(scene: &Scene) -> Result<String, PlotError> {
     let robots = &scene.meta.robots;
     let pad = robots.iter().map(|r| reach(&r.shape)).fold(0.0, f64::max) + 0.3;
     let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);

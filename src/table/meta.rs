@@ -41,7 +41,7 @@ pub enum ShapeMeta {
 
 impl ShapeMeta {
     /// The body as a geometry shape, or why the recorded shape is unusable.
-    pub fn shape(&self) -> Result<Shape, ShapeMetaError> {
+    pub(crate) fn shape(&self) -> Result<Shape, ShapeMetaError> {
         match self {
             ShapeMeta::Disc(r) if r.is_finite() && *r > 0.0 => Ok(Shape::disc(*r)),
             ShapeMeta::Disc(r) => Err(ShapeMetaError::Radius { radius: *r }),

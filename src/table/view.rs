@@ -219,18 +219,8 @@ impl TableLayout {
     }
 
     /// Each robot's cell graph, for roadmap tables.
-    pub fn roadmaps(&self) -> Option<&[RoadmapGeometry]> {
+    pub(crate) fn roadmaps(&self) -> Option<&[RoadmapGeometry]> {
         self.roadmaps.as_deref()
-    }
-
-    /// Total length in bytes.
-    pub fn len(&self) -> usize {
-        self.total_len
-    }
-
-    /// Never true: a table has at least its header.
-    pub fn is_empty(&self) -> bool {
-        false
     }
 }
 
@@ -463,7 +453,7 @@ impl<'a> TableView<'a> {
     }
 
     /// Number of robots.
-    pub fn robots(&self) -> usize {
+    pub(crate) fn robots(&self) -> usize {
         self.layout.meta.robots.len()
     }
 
@@ -483,7 +473,7 @@ impl<'a> TableView<'a> {
     }
 
     /// Each robot's cell graph, for roadmap tables.
-    pub fn roadmaps(&self) -> Option<&[RoadmapGeometry]> {
+    pub(crate) fn roadmaps(&self) -> Option<&[RoadmapGeometry]> {
         self.layout.roadmaps.as_deref()
     }
 
@@ -497,7 +487,7 @@ impl<'a> TableView<'a> {
 
     /// The cell robot `robot` reaches from `cell` with action byte `action`
     /// (0 halts), or why that action does not exist there.
-    pub fn step_target(&self, robot: usize, cell: u32, action: u8) -> Result<u32, BadAction> {
+    pub(crate) fn step_target(&self, robot: usize, cell: u32, action: u8) -> Result<u32, BadAction> {
         if action == 0 {
             return Ok(cell);
         }
@@ -551,7 +541,7 @@ impl<'a> TableView<'a> {
     }
 
     /// Writes the cells of `state` into `out` (one per robot).
-    pub fn cells_into(&self, state: u64, out: &mut [u32]) {
+    pub(crate) fn cells_into(&self, state: u64, out: &mut [u32]) {
         for (i, c) in out.iter_mut().enumerate().take(self.robots()) {
             *c = self.cell_of(state, i);
         }
@@ -613,7 +603,7 @@ impl<'a> TableView<'a> {
 
     /// Loss of robot `robot` in global entry `g` (from [`entry_range`](Self::entry_range)).
     #[inline]
-    pub fn loss(&self, g: u64, robot: usize) -> u32 {
+    pub(crate) fn loss(&self, g: u64, robot: usize) -> u32 {
         u32_at(
             self.body,
             self.layout.losses.start + (g as usize * self.robots() + robot) * 4,
@@ -621,7 +611,7 @@ impl<'a> TableView<'a> {
     }
 
     /// Writes the loss vector of global entry `g` into `out`.
-    pub fn losses_into(&self, g: u64, out: &mut [u32]) {
+    pub(crate) fn losses_into(&self, g: u64, out: &mut [u32]) {
         for (i, l) in out.iter_mut().enumerate().take(self.robots()) {
             *l = self.loss(g, i);
         }
@@ -637,13 +627,13 @@ impl<'a> TableView<'a> {
     /// Action byte of robot `robot` in global entry `g`: 0 halt, k > 0 the
     /// k-th move (fixed paths: 1 = advance; see [`step_target`](Self::step_target)).
     #[inline]
-    pub fn action(&self, g: u64, robot: usize) -> u8 {
+    pub(crate) fn action(&self, g: u64, robot: usize) -> u8 {
         self.body[self.layout.actions.start + g as usize * self.robots() + robot]
     }
 
     /// Raw continuation index of global entry `g` ([`super::NO_NEXT`] at the goal).
     #[inline]
-    pub fn next_raw(&self, g: u64) -> u16 {
+    pub(crate) fn next_raw(&self, g: u64) -> u16 {
         let at = self.layout.next.start + g as usize * 2;
         u16::from_le_bytes([self.body[at], self.body[at + 1]])
     }
@@ -708,7 +698,7 @@ pub struct TableBuf {
 
 impl TableBuf {
     /// Verifies `bytes` (header, metadata, sections and body checksum).
-    pub fn from_bytes(bytes: Vec<u8>) -> Result<TableBuf, TableLoadError> {
+    pub(crate) fn from_bytes(bytes: Vec<u8>) -> Result<TableBuf, TableLoadError> {
         let layout = TableLayout::parse(&bytes)?;
         layout.view(&bytes)?.verify_body()?;
         Ok(TableBuf { bytes, layout })
@@ -725,7 +715,7 @@ impl TableBuf {
     }
 
     /// A view for lookups (cheap: the bytes were verified when loaded).
-    pub fn view(&self) -> TableView<'_> {
+    pub(crate) fn view(&self) -> TableView<'_> {
         TableView {
             layout: Cow::Borrowed(&self.layout),
             body: &self.bytes[self.layout.body_offset..],
@@ -740,10 +730,5 @@ impl TableBuf {
     /// The raw bytes.
     pub fn bytes(&self) -> &[u8] {
         &self.bytes
-    }
-
-    /// Gives the raw bytes back.
-    pub fn into_bytes(self) -> Vec<u8> {
-        self.bytes
     }
 }
