@@ -1,7 +1,7 @@
 //! paracord: every Pareto-optimal joint plan for robots with independent
 //! goals, computed offline into a flat table that executors read zero-copy.
 //!
-//! The library follows one scenario through its layers (DESIGN.md §6), each
+//! The library follows one scenario through its layers (docs/design.md, "Layout of the source"), each
 //! folder one layer, imports pointing down only:
 //! [`model`] → [`cspace`] → [`solver`] → [`table`] → [`build`] →
 //! [`fleet`] → [`plot`]; [`import`] reads foreign formats into scenarios,

@@ -1,4 +1,4 @@
-//! Bad input through the real `paracord` binary (INTERFACE.md, "Errors"):
+//! Bad input through the real `paracord` binary (docs/reference.md, "Errors"):
 //! every case exits non-zero, never panics or prints a backtrace, and says on
 //! one stderr line which file, which field and which value is wrong.
 //!

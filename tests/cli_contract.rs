@@ -1,4 +1,4 @@
-//! The command-line contract of INTERFACE.md, checked on the bundled
+//! The command-line contract of docs/reference.md, checked on the bundled
 //! scenarios through the real `paracord` binary: the `solve --json` output,
 //! `--from` and `--weights`, `build` + `inspect --json`, solving from a table,
 //! and a scenario with no plan.
@@ -47,7 +47,7 @@ fn scenarios() -> Vec<String> {
 }
 
 /// What the scenario file says about one robot, computed here from
-/// INTERFACE.md rather than asked of paracord.
+/// docs/reference.md rather than asked of paracord.
 struct RobotFacts {
     name: String,
     /// `n_i`, the goal cell.

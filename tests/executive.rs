@@ -1,4 +1,4 @@
-//! The executive of DESIGN.md §5 as separate OS processes over real iceoryx2
+//! The executive of docs/design.md, "The executive" as separate OS processes over real iceoryx2
 //! shared memory: `paracord demo` runs, fleets started by hand in any order,
 //! executors and trackers killed and restarted, a weight change mid-run,
 //! refused tables, and clean exits on SIGTERM.

@@ -291,7 +291,7 @@ fn cspace_planes_shade_exactly_the_overlapping_cells_and_draw_every_strategy_thr
 
 /// The stages (1-based) that cost robot `i` of a strategy (its joint states
 /// `cells`, ending at every goal) under the scenario's loss convention
-/// (INTERFACE.md): `time_away`, every stage but those it begins at its goal
+/// (docs/reference.md): `time_away`, every stage but those it begins at its goal
 /// and stays; `arrival`, those too unless it stays at its goal for good.
 fn costly_stages(cells: &[Vec<u32>], i: usize, arrival: bool) -> Vec<usize> {
     let goal = cells[cells.len() - 1][i];

@@ -1,4 +1,4 @@
-//! Correctness properties of the roadmap table (DESIGN.md §2 item 2).
+//! Correctness properties of the roadmap table (docs/design.md, "The roadmap DP").
 //!
 //! Random small roadmap scenarios (2 and 3 robots; one shared roadmap, a
 //! roadmap each, named or inline, or mixed; straight and polyline edges;
@@ -13,7 +13,7 @@
 //!   along the edge polylines and own signed distances, to check every
 //!   returned schedule densely;
 //! - a deterministic crossroads where a minimal strategy takes more stages
-//!   than the fewest possible (the caution of DESIGN.md §2), and a
+//!   than the fewest possible (the caution of docs/design.md, "The model"), and a
 //!   `time_away` strategy with more stages than its largest loss;
 //! - the bundled H map (two symmetric minimal strategies);
 //! - a classic MAPF sum-of-costs search on random grids, written on grid
@@ -493,7 +493,7 @@ fn every_schedule_is_a_collision_free_walk_with_its_losses() {
 /// r1 drives from w to e; they meet at o. If r1 goes first, r0 waits a
 /// little and everything is over when r1 arrives: the fewest stages. If r0
 /// goes first, r0 rushes home while r1 is held up and arrives later: a
-/// minimal strategy with more stages than the fewest possible (DESIGN.md §2).
+/// minimal strategy with more stages than the fewest possible (docs/design.md, "The model").
 const CROSSROADS: &str = r#"{
   "name": "crossroads",
   "dt": 1.0,
@@ -512,7 +512,7 @@ const CROSSROADS: &str = r#"{
   ]
 }"#;
 
-/// Property 3, DESIGN.md §2's caution: at the crossroads some minimal strategy from
+/// Property 3, docs/design.md, "The model"'s caution: at the crossroads some minimal strategy from
 /// the start takes more stages than another minimal strategy and than the
 /// fewest stages any plan needs (so its first step leads to a state of a
 /// later breadth-first wavefront from the goal); the table still holds every

@@ -1,4 +1,4 @@
-//! The command-line contract for roadmap scenarios (INTERFACE.md, "Roadmap
+//! The command-line contract for roadmap scenarios (docs/reference.md, "Roadmap
 //! scenarios" and "solve --json output"): every bundled roadmap scenario
 //! solves into strategies whose poses start at the start nodes, end at the
 //! goal nodes, move at most one step of `speed * dt` per stage, and whose

@@ -80,7 +80,7 @@ pub(crate) enum Command {
     Solve {
         /// Scenario file (JSON), or a table file built from one.
         input: PathBuf,
-        /// Print the JSON of INTERFACE.md on stdout.
+        /// Print the JSON of docs/reference.md on stdout.
         #[arg(long)]
         json: bool,
         /// Answer from this joint state, one cell per robot: `3,0,5`.

@@ -2,7 +2,7 @@
 //! as typed structs. The same types generate the JSON Schemas in `schemas/`
 //! ([`super::schema`]), so a field added here is a field in the schema.
 //!
-//! The JSON is a contract scripts rely on (INTERFACE.md): field names and
+//! The JSON is a contract scripts rely on (docs/reference.md): field names and
 //! order, and how numbers are written, must not change.
 
 use schemars::JsonSchema;
@@ -11,7 +11,7 @@ use serde::Serialize;
 use crate::model::scenario::{CollisionModel, LossConvention};
 use crate::table::ProblemKind;
 
-/// What `paracord solve --json` prints (INTERFACE.md, "`solve --json` output"): the
+/// What `paracord solve --json` prints (docs/reference.md, "`solve --json` output"): the
 /// minimal strategies from one joint state.
 #[derive(Debug, Serialize, JsonSchema)]
 pub(crate) struct SolveOutput {

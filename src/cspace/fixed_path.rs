@@ -1,6 +1,6 @@
 //! The coordination space of robots on fixed paths: the cells of each robot
 //! along its path, and the pairwise validity tables that exploit its
-//! cylindrical structure (DESIGN.md §1): N(N−1)/2 two-dimensional tables,
+//! cylindrical structure (docs/design.md, "The model"): N(N−1)/2 two-dimensional tables,
 //! built once with continuous checks, so the DP never calls geometry.
 
 use super::{parallel_map, thread_count};

@@ -1,4 +1,4 @@
-//! Coordination spaces (DESIGN.md §1, "cylindrical structure"): the pairwise
+//! Coordination spaces (docs/design.md, "The model", "cylindrical structure"): the pairwise
 //! validity tables that let the solvers look collisions up instead of
 //! computing them. [`fixed_path`] cuts robots' paths into cells and tests
 //! every pair of cells and stage motions; [`roadmap`] does the same over

@@ -6,7 +6,7 @@
 //! at cell `m`, motion `cells_i + k` is step `k` of its cell graph. For every
 //! pair i < j one bit per motion pair says whether the two motions can share a
 //! stage: both bodies clear at its start and end, and clear throughout in the
-//! scenario's collision model (DESIGN.md §1), checked continuously as for
+//! scenario's collision model (docs/design.md, "The model"), checked continuously as for
 //! fixed paths. A joint transition is valid when every pair's bit is set.
 
 use super::{parallel_map, thread_count};

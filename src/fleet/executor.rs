@@ -1,4 +1,4 @@
-//! The executor daemon of one robot (DESIGN.md §5): attaches to the fleet's
+//! The executor daemon of one robot (docs/design.md, "The executive"): attaches to the fleet's
 //! table in shared memory, follows every robot's progress, and at each stage
 //! boundary tells its own robot's tracker to move or halt.
 //!

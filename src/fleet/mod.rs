@@ -1,4 +1,4 @@
-//! The executive (DESIGN.md §5): the processes that run a fleet from a table.
+//! The executive (docs/design.md, "The executive"): the processes that run a fleet from a table.
 //!
 //! [`ipc`] defines every shared-memory message and service once; [`stage`]
 //! is the stage protocol as a pure, clock-injected state machine; the

@@ -1,5 +1,5 @@
 //! The stage protocol of one robot's executor, as a pure state machine
-//! (DESIGN.md §5).
+//! (docs/design.md, "The executive").
 //!
 //! The machine takes events — a progress report from any robot, a control
 //! message, a new table version on offer, and the passing of time — and

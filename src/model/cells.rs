@@ -5,7 +5,7 @@
 //! for `c = 0..=n`, `n = ceil(length / (speed * dt))` ([`cell_count`],
 //! [`cell_arc`]).
 //!
-//! On a roadmap (INTERFACE.md, "Roadmap scenarios"):
+//! On a roadmap (docs/reference.md, "Roadmap scenarios"):
 //! Cells `0..nodes` are the roadmap's nodes, in node order. Each edge of
 //! length l is cut into `k = ceil(l / (speed * dt))` steps from its `from`
 //! node; its `k - 1` interior cells follow, edge by edge. A *step* is one

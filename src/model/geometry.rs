@@ -1,5 +1,5 @@
 //! Robot bodies, poses along paths, and continuous collision checks of stage
-//! motions in both collision models (DESIGN.md §1).
+//! motions in both collision models (docs/design.md, "The model").
 //!
 //! Every check is exact or conservative: a motion reported clear never lets two
 //! interiors overlap by more than `2 * TOUCH_TOLERANCE` at any instant.

@@ -1,4 +1,4 @@
-//! The model (DESIGN.md §1–2): scenarios and their validation, the geometry
+//! The model (docs/design.md, "The model"): scenarios and their validation, the geometry
 //! of robots and their motions, the cells each robot occupies, and loss
 //! vectors with their Pareto order. Everything above this layer works on
 //! these types; this layer imports nothing else of the crate.

@@ -5,18 +5,18 @@
 //! This is the one place that compares and weighs loss vectors: the solvers'
 //! dominance tests ([`no_worse`]) and the weighted selection ([`weighted`])
 //! call these functions rather than copies of them. Both are `#[inline]` and
-//! allocate nothing, so the DP kernels compile them over their fixed-size
-//! arrays as if written in place.
+//! allocate nothing, so the DP kernels inline them into their loops;
+//! [`no_worse`] takes the kernels' fixed-size arrays, so both vectors have
+//! the same length by type.
 
 use std::borrow::Borrow;
 
-/// Whether `a` is no worse than `b`: `a[i] <= b[i]` for every robot (over
-/// the shorter of the two; callers pass vectors of one length).
+/// Whether `a` is no worse than `b`: `a[i] <= b[i]` for every robot.
 ///
 /// `a` may be stored narrower than `b`, as the roadmap DP's compact `u8`
 /// copy of a state's first final label is; it is widened losslessly.
 #[inline]
-pub fn no_worse<A: Copy + Into<u32>>(a: &[A], b: &[u32]) -> bool {
+pub fn no_worse<A: Copy + Into<u32>, const N: usize>(a: &[A; N], b: &[u32; N]) -> bool {
     a.iter().zip(b).all(|(x, y)| (*x).into() <= *y)
 }
 

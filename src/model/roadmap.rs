@@ -1,4 +1,4 @@
-//! Robots on independent roadmaps (DESIGN.md §2 item 2, paper §IV).
+//! Robots on independent roadmaps (docs/design.md, "The roadmap DP", paper §IV).
 //!
 //! A roadmap is a graph of named nodes joined by undirected polyline edges.
 //! [`Roadmap`] is the validated form of a scenario's roadmap; [`crate::model::cells`] cuts

@@ -1,4 +1,4 @@
-//! Scenario files: the JSON form of INTERFACE.md, parsed and validated once
+//! Scenario files: the JSON form of docs/reference.md, parsed and validated once
 //! into a [`Scenario`] that cannot be invalid.
 //!
 //! [`ScenarioFile`] mirrors the JSON exactly (it is also the source of the JSON
@@ -24,7 +24,7 @@ pub const MAX_ROBOTS: usize = 8;
 /// The most joint states a table may have.
 pub const MAX_STATES: u64 = 1 << 31;
 
-/// How collisions between moving robots are judged (DESIGN.md §1).
+/// How collisions between moving robots are judged (docs/design.md, "The model").
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize, JsonSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum CollisionModel {
@@ -52,7 +52,7 @@ impl fmt::Display for CollisionModel {
     }
 }
 
-/// A scenario file exactly as written (INTERFACE.md, "Scenario file").
+/// A scenario file exactly as written (docs/reference.md, "Scenario file").
 #[derive(Clone, Debug, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 #[schemars(title = "paracord scenario")]
@@ -78,7 +78,7 @@ pub struct ScenarioFile {
     pub loss: Option<LossConvention>,
 }
 
-/// Which loss each robot counts (INTERFACE.md, "Roadmap scenarios").
+/// Which loss each robot counts (docs/reference.md, "Roadmap scenarios").
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize, JsonSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum LossConvention {

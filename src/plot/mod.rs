@@ -10,7 +10,7 @@
 //! wrapped in a `<g class=".." data-..>` group naming what it shows, e.g.
 //! `<g class="strategy" data-strategy="1" data-losses="14,10">`.
 //!
-//! Fixed-path tables (DESIGN.md §2.1) and roadmap tables (§2.2) are drawn;
+//! Fixed-path tables (docs/design.md, "The model") and roadmap tables (§2.2) are drawn;
 //! for roadmaps the scene keeps every robot's cell graph
 //! ([`Scene::roadmaps`]) and the figures draw the roadmaps' edges instead of
 //! a path, the robots' routes through them, and coordination planes over
@@ -328,7 +328,7 @@ impl Strategy {
     }
 
     /// Whether stage `stage` (1-based) costs robot `robot`, whose goal cell is
-    /// `goal`, one unit of loss under `loss` (INTERFACE.md): with `time_away`
+    /// `goal`, one unit of loss under `loss` (docs/reference.md): with `time_away`
     /// every stage costs unless the robot begins it at its goal and stays;
     /// with `arrival` such a stage costs too when the robot leaves its goal
     /// later. The stages that cost are the robot's loss.

@@ -1,4 +1,4 @@
-//! The fixed-path dynamic program (DESIGN.md §3, paper Fig. 2).
+//! The fixed-path dynamic program (docs/design.md, "The fixed-path DP", paper Fig. 2).
 //!
 //! Cells are swept in reverse lexicographic order, so every successor is done
 //! first. For each valid joint state s the kernel gathers, over every valid

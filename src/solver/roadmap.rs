@@ -1,6 +1,6 @@
 //! The roadmap dynamic program: complete sets of unique-loss minimal
 //! strategies from every joint state over the product of the robots' cell
-//! graphs (paper §IV, with the correction DESIGN.md §2 asks for).
+//! graphs (paper §IV, with the correction described in docs/design.md, "The roadmap DP").
 //!
 //! The coordination graph has cycles, and with one loss per robot a minimal
 //! strategy can take more stages than the fewest possible, so processing each
@@ -17,7 +17,7 @@
 //! M(s) for every state s, and every label's continuation is the label it was
 //! extended from, which stays final, so next-indices follow real continuations.
 //!
-//! Stage costs (INTERFACE.md): with `time_away` a stage costs robot i one
+//! Stage costs (docs/reference.md): with `time_away` a stage costs robot i one
 //! unless it begins the stage at its goal and halts; with `arrival` it also
 //! costs one when the robot halts at its goal but leaves it later (its
 //! continuation loss is not 0), so a robot's loss is its final arrival stage.

@@ -5,7 +5,7 @@ use serde::{Deserialize, Serialize};
 use crate::model::geometry::{PolygonError, Shape};
 use crate::model::scenario::{CollisionModel, LossConvention};
 
-/// Which problem class a table solves (DESIGN.md §2).
+/// Which problem class a table solves (docs/design.md, "The model").
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub enum ProblemKind {
     /// Robots on fixed paths (paper §III).

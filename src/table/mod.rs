@@ -1,5 +1,5 @@
 //! The table: the product of the offline build and the one thing executors
-//! read (DESIGN.md §4).
+//! read (docs/design.md, "The table format").
 //!
 //! One flat, position-independent byte layout serves on disk, in an iceoryx2
 //! shared-memory sample and in memory:

@@ -3,7 +3,7 @@
 //! brute-force multi-objective search over joint states.
 //!
 //! Nothing here calls paracord's solver. The geometry re-implements what
-//! DESIGN.md §1–2 specifies from the generator's own data (waypoints, bodies,
+//! docs/design.md, "The model" specifies from the generator's own data (waypoints, bodies,
 //! speeds), so it can judge paracord's geometry rather than repeat it.
 
 #![allow(dead_code)]
@@ -99,7 +99,7 @@ pub struct Spec {
     pub robots: Vec<RobotSpec>,
 }
 
-/// The cells of one robot laid out independently (DESIGN.md §2.1).
+/// The cells of one robot laid out independently (docs/design.md, "The model").
 #[derive(Clone, Debug)]
 pub struct Layout {
     /// Metres of arc per stage.

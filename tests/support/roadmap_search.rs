@@ -1,6 +1,6 @@
 //! Test support for `tests/roadmap_properties.rs`: a seeded generator of small
 //! roadmap scenarios, an own reading of roadmap scenario JSON, an own cell
-//! layout and stage motion of each robot (INTERFACE.md, "Roadmap scenarios"),
+//! layout and stage motion of each robot (docs/reference.md, "Roadmap scenarios"),
 //! own signed distances, a forward multi-objective search over joint states
 //! and a classic multi-agent path finding (MAPF) search on grids.
 //!
