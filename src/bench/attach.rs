@@ -37,7 +37,7 @@ use crate::table::{self, TableBuf};
 
 /// What an attaching process is told.
 #[derive(Clone, Debug, Serialize, Deserialize)]
-pub struct AttachSpec {
+pub(crate) struct AttachSpec {
     /// Fleet whose table to attach to.
     pub fleet: String,
     /// Seconds to wait for the table before giving up.
@@ -46,14 +46,14 @@ pub struct AttachSpec {
 
 /// What a loading process is told.
 #[derive(Clone, Debug, Serialize, Deserialize)]
-pub struct LoadSpec {
+pub(crate) struct LoadSpec {
     /// The table file.
     pub file: PathBuf,
 }
 
 /// One attaching process's times, ns from the start of its work.
 #[derive(Clone, Copy, Debug, Serialize, Deserialize)]
-pub struct AttachSample {
+pub(crate) struct AttachSample {
     /// The iceoryx2 node created (`ipc::node`).
     pub node_ns: u64,
     /// Then: the fleet's events service, listener and notifier opened.
@@ -74,7 +74,7 @@ pub struct AttachSample {
 
 /// One loading process's times, ns from the start of its work.
 #[derive(Clone, Copy, Debug, Serialize, Deserialize)]
-pub struct LoadSample {
+pub(crate) struct LoadSample {
     /// File read and verified.
     pub load_ns: u64,
     /// Then: the first decision.
@@ -87,7 +87,7 @@ pub struct LoadSample {
 
 /// One table size.
 #[derive(Clone, Debug, Serialize, Deserialize)]
-pub struct AttachCase {
+pub(crate) struct AttachCase {
     /// `3x355`: robots × cells per robot.
     pub table: String,
     /// Joint states.
@@ -129,7 +129,7 @@ pub struct AttachCase {
 
 /// The attach suite's figures.
 #[derive(Clone, Debug, Serialize, Deserialize)]
-pub struct AttachResults {
+pub(crate) struct AttachResults {
     /// The target.
     pub target: String,
     /// The shared-memory service used and what it costs.
@@ -144,7 +144,7 @@ pub struct AttachResults {
 const CELLS: [u32; 4] = [35, 76, 165, 355];
 
 /// Runs the suite.
-pub fn run(quick: bool) -> Result<AttachResults, BenchError> {
+pub(crate) fn run(quick: bool) -> Result<AttachResults, BenchError> {
     let scratch = Scratch::new("attach")?;
     let sizes: &[u32] = if quick { &CELLS[..2] } else { &CELLS };
     let reps = if quick { 3 } else { 7 };
@@ -272,7 +272,7 @@ fn measure(
 }
 
 /// The attaching peer: prints an [`AttachSample`].
-pub fn attach_main(spec: &str) -> Result<String, BenchError> {
+pub(crate) fn attach_main(spec: &str) -> Result<String, BenchError> {
     let t0 = Instant::now();
     let spec: AttachSpec = parse_spec("attach-shm", spec)?;
     let node = ipc::node(&spec.fleet, &format!("bench-attach.{}", std::process::id()))?;
@@ -317,7 +317,7 @@ pub fn attach_main(spec: &str) -> Result<String, BenchError> {
 }
 
 /// The loading peer: prints a [`LoadSample`].
-pub fn load_main(spec: &str) -> Result<String, BenchError> {
+pub(crate) fn load_main(spec: &str) -> Result<String, BenchError> {
     let t0 = Instant::now();
     let spec: LoadSpec = parse_spec("attach-file", spec)?;
     let buf = TableBuf::load(&spec.file).map_err(|e| BenchError::peer("bench peer attach-file", e))?;
@@ -342,7 +342,7 @@ pub fn load_main(spec: &str) -> Result<String, BenchError> {
 
 impl AttachResults {
     /// The suite's Markdown section.
-    pub fn to_markdown(&self) -> String {
+    pub(crate) fn to_markdown(&self) -> String {
         let mut s = String::from("## Attach: process start to first valid lookup\n\n");
         s.push_str(&format!(
             "Target: {}. Shared memory: {}. Baseline: {}. Medians (min–max) of fresh processes.\n\n",
@@ -385,7 +385,7 @@ impl AttachResults {
     }
 
     /// Median time to first lookup against table bytes, log-log.
-    pub fn svg(&self) -> String {
+    pub(crate) fn svg(&self) -> String {
         let pts = |f: &dyn Fn(&AttachCase) -> u64| -> Vec<(f64, f64)> {
             self.cases
                 .iter()

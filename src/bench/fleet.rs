@@ -12,11 +12,11 @@ use crate::fleet::demo::{self, DemoOptions};
 use crate::fleet::report::Latency;
 
 /// The fleet the suite runs: `scenarios/four-crossing.json`.
-pub const SCENARIO: &str = include_str!("../../scenarios/four-crossing.json");
+pub(crate) const SCENARIO: &str = include_str!("../../scenarios/four-crossing.json");
 
 /// What the fleet suite measured.
 #[derive(Clone, Debug, Serialize, Deserialize)]
-pub struct FleetResults {
+pub(crate) struct FleetResults {
     /// Scenario name.
     pub scenario: String,
     /// Robots in the fleet.
@@ -33,7 +33,7 @@ pub struct FleetResults {
 
 impl FleetResults {
     /// The suite's Markdown table.
-    pub fn to_markdown(&self) -> String {
+    pub(crate) fn to_markdown(&self) -> String {
         format!(
             "## Fleet: stage boundary to command inside a running fleet\n\n\
              `paracord demo` of `{}` ({} robots, {}, {:.1} s). Boundary = the last robot's \
@@ -58,7 +58,7 @@ impl FleetResults {
 }
 
 /// Runs the fleet once (the same run in quick mode: it takes about 15 s).
-pub fn run(_quick: bool) -> Result<FleetResults, BenchError> {
+pub(crate) fn run(_quick: bool) -> Result<FleetResults, BenchError> {
     let dir = std::env::temp_dir().join(format!("paracord-bench-fleet-{}", std::process::id()));
     std::fs::create_dir_all(&dir).map_err(BenchError::io(format!("creating {}", dir.display())))?;
     let file: PathBuf = dir.join("four-crossing.json");

@@ -40,7 +40,7 @@ use crate::fleet::ipc::{self, Command, IpcError, Progress, Receiver, Sender, Svc
 /// How the bytes travel.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
-pub enum Transport {
+pub(crate) enum Transport {
     /// iceoryx2 shared memory, as the executive uses it.
     Iceoryx2,
     /// A Unix domain stream socket.
@@ -50,7 +50,7 @@ pub enum Transport {
 /// Which message is sent.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
-pub enum MsgPath {
+pub(crate) enum MsgPath {
     /// [`Command`], executor → tracker.
     Command,
     /// [`Progress`], tracker → executors.
@@ -59,7 +59,7 @@ pub enum MsgPath {
 
 /// How often a message is sent.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-pub enum Rate {
+pub(crate) enum Rate {
     /// Every 10 ms.
     #[serde(rename = "100Hz")]
     Hz100,
@@ -92,7 +92,7 @@ impl Rate {
 /// How a receiver learns that a message is there.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
-pub enum WaitMode {
+pub(crate) enum WaitMode {
     /// Spinning on the subscriber or a non-blocking socket.
     BusyPoll,
     /// Sleeping until woken: iceoryx2 event + wait set, or a blocking `read`.
@@ -110,7 +110,7 @@ impl WaitMode {
 
 /// What the two peers of one case are told.
 #[derive(Clone, Debug, Serialize, Deserialize)]
-pub struct CaseSpec {
+pub(crate) struct CaseSpec {
     /// Transport.
     pub transport: Transport,
     /// Message.
@@ -131,7 +131,7 @@ pub struct CaseSpec {
 
 /// One case's figures.
 #[derive(Clone, Debug, Serialize, Deserialize)]
-pub struct CaseResult {
+pub(crate) struct CaseResult {
     /// Transport.
     pub transport: Transport,
     /// Message.
@@ -148,7 +148,7 @@ pub struct CaseResult {
 
 /// iceoryx2 against the Unix socket for one (path, rate, wait).
 #[derive(Clone, Debug, Serialize, Deserialize)]
-pub struct Comparison {
+pub(crate) struct Comparison {
     /// Message.
     pub path: MsgPath,
     /// Send rate.
@@ -171,7 +171,7 @@ pub struct Comparison {
 
 /// The IPC suite's figures.
 #[derive(Clone, Debug, Serialize, Deserialize)]
-pub struct IpcResults {
+pub(crate) struct IpcResults {
     /// How the peers were placed.
     pub pinning: String,
     /// The target.
@@ -195,7 +195,7 @@ const HELLO: u64 = 0;
 const SILENCE: Duration = Duration::from_secs(10);
 
 /// A message both transports can carry: fixed size, the same bytes.
-pub trait Wire: Copy + std::fmt::Debug + ZeroCopySend + 'static {
+pub(crate) trait Wire: Copy + std::fmt::Debug + ZeroCopySend + 'static {
     /// Bytes on the socket (equal to the in-memory size: the types have no padding).
     const BYTES: usize;
     /// A realistic message carrying sequence number `seq`.
@@ -390,7 +390,7 @@ fn samples(rate: Rate, quick: bool) -> (u64, u64) {
 }
 
 /// Runs every case, iceoryx2 and the socket back to back, and compares them.
-pub fn run(quick: bool, pin: &Pinning) -> Result<IpcResults, BenchError> {
+pub(crate) fn run(quick: bool, pin: &Pinning) -> Result<IpcResults, BenchError> {
     let mut cases = Vec::new();
     let mut comparisons = Vec::new();
     let mut k = 0;
@@ -502,7 +502,7 @@ fn run_case(spec: &CaseSpec, pin: &Pinning) -> Result<PingOutput, BenchError> {
 }
 
 /// The sender peer: prints its histogram of one-way latencies as JSON.
-pub fn ping_main(spec: &str) -> Result<String, BenchError> {
+pub(crate) fn ping_main(spec: &str) -> Result<String, BenchError> {
     let spec: CaseSpec = parse_spec("ipc-ping", spec)?;
     let mut h = report::histogram();
     let bytes = match (spec.transport, spec.path) {
@@ -521,7 +521,7 @@ pub fn ping_main(spec: &str) -> Result<String, BenchError> {
 }
 
 /// The echo peer: sends every message straight back until told to stop.
-pub fn pong_main(spec: &str) -> Result<String, BenchError> {
+pub(crate) fn pong_main(spec: &str) -> Result<String, BenchError> {
     let spec: CaseSpec = parse_spec("ipc-pong", spec)?;
     match (spec.transport, spec.path) {
         (Transport::Iceoryx2, MsgPath::Command) => iox_pong::<Command>(&spec)?,
@@ -792,7 +792,7 @@ fn uds_pong<M: Wire>(spec: &CaseSpec) -> Result<(), BenchError> {
 
 impl IpcResults {
     /// The suite's Markdown section.
-    pub fn to_markdown(&self) -> String {
+    pub(crate) fn to_markdown(&self) -> String {
         let mut s = String::from("## IPC: one-way latency between two processes (round trip / 2)\n\n");
         s.push_str(&format!(
             "{}; {} alternating rounds per case. Target: {}.\n\n",
@@ -838,7 +838,7 @@ impl IpcResults {
     }
 
     /// p50 and p99 of every case, iceoryx2 beside the socket.
-    pub fn svg(&self) -> String {
+    pub(crate) fn svg(&self) -> String {
         let groups: Vec<(String, Vec<(String, f64)>)> = self
             .comparisons
             .iter()

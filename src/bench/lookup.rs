@@ -101,7 +101,7 @@ pub fn bench_weights(robots: usize) -> Vec<f64> {
 
 /// One table's decision latency.
 #[derive(Clone, Debug, Serialize, Deserialize)]
-pub struct LookupCase {
+pub(crate) struct LookupCase {
     /// `3x200`: robots × cells per robot.
     pub table: String,
     /// Joint states.
@@ -120,7 +120,7 @@ pub struct LookupCase {
 
 /// The lookup suite's figures.
 #[derive(Clone, Debug, Serialize, Deserialize)]
-pub struct LookupResults {
+pub(crate) struct LookupResults {
     /// The target.
     pub target: String,
     /// Cost of the two clock reads around each decision (included in the figures).
@@ -130,7 +130,7 @@ pub struct LookupResults {
 }
 
 /// Runs the suite.
-pub fn run(quick: bool) -> Result<LookupResults, BenchError> {
+pub(crate) fn run(quick: bool) -> Result<LookupResults, BenchError> {
     let mut h = report::histogram();
     for _ in 0..100_000 {
         let t = Instant::now();
@@ -243,7 +243,7 @@ fn flush_caches(bytes: usize) {
 
 impl LookupResults {
     /// The suite's Markdown section.
-    pub fn to_markdown(&self) -> String {
+    pub(crate) fn to_markdown(&self) -> String {
         let mut s = String::from("## Lookup: the executor's decision (cells → command)\n\n");
         s.push_str(&format!(
             "Target: {}. Clock reads around each decision cost p50 {} (included).\n\n",
@@ -272,7 +272,7 @@ impl LookupResults {
     }
 
     /// p50, p99 and p99.9 per table.
-    pub fn svg(&self) -> String {
+    pub(crate) fn svg(&self) -> String {
         let groups: Vec<(String, Vec<(String, f64)>)> = self
             .cases
             .iter()

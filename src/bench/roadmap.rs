@@ -29,7 +29,7 @@ use crate::table::{self, TableView};
 
 /// One input.
 #[derive(Clone, Debug, Serialize, Deserialize)]
-pub struct RoadmapCase {
+pub(crate) struct RoadmapCase {
     /// Scenario file.
     pub file: String,
     /// Robots.
@@ -66,7 +66,7 @@ pub struct RoadmapCase {
 
 /// The suite's figures.
 #[derive(Clone, Debug, Serialize, Deserialize)]
-pub struct RoadmapResults {
+pub(crate) struct RoadmapResults {
     /// Every input.
     pub cases: Vec<RoadmapCase>,
 }
@@ -84,7 +84,7 @@ fn peak_rss() -> Option<u64> {
 }
 
 /// Runs the suite.
-pub fn run(quick: bool) -> Result<RoadmapResults, BenchError> {
+pub(crate) fn run(quick: bool) -> Result<RoadmapResults, BenchError> {
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
     let inputs: Vec<(&str, usize, usize)> = if quick {
         vec![
@@ -185,7 +185,7 @@ pub fn run(quick: bool) -> Result<RoadmapResults, BenchError> {
 
 impl RoadmapResults {
     /// The suite's Markdown section.
-    pub fn to_markdown(&self) -> String {
+    pub(crate) fn to_markdown(&self) -> String {
         let mut s = String::from("## Roadmaps: whole table against single-query A*\n\n");
         s.push_str(
             "Build = pairwise motion tables (all cores) + DP (one thread), median of the runs; \

@@ -21,7 +21,7 @@ use crate::progress::Silent;
 
 /// One size.
 #[derive(Clone, Debug, Serialize, Deserialize)]
-pub struct SolverCase {
+pub(crate) struct SolverCase {
     /// Robots.
     pub robots: usize,
     /// Cells per robot (steps of the synthetic generator).
@@ -48,7 +48,7 @@ pub struct SolverCase {
 
 /// The solver suite's figures.
 #[derive(Clone, Debug, Serialize, Deserialize)]
-pub struct SolverResults {
+pub(crate) struct SolverResults {
     /// Threads used for "all cores".
     pub cores: usize,
     /// Runs per figure (the median is reported).
@@ -76,7 +76,7 @@ fn median(mut v: Vec<f64>) -> f64 {
 }
 
 /// Runs the suite.
-pub fn run(quick: bool) -> Result<SolverResults, BenchError> {
+pub(crate) fn run(quick: bool) -> Result<SolverResults, BenchError> {
     let runs = if quick { 1 } else { 3 };
     let mut cases = Vec::new();
     for (robots, cells_list) in sizes(quick) {
@@ -134,7 +134,7 @@ pub fn run(quick: bool) -> Result<SolverResults, BenchError> {
 
 impl SolverResults {
     /// The suite's Markdown section.
-    pub fn to_markdown(&self) -> String {
+    pub(crate) fn to_markdown(&self) -> String {
         let mut s = String::from("## Solver: pairwise tables + DP (synthetic star crossing, seed 1)\n\n");
         s.push_str(&format!(
             "Median of {} run(s); all cores = {} threads; the DP runs on one thread.\n\n",
@@ -162,7 +162,7 @@ impl SolverResults {
     }
 
     /// DP and pairwise-table time against joint states, one line per robot count, log-log.
-    pub fn svg(&self) -> String {
+    pub(crate) fn svg(&self) -> String {
         let mut series = Vec::new();
         let mut robots: Vec<usize> = self.cases.iter().map(|c| c.robots).collect();
         robots.dedup();

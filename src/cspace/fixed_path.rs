@@ -34,7 +34,7 @@ pub struct RobotCells {
 
 impl RobotCells {
     /// Lays out the cells of a robot on `path` at `speed` for stages of `dt` seconds.
-    pub fn new(path: &Path, speed: Real, dt: Real) -> RobotCells {
+    pub(crate) fn new(path: &Path, speed: Real, dt: Real) -> RobotCells {
         let len = path.length();
         let per_stage = speed * dt;
         let last = cell_count(len, speed, dt) as u32;

@@ -65,7 +65,7 @@ impl RoadmapSpace {
     }
 
     /// Whether robots at `cells` are pairwise clear.
-    pub fn state_free(&self, cells: &[u32]) -> bool {
+    pub(crate) fn state_free(&self, cells: &[u32]) -> bool {
         self.pairs
             .iter()
             .all(|p| p.ok(cells[p.i] as usize, cells[p.j] as usize))

@@ -8,7 +8,7 @@ pub mod fixed_path;
 pub mod roadmap;
 
 /// `next` value of an entry that has no continuation (the goal's halt-all entry).
-pub const NO_NEXT: u16 = u16::MAX;
+pub(crate) const NO_NEXT: u16 = u16::MAX;
 
 /// The minimal strategies of every joint state, as flat arrays.
 ///
@@ -41,7 +41,7 @@ pub struct Solution {
 
 impl Solution {
     /// Number of entries (minimal strategies summed over all states).
-    pub fn entries(&self) -> u64 {
+    pub(crate) fn entries(&self) -> u64 {
         self.next.len() as u64
     }
 }

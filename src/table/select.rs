@@ -42,7 +42,7 @@ pub enum WeightsError {
 }
 
 /// Checks that `weights` are one positive finite number per robot.
-pub fn check_weights(weights: &[f64], robots: usize) -> Result<(), WeightsError> {
+pub(crate) fn check_weights(weights: &[f64], robots: usize) -> Result<(), WeightsError> {
     if weights.len() != robots {
         return Err(WeightsError::WrongCount {
             robots,
@@ -58,7 +58,7 @@ pub fn check_weights(weights: &[f64], robots: usize) -> Result<(), WeightsError>
 }
 
 /// Parses `1,2,1` into weights (count and sign are checked by [`check_weights`]).
-pub fn parse_weights(text: &str) -> Result<Vec<f64>, WeightsError> {
+pub(crate) fn parse_weights(text: &str) -> Result<Vec<f64>, WeightsError> {
     text.split(',')
         .enumerate()
         .map(|(index, t)| {
@@ -94,7 +94,7 @@ pub struct Walk {
 }
 
 /// Walks entry `entry` of M(state) to the goal.
-pub fn walk(view: &TableView<'_>, state: u64, entry: u64) -> Result<Walk, TableLookupError> {
+pub(crate) fn walk(view: &TableView<'_>, state: u64, entry: u64) -> Result<Walk, TableLookupError> {
     let g = view.entry_index(state, entry)?;
     let losses = view.losses(g);
     // Every stage before the goal state costs some robot a stage (on a
