@@ -397,16 +397,10 @@ fn nonexistent_file_error_states_the_os_error_once() {
 #[test]
 fn every_bad_fixture_is_rejected_by_build_without_writing_a_table() {
     let dir = TestDir::new("every-bad-fixture");
-    let ignored = [
-        "star-polygon.json",
-        "trailing-text.json",
-        "scenario-as-array.json",
-    ];
     let mut fixtures: Vec<PathBuf> = std::fs::read_dir(data_dir().join("bad"))
         .expect("tests/data/bad exists")
         .map(|e| e.expect("directory entry").path())
         .filter(|p| p.extension().is_some_and(|x| x == "json"))
-        .filter(|p| !ignored.iter().any(|i| p.ends_with(i)))
         .collect();
     fixtures.sort();
     assert!(

@@ -136,11 +136,7 @@ fn schema_is_never_stricter_than_the_loader() {
     // hold: the loader also checks values, e.g. that speeds are positive.)
     let validator = validator();
     let bad = root().join("tests").join("data").join("bad");
-    let known_bug = ["scenario-as-array.json"]; // see tests/bad_input.rs
     for file in json_files(&bad) {
-        if known_bug.iter().any(|k| file.ends_with(k)) {
-            continue;
-        }
         let Ok(instance) = serde_json::from_str::<Value>(&std::fs::read_to_string(&file).unwrap_or_default())
         else {
             continue; // not JSON at all: nothing for the schema to say
