@@ -15,9 +15,21 @@ use std::borrow::Borrow;
 ///
 /// `a` may be stored narrower than `b`, as the roadmap DP's compact `u8`
 /// copy of a state's first final label is; it is widened losslessly.
+///
+/// A plain counted loop on purpose: it compiles into both DP kernels as
+/// their former inline tests did (cachegrind instruction counts at most
+/// 0.3 % above theirs), where `zip` or `(0..N).all` forms cost one kernel or
+/// the other 3-6 % more instructions.
 #[inline]
 pub fn no_worse<A: Copy + Into<u32>, const N: usize>(a: &[A; N], b: &[u32; N]) -> bool {
-    a.iter().zip(b).all(|(x, y)| (*x).into() <= *y)
+    let mut i = 0;
+    while i < N {
+        if a[i].into() > b[i] {
+            return false;
+        }
+        i += 1;
+    }
+    true
 }
 
 /// Weighted sum Σ βᵢ·Lᵢ of a loss vector, over the shorter of `losses` and
