@@ -305,6 +305,28 @@ fn empty_robot_list_is_rejected_naming_robots() {
     solve_fixture_is_rejected("empty-robots.json", &["robots: ", "at least one robot"]);
 }
 
+#[test]
+fn nine_robots_are_rejected_naming_the_limit_and_the_count() {
+    solve_fixture_is_rejected(
+        "nine-robots.json",
+        &["robots: ", "at most 8 robots are supported, got 9"],
+    );
+}
+
+#[test]
+fn too_many_joint_states_are_rejected_with_the_count_and_the_limit() {
+    // Three robots with 2001 cells each (200 m at 1 m/s, dt 0.1): 2001^3 joint states.
+    solve_fixture_is_rejected(
+        "too-many-states.json",
+        &[
+            "robots: ",
+            "the coordination space has 8012006001 joint states",
+            "at most 2147483648 are supported",
+            "raise dt or shorten paths",
+        ],
+    );
+}
+
 // ---------------------------------------------------------------- structure
 
 #[test]
