@@ -34,7 +34,7 @@ pub const RADIUS: f64 = 0.3;
 /// Why a movingai file could not be imported. Displays as `FILE: line N: ...`
 /// (or `FILE: ...` for what concerns the whole file).
 #[derive(Debug, thiserror::Error)]
-pub(crate) enum ImportError {
+pub enum ImportError {
     /// A problem on one line of a file.
     #[error("{file}: line {line}: {message}")]
     Line {
@@ -57,7 +57,7 @@ pub(crate) enum ImportError {
 
 /// A parsed `.map` grid.
 #[derive(Clone, Debug, PartialEq, Eq)]
-pub(crate) struct GridMap {
+pub struct GridMap {
     label: String,
     width: usize,
     height: usize,
@@ -105,7 +105,7 @@ impl GridMap {
 
 /// One agent line of a `.scen` file.
 #[derive(Clone, Debug, PartialEq)]
-pub(crate) struct ScenEntry {
+pub struct ScenEntry {
     /// Label of the `.scen` file it came from.
     pub file: String,
     /// Its 1-based line number there.
@@ -128,7 +128,7 @@ pub(crate) struct ScenEntry {
 
 /// Options of [`to_scenario`].
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub(crate) struct ImportOptions {
+pub struct ImportOptions {
     /// Keep only the connected components holding the agents' starts (default
     /// true): cells no agent can reach only enlarge the state space.
     pub prune: bool,
@@ -154,7 +154,7 @@ fn numbered(text: &str) -> impl Iterator<Item = (usize, &str)> {
 }
 
 /// Parses a `.map` file; `label` names it in errors.
-pub(crate) fn parse_map(label: &str, text: &str) -> Result<GridMap, ImportError> {
+pub fn parse_map(label: &str, text: &str) -> Result<GridMap, ImportError> {
     let err = |line: usize, message: String| ImportError::Line {
         file: label.to_string(),
         line,
@@ -255,7 +255,7 @@ pub(crate) fn parse_map(label: &str, text: &str) -> Result<GridMap, ImportError>
 
 /// Parses a `.scen` file (`version 1`, then one agent per line of 9 tab- or
 /// space-separated fields); `label` names it in errors and in the entries.
-pub(crate) fn parse_scen(label: &str, text: &str) -> Result<Vec<ScenEntry>, ImportError> {
+pub fn parse_scen(label: &str, text: &str) -> Result<Vec<ScenEntry>, ImportError> {
     let err = |line: usize, message: String| ImportError::Line {
         file: label.to_string(),
         line,
@@ -375,7 +375,7 @@ fn components(map: &GridMap) -> Vec<usize> {
 /// `map`: robots `a0, a1, ...` on the shared roadmap [`ROADMAP`], after
 /// checking that every start and goal is a passable cell inside the map, that
 /// no two agents share a start or a goal, and that each goal is reachable.
-pub(crate) fn to_scenario(
+pub fn to_scenario(
     name: &str,
     map: &GridMap,
     scen: &[ScenEntry],

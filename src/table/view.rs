@@ -473,7 +473,7 @@ impl<'a> TableView<'a> {
     }
 
     /// Each robot's cell graph, for roadmap tables.
-    pub(crate) fn roadmaps(&self) -> Option<&[RoadmapGeometry]> {
+    pub fn roadmaps(&self) -> Option<&[RoadmapGeometry]> {
         self.layout.roadmaps.as_deref()
     }
 
