@@ -512,9 +512,20 @@ fn weights_flag_errors_name_the_flag() {
 
 // ---------------------------------------------------------------- --from
 
+/// `--from` errors are exact: a clean rejection whose whole stderr is `line`.
+fn assert_only_line(out: &Output, line: &str) {
+    out.assert_rejected(&[line]);
+    assert_eq!(out.stderr, format!("{line}\n"), "{}", out.describe());
+    assert!(
+        out.stdout.is_empty(),
+        "a rejected --from printed output:\n{}",
+        out.describe()
+    );
+}
+
 #[test]
 fn from_flag_with_the_wrong_arity_is_rejected_with_both_counts() {
-    for (cells, got) in [("1", "got 1"), ("0,0,0", "got 3")] {
+    for (cells, got) in [("1", 1), ("0,0,0", 3)] {
         let out = run(&[
             "solve",
             "../../scenarios/crossing.json",
@@ -522,7 +533,10 @@ fn from_flag_with_the_wrong_arity_is_rejected_with_both_counts() {
             "--from",
             cells,
         ]);
-        out.assert_rejected(&["--from", "has 2 cells", got]);
+        assert_only_line(
+            &out,
+            &format!("--from: a joint state of this table has 2 cells, got {got}"),
+        );
     }
 }
 
@@ -535,7 +549,24 @@ fn from_flag_with_an_out_of_range_cell_is_rejected_naming_the_robot_and_cell() {
         "--from",
         "0,999",
     ]);
-    out.assert_rejected(&["--from", "robot 1 (r1)", "0..=10", "got 999"]);
+    assert_only_line(&out, "--from: robot 1 (r1) has cells 0..=10, got 999");
+    // The last cell is in range: the same state answers.
+    let ok = run(&[
+        "solve",
+        "../../scenarios/crossing.json",
+        "--json",
+        "--from",
+        "0,10",
+    ]);
+    assert_eq!(ok.code(), Some(0), "{}", ok.describe());
+    let out = run(&[
+        "solve",
+        "../../scenarios/crossing.json",
+        "--json",
+        "--from",
+        "0,11",
+    ]);
+    assert_only_line(&out, "--from: robot 1 (r1) has cells 0..=10, got 11");
 }
 
 #[test]
@@ -543,7 +574,10 @@ fn from_flag_with_a_non_number_is_rejected_naming_the_text() {
     for (cells, text) in [("0,x", "\"x\""), ("0,-1", "\"-1\""), ("", "\"\"")] {
         let arg = format!("--from={cells}");
         let out = run(&["solve", "../../scenarios/crossing.json", "--json", &arg]);
-        out.assert_rejected(&["--from", "not a cell index", text]);
+        assert_only_line(
+            &out,
+            &format!("--from: not a cell index: {text} (expected e.g. 3,0,5)"),
+        );
     }
 }
 
@@ -557,7 +591,10 @@ fn from_flag_in_a_colliding_state_is_rejected_naming_both_robots() {
         "--from",
         "8,8",
     ]);
-    out.assert_rejected(&["--from 8,8", "robots east and north overlap"]);
+    assert_only_line(
+        &out,
+        "--from 8,8: robots east and north overlap in that joint state",
+    );
 }
 
 #[test]
@@ -575,7 +612,11 @@ fn from_flag_in_a_colliding_state_of_a_table_is_rejected() {
         ],
     );
     assert_eq!(built.code(), Some(0), "{}", built.describe());
-    run_in(&dir, &["solve", "t.tbl", "--json", "--from", "8,8"]).assert_rejected(&["--from", "overlap"]);
+    let out = run_in(&dir, &["solve", "t.tbl", "--json", "--from", "8,8"]);
+    assert_only_line(
+        &out,
+        "--from 8,8: robots east and north overlap in that joint state",
+    );
 }
 
 // ---------------------------------------------------------------- tables
