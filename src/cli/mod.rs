@@ -16,7 +16,7 @@ use clap::{Parser, Subcommand};
 use serde::Serialize;
 
 use crate::build::{self, BuildOptions, Built};
-use crate::model::scenario::{self, Scenario};
+use crate::model::scenario::{self, CollisionModel, Scenario};
 use crate::progress::{Bar, Progress, Silent};
 use crate::table::select::{self, Walk};
 use crate::table::{self, TableBuf, TableView};
@@ -220,6 +220,28 @@ pub(crate) enum Command {
         #[arg(long, value_name = "RUN")]
         trace: Option<PathBuf>,
     },
+    /// Fault-injected fleet runs in virtual time through the real state machines.
+    Soak {
+        /// Number of runs, spread over the scenarios in turn.
+        #[arg(long, default_value_t = 10_000)]
+        runs: u64,
+        /// Run k uses seed SEED + k (the replay command of a failed run gives its seed).
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Scenario file (repeatable; default: the bundled delay-robust scenarios).
+        #[arg(long = "scenario", value_name = "FILE")]
+        scenarios: Vec<PathBuf>,
+        /// Build the tables in this collision model instead of the scenarios' own
+        /// (`synchronous` shows the collisions `delay_robust` prevents).
+        #[arg(long, value_enum)]
+        model: Option<SoakModel>,
+        /// Also write the report as JSON to this file.
+        #[arg(long, value_name = "FILE")]
+        json: Option<PathBuf>,
+        /// Threads (0 = all cores).
+        #[arg(long, default_value_t = 0)]
+        threads: usize,
+    },
     /// Run the benchmark suites and print their figures (Markdown).
     Bench {
         /// Which suite.
@@ -235,6 +257,16 @@ pub(crate) enum Command {
         #[arg(long, value_name = "DIR")]
         svg: Option<PathBuf>,
     },
+}
+
+/// A collision model, as `soak --model` takes it.
+#[derive(Clone, Copy, Debug, clap::ValueEnum)]
+#[value(rename_all = "snake_case")]
+pub(crate) enum SoakModel {
+    /// The paper's model.
+    Synchronous,
+    /// Safe under any delays.
+    DelayRobust,
 }
 
 /// Runs the program on the process's arguments; returns the exit code.
@@ -431,6 +463,32 @@ pub(crate) fn run(cli: Cli) -> Result<i32> {
                 print!("{}", report.to_text());
             }
             Ok(report.exit_code)
+        }
+        Command::Soak {
+            runs,
+            seed,
+            scenarios,
+            model,
+            json,
+            threads,
+        } => {
+            let report = crate::fleet::soak::run(&crate::fleet::soak::SoakOptions {
+                runs,
+                seed,
+                scenarios,
+                model: model.map(|m| match m {
+                    SoakModel::Synchronous => CollisionModel::Synchronous,
+                    SoakModel::DelayRobust => CollisionModel::DelayRobust,
+                }),
+                threads,
+                verbose: true,
+            })?;
+            print!("{}", report.to_text());
+            if let Some(file) = json {
+                let text = serde_json::to_string_pretty(&report)? + "\n";
+                std::fs::write(&file, text).with_context(|| format!("writing {}", file.display()))?;
+            }
+            Ok(report.exit_code())
         }
         Command::Bench {
             suite,

@@ -13,6 +13,7 @@ pub mod ipc;
 pub mod motion;
 pub mod publisher;
 pub mod report;
+pub mod soak;
 pub mod stage;
 pub mod trace;
 pub mod tracker;

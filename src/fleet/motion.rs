@@ -177,7 +177,8 @@ impl Motion {
 /// How a simulated robot misbehaves when told to.
 #[derive(Clone, Debug, Default)]
 pub struct Faults {
-    /// `(stage, extra milliseconds)`: that stage takes this much longer.
+    /// `(stage, extra milliseconds)`: that stage takes this much longer, the
+    /// first time it is executed.
     pub delays: Vec<(u64, u64)>,
     /// From this stage on the robot stops moving and reporting.
     pub stall: Option<u64>,
@@ -265,7 +266,8 @@ pub struct TrackerMachine {
     stalled: bool,
     resume: Option<Command>,
     newest: Option<Command>,
-    halt_now: bool,
+    /// The newest stage a HALT_NOW named, not yet acted on.
+    halt_now: Option<u64>,
 }
 
 impl TrackerMachine {
@@ -301,7 +303,7 @@ impl TrackerMachine {
             stalled: false,
             resume: None,
             newest: None,
-            halt_now: false,
+            halt_now: None,
         };
         if let Some(c) = last_heard {
             m.stage_done = c.stage.saturating_sub(1);
@@ -348,7 +350,7 @@ impl TrackerMachine {
     /// A command from the executor; acted on at the next [`TrackerMachine::step`].
     pub fn command(&mut self, c: Command) {
         if c.kind == command_kind::HALT_NOW {
-            self.halt_now = true;
+            self.halt_now = Some(self.halt_now.map_or(c.stage, |s| s.max(c.stage)));
         } else if c.stage == self.stage_done + 1 {
             self.newest = Some(c);
         }
@@ -368,12 +370,15 @@ impl TrackerMachine {
     pub fn step(&mut self, now: Clock, out: &mut impl FnMut(TrackOutput)) {
         let resume = self.resume.take();
         let newest = self.newest.take().or(resume);
-        let halt_now = std::mem::take(&mut self.halt_now);
+        let halt_now = self.halt_now.take();
         if self.stalled {
             return;
         }
-        if halt_now {
-            if let Some(m) = self.motion.take() {
+        // A HALT_NOW stops the stage it names (or an earlier one); a stale one,
+        // for a stage already finished, does not stop the next.
+        if let Some(stage) = halt_now {
+            if let Some(m) = self.motion.filter(|m| m.cmd.stage <= stage) {
+                self.motion = None;
                 let arc = m.arc_at(now.mono);
                 self.place = Some((m.path, arc));
                 out(TrackOutput::Note(TrackNote::HaltedNow {
@@ -412,13 +417,16 @@ impl TrackerMachine {
     }
 
     fn start(&mut self, c: Command, now: Clock, out: &mut impl FnMut(TrackOutput)) {
-        let extra = self
-            .faults
-            .delays
-            .iter()
-            .filter(|(s, _)| *s == c.stage)
-            .map(|(_, ms)| *ms as f64 / 1000.0)
-            .sum::<f64>();
+        // A delay applies once: a stage executed again (after a HALT_NOW, or
+        // by a restarted tracker) runs at its normal pace.
+        let mut extra = 0.0;
+        self.faults.delays.retain(|&(s, ms)| {
+            let now = s == c.stage;
+            if now {
+                extra += ms as f64 / 1000.0;
+            }
+            !now
+        });
         // The leg this command asks for; a halt (or a target that is
         // not a neighbour, which a valid table never sends) stays put.
         let target = c.target_cell.min(self.last);
@@ -622,6 +630,50 @@ mod tests {
         assert!((p[0].arc - 0.2).abs() < 1e-9, "halted 0.2 m along: {}", p[0].arc);
         assert!(!m.moving());
         assert!(progress(&step(&mut m, 900)).is_empty(), "it stays halted");
+    }
+
+    #[test]
+    fn a_stale_halt_now_does_not_stop_the_next_stage() {
+        // Found by the soak: a HALT_NOW for stage 1 that arrives late, after
+        // stage 2 began, stopped stage 2, and the fleet waited for ever.
+        let bytes = table_bytes("scenarios/crossing.json");
+        let view = TableView::parse(&bytes).expect("table");
+        let (mut m, _) = machine(&view, Faults::default(), None);
+        m.command(advance(1, 0, &view));
+        step(&mut m, 0);
+        step(&mut m, 500);
+        m.command(advance(2, 1, &view));
+        step(&mut m, 510);
+        m.command(Command {
+            kind: command_kind::HALT_NOW,
+            ..advance(1, 0, &view)
+        });
+        let out = step(&mut m, 600);
+        assert!(progress(&out).is_empty(), "stage 2 goes on: {out:?}");
+        assert!(m.moving());
+        assert_eq!(progress(&step(&mut m, 1010))[0].stage_done, 2);
+    }
+
+    #[test]
+    fn a_delay_applies_to_the_first_execution_of_its_stage_only() {
+        let bytes = table_bytes("scenarios/crossing.json");
+        let view = TableView::parse(&bytes).expect("table");
+        let faults = Faults {
+            delays: vec![(1, 3000)],
+            stall: None,
+        };
+        let (mut m, _) = machine(&view, faults, None);
+        m.command(advance(1, 0, &view));
+        step(&mut m, 0);
+        m.command(Command {
+            kind: command_kind::HALT_NOW,
+            ..advance(1, 0, &view)
+        });
+        step(&mut m, 100);
+        // Sent again after the halt: it runs at the normal pace.
+        m.command(advance(1, 0, &view));
+        step(&mut m, 200);
+        assert_eq!(progress(&step(&mut m, 700))[0].stage_done, 1);
     }
 
     #[test]

@@ -503,10 +503,11 @@ impl ExecutorMachine {
             // has not done the stage: send the stage's command again.
             if self.silence_reported {
                 if let Some(p) = self.fleet.latest[self.me] {
-                    if p.sent_ns > self.halted_at_ns
-                        && p.stage_done + 1 == c.stage
-                        && p.status != progress_status::MOVING
-                    {
+                    // Reporting again since the halt, or halted between cells
+                    // on this stage (a tracker that stopped there says nothing
+                    // more until it is told the stage again).
+                    let back = p.sent_ns > self.halted_at_ns || p.status == progress_status::HALTED;
+                    if back && p.stage_done + 1 == c.stage && p.status != progress_status::MOVING {
                         let mut again = c;
                         again.sent_ns = now.wall_ns;
                         out(ExecOutput::Send(again));
@@ -817,6 +818,37 @@ pub(crate) mod tests {
         assert_eq!(
             (again[0].stage, again[0].kind, again[0].target_cell),
             (cmd.stage, cmd.kind, cmd.target_cell)
+        );
+    }
+
+    #[test]
+    fn a_tracker_halted_between_cells_gets_its_stage_again_without_reporting_anew() {
+        // Found by the soak: the tracker reported HALTED before the executor's
+        // own silence deadline passed; after the deadline it said nothing more,
+        // and the stage was never sent again.
+        let bytes = table_bytes("scenarios/crossing.json");
+        let view = TableView::parse(&bytes).expect("table");
+        let mut m = ExecutorMachine::new(view.meta(), "r0", Some(Duration::from_secs(2)), at(0)).expect("r0");
+        m.progress(done(0, 0, 0, 0, at(1)), at(1));
+        m.progress(done(1, 0, 0, 0, at(1)), at(1));
+        let cmd = sent(&step(&mut m, &view, at(10)))[0];
+        let halted = Progress {
+            status: progress_status::HALTED,
+            ..done(0, 0, 0, 0, at(100))
+        };
+        m.progress(halted, at(100));
+        let out = step(&mut m, &view, at(2100));
+        let cmds = sent(&out);
+        assert_eq!(cmds.first().map(|c| c.kind), Some(command_kind::HALT_NOW));
+        let again = cmds
+            .iter()
+            .find(|c| c.kind != command_kind::HALT_NOW)
+            .copied()
+            .or_else(|| sent(&step(&mut m, &view, at(2110))).first().copied());
+        assert_eq!(
+            again.map(|c| (c.stage, c.target_cell)),
+            Some((cmd.stage, cmd.target_cell)),
+            "{out:?}"
         );
     }
 
