@@ -34,13 +34,13 @@ pub type Svc = ipc::Service;
 pub(crate) const MAX_FLEET_ROBOTS: usize = crate::model::scenario::MAX_ROBOTS;
 
 /// A new table version was published.
-pub(crate) const EV_TABLE: EventId = EventId::new(1);
+pub const EV_TABLE: EventId = EventId::new(1);
 /// A process just opened its subscribers and wants the services' history.
 pub const EV_HELLO: EventId = EventId::new(2);
 /// A control message was sent.
-pub(crate) const EV_CONTROL: EventId = EventId::new(3);
+pub const EV_CONTROL: EventId = EventId::new(3);
 /// A tracker sent progress.
-pub(crate) const EV_PROGRESS: EventId = EventId::new(4);
+pub const EV_PROGRESS: EventId = EventId::new(4);
 /// An executor sent a command.
 pub(crate) const EV_COMMAND: EventId = EventId::new(5);
 /// A notifier's process died and its resources were cleaned up.
@@ -141,9 +141,9 @@ pub mod progress_status {
     /// At a cell, the stage's command done.
     pub const DONE: u32 = 0;
     /// Executing a command.
-    pub(crate) const MOVING: u32 = 1;
+    pub const MOVING: u32 = 1;
     /// Halted by a HALT_NOW command between cells.
-    pub(crate) const HALTED: u32 = 2;
+    pub const HALTED: u32 = 2;
 }
 
 /// What a tracker reports when a stage ends (and when it starts up).
@@ -199,15 +199,15 @@ pub struct PoseReport {
 /// Control message kinds.
 pub mod control_kind {
     /// New priorities, from stage `apply_at_stage` on.
-    pub(crate) const WEIGHTS: u32 = 1;
+    pub const WEIGHTS: u32 = 1;
     /// Halt every robot and exit.
-    pub(crate) const STOP: u32 = 2;
+    pub const STOP: u32 = 2;
     /// The publisher should load `path` and publish it as a new version.
-    pub(crate) const REPLACE_TABLE: u32 = 3;
+    pub const REPLACE_TABLE: u32 = 3;
 }
 
 /// Longest table path a REPLACE_TABLE message carries.
-pub(crate) const MAX_PATH: usize = 512;
+pub const MAX_PATH: usize = 512;
 
 /// A fleet-wide control message.
 #[derive(Debug, Clone, Copy, ZeroCopySend)]
@@ -344,10 +344,10 @@ pub(crate) fn events(node: &Node<Svc>, fleet: &str) -> Result<event::PortFactory
 }
 
 /// The table service.
-pub(crate) type TableService = publish_subscribe::PortFactory<Svc, [u8], TableHeader>;
+pub type TableService = publish_subscribe::PortFactory<Svc, [u8], TableHeader>;
 
 /// Opens (or creates) the fleet's table service.
-pub(crate) fn table_service(node: &Node<Svc>, fleet: &str) -> Result<TableService, IpcError> {
+pub fn table_service(node: &Node<Svc>, fleet: &str) -> Result<TableService, IpcError> {
     node.service_builder(&service_name(fleet, "table")?)
         .publish_subscribe::<[u8]>()
         .user_header::<TableHeader>()
@@ -381,7 +381,7 @@ fn message_service<T: Debug + ZeroCopySend + 'static>(
 }
 
 /// Opens the fleet's control service.
-pub(crate) fn control_service(
+pub fn control_service(
     node: &Node<Svc>,
     fleet: &str,
 ) -> Result<publish_subscribe::PortFactory<Svc, Control, ()>, IpcError> {
@@ -424,7 +424,7 @@ pub struct Sender<T: Debug + ZeroCopySend + Copy + 'static> {
 
 impl<T: Debug + ZeroCopySend + Copy + 'static> Sender<T> {
     /// A publisher on `service`.
-    pub(crate) fn new(
+    pub fn new(
         service: publish_subscribe::PortFactory<Svc, T, ()>,
         what: &'static str,
     ) -> Result<Self, IpcError> {
@@ -440,7 +440,7 @@ impl<T: Debug + ZeroCopySend + Copy + 'static> Sender<T> {
     }
 
     /// Sends one message (copied into shared memory).
-    pub(crate) fn send(&self, msg: T) -> Result<(), IpcError> {
+    pub fn send(&self, msg: T) -> Result<(), IpcError> {
         self.publisher
             .send_copy(msg)
             .map(|_| ())
@@ -448,7 +448,7 @@ impl<T: Debug + ZeroCopySend + Copy + 'static> Sender<T> {
     }
 
     /// Delivers history to subscribers that joined since the last send.
-    pub(crate) fn update_connections(&self) -> Result<(), IpcError> {
+    pub fn update_connections(&self) -> Result<(), IpcError> {
         use iceoryx2::port::update_connections::UpdateConnections;
         self.publisher
             .update_connections()
@@ -560,8 +560,64 @@ pub fn node_alive(fleet: &str, role: &str) -> bool {
     alive
 }
 
+/// Publishes the fleet's table: each version is one shared-memory sample,
+/// kept as the service's history for subscribers that come later. The
+/// publisher daemon uses it, and so can a test that plays a foreign peer.
+pub struct TablePublisher {
+    _service: TableService,
+    publisher: Publisher<Svc, [u8], TableHeader>,
+}
+
+impl TablePublisher {
+    /// A publisher on the table service of `fleet`, its first samples sized
+    /// for `max_len` bytes (larger tables get a larger segment).
+    pub fn new(node: &Node<Svc>, fleet: &str, max_len: usize) -> Result<TablePublisher, IpcError> {
+        let service = table_service(node, fleet)?;
+        let publisher = service
+            .publisher_builder()
+            .initial_max_slice_len(max_len.max(1))
+            .allocation_strategy(AllocationStrategy::PowerOfTwo)
+            .max_loaned_samples(1)
+            .create()
+            .map_err(iox("creating the table publisher"))?;
+        Ok(TablePublisher {
+            _service: service,
+            publisher,
+        })
+    }
+
+    /// Copies `bytes` into one sample and sends it as table `version` of the
+    /// scenario with hash `scenario_hash`. The bytes are sent as given: the
+    /// subscribers check them. The caller wakes the fleet ([`EV_TABLE`]).
+    pub fn publish(&self, bytes: &[u8], version: u64, scenario_hash: u64) -> Result<(), IpcError> {
+        let sample = self
+            .publisher
+            .loan_slice_uninit(bytes.len())
+            .map_err(iox("loaning shared memory for the table"))?;
+        let mut sample = sample.write_from_slice(bytes);
+        *sample.user_header_mut() = TableHeader {
+            version,
+            len: bytes.len() as u64,
+            scenario_hash,
+            published_ns: now_ns(),
+        };
+        sample.send().map(|_| ()).map_err(iox("sending the table"))
+    }
+
+    /// Delivers the history (the newest table) to subscribers that joined
+    /// since the last call.
+    pub fn update_connections(&self) -> Result<(), IpcError> {
+        use iceoryx2::port::update_connections::UpdateConnections;
+        self.publisher
+            .update_connections()
+            .map_err(iox("updating table connections"))
+    }
+}
+
 /// A table received over shared memory and held in place: the sample keeps
-/// the bytes mapped, the layout describes them.
+/// the bytes mapped, the layout describes them. Its header and metadata
+/// checksums were verified when it was received; its body checksum is
+/// verified by [`AttachedTable::check_body`].
 pub(crate) struct AttachedTable {
     sample: iceoryx2::sample::Sample<Svc, [u8], TableHeader>,
     layout: crate::table::TableLayout,
@@ -587,6 +643,77 @@ impl AttachedTable {
     pub(crate) fn bytes(&self) -> &[u8] {
         self.sample.payload()
     }
+
+    /// Starts verifying the body checksum, to be advanced by [`check_body`](Self::check_body).
+    pub(crate) fn body_check(&self) -> BodyCheck {
+        // The header decoded (its own checksum included) when the sample was
+        // parsed, and its body offset and length were checked to cover the
+        // sample exactly; they are read again here.
+        let len = self.bytes().len();
+        let range = crate::table::Header::decode(self.bytes()).map(|h| {
+            let start = usize::try_from(h.body_offset).unwrap_or(len).min(len);
+            (start, h.body_crc)
+        });
+        let (next, stored, failed) = match range {
+            Ok((start, crc)) => (start, crc, None),
+            Err(e) => (len, 0, Some(e)),
+        };
+        BodyCheck {
+            hasher: crc32fast::Hasher::new(),
+            next,
+            stored,
+            failed,
+            started: std::time::Instant::now(),
+        }
+    }
+
+    /// Checksums up to `budget` more bytes of the body. `None` while bytes
+    /// remain; then `Ok` with the time the whole check took, or the refusal
+    /// naming this version and the checksum that failed.
+    pub(crate) fn check_body(
+        &self,
+        check: &mut BodyCheck,
+        budget: usize,
+    ) -> Option<Result<Duration, RefusedTable>> {
+        let version = self.version();
+        if let Some(source) = check.failed.take() {
+            return Some(Err(RefusedTable { version, source }));
+        }
+        let bytes = self.bytes();
+        let end = check.next.saturating_add(budget.max(1)).min(bytes.len());
+        check.hasher.update(&bytes[check.next..end]);
+        check.next = end;
+        if end < bytes.len() {
+            return None;
+        }
+        let computed = std::mem::take(&mut check.hasher).finalize();
+        Some(if computed == check.stored {
+            Ok(check.started.elapsed())
+        } else {
+            Err(RefusedTable {
+                version,
+                source: crate::table::TableLoadError::Checksum {
+                    part: "body",
+                    stored: check.stored,
+                    computed,
+                },
+            })
+        })
+    }
+}
+
+/// The body checksum of an [`AttachedTable`] being computed a slice at a
+/// time, so that the executor keeps draining its messages (and deciding from
+/// the table it already has) meanwhile.
+pub(crate) struct BodyCheck {
+    hasher: crc32fast::Hasher,
+    /// Next byte of the sample to hash.
+    next: usize,
+    /// The body checksum stored in the header.
+    stored: u32,
+    /// The header did not decode (never, for a parsed sample).
+    failed: Option<crate::table::TableLoadError>,
+    started: std::time::Instant,
 }
 
 /// Why a received table sample was refused.
@@ -654,17 +781,37 @@ impl TableReceiver {
     }
 
     /// The newest table sample that arrived since the last call, checked in
-    /// time independent of its size (header, metadata, section bounds).
+    /// time independent of its size: the header and metadata (with their
+    /// checksums) and the section bounds, and that the sample header agrees
+    /// with them. The body checksum is left to [`AttachedTable::check_body`].
     pub(crate) fn poll(&self) -> Result<Option<Result<AttachedTable, RefusedTable>>, IpcError> {
         let mut newest = None;
         while let Some(sample) = self.subscriber.receive().map_err(iox("receiving the table"))? {
             newest = Some(sample);
         }
         Ok(newest.map(|sample| {
-            let version = sample.user_header().version;
-            crate::table::TableLayout::parse(sample.payload())
-                .map(|layout| AttachedTable { sample, layout })
-                .map_err(|source| RefusedTable { version, source })
+            let header = *sample.user_header();
+            let refuse = |source| RefusedTable {
+                version: header.version,
+                source,
+            };
+            let layout = crate::table::TableLayout::parse(sample.payload()).map_err(refuse)?;
+            let inconsistent = |what: String| refuse(crate::table::TableLoadError::Inconsistent(what));
+            if header.len != sample.payload().len() as u64 {
+                return Err(inconsistent(format!(
+                    "the sample header says {} bytes, the sample has {}",
+                    header.len,
+                    sample.payload().len()
+                )));
+            }
+            if header.scenario_hash != layout.meta().scenario_hash {
+                return Err(inconsistent(format!(
+                    "the sample header names scenario hash {:016x}, the table's is {:016x}",
+                    header.scenario_hash,
+                    layout.meta().scenario_hash
+                )));
+            }
+            Ok(AttachedTable { sample, layout })
         }))
     }
 }
@@ -680,14 +827,17 @@ pub struct Woke {
 }
 
 impl Wakeup {
-    /// Waits on the fleet listener for up to `timeout` and consumes the
-    /// wake-ups that arrived. Waiting on the listener itself rather than a
+    /// Waits on the fleet listener for up to `timeout` (zero: does not wait)
+    /// and consumes the wake-ups that arrived. Waiting on the listener itself rather than a
     /// wait set allocates nothing, so it can sit on a per-stage path.
     pub fn wait(&self, timeout: Duration) -> Result<Woke, IpcError> {
         let mut woke = Woke::default();
-        let r = self
-            .listener
-            .timed_wait(|a| woke.hello |= a.id == EV_HELLO, timeout);
+        let r = if timeout.is_zero() {
+            self.listener.try_wait(|a| woke.hello |= a.id == EV_HELLO)
+        } else {
+            self.listener
+                .timed_wait(|a| woke.hello |= a.id == EV_HELLO, timeout)
+        };
         woke.signal = iceoryx2_bb_posix::signal::SignalHandler::termination_requested();
         if woke.signal {
             return Ok(woke);

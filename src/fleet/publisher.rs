@@ -7,10 +7,8 @@
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
-use iceoryx2::port::update_connections::UpdateConnections;
-use iceoryx2::prelude::*;
-
-use crate::fleet::ipc::{self, control_kind, Control, IpcError, Receiver, Sender, TableHeader, Wakeup};
+use crate::fleet::ipc::{self, control_kind, Control, IpcError, Receiver, Sender, TablePublisher, Wakeup};
+use crate::table::select::check_weights;
 use crate::table::{TableBuf, TableFileError};
 
 /// Why publishing failed.
@@ -86,30 +84,13 @@ pub fn run(table: &Path, fleet: &str) -> Result<(), PublishError> {
     let buf = TableBuf::load(table)?;
     let node = ipc::node(fleet, ROLE)?;
     let wake = Wakeup::new(&node, fleet)?;
-    let service = ipc::table_service(&node, fleet)?;
-    let publisher = service
-        .publisher_builder()
-        .initial_max_slice_len(buf.bytes().len())
-        .allocation_strategy(AllocationStrategy::PowerOfTwo)
-        .max_loaned_samples(1)
-        .create()
-        .map_err(ipc::iox("creating the table publisher"))?;
+    let publisher = TablePublisher::new(&node, fleet, buf.bytes().len())?;
     let control_rx = Receiver::new(ipc::control_service(&node, fleet)?, "control")?;
     let control_tx = Sender::new(ipc::control_service(&node, fleet)?, "control")?;
     let running_meta = buf.layout().meta().clone();
     let mut version = 0u64;
     let publish = |bytes: &[u8], version: u64, hash: u64| -> Result<(), IpcError> {
-        let sample = publisher
-            .loan_slice_uninit(bytes.len())
-            .map_err(ipc::iox("loaning shared memory for the table"))?;
-        let mut sample = sample.write_from_slice(bytes);
-        *sample.user_header_mut() = TableHeader {
-            version,
-            len: bytes.len() as u64,
-            scenario_hash: hash,
-            published_ns: ipc::now_ns(),
-        };
-        sample.send().map_err(ipc::iox("sending the table"))?;
+        publisher.publish(bytes, version, hash)?;
         wake.notify(ipc::EV_TABLE)
     };
     version += 1;
@@ -122,7 +103,9 @@ pub fn run(table: &Path, fleet: &str) -> Result<(), PublishError> {
     );
     drop(buf);
 
+    let robots = running_meta.robots.len();
     let mut relayed: Vec<u64> = Vec::new();
+    let mut unknown_said: Option<Instant> = None;
     let mut last_tick = Instant::now();
     loop {
         let woke = wake.wait(Duration::from_millis(200))?;
@@ -136,7 +119,16 @@ pub fn run(table: &Path, fleet: &str) -> Result<(), PublishError> {
         control_rx.drain(|c| match c.kind {
             control_kind::STOP => stop = true,
             control_kind::WEIGHTS | control_kind::REPLACE_TABLE => requests.push(c),
-            _ => {}
+            kind => {
+                // A foreign or newer peer; said at most every 5 s.
+                if unknown_said.is_none_or(|t| t.elapsed() > Duration::from_secs(5)) {
+                    eprintln!(
+                        "paracord publish: fleet {fleet:?}: ignored a control message of unknown kind {kind} (seq {})",
+                        c.seq
+                    );
+                    unknown_said = Some(Instant::now());
+                }
+            }
         })?;
         if stop {
             eprintln!("paracord publish: fleet {fleet:?}: stop requested, exiting");
@@ -148,6 +140,16 @@ pub fn run(table: &Path, fleet: &str) -> Result<(), PublishError> {
             }
             relayed.push(c.seq);
             if c.kind == control_kind::WEIGHTS {
+                // Weights for another fleet size, or not positive: a foreign
+                // or buggy peer's; the executors ignore them too.
+                let count = (c.count as usize).min(c.weights.len());
+                if let Err(e) = check_weights(&c.weights[..count], robots) {
+                    eprintln!(
+                        "paracord publish: fleet {fleet:?}: weight change (seq {}) not relayed: {e}",
+                        c.seq
+                    );
+                    continue;
+                }
                 // Republished from this long-lived process, it stays in the
                 // control history for executors that start later.
                 control_tx.send(c)?;
@@ -174,9 +176,7 @@ pub fn run(table: &Path, fleet: &str) -> Result<(), PublishError> {
             }
         }
         if hello || last_tick.elapsed() > Duration::from_millis(500) {
-            publisher
-                .update_connections()
-                .map_err(ipc::iox("updating table connections"))?;
+            publisher.update_connections()?;
             control_tx.update_connections()?;
             if hello {
                 wake.notify(ipc::EV_TABLE)?;
