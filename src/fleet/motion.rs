@@ -266,8 +266,8 @@ pub struct TrackerMachine {
     stalled: bool,
     resume: Option<Command>,
     newest: Option<Command>,
-    /// The newest stage a HALT_NOW named, not yet acted on.
-    halt_now: Option<u64>,
+    /// The newest HALT_NOW heard and not yet acted on: (stage, sent_ns).
+    halt_now: Option<(u64, u64)>,
 }
 
 impl TrackerMachine {
@@ -350,7 +350,8 @@ impl TrackerMachine {
     /// A command from the executor; acted on at the next [`TrackerMachine::step`].
     pub fn command(&mut self, c: Command) {
         if c.kind == command_kind::HALT_NOW {
-            self.halt_now = Some(self.halt_now.map_or(c.stage, |s| s.max(c.stage)));
+            let heard = (c.stage, c.sent_ns);
+            self.halt_now = Some(self.halt_now.map_or(heard, |h| h.max(heard)));
         } else if c.stage == self.stage_done + 1 {
             self.newest = Some(c);
         }
@@ -374,10 +375,14 @@ impl TrackerMachine {
         if self.stalled {
             return;
         }
-        // A HALT_NOW stops the stage it names (or an earlier one); a stale one,
-        // for a stage already finished, does not stop the next.
-        if let Some(stage) = halt_now {
-            if let Some(m) = self.motion.filter(|m| m.cmd.stage <= stage) {
+        // A HALT_NOW stops the stage it names (or an earlier one) if it was
+        // sent after the command being carried out; a stale one (for a stage
+        // already finished, or older than the command sent again) does not.
+        if let Some((stage, sent_ns)) = halt_now {
+            if let Some(m) = self
+                .motion
+                .filter(|m| m.cmd.stage <= stage && sent_ns >= m.cmd.sent_ns)
+            {
                 self.motion = None;
                 let arc = m.arc_at(now.mono);
                 self.place = Some((m.path, arc));
@@ -652,6 +657,33 @@ mod tests {
         assert!(progress(&out).is_empty(), "stage 2 goes on: {out:?}");
         assert!(m.moving());
         assert_eq!(progress(&step(&mut m, 1010))[0].stage_done, 2);
+    }
+
+    #[test]
+    fn a_duplicate_halt_now_older_than_the_stage_sent_again_is_ignored() {
+        // Found by the soak: a copy of the HALT_NOW that arrived after the
+        // executor sent the stage again halted it a second time.
+        let bytes = table_bytes("scenarios/crossing.json");
+        let view = TableView::parse(&bytes).expect("table");
+        let (mut m, _) = machine(&view, Faults::default(), None);
+        let first = Command {
+            sent_ns: 10,
+            ..advance(1, 0, &view)
+        };
+        let halt = Command {
+            kind: command_kind::HALT_NOW,
+            sent_ns: 20,
+            ..first
+        };
+        m.command(first);
+        step(&mut m, 0);
+        m.command(halt);
+        assert_eq!(progress(&step(&mut m, 100))[0].status, progress_status::HALTED);
+        m.command(Command { sent_ns: 30, ..first });
+        step(&mut m, 110);
+        m.command(halt);
+        assert!(progress(&step(&mut m, 120)).is_empty(), "the old halt is ignored");
+        assert!(m.moving());
     }
 
     #[test]

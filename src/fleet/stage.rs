@@ -273,8 +273,10 @@ impl FleetView {
         if r >= self.robots {
             return;
         }
+        // Newest by stage, then by send time: a report that arrives after a
+        // later one of the same robot (reordered, duplicated) changes nothing.
         match &self.latest[r] {
-            Some(old) if old.stage_done > p.stage_done => {}
+            Some(old) if (old.stage_done, old.sent_ns) > (p.stage_done, p.sent_ns) => {}
             _ => self.latest[r] = Some(p),
         }
     }
@@ -983,6 +985,32 @@ pub(crate) mod tests {
                 "each stage commanded once, in order"
             );
         }
+    }
+
+    #[test]
+    fn an_older_report_of_the_same_stage_arriving_late_does_not_hide_a_newer_one() {
+        let bytes = table_bytes("scenarios/crossing.json");
+        let view = TableView::parse(&bytes).expect("table");
+        let mut m = ExecutorMachine::new(view.meta(), "r0", Some(Duration::from_secs(2)), at(0)).expect("r0");
+        m.progress(done(0, 0, 0, 0, at(1)), at(1));
+        m.progress(done(1, 0, 0, 0, at(1)), at(1));
+        sent(&step(&mut m, &view, at(10)));
+        let moving = Progress {
+            status: progress_status::MOVING,
+            ..done(0, 0, 0, 0, at(20))
+        };
+        let halted = Progress {
+            status: progress_status::HALTED,
+            ..done(0, 0, 0, 0, at(30))
+        };
+        m.progress(halted, at(40));
+        m.progress(moving, at(50)); // sent before the halt, delivered after it
+        let cmds = sent(&step(&mut m, &view, at(2100)));
+        assert!(
+            cmds.iter()
+                .any(|c| c.kind != command_kind::HALT_NOW && c.stage == 1),
+            "the robot is known halted, so its stage is sent again: {cmds:?}"
+        );
     }
 
     #[test]
