@@ -90,17 +90,15 @@ impl SystemClock {
     }
 }
 
-/// How the first table ended.
-enum Start {
-    /// A table whose checksums all matched, and the machine made from it.
-    Ready(AttachedTable, Box<ExecutorMachine>),
-    /// STOP or a signal before that.
-    Exit(ExecExit),
+/// A table whose checksums all matched, and the machine made from it.
+struct Ready {
+    table: AttachedTable,
+    machine: ExecutorMachine,
 }
 
 /// Waits for the first table and verifies it; a table that fails is refused
 /// and the next one waited for. Control messages heard meanwhile are kept in
-/// `heard` for the machine; a STOP or a signal ends the wait.
+/// `heard` for the machine; a STOP or a signal ends the wait (`Err` inside).
 fn first_table(
     opts: &ExecOptions,
     wake: &Wakeup,
@@ -108,7 +106,7 @@ fn first_table(
     control: &Receiver<Control>,
     clock: &SystemClock,
     heard: &mut Vec<Control>,
-) -> Result<Start, ExecutorError> {
+) -> Result<Result<Ready, ExecExit>, ExecutorError> {
     let mut stopped = false;
     let mut keep = |c: Control, stopped: &mut bool| {
         *stopped |= c.kind == control_kind::STOP;
@@ -134,7 +132,7 @@ fn first_table(
             Ok::<_, IpcError>(stopped)
         })?;
         let Some(table) = table else {
-            return Ok(Start::Exit(if stopped {
+            return Ok(Err(if stopped {
                 ExecExit::Stopped
             } else {
                 ExecExit::Signal
@@ -160,11 +158,11 @@ fn first_table(
                 break v;
             }
             if wake.wait(Duration::ZERO)?.signal {
-                return Ok(Start::Exit(ExecExit::Signal));
+                return Ok(Err(ExecExit::Signal));
             }
             control.drain(|c| keep(c, &mut stopped))?;
             if stopped {
-                return Ok(Start::Exit(ExecExit::Stopped));
+                return Ok(Err(ExecExit::Stopped));
             }
         };
         match verdict {
@@ -177,7 +175,7 @@ fn first_table(
                         took.as_secs_f64() * 1e3
                     ),
                 );
-                return Ok(Start::Ready(table, Box::new(machine)));
+                return Ok(Ok(Ready { table, machine }));
             }
             Err(r) => say(&opts.robot, format_args!("{r}; waiting for a valid table")),
         }
@@ -194,9 +192,12 @@ pub fn run(opts: &ExecOptions) -> Result<ExecExit, ExecutorError> {
     // 1. A table whose every checksum matched.
     let clock = SystemClock::start();
     let mut heard = Vec::new();
-    let (mut table, mut machine) = match first_table(opts, &wake, &tables, &control, &clock, &mut heard)? {
-        Start::Ready(table, machine) => (table, *machine),
-        Start::Exit(x) => return Ok(x),
+    let Ready {
+        mut table,
+        mut machine,
+    } = match first_table(opts, &wake, &tables, &control, &clock, &mut heard)? {
+        Ok(ready) => ready,
+        Err(x) => return Ok(x),
     };
 
     // 2. The fleet's topics.
@@ -394,9 +395,12 @@ enum Complaint {
 
 const COMPLAINTS: usize = 8;
 
-/// A kind of complaint is logged at most once per this long; the next line
-/// says how many were left unsaid.
+/// A kind of complaint is logged at most [`COMPLAINT_BURST`] times per this
+/// long; the next line of that kind says how many were left unsaid.
 const COMPLAINT_EVERY: Duration = Duration::from_secs(5);
+
+/// Lines of one kind of complaint per [`COMPLAINT_EVERY`].
+const COMPLAINT_BURST: u32 = 3;
 
 /// Most progress reports kept waiting for the reports of other robots.
 const PENDING_MAX: usize = 64;
@@ -445,7 +449,9 @@ struct Gate {
     /// Per robot, the newest stage handed to the machine.
     accepted: [Option<u64>; MAX_FLEET_ROBOTS],
     pending: Vec<Pending>,
-    said: [Option<Instant>; COMPLAINTS],
+    /// Per kind of complaint: when its current window began, and how many
+    /// lines it has had in it.
+    said: [Option<(Instant, u32)>; COMPLAINTS],
     unsaid: [u64; COMPLAINTS],
 }
 
@@ -468,15 +474,20 @@ impl Gate {
         }
     }
 
-    /// Logs a complaint, at most once per [`COMPLAINT_EVERY`] for its kind.
+    /// Logs a complaint, at most [`COMPLAINT_BURST`] times per
+    /// [`COMPLAINT_EVERY`] for its kind.
     fn complain(&mut self, kind: Complaint, msg: fmt::Arguments<'_>) {
         let k = kind as usize;
-        if self.said[k].is_some_and(|t| t.elapsed() < COMPLAINT_EVERY) {
+        let window = match self.said[k] {
+            Some((since, lines)) if since.elapsed() < COMPLAINT_EVERY => (since, lines),
+            _ => (Instant::now(), 0),
+        };
+        if window.1 >= COMPLAINT_BURST {
             self.unsaid[k] += 1;
             return;
         }
         let unsaid = std::mem::take(&mut self.unsaid[k]);
-        self.said[k] = Some(Instant::now());
+        self.said[k] = Some((window.0, window.1 + 1));
         if unsaid > 0 {
             say(
                 &self.robot,
