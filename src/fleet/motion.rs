@@ -170,7 +170,11 @@ impl Motion {
     }
 
     fn end(&self) -> Duration {
-        self.started + Duration::from_secs_f64(self.stage)
+        // A command's speed comes from another process: a tiny or absurd one
+        // must not overflow the clock (the stage then never ends, and the
+        // executor's silence deadline holds the fleet).
+        let span = Duration::try_from_secs_f64(self.stage).unwrap_or(Duration::MAX);
+        self.started.saturating_add(span)
     }
 }
 
@@ -452,7 +456,11 @@ impl TrackerMachine {
                 }
             };
         let dist = (to_arc - from_arc).abs();
-        let speed = if c.speed > 0.0 { c.speed } else { self.speed };
+        let speed = if c.speed.is_finite() && c.speed > 0.0 {
+            c.speed
+        } else {
+            self.speed
+        };
         let travel = dist / speed + if dist > 0.0 { extra } else { 0.0 };
         let stage = (self.dt + extra).max(travel);
         self.motion = Some(Motion {
@@ -684,6 +692,28 @@ mod tests {
         m.command(halt);
         assert!(progress(&step(&mut m, 120)).is_empty(), "the old halt is ignored");
         assert!(m.moving());
+    }
+
+    #[test]
+    fn an_absurd_commanded_speed_neither_panics_nor_ends_the_stage() {
+        // Found by the `messages` fuzz target: a speed of 1e-300 m/s made the
+        // stage's end overflow the clock.
+        let bytes = table_bytes("scenarios/crossing.json");
+        let view = TableView::parse(&bytes).expect("table");
+        for speed in [1e-300, f64::NAN, f64::INFINITY, -1.0] {
+            let (mut m, _) = machine(&view, Faults::default(), None);
+            m.command(Command {
+                speed,
+                ..advance(1, 0, &view)
+            });
+            step(&mut m, 0);
+            let _ = m.wait(at(1), Duration::from_millis(20));
+            let done = progress(&step(&mut m, 10_000));
+            assert!(
+                speed == 1e-300 || done.len() == 1,
+                "speed {speed}: the table's own speed is used"
+            );
+        }
     }
 
     #[test]
