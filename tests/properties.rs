@@ -960,6 +960,46 @@ fn touching_robots_pass_at_full_speed() {
     }
 }
 
+/// The independent checks hold paracord to its promise (docs/design.md,
+/// "Collision models": a transition called free never overlaps by more than
+/// 1e-7 m), not to a looser tolerance. Two discs pass each other on parallel
+/// lines whose gap falls short of the sum of their radii by `d`: with d =
+/// 2e-8 they touch (one plan, full speed, every check passes); with d =
+/// 2e-7 they collide whenever they pass, so there is no plan, and the own
+/// stage check rejects the passing stage. (paracord counts overlaps up to
+/// 5e-8 as touching, `TOUCH_TOLERANCE`; 5e-8 itself already fails to
+/// rounding.)
+#[test]
+fn independent_checks_hold_paracord_to_its_1e7_overlap_promise() {
+    let json = |d: f64| {
+        format!(
+            r#"{{
+  "name": "graze", "dt": 0.5,
+  "robots": [
+    {{ "name": "a", "shape": {{ "disc": {{ "radius": 0.3 }} }}, "speed": 1.0, "path": [[-2, 0], [2, 0]] }},
+    {{ "name": "b", "shape": {{ "disc": {{ "radius": 0.3 }} }}, "speed": 1.0, "path": [[2, {g}], [-2, {g}]] }}
+  ]
+}}"#,
+            g = 0.6 - d
+        )
+    };
+    let touch = Case::from_json(&json(2e-8));
+    full_check(&touch);
+    assert_eq!(dp_list(&touch.view(), 0), vec![vec![8, 8]]);
+    let deep = Case::from_json(&json(2e-7));
+    full_check(&deep);
+    assert_eq!(
+        deep.view().entry_count(0).unwrap(),
+        0,
+        "{:?}",
+        dp_list(&deep.view(), 0)
+    );
+    // Both reach x = 0 at the end of stage 4 (from cells 3 to 4).
+    let err = deep.geo().check_stage(&[3, 3], 0b11, 64, 0).unwrap_err();
+    assert!(err.contains("overlap"), "{err}");
+    assert!(touch.geo().check_stage(&[3, 3], 0b11, 64, 0).is_ok());
+}
+
 /// One robot alone: one strategy, straight to the goal, even with a short last step.
 #[test]
 fn a_single_robot_goes_straight_to_its_goal() {

@@ -644,6 +644,49 @@ fn own_checks_reject_bad_stages() {
     assert_eq!(schedule_losses(&schedule, &goals, Loss::TimeAway), vec![4, 2]);
 }
 
+/// The own checks hold paracord to its promise (docs/design.md, "Collision
+/// models": a transition called free never overlaps by more than 1e-7 m):
+/// two discs pass each other on parallel one-edge roadmaps whose gap falls
+/// short of the sum of their radii by `d`. With d = 2e-8 they touch: one
+/// plan at full speed, and its passing stage passes the own check; with d =
+/// 2e-7 they overlap whenever they pass: no plan, and the own check rejects
+/// that stage.
+#[test]
+fn own_checks_hold_paracord_to_its_1e7_overlap_promise() {
+    let json = |d: f64| {
+        let g = 0.6 - d;
+        format!(
+            r#"{{
+  "name": "graze", "dt": 0.5,
+  "robots": [
+    {{ "name": "r0", "shape": {{ "disc": {{ "radius": 0.3 }} }}, "speed": 1.0,
+      "roadmap": {{ "nodes": {{ "a0": [-2, 0], "b0": [2, 0] }}, "edges": [["a0", "b0"]] }},
+      "start": "a0", "goal": "b0" }},
+    {{ "name": "r1", "shape": {{ "disc": {{ "radius": 0.3 }} }}, "speed": 1.0,
+      "roadmap": {{ "nodes": {{ "a1": [2, {g}], "b1": [-2, {g}] }}, "edges": [["a1", "b1"]] }},
+      "start": "a1", "goal": "b1" }}
+  ]
+}}"#
+        )
+    };
+    // Cells: a 0, b 1, then the edge's interior cells 2..=8 at 0.5 m steps
+    // from a; both reach x = 0 (arc 2) going from cell 4 to cell 5.
+    let touch = Case::new(&json(2e-8)).expect("valid scenario");
+    let view = touch.view();
+    assert_eq!(dp_losses(&view, view.start_state()).unwrap(), vec![vec![8, 8]]);
+    touch
+        .run(|c| check_schedules(c, c.view().start_state(), 64, 24))
+        .unwrap();
+    let own = OwnGeo::new(&touch.spec);
+    assert!(own.check_stage(&[4, 4], &[5, 5], 64, 24).is_ok());
+    let deep = Case::new(&json(2e-7)).expect("valid scenario");
+    let view = deep.view();
+    assert_eq!(view.entry_count(view.start_state()).unwrap(), 0);
+    let own = OwnGeo::new(&deep.spec);
+    let err = own.check_stage(&[4, 4], &[5, 5], 64, 24);
+    assert!(err.as_ref().is_err_and(|m| m.contains("overlap")), "{err:?}");
+}
+
 // ---------------------------------------------------------------------------
 // 4. The H map
 // ---------------------------------------------------------------------------

@@ -18,8 +18,9 @@ use parry2d_f64::shape::{Ball, ConvexPolygon, Shape as ParryShape};
 use serde_json::json;
 
 /// Interiors overlapping by more than this count as a collision in every
-/// independent check (paracord promises at most `2 * TOUCH_TOLERANCE` = 1e-7).
-pub const PEN_TOL: f64 = 1e-6;
+/// independent check: what paracord promises (docs/design.md, "Collision
+/// models": a transition called free never overlaps by more than 1e-7 m).
+pub const PEN_TOL: f64 = 1e-7;
 
 // ---------------------------------------------------------------------------
 // Random numbers

@@ -18,8 +18,10 @@ use paracord::cspace::roadmap::RoadmapSpace;
 use serde_json::{json, Value};
 
 /// Interiors overlapping by more than this count as a collision in the
-/// independent geometric checks (paracord promises at most 1e-7).
-pub const PEN_TOL: f64 = 1e-6;
+/// independent geometric checks: what paracord promises (docs/design.md,
+/// "Collision models": a transition called free never overlaps by more than
+/// 1e-7 m).
+pub const PEN_TOL: f64 = 1e-7;
 
 // ---------------------------------------------------------------------------
 // Random numbers
