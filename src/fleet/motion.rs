@@ -346,6 +346,11 @@ impl TrackerMachine {
         self.ground.pose(place.or(self.place), self.cell)
     }
 
+    /// The faults still to come (a delay is used up when its stage starts).
+    pub fn faults(&self) -> &Faults {
+        &self.faults
+    }
+
     /// Whether a command is being carried out.
     pub fn moving(&self) -> bool {
         self.motion.is_some()

@@ -21,6 +21,9 @@
 //! the table gives under the weights in force stage by stage (the planned
 //! ones when no weights changed).
 //!
+//! `PARACORD_SOAK_TRACE=1` prints every command, note and progress report of
+//! the runs on stderr (meant for one replayed run).
+//!
 //! Tracker crashes are injected only while the tracker executes a command:
 //! a restarted simulated tracker resumes its last command from that
 //! command's start cell, which is where a robot that stopped mid-step still
@@ -191,21 +194,24 @@ impl SoakReport {
         for sc in &self.scenarios {
             let _ = writeln!(
                 s,
-                "  {:<38}  {:<12}  {:>5}  {:>7}  {:>10}  {:>10.4} m",
+                "  {:<38}  {:<12}  {:>5}  {:>7}  {:>10}  {:>13}",
                 sc.scenario,
                 model_name(sc.collision_model),
                 sc.runs,
                 sc.arrived,
                 sc.collisions,
-                sc.min_clearance
+                fmt_clearance(sc.min_clearance)
             );
         }
         let faults: Vec<String> = self.faults.iter().map(|(k, v)| format!("{k} {v}")).collect();
         let _ = writeln!(s, "  faults injected: {}", faults.join(", "));
         let _ = writeln!(
             s,
-            "  arrived {} of {}, collisions {}, min clearance {:.4} m",
-            self.arrived, self.runs, self.collisions, self.min_clearance
+            "  arrived {} of {}, collisions {}, min clearance {}",
+            self.arrived,
+            self.runs,
+            self.collisions,
+            fmt_clearance(self.min_clearance)
         );
         if self
             .scenarios
@@ -237,6 +243,16 @@ impl SoakReport {
             }
         );
         s
+    }
+}
+
+/// A clearance for the text report: overlaps within the touching tolerance
+/// read as touching rather than as a negative zero.
+fn fmt_clearance(d: f64) -> String {
+    if (-COLLISION_DEPTH..5e-5).contains(&d) {
+        "0 (touching)".into()
+    } else {
+        format!("{d:.4} m")
     }
 }
 
@@ -522,12 +538,10 @@ fn one_run(view: &TableView<'_>, p: &Prepared, seed: u64) -> RunOutcome {
             let stage = 1 + rng.below(horizon_stages / 4 + 1);
             let silence = (4 * dt_ms).max(2000);
             f.delays.push((stage, silence + 200 + rng.below(2 * silence)));
-            *faults.entry("tracker_stall").or_default() += 1;
         }
     }
-    let late: u64 =
-        tracker_faults.iter().map(|f| f.delays.len() as u64).sum::<u64>() - faults["tracker_stall"];
-    *faults.entry("tracker_late").or_default() += late;
+    let stall_ms = (4 * dt_ms).max(2000);
+    let drawn_faults = tracker_faults.clone();
     let mut wire = Wire {
         queue: BTreeMap::new(),
         seq: 0,
@@ -646,7 +660,10 @@ fn one_run(view: &TableView<'_>, p: &Prepared, seed: u64) -> RunOutcome {
         }
         if let Some((at, i, down)) = tracker_crash {
             if tick >= at && trackers[i].as_ref().is_some_and(|t| t.moving()) {
-                trackers[i] = None;
+                // The faults already used up stay used up.
+                if let Some(t) = trackers[i].take() {
+                    tracker_faults[i] = t.faults().clone();
+                }
                 tracker_down = Some((i, tick + down, last_cmd[i]));
                 tracker_crash = None;
                 *faults.entry("tracker_restart").or_default() += 1;
@@ -829,6 +846,20 @@ fn one_run(view: &TableView<'_>, p: &Prepared, seed: u64) -> RunOutcome {
         if all_home && wire.queue.is_empty() && exec_down.is_none() && tracker_down.is_none() {
             arrived = true;
             break;
+        }
+    }
+    // Delays that were used up: the stages they lengthened did run.
+    for (i, drawn) in drawn_faults.iter().enumerate() {
+        let left = trackers[i].as_ref().map_or(&tracker_faults[i], |t| t.faults());
+        for d in &drawn.delays {
+            if !left.delays.contains(d) {
+                let kind = if d.1 > stall_ms {
+                    "tracker_stall"
+                } else {
+                    "tracker_late"
+                };
+                *faults.entry(kind).or_default() += 1;
+            }
         }
     }
     *faults.entry("message_delayed").or_default() += wire.delayed;
