@@ -195,6 +195,15 @@ fn states_with_entries(case: &Case, rng: &mut Rng, count: usize) -> Vec<u64> {
     out
 }
 
+/// The stages the plans of M(state) take in all, read from the table alone:
+/// on fixed paths a plan takes as many stages as its largest loss.
+fn plan_stages(view: &TableView<'_>, state: u64) -> usize {
+    view.entry_range(state)
+        .expect("entry range")
+        .map(|g| view.losses(g).into_iter().max().unwrap_or(0) as usize)
+        .sum()
+}
+
 // ---------------------------------------------------------------------------
 // Checks
 // ---------------------------------------------------------------------------
@@ -418,6 +427,19 @@ fn check_schedules(case: &Case, state: u64, sync: usize, grid: usize) -> Result<
         ensure!(recomputed == w.losses, "{tag}: recomputed losses {recomputed:?}");
     }
     Ok(stages)
+}
+
+/// [`check_schedules`], which must have checked as many stages as the plans
+/// of M(state) take according to the table.
+fn checked_every_stage(case: &Case, state: u64, sync: usize, grid: usize) -> Result<(), String> {
+    let stages = check_schedules(case, state, sync, grid)?;
+    let expected = plan_stages(&case.view(), state);
+    ensure!(
+        stages == expected,
+        "from {:?}: {stages} stages checked, the table's plans take {expected}",
+        case.view().cells(state)
+    );
+    Ok(())
 }
 
 /// Property 3 (Prop. 2): the selected entry is in the brute-force Pareto set,
@@ -689,7 +711,12 @@ proptest! {
     ) {
         let robots = if three { 3 } else { 2 };
         let case = Case::random(seed, robots, model_of(dr), 8);
-        let r = case.run(|c| check_pairs_against_sampling(c, 64).map(|_| ()));
+        let r = case.run(|c| {
+            let decided = check_pairs_against_sampling(c, 64)?;
+            // The completeness side is not vacuous: some bits were certainly free.
+            ensure!(decided > 0, "no bit was decided by the completeness check");
+            Ok(())
+        });
         prop_assert!(r.is_ok(), "{}", r.unwrap_err());
     }
 
@@ -703,7 +730,12 @@ proptest! {
         let robots = if three { 3 } else { 2 };
         let case = Case::random(seed, robots, model_of(dr), if three { 6 } else { 8 });
         let mut rng = Rng::new(seed ^ 2);
-        let r = case.run(|c| check_dp_achievable_under_sampling(c, &mut rng).map(|_| ()));
+        let r = case.run(|c| {
+            let (_, compared) = check_dp_achievable_under_sampling(c, &mut rng)?;
+            // The start and three random states with strategies.
+            ensure!(compared == 4, "compared from {compared} states, expected 4");
+            Ok(())
+        });
         prop_assert!(r.is_ok(), "{}", r.unwrap_err());
     }
 
@@ -719,7 +751,7 @@ proptest! {
         let mut froms = vec![0u64];
         froms.extend(states_with_entries(&case, &mut rng, 2));
         for s in froms {
-            let r = case.run(|c| check_schedules(c, s, 64, 16).map(|_| ()));
+            let r = case.run(|c| checked_every_stage(c, s, 64, 16));
             prop_assert!(r.is_ok(), "{}", r.unwrap_err());
         }
     }
@@ -748,7 +780,7 @@ proptest! {
         let mut froms = vec![0u64];
         froms.extend(states_with_entries(&case, &mut rng, 1));
         for s in froms {
-            let r = case.run(|c| check_schedules(c, s, 64, 64).map(|_| ()));
+            let r = case.run(|c| checked_every_stage(c, s, 64, 64));
             prop_assert!(r.is_ok(), "{}", r.unwrap_err());
         }
     }
@@ -878,9 +910,26 @@ fn full_check(case: &Case) {
     let mut rng = Rng::new(7);
     case.run(|c| check_dp_equals_table_brute_force(c, &mut rng))
         .unwrap();
-    case.run(|c| check_dp_achievable_under_sampling(c, &mut rng).map(|_| ()))
-        .unwrap();
-    case.run(|c| check_schedules(c, 0, 128, 64).map(|_| ())).unwrap();
+    case.run(|c| {
+        // Hand-made cases are far from sampling's blind spots: exact agreement.
+        let (equal, compared) = check_dp_achievable_under_sampling(c, &mut rng)?;
+        ensure!(
+            equal == compared && compared >= 1,
+            "the sampled brute force equals the DP in {equal} of {compared} comparisons"
+        );
+        Ok(())
+    })
+    .unwrap();
+    case.run(|c| {
+        let decided = check_pairs_against_sampling(c, 64)?;
+        ensure!(
+            decided > 0 || c.spec.n() < 2,
+            "no bit was decided by the completeness check"
+        );
+        Ok(())
+    })
+    .unwrap();
+    case.run(|c| checked_every_stage(c, 0, 128, 64)).unwrap();
 }
 
 fn right_angle_crossing(model: &str) -> String {
@@ -1109,7 +1158,7 @@ fn double_crossing_with_a_fast_u_robot_has_three_classes() {
         let mut rng = Rng::new(9);
         case.run(|c| check_dp_equals_table_brute_force(c, &mut rng))
             .unwrap();
-        case.run(|c| check_schedules(c, 0, 64, 32).map(|_| ())).unwrap();
+        case.run(|c| checked_every_stage(c, 0, 64, 32)).unwrap();
         let (_, comps, _) = obstacle_components(case.built.cspace().expect("fixed paths"));
         assert_eq!(comps, 2);
         let sigs = class_signatures(&case, 0).unwrap();
