@@ -1176,24 +1176,38 @@ fn double_crossing_with_a_fast_u_robot_has_three_classes() {
     }
 }
 
-/// How often the sampled brute force and the DP agree exactly (printed with
-/// `--nocapture`). They may differ only where sampling misses a collision the
-/// continuous checks catch, which is rare; a DP that threw plans away would
-/// show up here as a low rate. Deterministic seeds; at the time of writing
-/// every comparison agrees.
+/// The sampled brute force and the DP agree exactly, from the start and
+/// three random states of each of 16 seeded cases (2 and 3 robots, both
+/// models). They could differ only where sampling misses a collision the
+/// continuous checks catch; on these seeds it never does, so any difference
+/// is a DP (or pairwise-table) fault: a DP that threw plans away, or
+/// rejected transitions that are certainly free, shows up here.
 #[test]
-fn sampled_brute_force_mostly_equals_dp() {
+fn sampled_brute_force_equals_dp() {
     let mut eq = 0;
     let mut total = 0;
-    for seed in 0..8u64 {
-        let case = Case::random(seed, 2, model_of(seed % 2 == 1), 8);
+    for seed in 0..16u64 {
+        let robots = if seed % 4 < 2 { 2 } else { 3 };
+        let case = Case::random(
+            seed,
+            robots,
+            model_of(seed % 2 == 1),
+            if robots == 3 { 6 } else { 8 },
+        );
         let mut rng = Rng::new(seed);
         let (e, t) = check_dp_achievable_under_sampling(&case, &mut rng)
             .map_err(|e| format!("{e}\nscenario: {}", case.spec.json()))
             .unwrap();
+        assert_eq!(
+            e,
+            t,
+            "seed {seed}: the sampled brute force differs from the DP in {} of {t} comparisons\nscenario: {}",
+            t - e,
+            case.spec.json()
+        );
         eq += e;
         total += t;
     }
     eprintln!("sampled brute force equals DP in {eq} of {total} comparisons");
-    assert!(total >= 8 && 4 * eq >= 3 * total, "only {eq} of {total} agree");
+    assert_eq!(total, 16 * 4, "every case compared from 4 states");
 }
