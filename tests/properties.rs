@@ -1,6 +1,7 @@
 //! Correctness properties of the fixed-path table (issue 2, "Correct").
 //!
-//! Random small instances (2–3 robots, and 4 with 3–4 cells; discs and convex
+//! Random small instances (2–3 robots, 4 with 3–4 cells, and 5–8 with 3–4
+//! cells from `support::random_crowd`; discs and convex
 //! polygons, polylines of 2–4 waypoints, optional headings so polygons turn,
 //! both collision models, 3–8 cells per robot) are built with paracord and
 //! judged against independent references in `tests/support`:
@@ -29,10 +30,10 @@ use paracord::progress::Silent;
 use paracord::table::select;
 use paracord::table::{self, TableView};
 use proptest::prelude::*;
-use proptest::test_runner::RngSeed;
+use proptest::test_runner::{RngSeed, TestRunner};
 use support::{
-    brute_pareto, obstacle_components, random_spec, signature, table_ok, Body, GenOptions, Geo, Model, Rng,
-    RobotSpec, Sampled, Spec, PEN_TOL,
+    brute_pareto, obstacle_components, random_crowd, random_spec, signature, table_ok, Body, GenOptions, Geo,
+    Model, Rng, RobotSpec, Sampled, Spec, PEN_TOL,
 };
 
 // ---------------------------------------------------------------------------
@@ -98,6 +99,13 @@ impl Case {
                 max_cells,
             },
         );
+        Case::new(spec, scen)
+    }
+
+    /// 5 to 8 robots with `min_last..=max_last` steps each ([`random_crowd`]).
+    fn crowd(seed: u64, robots: usize, model: Model, min_last: usize, max_last: usize) -> Case {
+        let mut rng = Rng::new(seed);
+        let (spec, scen) = random_crowd(&mut rng, robots, model, min_last, max_last);
         Case::new(spec, scen)
     }
 
@@ -814,6 +822,64 @@ proptest! {
             Ok(())
         });
         prop_assert!(r.is_ok(), "{}", r.unwrap_err());
+    }
+}
+
+/// 1a and 2 with 5 to 8 robots: the DP's kernels for them (wider action
+/// sets: 64 joint actions and more, two and four 64-bit words of them for 7
+/// and 8 robots) against the brute force over the pairwise tables, from the
+/// start and 8 random states, and every schedule from the start checked
+/// against the own geometry. Few cells per robot (3 or 4; at most 4^8 joint
+/// states) keep the brute force quick. Not vacuous: every robot
+/// count is drawn, and many cases have a plan from the start, some more
+/// than one.
+#[test]
+fn dp_pareto_sets_equal_brute_force_with_five_to_eight_robots() {
+    // Per robot count 5..=8: cases, cases with a plan from the start, with 2 or more.
+    let tally = std::cell::RefCell::new([[0usize; 3]; 4]);
+    let mut runner = TestRunner::new(config(64));
+    let result = runner.run(&(any::<u64>(), any::<bool>()), |(seed, dr)| {
+        let robots = 5 + (seed % 4) as usize;
+        let case = Case::crowd(seed, robots, model_of(dr), 2, 3);
+        let mut rng = Rng::new(seed ^ 8);
+        let r = case.run(|c| {
+            ensure!(
+                c.view().meta().robots.len() == robots,
+                "built {} robots",
+                c.view().meta().robots.len()
+            );
+            check_dp_equals_table_brute_force(c, &mut rng)?;
+            checked_every_stage(c, 0, 32, 8)
+        });
+        prop_assert!(r.is_ok(), "{}", r.unwrap_err());
+        let plans = case.view().entry_count(0).unwrap_or(0);
+        let mut t = tally.borrow_mut();
+        let row = &mut t[robots - 5];
+        row[0] += 1;
+        row[1] += (plans >= 1) as usize;
+        row[2] += (plans >= 2) as usize;
+        Ok(())
+    });
+    if let Err(e) = result {
+        panic!("{e}");
+    }
+    let t = tally.into_inner();
+    eprintln!("5..=8 robots: [cases, with a plan, with >= 2 plans] per robot count: {t:?}");
+    if std::env::var_os("PROPTEST_CASES").is_none() {
+        for (k, row) in t.iter().enumerate() {
+            assert!(row[0] >= 6, "only {} cases with {} robots: {t:?}", row[0], k + 5);
+        }
+        let (cases, plans, choices) = t
+            .iter()
+            .fold((0, 0, 0), |a, r| (a.0 + r[0], a.1 + r[1], a.2 + r[2]));
+        assert!(
+            4 * plans >= cases,
+            "only {plans} of {cases} cases have a plan from the start"
+        );
+        assert!(
+            choices >= 4,
+            "only {choices} of {cases} cases have 2 or more minimal strategies"
+        );
     }
 }
 

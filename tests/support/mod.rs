@@ -480,7 +480,7 @@ pub fn own_signed_distance(a: &Body, pa: [f64; 3], b: &Body, pb: [f64; 3]) -> f6
 /// What kind of random instance to draw.
 #[derive(Clone, Copy, Debug)]
 pub struct GenOptions {
-    /// Robots (2 or 3).
+    /// Robots (2 to 4; [`random_crowd`] draws more).
     pub robots: usize,
     /// Collision model.
     pub model: Model,
@@ -597,6 +597,76 @@ pub fn random_spec(rng: &mut Rng, opts: GenOptions) -> (Spec, Scenario) {
         }
     }
     panic!("no valid random instance in 10000 tries");
+}
+
+/// A random valid instance of 5 to 8 robots (what the DP's wider kernels
+/// serve) small enough for the brute force: every robot has `min_last` to
+/// `max_last` steps (with 2 to 3 steps, 3 or 4 cells: at most 4^8 = 65536
+/// joint states), smaller bodies than [`random_spec`]'s, starts spread around a
+/// circle and goals on chords of random length, so some paths cross and
+/// others do not.
+pub fn random_crowd(
+    rng: &mut Rng,
+    robots: usize,
+    model: Model,
+    min_last: usize,
+    max_last: usize,
+) -> (Spec, Scenario) {
+    use std::f64::consts::{PI, TAU};
+    for _ in 0..10_000 {
+        let dt = rng.range(0.5, 1.5);
+        let base = rng.range(0.0, TAU);
+        let mut specs = Vec::with_capacity(robots);
+        for i in 0..robots {
+            let body = if rng.chance(0.4) {
+                let v = random_polygon(rng);
+                let scale = rng.range(0.4, 0.6);
+                Body::Polygon(v.iter().map(|p| [p[0] * scale, p[1] * scale]).collect())
+            } else {
+                Body::Disc(rng.range(0.1, 0.28))
+            };
+            let phi = base + TAU * i as f64 / robots as f64 + rng.range(-0.2, 0.2) * TAU / robots as f64;
+            let phi1 = phi + rng.range(PI / 3.0, PI) * if rng.chance(0.5) { 1.0 } else { -1.0 };
+            let (r0, r1) = (rng.range(1.8, 2.6), rng.range(1.8, 2.6));
+            let a = [r0 * phi.cos(), r0 * phi.sin()];
+            let b = [r1 * phi1.cos(), r1 * phi1.sin()];
+            let mut pts = vec![a];
+            if rng.chance(0.3) {
+                let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
+                let len = dx.hypot(dy);
+                let off = rng.range(-0.6, 0.6);
+                pts.push([a[0] + 0.5 * dx - off * dy / len, a[1] + 0.5 * dy + off * dx / len]);
+            }
+            pts.push(b);
+            let turns = matches!(body, Body::Polygon(_)) && rng.chance(0.5);
+            let th = rng.range(-PI, PI);
+            let waypoints: Vec<[f64; 3]> = pts
+                .iter()
+                .map(|p| [p[0], p[1], if turns { rng.range(-PI, PI) } else { th }])
+                .collect();
+            let length: f64 = pts
+                .windows(2)
+                .map(|w| (w[1][0] - w[0][0]).hypot(w[1][1] - w[0][1]))
+                .sum();
+            let last = rng.int(min_last, max_last) as f64;
+            let frac = if rng.chance(0.4) { 0.0 } else { rng.range(0.1, 0.9) };
+            specs.push(RobotSpec {
+                body,
+                speed: length / (dt * (last - frac)),
+                waypoints,
+                headings: true,
+            });
+        }
+        let spec = Spec {
+            dt,
+            model,
+            robots: specs,
+        };
+        if let Ok(scen) = spec.scenario() {
+            return (spec, scen);
+        }
+    }
+    panic!("no valid random crowd of {robots} robots in 10000 tries");
 }
 
 // ---------------------------------------------------------------------------
