@@ -37,8 +37,8 @@ use paracord::table::{self, TableView};
 use proptest::prelude::*;
 use proptest::test_runner::{RngSeed, TestRunner};
 use roadmap_search::{
-    mapf_sum_of_costs, random_mapf, random_spec, schedule_losses, Joint, Kinds, Loss, Model, OwnGeo, Rng,
-    Spec,
+    mapf_sum_of_costs, random_mapf, random_spec, random_spec_within, schedule_losses, Joint, Kinds, Loss,
+    Model, OwnGeo, Rng, Spec, PEN_TOL,
 };
 
 // ---------------------------------------------------------------------------
@@ -195,6 +195,61 @@ fn check_layout(case: &Case) -> Result<(), String> {
         }
     }
     Ok(())
+}
+
+/// Property 1c: every pair's motion bits against the own geometry, sampled
+/// densely along the own cell graphs (as `tests/properties.rs` checks the
+/// fixed-path tables): a set bit (the two motions may share a stage) has no
+/// sample overlapping deeper than [`PEN_TOL`] (soundness); a cleared bit
+/// does not have every sample clear of the Lipschitz margin (completeness:
+/// the motions certainly can share the stage, so rejecting them would lose
+/// plans). Motion m of a robot is holding at cell m for m < cells, else the
+/// (m - cells)-th step of its cell graph. Returns how many bits the
+/// completeness side decided.
+fn check_motion_bits_against_sampling(case: &Case, k: usize) -> Result<usize, String> {
+    let own = OwnGeo::new(&case.spec);
+    let space = case.space();
+    // Per robot, per motion: the cells it goes from and to.
+    let motions: Vec<Vec<(u32, u32)>> = space
+        .robots
+        .iter()
+        .map(|g| {
+            let geo = &g.geometry;
+            let mut v: Vec<(u32, u32)> = (0..geo.cells()).map(|c| (c, c)).collect();
+            for c in 0..geo.cells() {
+                v.extend(geo.steps_from(c).iter().map(|s| (c, s.to)));
+            }
+            v
+        })
+        .collect();
+    let mut decided = 0;
+    for p in &space.pairs {
+        let (i, j) = (p.i, p.j);
+        ensure!(
+            p.cols == motions[j].len() && p.bits.len() * 64 >= motions[i].len() * p.cols,
+            "pair ({i}, {j}): table of {} columns, robot {j} has {} motions",
+            p.cols,
+            motions[j].len()
+        );
+        for (mi, &a) in motions[i].iter().enumerate() {
+            for (mj, &b) in motions[j].iter().enumerate() {
+                let (min, margin) = own.sample_motions(i, a, j, b, k).ok_or_else(|| {
+                    format!("motions {a:?} of robot {i} or {b:?} of robot {j} are not own steps")
+                })?;
+                let what = format!(
+                    "pair ({i}, {j}) motions {mi} {a:?} and {mj} {b:?}: sampled min clearance {min:e}, margin {margin:e}"
+                );
+                let free = min > margin + 1e-7;
+                if p.ok(mi, mj) {
+                    ensure!(min >= -PEN_TOL, "{what}: allowed but samples collide");
+                } else {
+                    ensure!(!free, "{what}: rejected but certainly free");
+                }
+                decided += free as usize;
+            }
+        }
+    }
+    Ok(decided)
 }
 
 /// Property 1: M(s) from the table (one walk per entry, strictly ascending
@@ -445,6 +500,32 @@ fn two_robots_table_equals_forward_search() {
 #[test]
 fn three_robots_table_equals_forward_search() {
     dp_matches_forward_search(3, 300, 0x726f_6164_0003, 12, None);
+}
+
+/// Property 1c: the pairwise motion bits are sound and complete against own
+/// dense sampling, for 2 and 3 robots.
+#[test]
+fn motion_bits_agree_with_dense_sampling() {
+    let tally = Tally::default();
+    run_cases(120, 0x726f_6164_0006, |s| {
+        let mut rng = Rng::new(s);
+        let robots = if s % 3 == 0 { 3 } else { 2 };
+        let (spec, kinds) = random_spec(&mut rng, robots);
+        bump(&tally.drawn, true);
+        let Ok(case) = Case::new(&spec.json()) else {
+            return Ok(());
+        };
+        case.run(|c| {
+            check_layout(c)?;
+            let decided = check_motion_bits_against_sampling(c, 32)?;
+            ensure!(decided > 0, "no motion bit was decided by the completeness check");
+            Ok(())
+        })?;
+        let strategies = case.view().entry_count(case.view().start_state()).unwrap_or(0) as usize;
+        tally.count(&case, &kinds, strategies);
+        Ok(())
+    });
+    tally.assert_coverage("motion bits vs sampling");
 }
 
 /// Property 2: every schedule from the start and from random states with strategies

@@ -557,6 +557,63 @@ impl<'a> OwnGeo<'a> {
     }
 }
 
+impl OwnGeo<'_> {
+    /// The smallest own clearance of robots i and j over samples of one
+    /// stage in which robot i goes from cell `a.0` to `a.1` and robot j from
+    /// `b.0` to `b.1` (equal cells: it halts), and the margin that makes it
+    /// conclusive: if the minimum exceeds the margin, the bodies are clear at
+    /// every instant of the stage (of any relative timing, in the
+    /// delay-robust model when both move), so the motions may share it.
+    /// Shared clock: `k + 1` instants; both moving, delay-robust: `(k + 1)^2`
+    /// pairs of instants. Motions whose bodies cannot come near each other
+    /// are decided from their start alone. `None` if a move is not a step of
+    /// the own cell graph.
+    pub fn sample_motions(
+        &self,
+        i: usize,
+        a: (u32, u32),
+        j: usize,
+        b: (u32, u32),
+        k: usize,
+    ) -> Option<(f64, f64)> {
+        let (gi, gj) = (&self.graphs[i], &self.graphs[j]);
+        let (bi, bj) = (&self.spec.robots[i].body, &self.spec.robots[j].body);
+        gi.stage_at(a.0, a.1, 0.0)?;
+        gj.stage_at(b.0, b.1, 0.0)?;
+        let (mi, mj) = (a.0 != a.1, b.0 != b.1);
+        // Metres per unit of stage time (the pace of a step; a short last
+        // step is covered at the same pace, then the robot waits).
+        let vi = if mi { gi.per } else { 0.0 };
+        let vj = if mj { gj.per } else { 0.0 };
+        let at = |ti: f64, tj: f64| {
+            let pi = gi.stage_at(a.0, a.1, ti).expect("a step");
+            let pj = gj.stage_at(b.0, b.1, tj).expect("a step");
+            clearance(bi, pi, bj, pj)
+        };
+        let margin = (vi + vj) * 0.5 / k as f64;
+        // Over the whole stage each body moves at most one step.
+        let start = at(0.0, 0.0);
+        let lower = start - (vi + vj);
+        if lower > margin + 1e-7 {
+            return Some((lower, margin));
+        }
+        let mut min = f64::INFINITY;
+        if mi && mj && self.spec.model == Model::DelayRobust {
+            for x in 0..=k {
+                for y in 0..=k {
+                    min = min.min(at(x as f64 / k as f64, y as f64 / k as f64));
+                }
+            }
+        } else {
+            for x in 0..=k {
+                let t = x as f64 / k as f64;
+                min = min.min(at(t, t));
+            }
+        }
+        Some((min, margin))
+    }
+}
+
 /// The loss vector of a schedule of joint cells (from its first state to its
 /// last), recomputed under `loss`.
 pub fn schedule_losses(cells: &[Vec<u32>], goals: &[u32], loss: Loss) -> Vec<u32> {
@@ -961,9 +1018,15 @@ fn cell_count(map: &MapSpec, per: f64) -> usize {
 /// A random roadmap scenario with `robots` robots: all on one named roadmap,
 /// each on its own (named or inline), or mixed; straight and polyline edges;
 /// discs and convex polygons; random collision model and loss convention;
-/// every robot with at most [`MAX_CELLS`] cells. May be invalid (robots
+/// every robot with at most [`MAX_CELLS`] cells ([`random_spec_within`]
+/// takes another limit). May be invalid (robots
 /// overlapping at their starts or goals): the caller parses it.
 pub fn random_spec(rng: &mut Rng, robots: usize) -> (Spec, Kinds) {
+    random_spec_within(rng, robots, MAX_CELLS)
+}
+
+/// [`random_spec`] with every robot at most `max_cells` cells.
+pub fn random_spec_within(rng: &mut Rng, robots: usize, max_cells: usize) -> (Spec, Kinds) {
     let mut letters: Vec<String> = ["a", "b", "c", "d", "e", "f", "g", "h", "k", "m"]
         .iter()
         .map(|s| s.to_string())
@@ -1075,7 +1138,7 @@ pub fn random_spec(rng: &mut Rng, robots: usize) -> (Spec, Kinds) {
             maps,
             robots: specs,
         };
-        if (0..robots).all(|i| cell_count(spec.map(i), pers[i]) <= MAX_CELLS) {
+        if (0..robots).all(|i| cell_count(spec.map(i), pers[i]) <= max_cells) {
             return (spec, kinds);
         }
     }
