@@ -31,6 +31,7 @@
 mod harness;
 
 use std::fs;
+use std::ops::RangeInclusive;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
@@ -252,6 +253,12 @@ impl Fleet {
     /// still up, and every robot commanded exactly as planned from table
     /// `version` with the table's default weights.
     fn finish(&mut self, peer: &mut Peer, table: &Table, version: u64) {
+        self.finish_from(peer, table, version..=version);
+    }
+
+    /// [`finish`](Self::finish), the commands from table versions in
+    /// `versions`, never an older one after a newer one.
+    fn finish_from(&mut self, peer: &mut Peer, table: &Table, versions: RangeInclusive<u64>) {
         self.wait_for(peer, "every robot at its goal", RUN_WATCHDOG, |_, p| {
             p.all_at_goal()
         });
@@ -270,13 +277,14 @@ impl Fleet {
                 table.robots
             ));
         }
-        self.assert_commanded_as_planned(peer, table, version);
+        self.assert_commanded_as_planned(peer, table, versions);
     }
 
     /// One command per stage 1..=k per robot, no HALT_NOW, as many MOVEs as
-    /// cells to its goal (fixed paths), all from table `version` and the
-    /// default weights.
-    fn assert_commanded_as_planned(&self, peer: &Peer, table: &Table, version: u64) {
+    /// cells to its goal (fixed paths), all from table versions in
+    /// `versions` (never an older one after a newer one) and the default
+    /// weights.
+    fn assert_commanded_as_planned(&self, peer: &Peer, table: &Table, versions: RangeInclusive<u64>) {
         for (r, name) in table.robots.iter().enumerate() {
             let cmds: Vec<&Command> = peer
                 .commands_seen
@@ -290,10 +298,11 @@ impl Fleet {
                 && moves == table.goal[r] as usize
                 && cmds
                     .iter()
-                    .all(|c| c.table_version == version && c.weights_seq == 0);
+                    .all(|c| versions.contains(&c.table_version) && c.weights_seq == 0)
+                && cmds.windows(2).all(|w| w[0].table_version <= w[1].table_version);
             if !ok {
                 self.fail(&format!(
-                    "{name}: expected one command per stage, no HALT_NOW, {} MOVEs, table version {version}, \
+                    "{name}: expected one command per stage, no HALT_NOW, {} MOVEs, table versions {versions:?}, \
                      default weights; got (stage, kind, target, version, weights) {:?}",
                     table.goal[r],
                     cmds.iter()
@@ -617,6 +626,32 @@ fn corrupted_new_table_version_is_refused_and_the_fleet_keeps_its_table() {
         if fleet.log(&role).contains("switched to table version 2") {
             fleet.fail(&format!("{role} switched to the corrupted version"));
         }
+    }
+    drop(peer);
+    fleet.stop();
+}
+
+#[test]
+fn valid_new_version_from_the_publisher_is_verified_and_taken() {
+    let one = harness::one_fleet_at_a_time();
+    let mut fleet = Fleet::new(&one, "newversion");
+    let table = fleet.build("cross-weights.json", "table.paracord");
+    let mut peer = Peer::new(&fleet.name.clone(), &table);
+    fleet.publisher(&table);
+    fleet.robots(&table);
+    fleet.wait_for(&mut peer, "stage 2", RUN_WATCHDOG, |_, p| p.fleet_stage() >= 2);
+    let (t, f) = (table.path.display().to_string(), fleet.name.clone());
+    let said = fleet.run_ok("replace", &["publish", &t, "--fleet", &f, "--replace"]);
+    assert!(
+        said.contains("table version 2 published"),
+        "publish --replace said: {said}"
+    );
+    let execs = execs(&table);
+    fleet.wait_log(&mut peer, &execs, "verified table version 2");
+    fleet.wait_log(&mut peer, &execs, "switched to table version 2");
+    fleet.finish_from(&mut peer, &table, 1..=2);
+    if !peer.commands_seen.iter().any(|c| c.table_version == 2) {
+        fleet.fail("no command came from table version 2");
     }
     drop(peer);
     fleet.stop();

@@ -343,6 +343,11 @@ pub(crate) fn events(node: &Node<Svc>, fleet: &str) -> Result<event::PortFactory
         .map_err(iox(format!("opening paracord/{fleet}/events")))
 }
 
+/// Table samples of one publisher a subscriber may hold at once: the table
+/// an executor decides from, a newer version it is verifying, and the one
+/// being received.
+const TABLE_BORROWS: usize = 3;
+
 /// The table service.
 pub type TableService = publish_subscribe::PortFactory<Svc, [u8], TableHeader>;
 
@@ -353,7 +358,7 @@ pub fn table_service(node: &Node<Svc>, fleet: &str) -> Result<TableService, IpcE
         .user_header::<TableHeader>()
         .history_size(1)
         .subscriber_max_buffer_size(1)
-        .subscriber_max_borrowed_samples(2)
+        .subscriber_max_borrowed_samples(TABLE_BORROWS)
         .max_publishers(2)
         .max_subscribers(24)
         .max_nodes(64)
@@ -780,16 +785,23 @@ impl TableReceiver {
         }
     }
 
-    /// The newest table sample that arrived since the last call, checked in
-    /// time independent of its size: the header and metadata (with their
+    /// A table sample that arrived since the last call (each publisher's
+    /// newest: the subscriber buffers one per publisher), checked in time
+    /// independent of its size: the header and metadata (with their
     /// checksums) and the section bounds, and that the sample header agrees
     /// with them. The body checksum is left to [`AttachedTable::check_body`].
+    ///
+    /// One sample per call: holding one while receiving the next could
+    /// exceed the samples of one publisher a subscriber may hold (the caller
+    /// may already hold two of them). When it does hold as many as allowed
+    /// of every publisher that sent one, nothing is received until it drops one.
     pub(crate) fn poll(&self) -> Result<Option<Result<AttachedTable, RefusedTable>>, IpcError> {
-        let mut newest = None;
-        while let Some(sample) = self.subscriber.receive().map_err(iox("receiving the table"))? {
-            newest = Some(sample);
-        }
-        Ok(newest.map(|sample| {
+        let received = match self.subscriber.receive() {
+            Ok(s) => s,
+            Err(iceoryx2::port::ReceiveError::ExceedsMaxBorrows) => None,
+            Err(e) => return Err(iox("receiving the table")(e)),
+        };
+        Ok(received.map(|sample| {
             let header = *sample.user_header();
             let refuse = |source| RefusedTable {
                 version: header.version,
