@@ -1,10 +1,13 @@
 //! Correctness properties of the roadmap table (docs/design.md, "The roadmap DP").
 //!
-//! Random small roadmap scenarios (2 and 3 robots; one shared roadmap, a
-//! roadmap each, named or inline, or mixed; straight and polyline edges;
-//! discs and translating convex polygons; both collision models; both loss
-//! conventions) are built with paracord and judged against independent
-//! references in `tests/support/roadmap_search.rs`:
+//! Random small roadmap scenarios (2 and 3 robots, and 4 with at most 14
+//! cells each; one shared roadmap, a roadmap each, named or inline, or
+//! mixed; straight and polyline edges; discs and translating convex
+//! polygons; both collision models; both loss conventions) are built with
+//! paracord and judged against independent references in
+//! `tests/support/roadmap_search.rs`:
+//!
+//! - the pairwise motion bits against the own geometry, densely sampled;
 //!
 //! - a forward multi-objective label-setting search (Martins) from the start,
 //!   or any other state, over paracord's cell graphs and pairwise motion bits
@@ -38,7 +41,7 @@ use proptest::prelude::*;
 use proptest::test_runner::{RngSeed, TestRunner};
 use roadmap_search::{
     mapf_sum_of_costs, random_mapf, random_spec, random_spec_within, schedule_losses, Joint, Kinds, Loss,
-    Model, OwnGeo, Rng, Spec, PEN_TOL,
+    Model, OwnGeo, Rng, Spec, MAX_CELLS, PEN_TOL,
 };
 
 // ---------------------------------------------------------------------------
@@ -459,14 +462,22 @@ impl Tally {
     }
 }
 
-/// Runs property 1 on `cases` random scenarios, each compared from the start
-/// and `extra` random free states, or from every free state for one seed in
-/// `all_every` when given.
-fn dp_matches_forward_search(robots: usize, cases: u32, seed: u64, extra: usize, all_every: Option<u64>) {
+/// Runs property 1 on `cases` random scenarios of robots with at most
+/// `max_cells` cells each, each compared from the start and `extra` random
+/// free states, or from every free state for one seed in `all_every` when
+/// given.
+fn dp_matches_forward_search(
+    robots: usize,
+    max_cells: usize,
+    cases: u32,
+    seed: u64,
+    extra: usize,
+    all_every: Option<u64>,
+) {
     let tally = Tally::default();
     run_cases(cases, seed, |s| {
         let mut rng = Rng::new(s);
-        let (spec, kinds) = random_spec(&mut rng, robots);
+        let (spec, kinds) = random_spec_within(&mut rng, robots, max_cells);
         bump(&tally.drawn, true);
         let Ok(case) = Case::new(&spec.json()) else {
             return Ok(());
@@ -493,13 +504,21 @@ fn dp_matches_forward_search(robots: usize, cases: u32, seed: u64, extra: usize,
 /// in about half of the scenarios.
 #[test]
 fn two_robots_table_equals_forward_search() {
-    dp_matches_forward_search(2, 500, 0x726f_6164_0002, 4, Some(2));
+    dp_matches_forward_search(2, MAX_CELLS, 500, 0x726f_6164_0002, 4, Some(2));
 }
 
 /// Property 1, three robots: the same, from the start and 12 random free states.
 #[test]
 fn three_robots_table_equals_forward_search() {
-    dp_matches_forward_search(3, 300, 0x726f_6164_0003, 12, None);
+    dp_matches_forward_search(3, MAX_CELLS, 300, 0x726f_6164_0003, 12, None);
+}
+
+/// Property 1, four robots (another DP kernel, and the forward search at
+/// its largest labels), at most 14 cells each: the same, from the start and
+/// 8 random free states.
+#[test]
+fn four_robots_table_equals_forward_search() {
+    dp_matches_forward_search(4, 14, 120, 0x726f_6164_0007, 8, None);
 }
 
 /// Property 1c: the pairwise motion bits are sound and complete against own
