@@ -295,8 +295,12 @@ pub(crate) fn build(
     }
 
     // Clearance: every robot's arc length over time, from its pose and
-    // progress reports, interpolated between reports.
+    // progress reports, interpolated between reports. A robot that reported
+    // nothing has no track: it never left its start (the barrier holds the
+    // others there too), but where that is on a roadmap the table's metadata
+    // does not say, so its pairs are not measured, and the report says so.
     let mut tracks: Vec<Track> = Vec::with_capacity(n);
+    let mut silent_robots = Vec::new();
     for i in 0..n {
         let mut pts: Vec<(u64, f64, [f64; 3])> = rec
             .poses
@@ -312,13 +316,20 @@ pub(crate) fn build(
             .collect();
         pts.sort_by_key(|p| p.0);
         if pts.is_empty() {
-            pts.push((rec.start_ns, 0.0, [f64::NAN; 3]));
+            silent_robots.push(meta.robots[i].name.clone());
         }
         tracks.push(Track {
             t: pts.iter().map(|p| p.0).collect(),
             arc: pts.iter().map(|p| p.1).collect(),
             pose: pts.iter().map(|p| p.2).collect(),
         });
+    }
+    if !silent_robots.is_empty() {
+        eprintln!(
+            "paracord demo: no pose or progress report from {}; the clearance to {} is not measured",
+            silent_robots.join(", "),
+            if silent_robots.len() == 1 { "it" } else { "them" }
+        );
     }
     let mut times: Vec<u64> = tracks.iter().flat_map(|t| t.t.iter().copied()).collect();
     let (lo, hi) = (
@@ -342,6 +353,9 @@ pub(crate) fn build(
             let (Some(sa), Some(sb)) = (&shapes[a], &shapes[b]) else {
                 continue;
             };
+            if tracks[a].t.is_empty() || tracks[b].t.is_empty() {
+                continue; // said above
+            }
             // Fixed paths: the arc length, interpolated, placed on the path;
             // roadmaps: the reported poses, interpolated between reports.
             let at = |k: usize, t: u64| match &paths[k] {
@@ -349,20 +363,34 @@ pub(crate) fn build(
                 None => tracks[k].pose_at(t),
             };
             let mut inside = false;
+            let (mut unknown, mut unknown_episodes) = (0usize, 0u64);
             for &t in &times {
                 let d = geometry::signed_distance(sa, &at(a, t), sb, &at(b, t));
+                // A distance that cannot be computed (a non-finite pose or arc
+                // length was reported) cannot show the robots clear: it counts
+                // as overlap, and is reported below.
+                let now_inside = d.is_nan() || d < -COLLISION_DEPTH;
                 if d.is_nan() {
-                    continue;
-                }
-                if d < min_clearance {
+                    unknown += 1;
+                    unknown_episodes += (!inside) as u64;
+                } else if d < min_clearance {
                     min_clearance = d;
                     closest = [meta.robots[a].name.clone(), meta.robots[b].name.clone()];
                 }
-                let now_inside = d < -COLLISION_DEPTH;
                 if now_inside && !inside {
                     collisions += 1;
                 }
                 inside = now_inside;
+            }
+            if unknown > 0 {
+                eprintln!(
+                    "paracord demo: the clearance of {} and {} is unknown at {unknown} of {} instants (a \
+                     non-finite pose was reported); counted as overlap ({unknown_episodes} collision \
+                     episode(s))",
+                    meta.robots[a].name,
+                    meta.robots[b].name,
+                    times.len()
+                );
             }
         }
     }
@@ -531,5 +559,107 @@ impl RunReport {
             self.exit_code
         );
         s
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::fleet::ipc::progress_status;
+    use crate::fleet::stage::tests::table_bytes;
+    use crate::table::TableView;
+
+    const MS: u64 = 1_000_000;
+    const T0: u64 = 1_000_000_000;
+
+    /// cross-sync: east along y = 0 and north along x = 0, 2.4 m each
+    /// (cells 0..=8), both discs of radius 0.3; they meet at the origin.
+    fn meta() -> TableMeta {
+        let bytes = table_bytes("tests/data/fleet/cross-sync.json");
+        TableView::parse(&bytes).expect("table").meta().clone()
+    }
+
+    fn done(robot: u32, stage: u64, cell: u32, arc: f64, ms: u64) -> Progress {
+        Progress {
+            stage_done: stage,
+            robot,
+            cell,
+            prev_cell: cell.saturating_sub(1),
+            status: progress_status::DONE,
+            arc,
+            sent_ns: T0 + ms * MS,
+            ..Progress::default()
+        }
+    }
+
+    fn pose(robot: u32, arc: f64, ms: u64) -> PoseReport {
+        PoseReport {
+            robot,
+            arc,
+            t_ns: T0 + ms * MS,
+            ..PoseReport::default()
+        }
+    }
+
+    /// Both robots cross in 1.6 s, north starting after `north_waits_ms`.
+    fn run(north_waits_ms: u64) -> Recording {
+        let w = north_waits_ms;
+        Recording {
+            progress: vec![
+                done(0, 0, 0, 0.0, 0),
+                done(1, 0, 0, 0.0, 0),
+                done(0, 8, 8, 2.4, 1600),
+                done(1, 0, 0, 0.0, w),
+                done(1, 8, 8, 2.4, w + 1600),
+            ],
+            poses: Vec::new(),
+            commands: Vec::new(),
+            start_ns: T0,
+            end_ns: T0 + (w + 1600) * MS,
+        }
+    }
+
+    fn report(rec: &Recording) -> RunReport {
+        build(&meta(), &[8, 8], "unit", &[8, 8], rec)
+    }
+
+    #[test]
+    fn robots_that_meet_are_a_collision_with_exit_code_1() {
+        let r = report(&run(0));
+        // Both at the origin at 0.8 s: centres together, overlap 0.6 m.
+        assert_eq!(
+            (r.collisions, r.outcome.as_str(), r.exit_code),
+            (1, "collision", 1)
+        );
+        assert!((r.min_clearance + 0.6).abs() < 1e-9, "{}", r.min_clearance);
+        assert_eq!(r.closest_pair, ["east".to_string(), "north".to_string()]);
+    }
+
+    #[test]
+    fn robots_that_pass_in_turn_arrive_without_collision() {
+        // North starts 1.2 s after east, when east is 0.6 m past the origin.
+        let r = report(&run(1200));
+        assert_eq!((r.collisions, r.outcome.as_str(), r.exit_code), (0, "arrived", 0));
+        assert!(r.min_clearance >= -1e-9, "{}", r.min_clearance);
+    }
+
+    #[test]
+    fn a_non_finite_pose_is_not_skipped_but_counted_as_overlap() {
+        let mut rec = run(1200);
+        rec.poses.push(pose(1, f64::NAN, 700));
+        let r = report(&rec);
+        assert!(r.collisions >= 1, "{r:?}");
+        assert_eq!((r.outcome.as_str(), r.exit_code), ("collision", 1));
+        // The distances that could be computed still give the clearance.
+        assert!(r.min_clearance >= -1e-9, "{}", r.min_clearance);
+    }
+
+    #[test]
+    fn a_robot_that_never_reported_is_lost_and_not_measured() {
+        let mut rec = run(0);
+        rec.progress.retain(|p| p.robot == 0);
+        let r = report(&rec);
+        assert_eq!((r.collisions, r.outcome.as_str(), r.exit_code), (0, "lost", 3));
+        assert!(r.robots[1].lost && !r.robots[0].lost, "{r:?}");
     }
 }
