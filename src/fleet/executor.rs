@@ -74,6 +74,10 @@ fn say(robot: &str, msg: fmt::Arguments<'_>) {
 /// at most, so messages keep being drained while a large table is verified.
 const CHECK_SLICE: usize = 16 << 20;
 
+/// Most control messages kept for the machine while the first table is
+/// awaited (it keeps 8 weight changes; the newest count).
+const HEARD_MAX: usize = 32;
+
 /// The machines' clock, read from the system.
 pub(crate) struct SystemClock(Instant);
 
@@ -110,6 +114,9 @@ fn first_table(
     let mut stopped = false;
     let mut keep = |c: Control, stopped: &mut bool| {
         *stopped |= c.kind == control_kind::STOP;
+        if heard.len() >= HEARD_MAX {
+            heard.remove(0);
+        }
         heard.push(c);
     };
     loop {
@@ -256,6 +263,20 @@ pub fn run(opts: &ExecOptions) -> Result<ExecExit, ExecutorError> {
                         table.version()
                     ),
                 ),
+                Ok(t)
+                    if candidate
+                        .as_ref()
+                        .is_some_and(|(c, _)| t.version() <= c.version()) =>
+                {
+                    gate.complain(
+                        Complaint::Table,
+                        format_args!(
+                            "table version {} ignored: version {} is being verified (versions only increase)",
+                            t.version(),
+                            candidate.as_ref().map_or(0, |(c, _)| c.version())
+                        ),
+                    )
+                }
                 Ok(t) => {
                     let check = t.body_check();
                     if let Some((old, _)) = candidate.replace((t, check)) {

@@ -344,9 +344,9 @@ pub(crate) fn events(node: &Node<Svc>, fleet: &str) -> Result<event::PortFactory
 }
 
 /// Table samples of one publisher a subscriber may hold at once: the table
-/// an executor decides from, a newer version it is verifying, and the one
-/// being received.
-const TABLE_BORROWS: usize = 3;
+/// an executor decides from and a newer version it is verifying (a third
+/// waits in the subscriber's buffer until one of them is dropped).
+const TABLE_BORROWS: usize = 2;
 
 /// The table service.
 pub type TableService = publish_subscribe::PortFactory<Svc, [u8], TableHeader>;
@@ -792,9 +792,10 @@ impl TableReceiver {
     /// with them. The body checksum is left to [`AttachedTable::check_body`].
     ///
     /// One sample per call: holding one while receiving the next could
-    /// exceed the samples of one publisher a subscriber may hold (the caller
-    /// may already hold two of them). When it does hold as many as allowed
-    /// of every publisher that sent one, nothing is received until it drops one.
+    /// exceed the samples of one publisher a subscriber may hold
+    /// ([`TABLE_BORROWS`]; the caller may hold some already). While it holds
+    /// as many as that of every publisher that sent one, nothing is received:
+    /// the newest sample waits in the buffer until the caller drops one.
     pub(crate) fn poll(&self) -> Result<Option<Result<AttachedTable, RefusedTable>>, IpcError> {
         let received = match self.subscriber.receive() {
             Ok(s) => s,
