@@ -40,8 +40,8 @@ pub mod select;
 mod view;
 mod write;
 
-pub use header::{FORMAT_VERSION, HEADER_LEN, MAGIC};
 pub(crate) use header::Header;
+pub use header::{FORMAT_VERSION, HEADER_LEN, MAGIC};
 
 /// The next-index of an entry with no continuation: the goal's halt-all.
 pub const NO_NEXT: u16 = u16::MAX;
