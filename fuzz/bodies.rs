@@ -60,6 +60,27 @@ const STATUS_DONE: u32 = 0;
 const STATUS_MOVING: u32 = 1;
 const STATUS_HALTED: u32 = 2;
 
+/// With `PARACORD_FUZZ_SKIP_KNOWN` set, the targets steer clear of the
+/// crashes already found and reported (fuzz/README.md, "Known crashes"), so
+/// a long run explores past them. Unset (the default, CI, and the replay
+/// test), every input runs as it is and the checked-in crash inputs fail
+/// until their bug is fixed.
+fn skip_known() -> bool {
+    static SKIP: OnceLock<bool> = OnceLock::new();
+    *SKIP.get_or_init(|| std::env::var_os("PARACORD_FUZZ_SKIP_KNOWN").is_some())
+}
+
+/// Known crash: stage numbers near `u64::MAX` in progress reports or
+/// commands overflow the stage arithmetic (`p.stage_done + 1`,
+/// `self.stage_done + 1`, `k + 1`), a panic where overflow is checked.
+fn known_stage(stage: u64) -> u64 {
+    if skip_known() {
+        stage.min(1 << 62)
+    } else {
+        stage
+    }
+}
+
 // ---------------------------------------------------------------------------
 // Reading the fuzz input.
 
@@ -1029,7 +1050,7 @@ pub fn table_mutated(data: &[u8]) {
                     "poses" => 8,
                     _ => 1,
                 };
-                let width = if inp.u8() % 4 == 0 {
+                let width = if inp.u8().is_multiple_of(4) {
                     [1, 2, 4, 8][inp.below(4) as usize]
                 } else {
                     natural
@@ -1283,15 +1304,15 @@ pub fn messages(data: &[u8]) {
             // Arbitrary progress, to one executor or to all.
             8 | 9 => {
                 let p = Progress {
-                    stage_done: inp.u64_near(progress_log.last().map_or(0, |p| p.stage_done)),
-                    robot: if inp.u8() % 8 == 0 {
+                    stage_done: known_stage(inp.u64_near(progress_log.last().map_or(0, |p| p.stage_done))),
+                    robot: if inp.u8().is_multiple_of(8) {
                         inp.u32()
                     } else {
                         inp.below(n as u64 + 1) as u32
                     },
                     cell: inp.u64_near(3) as u32 % if inp.u8() & 1 == 0 { 64 } else { u32::MAX },
                     prev_cell: inp.u64_near(2) as u32 % 64,
-                    status: if inp.u8() % 8 == 0 {
+                    status: if inp.u8().is_multiple_of(8) {
                         inp.u32()
                     } else {
                         inp.below(3) as u32
@@ -1320,13 +1341,13 @@ pub fn messages(data: &[u8]) {
                 let mut c = Control {
                     seq: inp.u64_near(1),
                     apply_at_stage: inp.u64_near(3),
-                    kind: if inp.u8() % 8 == 0 {
+                    kind: if inp.u8().is_multiple_of(8) {
                         inp.u32()
                     } else {
                         [CONTROL_WEIGHTS, CONTROL_WEIGHTS, CONTROL_STOP, CONTROL_REPLACE]
                             [inp.below(4) as usize]
                     },
-                    count: if inp.u8() % 4 == 0 {
+                    count: if inp.u8().is_multiple_of(4) {
                         inp.u32() % 10
                     } else {
                         n as u32
@@ -1386,10 +1407,10 @@ pub fn messages(data: &[u8]) {
             15 => {
                 let stage_done = robots[r].tracker.stage_done();
                 let c = Command {
-                    stage: inp.u64_near(stage_done + 1),
+                    stage: known_stage(inp.u64_near(stage_done + 1)),
                     state: inp.u64(),
                     robot: r as u32,
-                    kind: if inp.u8() % 8 == 0 {
+                    kind: if inp.u8().is_multiple_of(8) {
                         inp.u32()
                     } else {
                         inp.below(3) as u32
@@ -1420,7 +1441,7 @@ pub fn messages(data: &[u8]) {
                     robots[r].last_cmd
                 } else {
                     Some(Command {
-                        stage: inp.u64_near(1),
+                        stage: known_stage(inp.u64_near(1)),
                         robot: r as u32,
                         kind: inp.below(4) as u32,
                         from_cell: inp.u64_near(1) as u32,
@@ -1538,8 +1559,8 @@ fn step_tracker(meta: &TableMeta, r: usize, robots: &mut [Robot], log: &mut Vec<
 }
 
 fn round(view: &TableView<'_>, robots: &mut [Robot], log: &mut Vec<Progress>, now: u64, version: u64) {
-    for r in 0..robots.len() {
-        step_exec(view, r, &mut robots[r], now, version);
+    for (r, robot) in robots.iter_mut().enumerate() {
+        step_exec(view, r, robot, now, version);
     }
     for r in 0..robots.len() {
         let inbox = std::mem::take(&mut robots[r].inbox);
