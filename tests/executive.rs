@@ -550,6 +550,132 @@ fn delay_robust_fleet_arrives_with_the_planned_losses_and_no_collision() {
 }
 
 // ---------------------------------------------------------------------------
+// The run report's collision detection
+// ---------------------------------------------------------------------------
+
+/// A trace's poses of one robot: `(t, x, y)` in time order.
+fn trace_track(trace: &Value, robot: usize) -> Vec<(f64, f64, f64)> {
+    trace["robots"][robot]["poses"]
+        .as_array()
+        .expect("trace poses")
+        .iter()
+        .map(|p| {
+            let f = |k: &str| p[k].as_f64().unwrap_or_else(|| panic!("pose without {k}: {p}"));
+            (f("t"), f("x"), f("y"))
+        })
+        .collect()
+}
+
+/// A track's position at `t`: linear between poses, held before the first
+/// and after the last.
+fn track_at(track: &[(f64, f64, f64)], t: f64) -> (f64, f64) {
+    let k = track.partition_point(|p| p.0 <= t);
+    if k == 0 {
+        return (track[0].1, track[0].2);
+    }
+    if k == track.len() {
+        return (track[k - 1].1, track[k - 1].2);
+    }
+    let (a, b) = (track[k - 1], track[k]);
+    let u = if b.0 > a.0 { (t - a.0) / (b.0 - a.0) } else { 1.0 };
+    (a.1 + (b.1 - a.1) * u, a.2 + (b.2 - a.2) * u)
+}
+
+/// Two discs of radii summing to `radii` moving along the piecewise-linear
+/// tracks `a` and `b`: the smallest signed distance, exact on every interval
+/// between poses (both move linearly there), and the separate episodes of
+/// overlap deeper than `depth`.
+fn disc_clearance(a: &[(f64, f64, f64)], b: &[(f64, f64, f64)], radii: f64, depth: f64) -> (f64, usize) {
+    let mut times: Vec<f64> = a.iter().chain(b).map(|p| p.0).collect();
+    times.sort_by(f64::total_cmp);
+    times.dedup();
+    let gap = |t: f64| {
+        let (p, q) = (track_at(a, t), track_at(b, t));
+        (p.0 - q.0, p.1 - q.1)
+    };
+    let (mut min, mut episodes) = (f64::INFINITY, 0);
+    for w in times.windows(2) {
+        let (d0, d1) = (gap(w[0]), gap(w[1]));
+        // |d0 + (d1 - d0) u| over u in [0, 1].
+        let (vx, vy) = (d1.0 - d0.0, d1.1 - d0.1);
+        let vv = vx * vx + vy * vy;
+        let u = if vv > 0.0 {
+            (-(d0.0 * vx + d0.1 * vy) / vv).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
+        let lo = (d0.0 + vx * u).hypot(d0.1 + vy * u) - radii;
+        let start = d0.0.hypot(d0.1) - radii;
+        min = min.min(lo).min(d1.0.hypot(d1.1) - radii);
+        // The distance is convex over the interval, so it is deep over one
+        // part of it at most: an episode begins here if that part does not
+        // start at the interval's start (where the previous one went on).
+        if lo < -depth && start >= -depth {
+            episodes += 1;
+        }
+    }
+    (min, episodes)
+}
+
+/// Negative control of the run report: a synchronous table under a delay
+/// that really makes the robots collide must be reported as a collision,
+/// with exit code 1, and the closest approach the report gives must be the
+/// one recomputed here from the recorded poses. In cross-sync's selected
+/// plan ([8, 11]) both robots move in stage 6, east from x = 0.3 to 0.6 and
+/// north from y = -0.6 to -0.3: in one clock they stay 0.6 m (two radii)
+/// apart, but with east 0.9 s late over that stage north reaches (0, -0.3)
+/// while east is still near x = 0.35, 0.45 m away: the discs overlap by
+/// about 0.15 m.
+#[test]
+fn synchronous_table_under_a_colliding_delay_is_reported_as_a_collision() {
+    let one = harness::one_fleet_at_a_time();
+    let mut fleet = Fleet::new(&one, "collide");
+    let f = fixture("cross-sync.json").display().to_string();
+    let plan = json(&fleet.run_ok("solve", &["solve", &f, "--json"]));
+    let selected = plan["selected"].as_u64().expect("selected") as usize;
+    let cells = &plan["strategies"][selected]["cells"];
+    assert_eq!(
+        (&cells[5], &cells[6]),
+        (&serde_json::json!([5, 2]), &serde_json::json!([6, 3])),
+        "cross-sync's selected plan changed; stage 6 no longer moves both robots near the crossing: {plan}"
+    );
+    let scenario: Value = json(&fs::read_to_string(fixture("cross-sync.json")).expect("fixture"));
+    let radii: f64 = (0..2)
+        .map(|i| {
+            scenario["robots"][i]["shape"]["disc"]["radius"]
+                .as_f64()
+                .expect("disc radius")
+        })
+        .sum();
+    let trace_file = fleet.dir.join("run.json");
+    let t = trace_file.display().to_string();
+    let (status, report) = fleet.demo("cross-sync.json", &["--delay", "east:6:900", "--trace", &t]);
+    let collided = status.code() == Some(1)
+        && report["exit_code"] == 1
+        && report["outcome"] == "collision"
+        && report["collisions"].as_u64().is_some_and(|c| c > 0)
+        && report["closest_pair"] == serde_json::json!(["east", "north"]);
+    if !collided {
+        fleet.fail(&format!(
+            "expected a collision of east and north (exit 1) with east 0.9 s late on stage 6; exit {status}:\n{report:#}"
+        ));
+    }
+    let trace = json(&fs::read_to_string(&trace_file).expect("the trace"));
+    let (east, north) = (trace_track(&trace, 0), trace_track(&trace, 1));
+    let (min, episodes) = disc_clearance(&east, &north, radii, 1e-6);
+    let reported = report["min_clearance"].as_f64().expect("min_clearance");
+    // The report samples every 2 ms between reports, so it can only miss
+    // a little of the exact minimum.
+    if !(min < -0.1 && (reported - min).abs() < 2e-3 && report["collisions"] == episodes as u64) {
+        fleet.fail(&format!(
+            "recomputed from the trace: min clearance {min} m in {episodes} episode(s); the report: {reported} m \
+             in {} episode(s):\n{report:#}",
+            report["collisions"]
+        ));
+    }
+}
+
+// ---------------------------------------------------------------------------
 // Random delays
 // ---------------------------------------------------------------------------
 
