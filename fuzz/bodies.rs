@@ -34,7 +34,7 @@ use paracord::fleet::motion::{Faults, TrackOutput, TrackerMachine};
 use paracord::fleet::stage::{decide, Clock, ExecOutput, ExecutorMachine};
 use paracord::import::movingai;
 use paracord::model::cells::{cell_count, RoadmapGeometry};
-use paracord::model::scenario::{self, Route, Scenario, MAX_ROBOTS};
+use paracord::model::scenario::{self, RoadmapFile, RoadmapRef, Route, Scenario, ScenarioFile, MAX_ROBOTS};
 use paracord::progress::Silent;
 use paracord::table::{
     self, select, ProblemKind, Section, ShapeMeta, TableLayout, TableLookupError, TableMeta, TableView,
@@ -68,6 +68,39 @@ const STATUS_HALTED: u32 = 2;
 fn skip_known() -> bool {
     static SKIP: OnceLock<bool> = OnceLock::new();
     *SKIP.get_or_init(|| std::env::var_os("PARACORD_FUZZ_SKIP_KNOWN").is_some())
+}
+
+/// Known crash: a route so long for its speed and `dt` that its cell count
+/// (saturated at `u64::MAX`) overflows `cells + 1` or the sum over a
+/// roadmap's edges in scenario validation (src/model/scenario.rs, the size
+/// of the coordination space). True for scenarios that may do that.
+fn known_huge_cells(text: &str) -> bool {
+    if !skip_known() {
+        return false;
+    }
+    let Ok(f) = serde_json::from_str::<ScenarioFile>(text) else {
+        return false;
+    };
+    let l1 = |p: &[f64]| p.iter().take(2).map(|v| v.abs()).sum::<f64>();
+    let mut maps: Vec<&RoadmapFile> = f.roadmaps.iter().flat_map(|m| m.values()).collect();
+    for r in &f.robots {
+        if let Some(RoadmapRef::Inline(m)) = &r.roadmap {
+            maps.push(m);
+        }
+    }
+    let mut bound: f64 = f.robots.iter().flat_map(|r| r.path.iter().flatten()).map(|p| l1(p)).sum();
+    for m in maps {
+        let far = m.nodes.values().map(|p| l1(p)).fold(0.0, f64::max);
+        bound += m.edges.len() as f64 * 2.0 * far;
+        bound += m.edges.iter().flat_map(|e| &e.via).map(|p| l1(p)).sum::<f64>();
+    }
+    let step = f
+        .robots
+        .iter()
+        .map(|r| r.speed * f.dt)
+        .filter(|s| *s > 0.0)
+        .fold(f64::INFINITY, f64::min);
+    !(2.0 * bound / step <= 1e17)
 }
 
 /// Known crash: stage numbers near `u64::MAX` in progress reports or
@@ -713,6 +746,9 @@ pub fn scenario(data: &[u8]) {
     let Ok(text) = std::str::from_utf8(data) else {
         return;
     };
+    if known_huge_cells(text) {
+        return;
+    }
     let sc = match scenario::parse("fuzz.json", text) {
         Ok(sc) => sc,
         Err(e) => {
