@@ -116,11 +116,15 @@ impl Fleet {
     }
 
     fn tracker(&mut self, robot: &str) {
+        self.tracker_with(robot, &[]);
+    }
+
+    /// A tracker with more `track-sim` flags (`--delay STAGE:MS`, ...).
+    fn tracker_with(&mut self, robot: &str, extra: &[&str]) {
         let f = self.name.clone();
-        self.spawn(
-            &format!("track-{robot}"),
-            &["track-sim", "--fleet", &f, "--robot", robot],
-        );
+        let mut args = vec!["track-sim", "--fleet", &f, "--robot", robot];
+        args.extend_from_slice(extra);
+        self.spawn(&format!("track-{robot}"), &args);
     }
 
     fn executor(&mut self, robot: &str) {
@@ -256,9 +260,14 @@ impl Fleet {
 
     /// Starts publisher, trackers and executors of `table`, in that order.
     fn start(&mut self, table: &Table) {
+        self.start_with(table, &[]);
+    }
+
+    /// [`Fleet::start`] with `tracker_args` given to every tracker.
+    fn start_with(&mut self, table: &Table, tracker_args: &[&str]) {
         self.publisher(&table.path);
         for r in &table.robots {
-            self.tracker(r);
+            self.tracker_with(r, tracker_args);
         }
         for r in &table.robots {
             self.executor(r);
@@ -929,39 +938,38 @@ fn two_fleets_run_at_once_without_crosstalk() {
 // Weights
 // ---------------------------------------------------------------------------
 
-#[test]
-fn weight_change_mid_run_switches_every_executor_at_the_same_stage() {
-    // cross-weights: with weights 1,1 east goes first ([14, 17]); with 1,10
-    // north does ([17, 14]). Who yields is decided at stage 9, so weights
-    // applied from stage 9 turn the run around.
-    const K: u64 = 9;
-    let one = harness::one_fleet_at_a_time();
-    let mut fleet = Fleet::new(&one, "weights");
-    let table = fleet.build("cross-weights.json", "table.paracord");
-    assert_eq!(table.planned, [14, 17], "the fixture's plan with weights 1,1");
-    let mut obs = Observer::new(&fleet.name.clone(), &table);
-    fleet.start(&table);
-    fleet.wait_for(&mut obs, "the first commands", RUN_WATCHDOG, |o| {
-        (0..2).all(|r| !o.stage_commands(r).is_empty())
-    });
-    let f = fleet.name.clone();
-    let k = K.to_string();
-    let said = fleet.run_ok(
-        "set-weights",
-        &["set-weights", "--fleet", &f, "1,10", "--at-stage", &k],
-    );
-    assert!(
-        said.contains(&format!("from stage {K}")),
-        "set-weights said: {said}"
-    );
-    fleet.wait_for(
-        &mut obs,
-        "every robot at its goal",
-        RUN_WATCHDOG,
-        Observer::all_at_goal,
-    );
+/// The joint state at every stage boundary the fleet stood at, read from the
+/// commands: each robot's command for stage k + 1 starts at its cell at
+/// boundary k; the last boundary is the goal. Fails unless every robot was
+/// commanded every stage 1, 2, .., once.
+fn observed_schedule(fleet: &Fleet, obs: &Observer, table: &Table) -> Vec<Vec<u32>> {
+    let per_robot: Vec<Vec<Command>> = (0..table.robots.len()).map(|r| obs.stage_commands(r)).collect();
+    let stages = per_robot[0].len();
+    let mut out = Vec::with_capacity(stages + 1);
+    for k in 0..stages {
+        let mut state = Vec::with_capacity(per_robot.len());
+        for (r, cmds) in per_robot.iter().enumerate() {
+            match cmds.get(k) {
+                Some(c) if c.stage == k as u64 + 1 => state.push(c.from_cell),
+                _ => fleet.fail(&format!(
+                    "{}: no command for stage {} (commanded stages {:?})",
+                    table.robots[r],
+                    k + 1,
+                    cmds.iter().map(|c| c.stage).collect::<Vec<_>>()
+                )),
+            }
+        }
+        out.push(state);
+    }
+    out.push(table.goal.clone());
+    out
+}
 
-    let mut first_new = Vec::new();
+/// The first stage each robot was commanded with changed weights
+/// (`weights_seq` != 0); fails unless every command from then on, and none
+/// before, carries them.
+fn switch_stages(fleet: &Fleet, obs: &Observer, table: &Table) -> Vec<Option<u64>> {
+    let mut out = Vec::new();
     for (r, name) in table.robots.iter().enumerate() {
         let cmds = obs.stage_commands(r);
         let switch = cmds.iter().find(|c| c.weights_seq != 0).map(|c| c.stage);
@@ -974,22 +982,124 @@ fn weight_change_mid_run_switches_every_executor_at_the_same_stage() {
                 cmds.iter().map(|c| (c.stage, c.weights_seq)).collect::<Vec<_>>()
             ));
         }
-        first_new.push(switch);
+        out.push(switch);
     }
-    if first_new != [Some(K), Some(K)] {
+    out
+}
+
+/// The selected strategy's joint states from `from` (the start when `None`)
+/// with `weights` (the table's when `None`), as `paracord solve` walks it.
+fn selected_walk(
+    fleet: &mut Fleet,
+    table: &Table,
+    from: Option<&[u32]>,
+    weights: Option<&str>,
+) -> Vec<Vec<u32>> {
+    let t = table.path.display().to_string();
+    let mut args = vec!["solve".to_string(), t, "--json".into()];
+    if let Some(cells) = from {
+        let cells: Vec<String> = cells.iter().map(|c| c.to_string()).collect();
+        args.extend(["--from".into(), cells.join(",")]);
+    }
+    if let Some(w) = weights {
+        args.extend(["--weights".into(), w.to_string()]);
+    }
+    let args: Vec<&str> = args.iter().map(String::as_str).collect();
+    let solved = json(&fleet.run_ok("solve-walk", &args));
+    let k = solved["selected"]
+        .as_u64()
+        .unwrap_or_else(|| fleet.fail(&format!("no strategy: {solved}")));
+    solved["strategies"][k as usize]["cells"]
+        .as_array()
+        .expect("cells")
+        .iter()
+        .map(u32s)
+        .collect()
+}
+
+/// Runs `table` with every tracker 2 s late on stage 1 (so the weight change
+/// is made long before the fixture's choice of who yields, at stage
+/// `choice`), sends `weights` with `set-weights` once every robot has its
+/// first command (no `--at-stage`: it picks the stage K), and checks, with
+/// no assumption on when anything happened: every executor switches at the
+/// same stage S >= K; up to boundary S - 1 the fleet followed the strategy
+/// the default weights select from the start, and from there the one
+/// `weights` select from the state it stood in (the two differ when S <=
+/// `choice`). Returns S and the arrival stages.
+fn weights_change_mid_run(
+    fleet: &mut Fleet,
+    table: &Table,
+    weights: &str,
+    choice: u64,
+) -> (u64, Vec<Option<u32>>) {
+    let mut obs = Observer::new(&fleet.name.clone(), table);
+    fleet.start_with(table, &["--delay", "1:2000"]);
+    fleet.wait_for(&mut obs, "the first commands", RUN_WATCHDOG, |o| {
+        (0..o.goal.len()).all(|r| !o.stage_commands(r).is_empty())
+    });
+    let f = fleet.name.clone();
+    let said = fleet.run_ok("set-weights", &["set-weights", "--fleet", &f, weights]);
+    let k: u64 = said
+        .split("from stage ")
+        .nth(1)
+        .and_then(|rest| rest.split_whitespace().next())
+        .and_then(|n| n.parse().ok())
+        .unwrap_or_else(|| fleet.fail(&format!("set-weights said: {said}")));
+    fleet.wait_for(
+        &mut obs,
+        "every robot at its goal",
+        RUN_WATCHDOG,
+        Observer::all_at_goal,
+    );
+    let switched = switch_stages(fleet, &obs, table);
+    let s = match switched[0] {
+        Some(s) if s >= k && switched.iter().all(|x| *x == Some(s)) => s,
+        _ => fleet.fail(&format!(
+            "first stage decided with the new weights, per robot: {switched:?}; set-weights asked for stage {k}, \
+             every executor must switch at the same stage, no earlier"
+        )),
+    };
+    eprintln!(
+        "{}: set-weights asked for stage {k}; every executor switched at stage {s}",
+        fleet.name
+    );
+    let schedule = observed_schedule(fleet, &obs, table);
+    let before = selected_walk(fleet, table, None, None);
+    let at = (s - 1) as usize;
+    let after = selected_walk(fleet, table, Some(&schedule[at]), Some(weights));
+    let old_after = selected_walk(fleet, table, Some(&schedule[at]), None);
+    if schedule[..=at] != before[..=at] || schedule[at..] != after[..] {
         fleet.fail(&format!(
-            "first stage decided with the new weights, per robot: {first_new:?}, expected {K} for both"
+            "switched at stage {s}: the fleet went through {schedule:?}; with the default weights from the start \
+             {before:?}, with {weights} from boundary {at} {after:?}"
+        ));
+    }
+    if s <= choice && after == old_after {
+        fleet.fail(&format!(
+            "weights {weights} from stage {s} select the same walk as the defaults ({after:?}): the fixture no \
+             longer tests a change"
         ));
     }
     let arrived = obs.arrival_stages();
-    if arrived != [Some(17), Some(14)] {
-        fleet.fail(&format!(
-            "with weights 1,10 from stage {K} north should go first: arrivals {arrived:?}, planned {:?}",
-            table.planned
-        ));
-    }
     drop(obs);
     fleet.stop();
+    (s, arrived)
+}
+
+#[test]
+fn weight_change_mid_run_switches_every_executor_at_the_same_stage() {
+    // cross-weights: with weights 1,1 east goes first ([14, 17]); with 1,10
+    // north does ([17, 14]). Who yields is decided at stage 9.
+    let one = harness::one_fleet_at_a_time();
+    let mut fleet = Fleet::new(&one, "weights");
+    let table = fleet.build("cross-weights.json", "table.paracord");
+    assert_eq!(table.planned, [14, 17], "the fixture's plan with weights 1,1");
+    let (s, arrived) = weights_change_mid_run(&mut fleet, &table, "1,10", 9);
+    if s <= 9 && arrived != [Some(17), Some(14)] {
+        fleet.fail(&format!(
+            "with weights 1,10 from stage {s} north should go first: arrivals {arrived:?}"
+        ));
+    }
 }
 
 // ---------------------------------------------------------------------------
@@ -1171,38 +1281,16 @@ fn roadmap_fleet_with_a_stalled_tracker_holds_without_collision() {
 fn roadmap_weight_change_mid_run_sends_the_other_robot_into_the_bay() {
     // bay-swap: with weights 1,1 east steps into the bay ([19, 22]); with
     // 1,10 west does ([22, 19]). The choice is made at stage 7.
-    const K: u64 = 7;
     let one = harness::one_fleet_at_a_time();
     let mut fleet = Fleet::new(&one, "bayweights");
     let table = fleet.build("bay-swap.json", "table.paracord");
     assert_eq!(table.planned, [19, 22], "the fixture's plan with weights 1,1");
-    let mut obs = Observer::new(&fleet.name.clone(), &table);
-    fleet.start(&table);
-    fleet.wait_for(&mut obs, "the first commands", RUN_WATCHDOG, |o| {
-        (0..2).all(|r| !o.stage_commands(r).is_empty())
-    });
-    let f = fleet.name.clone();
-    let k = K.to_string();
-    fleet.run_ok(
-        "set-weights",
-        &["set-weights", "--fleet", &f, "1,10", "--at-stage", &k],
-    );
-    fleet.wait_for(
-        &mut obs,
-        "every robot at its goal",
-        RUN_WATCHDOG,
-        Observer::all_at_goal,
-    );
-    let arrived = obs.arrival_stages();
-    if arrived != [Some(22), Some(19)] {
+    let (s, arrived) = weights_change_mid_run(&mut fleet, &table, "1,10", 7);
+    if s <= 7 && arrived != [Some(22), Some(19)] {
         fleet.fail(&format!(
-            "with weights 1,10 from stage {K} west should yield (this test needs set-weights to land \
-             before stage {K}, about {} s after the first commands): arrivals {arrived:?}",
-            K as f64 * 0.25
+            "with weights 1,10 from stage {s} west should yield: arrivals {arrived:?}"
         ));
     }
-    drop(obs);
-    fleet.stop();
 }
 
 #[test]
