@@ -861,34 +861,37 @@ fn killed_and_restarted_executor_rejoins_the_plan() {
     fleet.wait_nodes_gone("after every process exited", false);
 }
 
-/// Bug (src/tracker.rs): a restarted tracker takes its last command from the
-/// command history during its 300 ms settle, says "resuming at cell N, before
-/// stage K (from the last command)", reports stage K-1 done, and then waits
-/// for a *new* command for stage K. The executor has already sent stage K
-/// (`last_sent.stage > k`), so it never sends it again; after the silence
-/// timeout it sends HALT_NOW, which a motionless tracker ignores. The fleet
-/// holds forever. Reproduction (shell):
-///
-/// ```text
-/// paracord build tests/data/fleet/cross-sync.json -o /tmp/rep.paracord
-/// paracord publish /tmp/rep.paracord --fleet rep &
-/// paracord track-sim --fleet rep --robot east & TE=$!
-/// paracord track-sim --fleet rep --robot north &
-/// paracord exec --fleet rep --robot east & paracord exec --fleet rep --robot north &
-/// sleep 1.2; kill -KILL $TE; sleep 1; paracord track-sim --fleet rep --robot east
-/// # "resuming at cell 3, before stage 4" and then nothing; exec east: "tracker
-/// # silent for 2.0 s on stage 4; halting the robot, the fleet holds"
-/// ```
+/// A tracker killed in the middle of a stage and started again resumes from
+/// its last command: it stands at that command's start cell, reports the
+/// stage before it done and executes it again, and the fleet arrives as
+/// planned. The kill lands mid-stage by construction, not by timing: east's
+/// tracker is 3 s late on stage 3 and is killed once it reports executing
+/// it. (How the restarted tracker finds its last command is timed, though:
+/// `track-sim` listens 300 ms for the command history after it starts,
+/// src/fleet/tracker.rs; if the history came later it would start afresh
+/// at its start cell, and this test fails on its log line.)
 #[test]
 fn killed_and_restarted_tracker_resumes_its_stage() {
     let one = harness::one_fleet_at_a_time();
     let mut fleet = Fleet::new(&one, "killtrack");
     let table = fleet.build("cross-sync.json", "table.paracord");
     let mut obs = Observer::new(&fleet.name.clone(), &table);
-    fleet.start(&table);
-    fleet.wait_for(&mut obs, "stage 2", RUN_WATCHDOG, |o| o.fleet_stage() >= 2);
+    fleet.publisher(&table.path);
+    fleet.tracker_with("east", &["--delay", "3:3000"]);
+    fleet.tracker("north");
+    for r in &table.robots {
+        fleet.executor(r);
+    }
+    fleet.wait_for(&mut obs, "east executing stage 3", RUN_WATCHDOG, |o| {
+        o.latest[0].is_some_and(|p| p.stage_done == 2 && p.status == progress_status::MOVING)
+    });
+    let stage3 = obs.stage_commands(0).into_iter().find(|c| c.stage == 3);
+    let Some(stage3) = stage3 else {
+        fleet.fail("east reports executing stage 3, but no command for it was seen")
+    };
     fleet.kill("track-east");
     fleet.wait_nodes_gone("after SIGKILL of track-east", true);
+    let log_before = fs::read_to_string(fleet.log_path("track-east")).unwrap_or_default();
     fleet.restart("track-east");
     fleet.wait_for(
         &mut obs,
@@ -896,6 +899,14 @@ fn killed_and_restarted_tracker_resumes_its_stage() {
         RUN_WATCHDOG,
         Observer::all_at_goal,
     );
+    let log = fs::read_to_string(fleet.log_path("track-east")).unwrap_or_default();
+    let resumed = format!(
+        "resuming at cell {}, executing stage 3 again (the last command)",
+        stage3.from_cell
+    );
+    if !log[log_before.len().min(log.len())..].contains(&resumed) {
+        fleet.fail(&format!("the restarted track-east did not say {resumed:?}"));
+    }
     assert_arrivals_as_planned(&fleet, &obs, &table);
     drop(obs);
     fleet.stop();
