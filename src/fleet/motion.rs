@@ -358,6 +358,10 @@ impl TrackerMachine {
 
     /// A command from the executor; acted on at the next [`TrackerMachine::step`].
     pub fn command(&mut self, c: Command) {
+        if c.robot != self.me {
+            // Another robot's command (a foreign or buggy peer): never acted on.
+            return;
+        }
         if c.kind == command_kind::HALT_NOW {
             let heard = (c.stage, c.sent_ns);
             self.halt_now = Some(self.halt_now.map_or(heard, |h| h.max(heard)));

@@ -297,7 +297,7 @@ impl FleetView {
             lo = lo.min(p.stage_done);
             hi = hi.max(p.stage_done);
         }
-        if hi > lo + 1 {
+        if hi > lo.saturating_add(1) {
             return None;
         }
         for (r, cell) in cells.iter_mut().enumerate().take(self.robots) {
