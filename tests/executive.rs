@@ -914,6 +914,62 @@ fn killed_and_restarted_tracker_resumes_its_stage() {
 }
 
 // ---------------------------------------------------------------------------
+// Nothing left behind
+// ---------------------------------------------------------------------------
+
+/// Every fleet test ends with the harness's leftover check (the fleet
+/// lock's release, tests/support/harness.rs): nothing of its fleets may be
+/// left under the iceoryx2 root. The check has teeth: a publisher SIGKILLed
+/// with no other process of its fleet left to remove its resources leaves a
+/// dead node, its services and files, and releasing the lock fails naming
+/// them. Removing the dead node's resources (as any live process of the
+/// fleet would) leaves nothing.
+#[test]
+fn a_fleet_killed_without_cleanup_fails_the_leftover_check() {
+    let one = harness::one_fleet_at_a_time();
+    let files_before = harness::iceoryx2_files();
+    let mut fleet = Fleet::new(&one, "leak");
+    let name = fleet.name.clone();
+    let table = fleet.build("cross-sync.json", "table.paracord");
+    fleet.publisher(&table.path);
+    wait_alive(&mut fleet, "publisher");
+    fleet.kill("publisher");
+    drop(fleet);
+    let released = std::panic::catch_unwind(std::panic::AssertUnwindSafe(move || drop(one)));
+    let message = match released {
+        Ok(()) => panic!("the leftover check passed with the SIGKILLed publisher's resources left"),
+        Err(e) => e
+            .downcast::<String>()
+            .map(|s| *s)
+            .unwrap_or_else(|_| "a panic without a message".into()),
+    };
+    let node = format!("node paracord.{name}.publisher (dead)");
+    let service = format!("service paracord/{name}/table");
+    assert!(
+        message.contains(&node) && message.contains(&service),
+        "the leftover check did not name {node:?} and {service:?}:\n{message}"
+    );
+    // Clean up under the lock again, as a live process of the fleet would.
+    let again = harness::one_fleet_at_a_time();
+    let cleaner = NodeBuilder::new()
+        .name(&NodeName::new(&format!("paracord.{name}.cleaner")).expect("node name"))
+        .config(&ipc::config())
+        .signal_handling_mode(SignalHandlingMode::Disabled)
+        .create::<ipc::Svc>()
+        .expect("creating a node");
+    cleaner.try_cleanup_dead_nodes();
+    drop(cleaner);
+    let left: Vec<(String, bool)> = fleet_nodes(&name);
+    assert!(left.is_empty(), "nodes left after the cleanup: {left:?}");
+    if !harness::iceoryx2_nodes("").iter().any(|n| n.1) {
+        let files = harness::iceoryx2_files();
+        let new: Vec<&PathBuf> = files.difference(&files_before).collect();
+        assert!(new.is_empty(), "files left after the cleanup: {new:?}");
+    }
+    drop(again);
+}
+
+// ---------------------------------------------------------------------------
 // Two fleets
 // ---------------------------------------------------------------------------
 

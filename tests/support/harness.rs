@@ -17,7 +17,11 @@
 //!   concurrent test processes wait for each other too: two cores, and
 //!   timing is what the executive is about); only its guard hands out fleet
 //!   names ([`FleetLock::fleet_name`]), unique per test, process and call, so
-//!   no two tests share an iceoryx2 service.
+//!   no two tests share an iceoryx2 service. When the guard is released it
+//!   checks that nothing of those fleets is left under the iceoryx2 root
+//!   (see [`FleetLock`]'s `Drop`): after every fleet test, not once after
+//!   the suite, so the check is deterministic however tests are ordered or
+//!   run in parallel (no other test fleet runs while the lock is held).
 //!
 //! Every child leads its own process group, so killing the group also stops
 //! what it started (a `paracord demo`'s fleet, chromium's helpers).
@@ -30,6 +34,7 @@
 #[path = "json.rs"]
 pub mod json;
 
+use std::collections::BTreeSet;
 use std::ffi::{OsStr, OsString};
 use std::fs::{self, File, OpenOptions};
 use std::os::unix::process::CommandExt;
@@ -609,10 +614,154 @@ impl Drop for Daemon {
 // ---------------------------------------------------------------------------
 
 /// Held by every test that starts a fleet; see [`one_fleet_at_a_time`].
+///
+/// Dropping it (at the end of a test that did not fail) checks that the
+/// fleets it named left nothing behind, waiting up to
+/// [`LEFTOVER_PATIENCE`] for processes that are still exiting: no iceoryx2
+/// node (alive or dead) named `paracord.FLEET.*`, no service named
+/// `paracord/FLEET/*`, and, when no iceoryx2 node at all is alive under
+/// the root (nobody else is using it), no file created under the root
+/// (`paracord::fleet::ipc::ROOT_PATH`) or in `/dev/shm/iox2_*` while the
+/// lock was held (other fleet tests wait for the lock, so such a file is a
+/// leftover of this test's fleets, or of a `paracord bench` it ran).
 pub struct FleetLock {
+    names: Mutex<Vec<String>>,
+    /// iceoryx2 files when the lock was taken.
+    before: BTreeSet<PathBuf>,
     // Dropped in this order: the file lock, then the mutex.
     _file: File,
     _guard: MutexGuard<'static, ()>,
+}
+
+/// How long a released [`FleetLock`] waits for a fleet's resources to go.
+pub const LEFTOVER_PATIENCE: Duration = Duration::from_secs(10);
+
+/// The iceoryx2 root every paracord process uses.
+pub fn iceoryx2_root() -> PathBuf {
+    PathBuf::from(std::str::from_utf8(paracord::fleet::ipc::ROOT_PATH).expect("utf-8 root path"))
+}
+
+/// Every iceoryx2 file: under the root (its own `nodes` and `services`
+/// directories aside), and the shared memory in `/dev/shm` (`iox2_*`; the
+/// `*.global_mgmt` file iceoryx2 keeps for good aside).
+pub fn iceoryx2_files() -> BTreeSet<PathBuf> {
+    fn walk(dir: &Path, out: &mut BTreeSet<PathBuf>) {
+        for e in fs::read_dir(dir).into_iter().flatten().flatten() {
+            let p = e.path();
+            if p.is_dir() {
+                walk(&p, out);
+            }
+            out.insert(p);
+        }
+    }
+    let root = iceoryx2_root();
+    let mut out = BTreeSet::new();
+    walk(&root, &mut out);
+    out.remove(&root.join("nodes"));
+    out.remove(&root.join("services"));
+    for e in fs::read_dir("/dev/shm").into_iter().flatten().flatten() {
+        let name = e.file_name().to_string_lossy().into_owned();
+        if name.starts_with("iox2_") && !name.ends_with(".global_mgmt") {
+            out.insert(e.path());
+        }
+    }
+    out
+}
+
+/// iceoryx2 nodes under the root: (name, alive) of those whose name starts
+/// with `prefix` (`""`: every named node).
+pub fn iceoryx2_nodes(prefix: &str) -> Vec<(String, bool)> {
+    use iceoryx2::node::NodeView;
+    use iceoryx2::prelude::{CallbackProgression, Node, NodeState};
+    let mut out = Vec::new();
+    let _ = Node::<paracord::fleet::ipc::Svc>::list(&paracord::fleet::ipc::config(), |state| {
+        let (details, alive) = match &state {
+            NodeState::Alive(v) => (v.details().clone(), true),
+            NodeState::Dead(v) => (v.details().clone(), false),
+            _ => (None, false),
+        };
+        if let Some(d) = details {
+            if d.name().as_str().starts_with(prefix) {
+                out.push((d.name().as_str().to_string(), alive));
+            }
+        }
+        CallbackProgression::Continue
+    });
+    out
+}
+
+/// Whether any iceoryx2 node under the root is alive (named or not).
+fn any_node_alive() -> bool {
+    use iceoryx2::prelude::{CallbackProgression, Node, NodeState};
+    let mut alive = false;
+    let _ = Node::<paracord::fleet::ipc::Svc>::list(&paracord::fleet::ipc::config(), |state| {
+        alive |= matches!(state, NodeState::Alive(_));
+        CallbackProgression::Continue
+    });
+    alive
+}
+
+/// iceoryx2 services under the root whose name starts with `prefix`.
+pub fn iceoryx2_services(prefix: &str) -> Vec<String> {
+    use iceoryx2::prelude::{CallbackProgression, Service};
+    let mut out = Vec::new();
+    let _ = <paracord::fleet::ipc::Svc as Service>::list(&paracord::fleet::ipc::config(), |s| {
+        let name = s.static_details.name().as_str();
+        if name.starts_with(prefix) {
+            out.push(name.to_string());
+        }
+        CallbackProgression::Continue
+    });
+    out
+}
+
+impl FleetLock {
+    /// What the fleets named by this guard left behind (empty: nothing).
+    fn leftovers(&self) -> Vec<String> {
+        let names = self.names.lock().unwrap_or_else(|e| e.into_inner()).clone();
+        let mut found = Vec::new();
+        for f in &names {
+            for (node, alive) in iceoryx2_nodes(&format!("paracord.{f}.")) {
+                found.push(format!("node {node} ({})", if alive { "alive" } else { "dead" }));
+            }
+            for service in iceoryx2_services(&format!("paracord/{f}/")) {
+                found.push(format!("service {service}"));
+            }
+        }
+        if found.is_empty() && !any_node_alive() {
+            let now = iceoryx2_files();
+            found.extend(
+                now.difference(&self.before)
+                    .map(|p| format!("file {}", p.display())),
+            );
+        }
+        found
+    }
+}
+
+impl Drop for FleetLock {
+    fn drop(&mut self) {
+        if std::thread::panicking() {
+            return;
+        }
+        let deadline = Instant::now() + LEFTOVER_PATIENCE;
+        loop {
+            let left = self.leftovers();
+            if left.is_empty() {
+                return;
+            }
+            if Instant::now() > deadline {
+                let names = self.names.lock().unwrap_or_else(|e| e.into_inner()).clone();
+                panic!(
+                    "fleets {names:?} left iceoryx2 resources behind under {} ({LEFTOVER_PATIENCE:?} after the \
+                     test):\n  {}",
+                    iceoryx2_root().display(),
+                    left.join("\n  ")
+                );
+            }
+            std::thread::sleep(Duration::from_millis(50));
+        }
+    }
 }
 
 /// Waits until no other fleet test runs, in this process (a mutex) or in
@@ -634,6 +783,8 @@ pub fn one_fleet_at_a_time() -> FleetLock {
             .unwrap_or_else(|e| panic!("cannot lock {}: {e}", path.display()));
     }
     FleetLock {
+        names: Mutex::new(Vec::new()),
+        before: iceoryx2_files(),
         _file: file,
         _guard: guard,
     }
@@ -651,6 +802,10 @@ impl FleetLock {
     pub fn fleet_name(&self, test: &str) -> String {
         let name = format!("t-{test}-{}-{}", std::process::id(), unique());
         assert!(name.len() <= 48, "fleet name {name:?} is too long");
+        self.names
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .push(name.clone());
         name
     }
 }
