@@ -88,7 +88,12 @@ fn known_huge_cells(text: &str) -> bool {
             maps.push(m);
         }
     }
-    let mut bound: f64 = f.robots.iter().flat_map(|r| r.path.iter().flatten()).map(|p| l1(p)).sum();
+    let mut bound: f64 = f
+        .robots
+        .iter()
+        .flat_map(|r| r.path.iter().flatten())
+        .map(|p| l1(p))
+        .sum();
     for m in maps {
         let far = m.nodes.values().map(|p| l1(p)).fold(0.0, f64::max);
         bound += m.edges.len() as f64 * 2.0 * far;
@@ -100,7 +105,9 @@ fn known_huge_cells(text: &str) -> bool {
         .map(|r| r.speed * f.dt)
         .filter(|s| *s > 0.0)
         .fold(f64::INFINITY, f64::min);
-    !(2.0 * bound / step <= 1e17)
+    // NaN (no usable step) counts as too large, like anything past 1e17.
+    let ratio = 2.0 * bound / step;
+    ratio.is_nan() || ratio > 1e17
 }
 
 /// Known crash: stage numbers near `u64::MAX` in progress reports or
