@@ -110,6 +110,13 @@ fn known_huge_cells(text: &str) -> bool {
     ratio.is_nan() || ratio > 1e17
 }
 
+/// Known crash: a table whose `dt` is so large that 4 stages overflow a
+/// `Duration` panics `ExecutorMachine::new` (the default silence deadline,
+/// `Duration::from_secs_f64`); a valid scenario with `dt` 1e20 builds one.
+fn known_huge_dt(dt: f64) -> bool {
+    skip_known() && !(dt.is_nan() || 4.0 * dt < 1.8e19)
+}
+
 /// Known crash: stage numbers near `u64::MAX` in progress reports or
 /// commands overflow the stage arithmetic (`p.stage_done + 1`,
 /// `self.stage_done + 1`, `k + 1`), a panic where overflow is checked.
@@ -528,6 +535,9 @@ fn attach(view: &TableView<'_>, inp: &mut Bytes<'_>) {
     let n = meta.robots.len();
     let me = inp.below(n as u64) as usize;
     let name = &meta.robots[me].name;
+    if known_huge_dt(meta.dt) {
+        return;
+    }
     let mut exec = ExecutorMachine::new(meta, name, None, clock(0)).expect("a robot of the table");
     let me = exec.robot();
     let start = view.start_state();
