@@ -366,7 +366,10 @@ impl ExecutorMachine {
             hash: meta.scenario_hash,
             speed: meta.robots[me].speed,
             dt: meta.dt,
-            silence: silence.unwrap_or_else(|| Duration::from_secs_f64((4.0 * meta.dt).max(2.0))),
+            // A huge dt must not overflow the deadline (it then never passes).
+            silence: silence.unwrap_or_else(|| {
+                Duration::try_from_secs_f64((4.0 * meta.dt).max(2.0)).unwrap_or(Duration::MAX)
+            }),
             fleet: FleetView {
                 robots,
                 latest: [None; MAX_FLEET_ROBOTS],
