@@ -922,8 +922,8 @@ fn killed_and_restarted_tracker_resumes_its_stage() {
 /// left under the iceoryx2 root. The check has teeth: a publisher SIGKILLed
 /// with no other process of its fleet left to remove its resources leaves a
 /// dead node, its services and files, and releasing the lock fails naming
-/// them. Removing the dead node's resources (as any live process of the
-/// fleet would) leaves nothing.
+/// them, and then removes the dead node's resources (as any live process of
+/// the fleet would), which leaves nothing.
 #[test]
 fn a_fleet_killed_without_cleanup_fails_the_leftover_check() {
     let one = harness::one_fleet_at_a_time();
@@ -949,16 +949,7 @@ fn a_fleet_killed_without_cleanup_fails_the_leftover_check() {
         message.contains(&node) && message.contains(&service),
         "the leftover check did not name {node:?} and {service:?}:\n{message}"
     );
-    // Clean up under the lock again, as a live process of the fleet would.
     let again = harness::one_fleet_at_a_time();
-    let cleaner = NodeBuilder::new()
-        .name(&NodeName::new(&format!("paracord.{name}.cleaner")).expect("node name"))
-        .config(&ipc::config())
-        .signal_handling_mode(SignalHandlingMode::Disabled)
-        .create::<ipc::Svc>()
-        .expect("creating a node");
-    cleaner.try_cleanup_dead_nodes();
-    drop(cleaner);
     let left: Vec<(String, bool)> = fleet_nodes(&name);
     assert!(left.is_empty(), "nodes left after the cleanup: {left:?}");
     if !harness::iceoryx2_nodes("").iter().any(|n| n.1) {

@@ -739,9 +739,31 @@ impl FleetLock {
     }
 }
 
+/// Removes the resources of every dead iceoryx2 node under the root (as
+/// any live paracord process does now and then), through a node of this
+/// process that lives only for that.
+pub fn clean_dead_nodes() {
+    use iceoryx2::prelude::{NodeBuilder, NodeName, SignalHandlingMode};
+    let name = format!("paracord.harness-cleanup.{}", std::process::id());
+    let node = NodeName::new(&name).ok().and_then(|n| {
+        NodeBuilder::new()
+            .name(&n)
+            .config(&paracord::fleet::ipc::config())
+            .signal_handling_mode(SignalHandlingMode::Disabled)
+            .create::<paracord::fleet::ipc::Svc>()
+            .ok()
+    });
+    if let Some(node) = node {
+        node.try_cleanup_dead_nodes();
+    }
+}
+
 impl Drop for FleetLock {
     fn drop(&mut self) {
         if std::thread::panicking() {
+            // A failed test's daemons were killed: remove what they left, so
+            // that one failure does not leave the root dirty for the rest.
+            clean_dead_nodes();
             return;
         }
         let deadline = Instant::now() + LEFTOVER_PATIENCE;
@@ -752,6 +774,8 @@ impl Drop for FleetLock {
             }
             if Instant::now() > deadline {
                 let names = self.names.lock().unwrap_or_else(|e| e.into_inner()).clone();
+                // Reported, then removed, so later tests start clean.
+                clean_dead_nodes();
                 panic!(
                     "fleets {names:?} left iceoryx2 resources behind under {} ({LEFTOVER_PATIENCE:?} after the \
                      test):\n  {}",
