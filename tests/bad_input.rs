@@ -662,6 +662,36 @@ fn bit_flipped_in_the_metadata_is_reported_as_a_metadata_checksum_mismatch() {
     damaged_table_is_rejected(&dir, "meta-flip.tbl", &bytes, &["metadata checksum mismatch"]);
 }
 
+/// Found by the `table` fuzz target (CI, 2026-12-15): a table whose
+/// checksums are right but whose metadata holds a NaN polygon vertex parsed,
+/// and a tracker would have followed a body it cannot compute with.
+#[test]
+fn table_whose_metadata_holds_a_nan_is_rejected_naming_the_field() {
+    let dir = TestDir::new("meta-nan");
+    let mut bytes = build_crossing(&dir, "good.tbl");
+    let meta_len = u64::from_le_bytes(bytes[16..24].try_into().expect("8 bytes")) as usize;
+    let meta = HEADER_LEN..HEADER_LEN + meta_len;
+    // Robot r1's polygon is [[-0.3, -0.2], [0.3, -0.2], ...]: the first
+    // -0.2 in the metadata is vertex 0's y.
+    let needle = (-0.2f64).to_le_bytes();
+    let at = bytes[meta.clone()]
+        .windows(8)
+        .position(|w| w == needle)
+        .expect("the crossing's metadata holds r1's polygon")
+        + HEADER_LEN;
+    bytes[at..at + 8].copy_from_slice(&f64::NAN.to_le_bytes());
+    let meta_crc = crc32(&bytes[meta]);
+    bytes[40..44].copy_from_slice(&meta_crc.to_le_bytes());
+    let crc = crc32(&bytes[..60]);
+    bytes[60..64].copy_from_slice(&crc.to_le_bytes());
+    damaged_table_is_rejected(
+        &dir,
+        "meta-nan.tbl",
+        &bytes,
+        &["robots[1].shape.polygon[0][1] = NaN"],
+    );
+}
+
 #[test]
 fn bit_flipped_in_the_header_is_reported_as_a_header_checksum_mismatch() {
     let dir = TestDir::new("header-bit-flip");

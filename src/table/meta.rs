@@ -111,3 +111,47 @@ pub struct TableMeta {
     /// The body's sections.
     pub sections: Vec<Section>,
 }
+
+impl TableMeta {
+    /// The first recorded number that no build writes (a non-finite or
+    /// non-positive dt, speed or weight, a non-finite coordinate), named by
+    /// its field path, e.g. `robots[1].shape.polygon[0][1] = NaN`.
+    pub(crate) fn bad_number(&self) -> Option<String> {
+        let positive = |x: f64| x.is_finite() && x > 0.0;
+        if !positive(self.dt) {
+            return Some(format!("dt = {}", self.dt));
+        }
+        for (i, w) in self.weights.iter().enumerate() {
+            if !positive(*w) {
+                return Some(format!("weights[{i}] = {w}"));
+            }
+        }
+        for (i, r) in self.robots.iter().enumerate() {
+            if !positive(r.speed) {
+                return Some(format!("robots[{i}].speed = {}", r.speed));
+            }
+            match &r.shape {
+                ShapeMeta::Disc(radius) if !positive(*radius) => {
+                    return Some(format!("robots[{i}].shape.disc = {radius}"));
+                }
+                ShapeMeta::Disc(_) => {}
+                ShapeMeta::Polygon(v) => {
+                    for (k, p) in v.iter().enumerate() {
+                        if let Some(a) = p.iter().position(|x| !x.is_finite()) {
+                            return Some(format!(
+                                "robots[{i}].shape.polygon[{k}][{a}] = {}",
+                                p[a]
+                            ));
+                        }
+                    }
+                }
+            }
+            for (k, p) in r.path.iter().enumerate() {
+                if let Some(a) = p.iter().position(|x| !x.is_finite()) {
+                    return Some(format!("robots[{i}].path[{k}][{a}] = {}", p[a]));
+                }
+            }
+        }
+        None
+    }
+}

@@ -294,6 +294,9 @@ fn layout_from_parts(
     if meta.weights.len() != n {
         return bad(format!("{} weights for {n} robots", meta.weights.len()));
     }
+    if let Some(field) = meta.bad_number() {
+        return bad(format!("metadata holds {field}"));
+    }
     let mut states: u64 = 1;
     for r in &meta.robots {
         if r.cells < 2 {
