@@ -688,7 +688,8 @@ fn check_table_bytes(bytes: &[u8], probe: &[u8]) -> bool {
         (Ok(layout), Ok(view)) => {
             assert!(layout.view(bytes).is_ok());
             assert!(layout.view(&bytes[..bytes.len() - 1]).is_err());
-            assert_eq!(layout.meta(), view.meta());
+            // Debug text, so NaNs in the metadata compare equal.
+            assert_eq!(format!("{:?}", layout.meta()), format!("{:?}", view.meta()));
             let _ = view.verify_body();
             exercise(&view, probe, false);
             true
