@@ -60,74 +60,6 @@ const STATUS_DONE: u32 = 0;
 const STATUS_MOVING: u32 = 1;
 const STATUS_HALTED: u32 = 2;
 
-/// With `PARACORD_FUZZ_SKIP_KNOWN` set, the targets steer clear of the
-/// crashes already found and reported (fuzz/README.md, "Known crashes"), so
-/// a long run explores past them. Unset (the default, CI, and the replay
-/// test), every input runs as it is and the checked-in crash inputs fail
-/// until their bug is fixed.
-fn skip_known() -> bool {
-    static SKIP: OnceLock<bool> = OnceLock::new();
-    *SKIP.get_or_init(|| std::env::var_os("PARACORD_FUZZ_SKIP_KNOWN").is_some())
-}
-
-/// Known crash: a route so long for its speed and `dt` that its cell count
-/// (saturated at `u64::MAX`) overflows `cells + 1` or the sum over a
-/// roadmap's edges in scenario validation (src/model/scenario.rs, the size
-/// of the coordination space). True for scenarios that may do that.
-fn known_huge_cells(text: &str) -> bool {
-    if !skip_known() {
-        return false;
-    }
-    let Ok(f) = serde_json::from_str::<ScenarioFile>(text) else {
-        return false;
-    };
-    let l1 = |p: &[f64]| p.iter().take(2).map(|v| v.abs()).sum::<f64>();
-    let mut maps: Vec<&RoadmapFile> = f.roadmaps.iter().flat_map(|m| m.values()).collect();
-    for r in &f.robots {
-        if let Some(RoadmapRef::Inline(m)) = &r.roadmap {
-            maps.push(m);
-        }
-    }
-    let mut bound: f64 = f
-        .robots
-        .iter()
-        .flat_map(|r| r.path.iter().flatten())
-        .map(|p| l1(p))
-        .sum();
-    for m in maps {
-        let far = m.nodes.values().map(|p| l1(p)).fold(0.0, f64::max);
-        bound += m.edges.len() as f64 * 2.0 * far;
-        bound += m.edges.iter().flat_map(|e| &e.via).map(|p| l1(p)).sum::<f64>();
-    }
-    let step = f
-        .robots
-        .iter()
-        .map(|r| r.speed * f.dt)
-        .filter(|s| *s > 0.0)
-        .fold(f64::INFINITY, f64::min);
-    // NaN (no usable step) counts as too large, like anything past 1e17.
-    let ratio = 2.0 * bound / step;
-    ratio.is_nan() || ratio > 1e17
-}
-
-/// Known crash: a table whose `dt` is so large that 4 stages overflow a
-/// `Duration` panics `ExecutorMachine::new` (the default silence deadline,
-/// `Duration::from_secs_f64`); a valid scenario with `dt` 1e20 builds one.
-fn known_huge_dt(dt: f64) -> bool {
-    skip_known() && !(dt.is_nan() || 4.0 * dt < 1.8e19)
-}
-
-/// Known crash: stage numbers near `u64::MAX` in progress reports or
-/// commands overflow the stage arithmetic (`p.stage_done + 1`,
-/// `self.stage_done + 1`, `k + 1`), a panic where overflow is checked.
-fn known_stage(stage: u64) -> u64 {
-    if skip_known() {
-        stage.min(1 << 62)
-    } else {
-        stage
-    }
-}
-
 // ---------------------------------------------------------------------------
 // Reading the fuzz input.
 
@@ -535,9 +467,6 @@ fn attach(view: &TableView<'_>, inp: &mut Bytes<'_>) {
     let n = meta.robots.len();
     let me = inp.below(n as u64) as usize;
     let name = &meta.robots[me].name;
-    if known_huge_dt(meta.dt) {
-        return;
-    }
     let mut exec = ExecutorMachine::new(meta, name, None, clock(0)).expect("a robot of the table");
     let me = exec.robot();
     let start = view.start_state();
@@ -764,9 +693,6 @@ pub fn scenario(data: &[u8]) {
     let Ok(text) = std::str::from_utf8(data) else {
         return;
     };
-    if known_huge_cells(text) {
-        return;
-    }
     let sc = match scenario::parse("fuzz.json", text) {
         Ok(sc) => sc,
         Err(e) => {
@@ -1358,7 +1284,7 @@ pub fn messages(data: &[u8]) {
             // Arbitrary progress, to one executor or to all.
             8 | 9 => {
                 let p = Progress {
-                    stage_done: known_stage(inp.u64_near(progress_log.last().map_or(0, |p| p.stage_done))),
+                    stage_done: inp.u64_near(progress_log.last().map_or(0, |p| p.stage_done)),
                     robot: if inp.u8().is_multiple_of(8) {
                         inp.u32()
                     } else {
@@ -1461,7 +1387,7 @@ pub fn messages(data: &[u8]) {
             15 => {
                 let stage_done = robots[r].tracker.stage_done();
                 let c = Command {
-                    stage: known_stage(inp.u64_near(stage_done + 1)),
+                    stage: inp.u64_near(stage_done.saturating_add(1)),
                     state: inp.u64(),
                     robot: r as u32,
                     kind: if inp.u8().is_multiple_of(8) {
@@ -1495,7 +1421,7 @@ pub fn messages(data: &[u8]) {
                     robots[r].last_cmd
                 } else {
                     Some(Command {
-                        stage: known_stage(inp.u64_near(1)),
+                        stage: inp.u64_near(1),
                         robot: r as u32,
                         kind: inp.below(4) as u32,
                         from_cell: inp.u64_near(1) as u32,

@@ -206,6 +206,12 @@ pub mod control_kind {
     pub const REPLACE_TABLE: u32 = 3;
 }
 
+/// Largest stage number a message may carry: no run lasts 2^48 stages (at
+/// dt = 1 ms, 8,900 years), and below it `stage + 1` never overflows.
+/// Progress, commands and resumed commands past it are a foreign or buggy
+/// peer's and are ignored.
+pub const MAX_STAGE: u64 = 1 << 48;
+
 /// Longest table path a REPLACE_TABLE message carries.
 pub const MAX_PATH: usize = 512;
 

@@ -309,7 +309,7 @@ impl TrackerMachine {
             newest: None,
             halt_now: None,
         };
-        if let Some(c) = last_heard {
+        if let Some(c) = last_heard.filter(|c| c.stage <= crate::fleet::ipc::MAX_STAGE) {
             m.stage_done = c.stage.saturating_sub(1);
             m.cell = c.from_cell.min(last);
             m.prev_cell = m.cell;
@@ -358,14 +358,15 @@ impl TrackerMachine {
 
     /// A command from the executor; acted on at the next [`TrackerMachine::step`].
     pub fn command(&mut self, c: Command) {
-        if c.robot != self.me {
-            // Another robot's command (a foreign or buggy peer): never acted on.
+        if c.robot != self.me || c.stage > crate::fleet::ipc::MAX_STAGE {
+            // Another robot's command, or a stage no run reaches (a foreign
+            // or buggy peer): never acted on.
             return;
         }
         if c.kind == command_kind::HALT_NOW {
             let heard = (c.stage, c.sent_ns);
             self.halt_now = Some(self.halt_now.map_or(heard, |h| h.max(heard)));
-        } else if c.stage == self.stage_done + 1 {
+        } else if self.stage_done.checked_add(1) == Some(c.stage) {
             self.newest = Some(c);
         }
     }

@@ -270,7 +270,7 @@ impl FleetView {
 
     fn note(&mut self, p: Progress) {
         let r = p.robot as usize;
-        if r >= self.robots {
+        if r >= self.robots || p.stage_done > crate::fleet::ipc::MAX_STAGE {
             return;
         }
         // Newest by stage, then by send time: a report that arrives after a

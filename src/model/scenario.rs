@@ -580,14 +580,15 @@ pub(crate) fn validate(label: &str, raw: &ScenarioFile) -> Result<Scenario, Scen
                     crate::model::cells::cell_count(p.length(), r.speed, raw.dt),
                     "path",
                 ),
+                // Saturating: a route far too long for its step says so
+                // below instead of overflowing.
                 Route::Roadmap(m) => (
-                    m.map.nodes.len() as u64
-                        + m.map
-                            .edges
-                            .iter()
-                            .map(|e| crate::model::cells::cell_count(e.path.length(), r.speed, raw.dt) - 1)
-                            .sum::<u64>()
-                        - 1,
+                    m.map
+                        .edges
+                        .iter()
+                        .map(|e| crate::model::cells::cell_count(e.path.length(), r.speed, raw.dt) - 1)
+                        .fold(m.map.nodes.len() as u64, u64::saturating_add)
+                        .saturating_sub(1),
                     "roadmap",
                 ),
             };
@@ -601,7 +602,7 @@ pub(crate) fn validate(label: &str, raw: &ScenarioFile) -> Result<Scenario, Scen
                     ),
                 );
             }
-            states = states.saturating_mul(cells + 1);
+            states = states.saturating_mul(cells.saturating_add(1));
         }
         if states > MAX_STATES {
             bad(&mut problems,
