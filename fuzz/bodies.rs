@@ -30,11 +30,11 @@ use std::time::Duration;
 
 use paracord::build::{build, BuildOptions};
 use paracord::fleet::ipc::{command_kind, Command, Control, Progress};
-use paracord::fleet::motion::{Faults, TrackOutput, TrackerMachine};
+use paracord::fleet::motion::{Faults, Resume, TrackOutput, TrackerMachine};
 use paracord::fleet::stage::{decide, Clock, ExecOutput, ExecutorMachine};
 use paracord::import::movingai;
 use paracord::model::cells::{cell_count, RoadmapGeometry};
-use paracord::model::scenario::{self, RoadmapFile, RoadmapRef, Route, Scenario, ScenarioFile, MAX_ROBOTS};
+use paracord::model::scenario::{self, Route, Scenario, MAX_ROBOTS};
 use paracord::progress::Silent;
 use paracord::table::{
     self, select, ProblemKind, Section, ShapeMeta, TableLayout, TableLookupError, TableMeta, TableView,
@@ -1415,17 +1415,31 @@ pub fn messages(data: &[u8]) {
                 }
                 step_tracker(meta, r, &mut robots, &mut progress_log, now);
             }
-            // A tracker restarts, resuming its last command (or an arbitrary one).
+            // A tracker restarts where its journal says (its robot's last
+            // report, or an arbitrary place), and the command history
+            // gives it its executor's last command (or an arbitrary one).
             17 => {
+                let here = (robots[r].tracker.stage_done(), robots[r].tracker.cell());
+                let resume = if inp.u8() & 1 == 0 {
+                    Some(Resume {
+                        stage_done: here.0,
+                        cell: here.1,
+                    })
+                } else {
+                    Some(Resume {
+                        stage_done: inp.u64_near(here.0),
+                        cell: inp.u64_near(here.1 as u64) as u32,
+                    })
+                };
                 let last = if inp.u8() & 1 == 0 {
                     robots[r].last_cmd
                 } else {
                     Some(Command {
-                        stage: inp.u64_near(1),
+                        stage: inp.u64_near(here.0.saturating_add(1)),
                         robot: r as u32,
                         kind: inp.below(4) as u32,
-                        from_cell: inp.u64_near(1) as u32,
-                        target_cell: inp.u64_near(2) as u32,
+                        from_cell: inp.u64_near(here.1 as u64) as u32,
+                        target_cell: inp.u64_near(here.1 as u64 + 1) as u32,
                         speed: inp.f64(),
                         ..Command::default()
                     })
@@ -1436,13 +1450,16 @@ pub fn messages(data: &[u8]) {
                     view.roadmaps(),
                     r,
                     Faults::default(),
-                    last,
+                    resume,
                     clock(now),
                     &mut |o| outs.push(o),
                 )
                 .expect("a fixture robot has a usable ground");
                 check_track(meta, r, &outs);
                 robots[r].tracker = t;
+                if let Some(c) = last {
+                    robots[r].tracker.command(c);
+                }
                 robots[r].inbox.clear();
                 let ps: Vec<Progress> = outs
                     .iter()

@@ -378,15 +378,13 @@ fn killed_and_restarted_executor_rejoins_the_plan() {
     fleet.wait_nodes_gone("after every process exited", false);
 }
 
-/// A tracker killed in the middle of a stage and started again resumes from
-/// its last command: it stands at that command's start cell, reports the
-/// stage before it done and executes it again, and the fleet arrives as
-/// planned. The kill lands mid-stage by construction, not by timing: east's
-/// tracker is 3 s late on stage 3 and is killed once it reports executing
-/// it. (How the restarted tracker finds its last command is timed, though:
-/// `track-sim` listens 300 ms for the command history after it starts,
-/// src/fleet/tracker.rs; if the history came later it would start afresh
-/// at its start cell, and this test fails on its log line.)
+/// A tracker killed in the middle of a stage and started again finds its
+/// robot where its journal says (the last progress it reported: stage 2
+/// done, leaving the start cell of stage 3), reports that, and carries out
+/// stage 3 again when the command history gives it the executor's last
+/// command; the fleet arrives as planned. The kill lands mid-stage by
+/// construction, not by timing: east's tracker is 3 s late on stage 3 and
+/// is killed once it reports executing it. Nothing in the restart is timed.
 #[test]
 fn killed_and_restarted_tracker_resumes_its_stage() {
     let one = harness::one_fleet_at_a_time();
@@ -418,7 +416,7 @@ fn killed_and_restarted_tracker_resumes_its_stage() {
     );
     let log = fs::read_to_string(fleet.log_path("track-east")).unwrap_or_default();
     let resumed = format!(
-        "resuming at cell {}, executing stage 3 again (the last command)",
+        "resuming at cell {}, stage 2 done (its journal)",
         stage3.from_cell
     );
     if !log[log_before.len().min(log.len())..].contains(&resumed) {

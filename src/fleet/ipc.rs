@@ -554,6 +554,23 @@ pub(crate) fn clean_dead_nodes(node: &Node<Svc>) -> usize {
     node.try_cleanup_dead_nodes().cleanups as usize
 }
 
+/// The roles (`exec.east`, `track.east`, ...) of the live nodes of `fleet`.
+pub fn live_roles(fleet: &str) -> Vec<String> {
+    let prefix = format!("paracord.{fleet}.");
+    let mut roles = Vec::new();
+    let _ = Node::<Svc>::list(&config(), |state| {
+        if let NodeState::Alive(view) = state {
+            if let Some(d) = iceoryx2::node::NodeView::details(&view) {
+                if let Some(role) = d.name().as_str().strip_prefix(&prefix) {
+                    roles.push(role.to_string());
+                }
+            }
+        }
+        CallbackProgression::Continue
+    });
+    roles
+}
+
 /// Whether a node named `paracord.FLEET.ROLE` is alive.
 pub fn node_alive(fleet: &str, role: &str) -> bool {
     let want = format!("paracord.{fleet}.{role}");

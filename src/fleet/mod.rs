@@ -10,6 +10,7 @@ pub mod control;
 pub mod demo;
 pub mod executor;
 pub mod ipc;
+pub mod journal;
 pub mod motion;
 pub mod publisher;
 pub mod report;

@@ -199,15 +199,25 @@ pub enum TrackOutput {
     Note(TrackNote),
 }
 
+/// Where a restarted tracker's robot is: the last stage it finished and
+/// the cell it is at (the cell it left, if it was halted between cells).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Resume {
+    /// Last stage finished.
+    pub stage_done: u64,
+    /// Cell.
+    pub cell: u32,
+}
+
 /// Something worth a log line.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum TrackNote {
-    /// Restarted: resuming the last command heard.
+    /// Restarted: the robot is where its journal says.
     Resuming {
         /// Cell it resumes at.
         cell: u32,
-        /// The stage executed again.
-        stage: u64,
+        /// The last stage it finished.
+        stage_done: u64,
     },
     /// Halted between cells by HALT_NOW.
     HaltedNow {
@@ -235,10 +245,10 @@ pub enum TrackNote {
 impl std::fmt::Display for TrackNote {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
-            TrackNote::Resuming { cell, stage } => {
+            TrackNote::Resuming { cell, stage_done } => {
                 write!(
                     f,
-                    "resuming at cell {cell}, executing stage {stage} again (the last command)"
+                    "resuming at cell {cell}, stage {stage_done} done (its journal)"
                 )
             }
             TrackNote::HaltedNow { stage, arc } => write!(f, "halted now on stage {stage} at arc {arc:.3} m"),
@@ -268,7 +278,6 @@ pub struct TrackerMachine {
     place: Option<(usize, f64)>,
     motion: Option<Motion>,
     stalled: bool,
-    resume: Option<Command>,
     newest: Option<Command>,
     /// The newest HALT_NOW heard and not yet acted on: (stage, sent_ns).
     halt_now: Option<(u64, u64)>,
@@ -276,16 +285,16 @@ pub struct TrackerMachine {
 
 impl TrackerMachine {
     /// The tracker of robot `me` of a table (`meta`, and its roadmap section
-    /// when it has one), with `faults`. `last_heard` is the newest command
-    /// already waiting when it starts: a restarted tracker resumes from it,
-    /// at its start cell, executing it again. Returns the machine after it
-    /// has emitted its first progress report and pose.
+    /// when it has one), with `faults`. `resume`: where a restarted
+    /// tracker's robot is (its journal); the next command it carries out
+    /// is the one for the stage after. Returns the machine after it has
+    /// emitted its first progress report and pose.
     pub fn new(
         meta: &TableMeta,
         roadmaps: Option<&[RoadmapGeometry]>,
         me: usize,
         faults: Faults,
-        last_heard: Option<Command>,
+        resume: Option<Resume>,
         now: Clock,
         out: &mut impl FnMut(TrackOutput),
     ) -> Result<TrackerMachine, GroundError> {
@@ -305,20 +314,18 @@ impl TrackerMachine {
             place: None,
             motion: None,
             stalled: false,
-            resume: None,
             newest: None,
             halt_now: None,
         };
-        if let Some(c) = last_heard.filter(|c| c.stage <= crate::fleet::ipc::MAX_STAGE) {
-            m.stage_done = c.stage.saturating_sub(1);
-            m.cell = c.from_cell.min(last);
+        // A journal of another table (a cell past the last, a stage no run
+        // reaches) is not this robot's: start afresh.
+        if let Some(r) = resume.filter(|r| r.cell <= last && r.stage_done <= crate::fleet::ipc::MAX_STAGE) {
+            m.stage_done = r.stage_done;
+            m.cell = r.cell;
             m.prev_cell = m.cell;
-            // A HALT_NOW (its executor gave up waiting) only says where the robot
-            // was; the executor sends the stage again once it hears from us.
-            m.resume = (c.kind != command_kind::HALT_NOW).then_some(c);
             out(TrackOutput::Note(TrackNote::Resuming {
                 cell: m.cell,
-                stage: c.stage,
+                stage_done: m.stage_done,
             }));
         }
         m.place = m.ground.rest(m.cell);
@@ -383,8 +390,7 @@ impl TrackerMachine {
     /// Acts on the commands heard and the time: halts now, starts the
     /// stage's motion, sends telemetry, ends the stage when its time is up.
     pub fn step(&mut self, now: Clock, out: &mut impl FnMut(TrackOutput)) {
-        let resume = self.resume.take();
-        let newest = self.newest.take().or(resume);
+        let newest = self.newest.take();
         let halt_now = self.halt_now.take();
         if self.stalled {
             return;
@@ -541,7 +547,7 @@ mod tests {
     fn machine(
         view: &TableView<'_>,
         faults: Faults,
-        last: Option<Command>,
+        last: Option<Resume>,
     ) -> (TrackerMachine, Vec<TrackOutput>) {
         let mut out = Vec::new();
         let m = TrackerMachine::new(view.meta(), view.roadmaps(), 0, faults, last, at(0), &mut |o| {
@@ -749,17 +755,47 @@ mod tests {
     }
 
     #[test]
-    fn a_restarted_tracker_resumes_its_last_command() {
+    fn a_restarted_tracker_resumes_where_its_journal_says_and_waits_for_the_next_stage() {
         let bytes = table_bytes("scenarios/crossing.json");
         let view = TableView::parse(&bytes).expect("table");
-        let (mut m, out) = machine(&view, Faults::default(), Some(advance(3, 2, &view)));
-        assert!(out
-            .iter()
-            .any(|o| matches!(o, TrackOutput::Note(TrackNote::Resuming { cell: 2, stage: 3 }))));
+        let resume = Resume {
+            stage_done: 2,
+            cell: 2,
+        };
+        let (mut m, out) = machine(&view, Faults::default(), Some(resume));
+        assert!(out.iter().any(|o| matches!(
+            o,
+            TrackOutput::Note(TrackNote::Resuming {
+                cell: 2,
+                stage_done: 2
+            })
+        )));
+        let first = progress(&out);
+        assert_eq!((first[0].stage_done, first[0].cell), (2, 2), "{first:?}");
         assert_eq!((m.stage_done(), m.cell()), (2, 2));
-        assert_eq!(progress(&step(&mut m, 0))[0].status, progress_status::MOVING);
-        assert_eq!(progress(&step(&mut m, 500))[0].stage_done, 3);
+        // The command history still holds stage 2's command (done): ignored.
+        m.command(advance(2, 1, &view));
+        assert!(progress(&step(&mut m, 0)).is_empty());
+        assert!(!m.moving());
+        m.command(advance(3, 2, &view));
+        assert_eq!(progress(&step(&mut m, 10))[0].status, progress_status::MOVING);
+        assert_eq!(progress(&step(&mut m, 510))[0].stage_done, 3);
         assert_eq!(m.cell(), 3);
+    }
+
+    #[test]
+    fn a_journal_of_another_table_is_ignored() {
+        let bytes = table_bytes("scenarios/crossing.json");
+        let view = TableView::parse(&bytes).expect("table");
+        let far = Resume {
+            stage_done: 2,
+            cell: 10_000,
+        };
+        let (m, out) = machine(&view, Faults::default(), Some(far));
+        assert!(!out
+            .iter()
+            .any(|o| matches!(o, TrackOutput::Note(TrackNote::Resuming { .. }))));
+        assert_eq!((m.stage_done(), m.cell()), (0, 0));
     }
 
     #[test]

@@ -7,9 +7,15 @@
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
-use crate::fleet::ipc::{self, control_kind, Control, IpcError, Receiver, Sender, TablePublisher, Wakeup};
+use iceoryx2::prelude::Node;
+
+use crate::fleet::ipc::{
+    self, control_kind, Control, IpcError, Receiver, Sender, Svc, TablePublisher, Wakeup,
+};
+use crate::fleet::journal::{Journal, JournalError, PublisherState, RelayedWeights};
 use crate::table::select::check_weights;
-use crate::table::{TableBuf, TableFileError};
+use crate::table::TableMeta;
+use crate::table::{TableBuf, TableFileError, HEADER_LEN};
 
 /// Why publishing failed.
 #[derive(Debug, thiserror::Error)]
@@ -20,6 +26,25 @@ pub enum PublishError {
     /// The table file is unusable.
     #[error(transparent)]
     Table(#[from] TableFileError),
+    /// The journal could not be written.
+    #[error(transparent)]
+    Journal(#[from] JournalError),
+    /// A restart for another scenario while the fleet still runs.
+    #[error("fleet {fleet:?} still runs scenario {running:?} (hash {running_hash:016x}; live: {others}), and its killed publisher served that; this table is {found:?} (hash {found_hash:016x}). Restart the publisher with the fleet's table, or stop the fleet first")]
+    ForeignRestart {
+        /// Fleet name.
+        fleet: String,
+        /// Scenario of the file given.
+        found: String,
+        /// Its hash.
+        found_hash: u64,
+        /// Scenario the fleet runs.
+        running: String,
+        /// Its hash.
+        running_hash: u64,
+        /// The fleet's live processes.
+        others: String,
+    },
     /// The fleet name is unusable.
     #[error(transparent)]
     BadFleet(#[from] crate::fleet::ipc::FleetNameError),
@@ -76,6 +101,13 @@ pub enum PublishError {
 const ROLE: &str = "publisher";
 
 /// Publishes `table` for `fleet` until STOP or a termination signal.
+///
+/// A publisher started while processes of its fleet still run after its
+/// predecessor was killed takes over from the predecessor's journal
+/// ([`crate::fleet::journal`]): it serves the table as the version the
+/// fleet knows (the same file keeps its version number, another build of
+/// the same scenario gets the next one) and puts the weight changes relayed
+/// before back into the control history.
 pub fn run(table: &Path, fleet: &str) -> Result<(), PublishError> {
     ipc::check_fleet_name(fleet)?;
     if ipc::node_alive(fleet, ROLE) {
@@ -83,28 +115,156 @@ pub fn run(table: &Path, fleet: &str) -> Result<(), PublishError> {
     }
     let buf = TableBuf::load(table)?;
     let node = ipc::node(fleet, ROLE)?;
-    let wake = Wakeup::new(&node, fleet)?;
-    let publisher = TablePublisher::new(&node, fleet, buf.bytes().len())?;
-    let control_rx = Receiver::new(ipc::control_service(&node, fleet)?, "control")?;
-    let control_tx = Sender::new(ipc::control_service(&node, fleet)?, "control")?;
-    let running_meta = buf.layout().meta().clone();
-    let mut version = 0u64;
-    let publish = |bytes: &[u8], version: u64, hash: u64| -> Result<(), IpcError> {
-        publisher.publish(bytes, version, hash)?;
-        wake.notify(ipc::EV_TABLE)
+    // A predecessor killed with SIGKILL leaves its node and ports behind.
+    let cleaned = ipc::clean_dead_nodes(&node);
+    if cleaned > 0 {
+        eprintln!("paracord publish: fleet {fleet:?}: removed the resources of {cleaned} dead process(es)");
+    }
+    let ports = Ports {
+        wake: Wakeup::new(&node, fleet)?,
+        publisher: TablePublisher::new(&node, fleet, buf.bytes().len())?,
+        control_rx: Receiver::new(ipc::control_service(&node, fleet)?, "control")?,
+        control_tx: Sender::new(ipc::control_service(&node, fleet)?, "control")?,
+        node,
     };
-    version += 1;
-    publish(buf.bytes(), version, running_meta.scenario_hash)?;
+    let running_meta = buf.layout().meta().clone();
+    let journal = Journal::of_fleet(fleet);
+    let header_crc = crc32fast::hash(&buf.bytes()[..HEADER_LEN]);
+    let abs = |p: &Path| {
+        std::fs::canonicalize(p)
+            .unwrap_or_else(|_| p.to_path_buf())
+            .display()
+            .to_string()
+    };
+    let mut state = PublisherState {
+        fleet: fleet.into(),
+        scenario: running_meta.scenario.clone(),
+        scenario_hash: running_meta.scenario_hash,
+        version: 1,
+        header_crc,
+        table_path: abs(table),
+        pid: std::process::id(),
+        weights: Vec::new(),
+    };
+    if let Some(prior) = take_over(
+        &journal,
+        fleet,
+        &running_meta.scenario,
+        running_meta.scenario_hash,
+    )? {
+        state.version = if prior.header_crc == header_crc {
+            prior.version
+        } else {
+            prior.version + 1
+        };
+        state.weights = prior.weights;
+        eprintln!(
+            "paracord publish: fleet {fleet:?}: taking over from publisher pid {} (killed): table version {} was {}, {} weight change(s) to serve again",
+            prior.pid,
+            prior.version,
+            prior.table_path,
+            state.weights.len()
+        );
+    }
+    journal.save(&state)?;
+    ports.publish(buf.bytes(), state.version, running_meta.scenario_hash)?;
     eprintln!(
-        "paracord publish: fleet {fleet:?}: table version {version} of scenario {:?} ({} bytes) from {}",
+        "paracord publish: fleet {fleet:?}: table version {} of scenario {:?} ({} bytes) from {}",
+        state.version,
         running_meta.scenario,
         buf.bytes().len(),
         table.display()
     );
     drop(buf);
+    for w in &state.weights {
+        ports.control_tx.send(w.control())?;
+    }
+    if !state.weights.is_empty() {
+        ports.wake.notify(ipc::EV_CONTROL)?;
+    }
+    let result = serve(fleet, &ports, &running_meta, &journal, &mut state);
+    // A clean exit (STOP, a signal, or an error we report): the fleet's
+    // history ends with this process, and so does its journal.
+    if let Err(e) = journal.remove() {
+        eprintln!("paracord publish: fleet {fleet:?}: {e}");
+    }
+    result
+}
 
+/// The journal of a killed predecessor to take over from: only while other
+/// processes of the fleet still run, and only for the same scenario. A
+/// journal with nobody left is an earlier run's and is discarded.
+fn take_over(
+    journal: &Journal,
+    fleet: &str,
+    scenario: &str,
+    scenario_hash: u64,
+) -> Result<Option<PublisherState>, PublishError> {
+    let prior = match journal.load::<PublisherState>() {
+        Ok(p) => p,
+        Err(e) => {
+            eprintln!("paracord publish: fleet {fleet:?}: ignoring the previous publisher's journal: {e}");
+            None
+        }
+    };
+    let Some(prior) = prior else { return Ok(None) };
+    let others: Vec<String> = ipc::live_roles(fleet).into_iter().filter(|r| r != ROLE).collect();
+    if others.is_empty() {
+        eprintln!(
+            "paracord publish: fleet {fleet:?}: discarding the journal of an earlier run (publisher pid {}, table version {}): no process of the fleet is running",
+            prior.pid, prior.version
+        );
+        return Ok(None);
+    }
+    if prior.scenario_hash != scenario_hash {
+        return Err(PublishError::ForeignRestart {
+            fleet: fleet.into(),
+            found: scenario.into(),
+            found_hash: scenario_hash,
+            running: prior.scenario,
+            running_hash: prior.scenario_hash,
+            others: others.join(", "),
+        });
+    }
+    Ok(Some(prior))
+}
+
+/// The publisher's shared-memory ports.
+struct Ports {
+    wake: Wakeup,
+    publisher: TablePublisher,
+    control_rx: Receiver<Control>,
+    control_tx: Sender<Control>,
+    node: Node<Svc>,
+}
+
+impl Ports {
+    /// Sends a table version and wakes the fleet.
+    fn publish(&self, bytes: &[u8], version: u64, hash: u64) -> Result<(), IpcError> {
+        self.publisher.publish(bytes, version, hash)?;
+        self.wake.notify(ipc::EV_TABLE)
+    }
+}
+
+/// The publisher's loop: relays weight changes, publishes replacements,
+/// keeps late subscribers served and the journal current.
+fn serve(
+    fleet: &str,
+    ports: &Ports,
+    running_meta: &TableMeta,
+    journal: &Journal,
+    state: &mut PublisherState,
+) -> Result<(), PublishError> {
+    let Ports {
+        wake,
+        publisher,
+        control_rx,
+        control_tx,
+        node,
+    } = ports;
+    let publish = |bytes: &[u8], version: u64, hash: u64| ports.publish(bytes, version, hash);
     let robots = running_meta.robots.len();
-    let mut relayed: Vec<u64> = Vec::new();
+    let mut relayed: Vec<u64> = state.weights.iter().map(|w| w.seq).collect();
     let mut unknown_said: Option<Instant> = None;
     let mut last_tick = Instant::now();
     loop {
@@ -154,6 +314,8 @@ pub fn run(table: &Path, fleet: &str) -> Result<(), PublishError> {
                 // control history for executors that start later.
                 control_tx.send(c)?;
                 wake.notify(ipc::EV_CONTROL)?;
+                state.weights.push(RelayedWeights::of(&c));
+                journal.save(state)?;
                 continue;
             }
             let path =
@@ -169,9 +331,15 @@ pub fn run(table: &Path, fleet: &str) -> Result<(), PublishError> {
                         );
                         continue;
                     }
-                    version += 1;
-                    publish(new.bytes(), version, m.scenario_hash)?;
-                    eprintln!("paracord publish: fleet {fleet:?}: table version {version} from {path}");
+                    state.version += 1;
+                    publish(new.bytes(), state.version, m.scenario_hash)?;
+                    state.header_crc = crc32fast::hash(&new.bytes()[..HEADER_LEN]);
+                    state.table_path = path.clone();
+                    journal.save(state)?;
+                    eprintln!(
+                        "paracord publish: fleet {fleet:?}: table version {} from {path}",
+                        state.version
+                    );
                 }
             }
         }
@@ -183,7 +351,7 @@ pub fn run(table: &Path, fleet: &str) -> Result<(), PublishError> {
             }
         }
         if last_tick.elapsed() > Duration::from_secs(1) {
-            let cleaned = ipc::clean_dead_nodes(&node);
+            let cleaned = ipc::clean_dead_nodes(node);
             if cleaned > 0 {
                 eprintln!(
                     "paracord publish: fleet {fleet:?}: removed the resources of {cleaned} dead process(es)"

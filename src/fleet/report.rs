@@ -264,7 +264,8 @@ pub(crate) fn build(
             if let Some(p) = mine
                 .iter()
                 .filter(|p| {
-                    p.stage_done.checked_add(1) == Some(c.stage) && p.status == crate::fleet::ipc::progress_status::DONE
+                    p.stage_done.checked_add(1) == Some(c.stage)
+                        && p.status == crate::fleet::ipc::progress_status::DONE
                 })
                 .min_by_key(|p| p.sent_ns)
             {

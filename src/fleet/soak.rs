@@ -8,8 +8,9 @@
 //! silence deadline, messages delayed (reordering them) and duplicated,
 //! executors crashed and restarted with their state lost (rebuilt from the
 //! newest progress of every robot and the control history, as iceoryx2's
-//! history gives them), trackers crashed mid-stage and restarted from their
-//! last command, weight changes for two stages ahead from random robots, and
+//! history gives them), trackers crashed at any moment and restarted where
+//! their journal says the robot is (its last progress report) with the
+//! command history's last command, weight changes for two stages ahead from random robots, and
 //! a table hot swap to a new version.
 //!
 //! Checked on every run, on the simulated poses at every tick, with the run
@@ -24,12 +25,9 @@
 //! `PARACORD_SOAK_TRACE=1` prints every command, note and progress report of
 //! the runs on stderr (meant for one replayed run).
 //!
-//! Tracker crashes are injected only while the tracker executes a command:
-//! a restarted simulated tracker resumes its last command from that
-//! command's start cell, which is where a robot that stopped mid-step still
-//! is (within the step's swept region); a crash after the command finished
-//! would make the simulated robot jump back a cell (see the note on
-//! `tracker::run` resumption in the issue tracker).
+//! A tracker crashed mid-stage resumes at the start cell of that stage (its
+//! last report said it left it): the simulated robot steps back within the
+//! stage's swept region, which the table checked, and does the stage again.
 
 use std::collections::BTreeMap;
 use std::path::PathBuf;
@@ -41,7 +39,7 @@ use crate::build::{self, BuildOptions};
 use crate::fleet::ipc::{
     command_kind, control_kind, progress_status, Command, Control, Progress, MAX_FLEET_ROBOTS,
 };
-use crate::fleet::motion::{Faults, TrackOutput, TrackerMachine};
+use crate::fleet::motion::{Faults, Resume, TrackOutput, TrackerMachine};
 use crate::fleet::report::COLLISION_DEPTH;
 use crate::fleet::stage::{Clock, ExecOutput, ExecutorMachine};
 use crate::model::geometry::{self, Shape};
@@ -619,7 +617,7 @@ fn one_run(view: &TableView<'_>, p: &Prepared, seed: u64) -> RunOutcome {
     // Boundaries as the trackers finished them: per robot, cell at the end of each stage.
     let mut done_cells: Vec<Vec<u32>> = initial.iter().map(|pr| vec![pr.cell]).collect();
     let mut exec_down: Option<(usize, u64)> = None;
-    let mut tracker_down: Option<(usize, u64, Option<Command>)> = None;
+    let mut tracker_down: Option<(usize, u64, Resume)> = None;
     let mut weight_seq = 1000u64;
     let mut min_clearance = f64::INFINITY;
     let limit_ticks = (horizon_stages * (4 * dt_ms).max(2000) * 3 + 60_000) / TICK_MS;
@@ -659,17 +657,22 @@ fn one_run(view: &TableView<'_>, p: &Prepared, seed: u64) -> RunOutcome {
             }
         }
         if let Some((at, i, down)) = tracker_crash {
-            if tick >= at && trackers[i].as_ref().is_some_and(|t| t.moving()) {
+            if tick >= at && trackers[i].is_some() {
                 // The faults already used up stay used up.
                 if let Some(t) = trackers[i].take() {
                     tracker_faults[i] = t.faults().clone();
                 }
-                tracker_down = Some((i, tick + down, last_cmd[i]));
+                // Its journal: where its last progress report left the robot.
+                let resume = Resume {
+                    stage_done: newest[i].stage_done,
+                    cell: newest[i].cell,
+                };
+                tracker_down = Some((i, tick + down, resume));
                 tracker_crash = None;
                 *faults.entry("tracker_restart").or_default() += 1;
             }
         }
-        if let Some((i, back, heard)) = tracker_down {
+        if let Some((i, back, resume)) = tracker_down {
             if tick >= back {
                 touts.clear();
                 let m = TrackerMachine::new(
@@ -677,11 +680,16 @@ fn one_run(view: &TableView<'_>, p: &Prepared, seed: u64) -> RunOutcome {
                     view.roadmaps(),
                     i,
                     tracker_faults[i].clone(),
-                    heard,
+                    Some(resume),
                     now,
                     &mut |o| touts.push(o),
                 );
                 trackers[i] = m.ok();
+                // The command history: the last command its executor sent
+                // (perhaps while it was down).
+                if let (Some(t), Some(c)) = (trackers[i].as_mut(), last_cmd[i]) {
+                    t.command(c);
+                }
                 for o in touts.drain(..) {
                     if let TrackOutput::Progress(pr) = o {
                         newest[i] = pr;

@@ -512,7 +512,10 @@ impl ExecutorMachine {
                     // on this stage (a tracker that stopped there says nothing
                     // more until it is told the stage again).
                     let back = p.sent_ns > self.halted_at_ns || p.status == progress_status::HALTED;
-                    if back && p.stage_done.checked_add(1) == Some(c.stage) && p.status != progress_status::MOVING {
+                    if back
+                        && p.stage_done.checked_add(1) == Some(c.stage)
+                        && p.status != progress_status::MOVING
+                    {
                         let mut again = c;
                         again.sent_ns = now.wall_ns;
                         out(ExecOutput::Send(again));

@@ -10,13 +10,14 @@
 //! A real robot's tracker speaks the same two message types: [`Command`] in,
 //! [`Progress`] (and optionally [`PoseReport`]) out.
 
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 use crate::fleet::executor::SystemClock;
 use crate::fleet::ipc::{
-    self, control_kind, Command, IpcError, PoseReport, Progress, Receiver, Sender, TableReceiver, Wakeup,
+    self, control_kind, IpcError, PoseReport, Progress, Receiver, Sender, TableReceiver, Wakeup,
 };
-use crate::fleet::motion::{Faults, GroundError, TrackOutput, TrackerMachine};
+use crate::fleet::journal::{Journal, TrackerState};
+use crate::fleet::motion::{Faults, GroundError, Resume, TrackOutput, TrackerMachine};
 use crate::model::cells::RoadmapGeometry;
 
 /// How a simulated tracker is started.
@@ -104,23 +105,9 @@ pub fn run(opts: &TrackOptions) -> Result<(), TrackerError> {
     let poses = Sender::new(ipc::pose_service(&node, &opts.fleet, &opts.robot)?, "pose")?;
     wake.notify(ipc::EV_HELLO)?;
 
-    // A restarted tracker resumes from its last command: listen a moment for
-    // what is already there.
-    let settle = Instant::now() + Duration::from_millis(300);
-    let mut pending: Option<Command> = None;
-    loop {
-        commands.drain(|c| {
-            if pending.is_none_or(|p| c.stage >= p.stage) {
-                pending = Some(c);
-            }
-        })?;
-        if Instant::now() > settle {
-            break;
-        }
-        if wake.wait(Duration::from_millis(50))?.signal {
-            return Ok(());
-        }
-    }
+    // A restarted tracker finds its robot where the killed one left it.
+    let journal = Journal::of_tracker(&opts.fleet, &opts.robot);
+    let resume = resume_from(&journal, opts, meta.scenario_hash);
 
     let clock = SystemClock::start();
     let mut outbox = Outbox {
@@ -129,6 +116,15 @@ pub fn run(opts: &TrackOptions) -> Result<(), TrackerError> {
         poses: &poses,
         wake: &wake,
         failed: None,
+        journal: &journal,
+        state: TrackerState {
+            fleet: opts.fleet.clone(),
+            scenario_hash: meta.scenario_hash,
+            robot: opts.robot.clone(),
+            stage_done: 0,
+            cell: 0,
+            pid: std::process::id(),
+        },
     };
     let faults = Faults {
         delays: opts.delays.clone(),
@@ -139,7 +135,7 @@ pub fn run(opts: &TrackOptions) -> Result<(), TrackerError> {
         roadmaps.as_deref(),
         me,
         faults,
-        pending,
+        resume,
         clock.now(),
         &mut |o| outbox.put(o),
     )
@@ -148,31 +144,38 @@ pub fn run(opts: &TrackOptions) -> Result<(), TrackerError> {
         source,
     })?;
     let tick = Duration::from_secs_f64(1.0 / opts.pose_hz.clamp(1.0, 1000.0));
-    loop {
-        if let Some(e) = outbox.failed.take() {
-            return Err(e.into());
+    let mut serve = || -> Result<(), TrackerError> {
+        loop {
+            if let Some(e) = outbox.failed.take() {
+                return Err(e.into());
+            }
+            let woke = wake.wait(machine.wait(clock.now(), tick))?;
+            if woke.signal {
+                say(
+                    &opts.robot,
+                    format_args!("signal received; robot halted, exiting"),
+                );
+                return Ok(());
+            }
+            if woke.hello {
+                progress.update_connections()?;
+            }
+            let mut stop = false;
+            control.drain(|c| stop |= c.kind == control_kind::STOP)?;
+            if stop {
+                return Ok(());
+            }
+            commands.drain(|c| machine.command(c))?;
+            machine.step(clock.now(), &mut |o| outbox.put(o));
         }
-        let woke = wake.wait(machine.wait(clock.now(), tick))?;
-        if woke.signal {
-            say(
-                &opts.robot,
-                format_args!("signal received; robot halted, exiting"),
-            );
-            return Ok(());
-        }
-        if woke.hello {
-            progress.update_connections()?;
-        }
-        let mut stop = false;
-        control.drain(|c| stop |= c.kind == control_kind::STOP)?;
-        if stop {
-            return Ok(());
-        }
-        commands.drain(|c| machine.command(c))?;
-        machine.step(clock.now(), &mut |o| outbox.put(o));
+    };
+    let result = serve();
+    // A clean exit: the robot's run is over, and so is its journal.
+    if let Err(e) = journal.remove() {
+        say(&opts.robot, format_args!("{e}"));
     }
+    result
 }
-
 /// Carries out what the machine returns: reports sent (progress wakes the
 /// executors), notes logged, the first send failure kept.
 struct Outbox<'a> {
@@ -181,15 +184,25 @@ struct Outbox<'a> {
     poses: &'a Sender<PoseReport>,
     wake: &'a Wakeup,
     failed: Option<IpcError>,
+    journal: &'a Journal,
+    state: TrackerState,
 }
 
 impl Outbox<'_> {
     fn put(&mut self, o: TrackOutput) {
         let sent = match o {
-            TrackOutput::Progress(p) => self
-                .progress
-                .send(p)
-                .and_then(|()| self.wake.notify(ipc::EV_PROGRESS)),
+            TrackOutput::Progress(p) => {
+                // Where the robot is, before anyone hears it: a tracker
+                // killed after this report resumes from it.
+                self.state.stage_done = p.stage_done;
+                self.state.cell = p.cell;
+                if let Err(e) = self.journal.save(&self.state) {
+                    say(self.robot, format_args!("{e}"));
+                }
+                self.progress
+                    .send(p)
+                    .and_then(|()| self.wake.notify(ipc::EV_PROGRESS))
+            }
             TrackOutput::Pose(p) => self.poses.send(p),
             TrackOutput::Note(n) => {
                 say(self.robot, format_args!("{n}"));
@@ -200,4 +213,39 @@ impl Outbox<'_> {
             self.failed.get_or_insert(e);
         }
     }
+}
+
+/// Where the robot is, from the journal of a killed predecessor: only for
+/// this fleet, robot and scenario, and only while another process of the
+/// fleet runs (a journal with nobody left is an earlier run's; it is
+/// removed).
+fn resume_from(journal: &Journal, opts: &TrackOptions, scenario_hash: u64) -> Option<Resume> {
+    let state = match journal.load::<TrackerState>() {
+        Ok(s) => s?,
+        Err(e) => {
+            say(&opts.robot, format_args!("ignoring the journal: {e}"));
+            return None;
+        }
+    };
+    let me = format!("track.{}", opts.robot);
+    let others = ipc::live_roles(&opts.fleet).into_iter().any(|r| r != me);
+    if !others
+        || state.fleet != opts.fleet
+        || state.robot != opts.robot
+        || state.scenario_hash != scenario_hash
+    {
+        say(
+            &opts.robot,
+            format_args!(
+                "discarding the journal of an earlier run (pid {}, stage {} done at cell {})",
+                state.pid, state.stage_done, state.cell
+            ),
+        );
+        let _ = journal.remove();
+        return None;
+    }
+    Some(Resume {
+        stage_done: state.stage_done,
+        cell: state.cell,
+    })
 }

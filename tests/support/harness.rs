@@ -727,6 +727,15 @@ impl FleetLock {
             for service in iceoryx2_services(&format!("paracord/{f}/")) {
                 found.push(format!("service {service}"));
             }
+            // State files of the fleet's publisher and trackers.
+            if let Ok(dir) = std::fs::read_dir(paracord::fleet::journal::STATE_DIR) {
+                for e in dir.flatten() {
+                    let name = e.file_name().to_string_lossy().to_string();
+                    if name.starts_with(&format!("{f}.")) {
+                        found.push(format!("state file {}", e.path().display()));
+                    }
+                }
+            }
         }
         if found.is_empty() && !any_node_alive() {
             let now = iceoryx2_files();
