@@ -114,57 +114,6 @@ fn trace_track(trace: &Value, robot: usize) -> Vec<(f64, f64, f64)> {
         .collect()
 }
 
-/// A track's position at `t`: linear between poses, held before the first
-/// and after the last.
-fn track_at(track: &[(f64, f64, f64)], t: f64) -> (f64, f64) {
-    let k = track.partition_point(|p| p.0 <= t);
-    if k == 0 {
-        return (track[0].1, track[0].2);
-    }
-    if k == track.len() {
-        return (track[k - 1].1, track[k - 1].2);
-    }
-    let (a, b) = (track[k - 1], track[k]);
-    let u = if b.0 > a.0 { (t - a.0) / (b.0 - a.0) } else { 1.0 };
-    (a.1 + (b.1 - a.1) * u, a.2 + (b.2 - a.2) * u)
-}
-
-/// Two discs of radii summing to `radii` moving along the piecewise-linear
-/// tracks `a` and `b`: the smallest signed distance, exact on every interval
-/// between poses (both move linearly there), and the separate episodes of
-/// overlap deeper than `depth`.
-fn disc_clearance(a: &[(f64, f64, f64)], b: &[(f64, f64, f64)], radii: f64, depth: f64) -> (f64, usize) {
-    let mut times: Vec<f64> = a.iter().chain(b).map(|p| p.0).collect();
-    times.sort_by(f64::total_cmp);
-    times.dedup();
-    let gap = |t: f64| {
-        let (p, q) = (track_at(a, t), track_at(b, t));
-        (p.0 - q.0, p.1 - q.1)
-    };
-    let (mut min, mut episodes) = (f64::INFINITY, 0);
-    for w in times.windows(2) {
-        let (d0, d1) = (gap(w[0]), gap(w[1]));
-        // |d0 + (d1 - d0) u| over u in [0, 1].
-        let (vx, vy) = (d1.0 - d0.0, d1.1 - d0.1);
-        let vv = vx * vx + vy * vy;
-        let u = if vv > 0.0 {
-            (-(d0.0 * vx + d0.1 * vy) / vv).clamp(0.0, 1.0)
-        } else {
-            0.0
-        };
-        let lo = (d0.0 + vx * u).hypot(d0.1 + vy * u) - radii;
-        let start = d0.0.hypot(d0.1) - radii;
-        min = min.min(lo).min(d1.0.hypot(d1.1) - radii);
-        // The distance is convex over the interval, so it is deep over one
-        // part of it at most: an episode begins here if that part does not
-        // start at the interval's start (where the previous one went on).
-        if lo < -depth && start >= -depth {
-            episodes += 1;
-        }
-    }
-    (min, episodes)
-}
-
 /// Negative control of the run report: a synchronous table under a delay
 /// that really makes the robots collide must be reported as a collision,
 /// with exit code 1, and the closest approach the report gives must be the

@@ -255,7 +255,14 @@ pub fn run(opts: &ExecOptions) -> Result<ExecExit, ExecutorError> {
                     Complaint::Table,
                     format_args!("{refused}; keeping table version {}", table.version()),
                 ),
-                Ok(t) if t.version() <= table.version() => gate.complain(
+                Ok(t) if t.version() == table.version() => gate.complain(
+                    Complaint::Table,
+                    format_args!(
+                        "table version {} published again (a restarted publisher); keeping the one attached",
+                        t.version()
+                    ),
+                ),
+                Ok(t) if t.version() < table.version() => gate.complain(
                     Complaint::Table,
                     format_args!(
                         "table version {} ignored: this executor runs version {} (versions only increase)",

@@ -418,7 +418,7 @@ pub fn progress_service(
 }
 
 /// Opens robot `robot`'s pose telemetry service.
-pub(crate) fn pose_service(
+pub fn pose_service(
     node: &Node<Svc>,
     fleet: &str,
     robot: &str,

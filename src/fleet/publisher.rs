@@ -312,10 +312,13 @@ fn serve(
                 }
                 // Republished from this long-lived process, it stays in the
                 // control history for executors that start later.
-                control_tx.send(c)?;
-                wake.notify(ipc::EV_CONTROL)?;
+                // Journaled first: set-weights returns once it sees the
+                // relayed copy, and the change must outlive this process
+                // from then on.
                 state.weights.push(RelayedWeights::of(&c));
                 journal.save(state)?;
+                control_tx.send(c)?;
+                wake.notify(ipc::EV_CONTROL)?;
                 continue;
             }
             let path =
