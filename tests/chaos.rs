@@ -28,7 +28,7 @@ use harness::FleetLock;
 use iceoryx2::prelude::*;
 use paracord::fleet::ipc::{self, PoseReport, Receiver};
 use paracord::fleet::journal::STATE_DIR;
-type Rng = rng::SplitMix<0x6368_616f_73>;
+type Rng = rng::SplitMix<0x0063_6861_6f73>;
 
 /// Sum of two robots' radii in the fixture.
 const RADII: f64 = 0.6;
