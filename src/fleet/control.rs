@@ -125,11 +125,15 @@ pub fn stop(fleet: &str) -> Result<(), ControlError> {
     wake.notify(ipc::EV_CONTROL)?;
     // Keep the message available a moment for subscribers that drain late.
     std::thread::sleep(Duration::from_millis(200));
-    // A publisher that was killed and not restarted left its journal; the
-    // fleet is over, so is the journal (a running publisher removes its own).
-    if !ipc::node_alive(fleet, "publisher") {
-        if let Err(e) = crate::fleet::journal::Journal::of_fleet(fleet).remove() {
-            eprintln!("paracord stop: fleet {fleet:?}: {e}");
+    // A publisher or tracker that was killed and not restarted left its
+    // journal; the fleet is over, so are they (a running process removes
+    // its own when it exits).
+    let alive = ipc::live_roles(fleet);
+    for (role, journal) in crate::fleet::journal::journals_of(fleet) {
+        if !alive.contains(&role) {
+            if let Err(e) = journal.remove() {
+                eprintln!("paracord stop: fleet {fleet:?}: {e}");
+            }
         }
     }
     Ok(())

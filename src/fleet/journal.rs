@@ -208,6 +208,27 @@ impl Journal {
     }
 }
 
+/// The journals of `fleet` present under [`STATE_DIR`], each with the role
+/// of the process that keeps it (`publisher`, `track.ROBOT`).
+pub fn journals_of(fleet: &str) -> Vec<(String, Journal)> {
+    let Ok(dir) = std::fs::read_dir(STATE_DIR) else {
+        return Vec::new();
+    };
+    let prefix = format!("{fleet}.");
+    dir.flatten()
+        .filter_map(|e| {
+            let name = e.file_name().to_string_lossy().to_string();
+            let role = name.strip_prefix(&prefix)?.strip_suffix(".json")?;
+            let role = if role == "publisher" {
+                role
+            } else {
+                role.strip_prefix("track.").map(|_| role)?
+            };
+            Some((role.to_string(), Journal::at(e.path())))
+        })
+        .collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
