@@ -9,7 +9,9 @@
 //!
 //! `chaos_runs_end_home_without_collision` runs 10 seeded runs;
 //! `many_chaos_runs_end_home_without_collision` runs 300 (`--ignored`,
-//! about 25 minutes). `PARACORD_CHAOS_SEED` moves the seeds.
+//! about 25 minutes). `PARACORD_CHAOS_SEED=S` starts the seeds at S and
+//! `PARACORD_CHAOS_RUNS=N` makes it N runs (to replay one: the seed in its
+//! failure message, N = 1).
 //!
 //! The fixture is `tests/data/fleet/three-robust.json` (three discs of
 //! radius 0.3 crossing, delay_robust, dt 0.15 s, 18 stages selected).
@@ -214,10 +216,9 @@ fn chaos_run(one: &FleetLock, seed: u64) -> String {
 }
 
 fn chaos_runs(runs: u64) {
-    let base: u64 = std::env::var("PARACORD_CHAOS_SEED")
-        .ok()
-        .and_then(|s| s.parse().ok())
-        .unwrap_or(1);
+    let env = |name: &str| std::env::var(name).ok().and_then(|s| s.parse::<u64>().ok());
+    let base = env("PARACORD_CHAOS_SEED").unwrap_or(1);
+    let runs = env("PARACORD_CHAOS_RUNS").unwrap_or(runs);
     let mut by_victim = std::collections::BTreeMap::<String, u64>::new();
     for seed in base..base + runs {
         // One fleet at a time, and a fresh leftover check after every run.
@@ -312,5 +313,47 @@ fn a_restarted_publisher_gives_a_restarted_executor_the_weight_change_it_relayed
     let left = state_files(&fleet.name);
     if !left.is_empty() {
         fleet.fail(&format!("state files left under {STATE_DIR}: {left:?}"));
+    }
+}
+
+/// The publisher is killed mid-run and not started again: the executors
+/// keep the table sample they hold and the fleet arrives as planned; the
+/// dead publisher's resources are removed by the fleet's live processes,
+/// and `paracord stop` removes the journal it left.
+#[test]
+fn a_fleet_whose_publisher_is_killed_and_never_restarted_arrives_as_planned() {
+    let one = harness::one_fleet_at_a_time();
+    let mut fleet = Fleet::new(&one, "pubgone");
+    let table = fleet.build("three-robust.json", "table.paracord");
+    let mut obs = Observer::new(&fleet.name.clone(), &table);
+    fleet.start(&table);
+    fleet.wait_for(&mut obs, "stage 3", RUN_WATCHDOG, |o| o.fleet_stage() >= 3);
+    fleet.kill("publisher");
+    // Watching the fleet meanwhile (the observer must keep draining).
+    let name = fleet.name.clone();
+    fleet.wait_for(
+        &mut obs,
+        "the dead publisher's node removed",
+        RUN_WATCHDOG,
+        |_| fleet_nodes(&name).iter().all(|(_, alive)| *alive),
+    );
+    if state_files(&fleet.name).is_empty() {
+        fleet.fail("the killed publisher left no journal (nothing for a restarted one to take over)");
+    }
+    fleet.wait_for(
+        &mut obs,
+        "every robot at its goal",
+        RUN_WATCHDOG,
+        Observer::all_at_goal,
+    );
+    assert_arrivals_as_planned(&fleet, &obs, &table);
+    drop(obs);
+    fleet.stop();
+    fleet.wait_nodes_gone("after every process exited", false);
+    let left = state_files(&fleet.name);
+    if !left.is_empty() {
+        fleet.fail(&format!(
+            "state files left under {STATE_DIR} after stop: {left:?}"
+        ));
     }
 }

@@ -23,6 +23,16 @@ pub enum ControlError {
     /// The fleet name is unusable.
     #[error(transparent)]
     BadFleet(#[from] crate::fleet::ipc::FleetNameError),
+    /// Daemons of the fleet did not exit after STOP.
+    #[error("fleet {fleet:?}: still running {secs} s after STOP: {roles}")]
+    StillRunning {
+        /// Fleet name.
+        fleet: String,
+        /// Their roles (`exec.ROBOT`, `track.ROBOT`, `publisher`).
+        roles: String,
+        /// Seconds waited.
+        secs: u64,
+    },
 }
 
 /// Where the weight change takes effect.
@@ -111,7 +121,13 @@ pub fn set_weights(
     })
 }
 
-/// Tells every process of the fleet to halt its robot and exit.
+/// How long `stop` waits for the fleet's daemons to exit.
+const STOP_PATIENCE: Duration = Duration::from_secs(10);
+
+/// Tells every process of the fleet to halt its robot and exit, and waits
+/// until its daemons (publisher, executors, trackers) have: STOP stays on
+/// offer meanwhile, so a daemon that was still starting when it was sent
+/// gets it too. Fails naming the daemons still running after 10 s.
 pub fn stop(fleet: &str) -> Result<(), ControlError> {
     ipc::check_fleet_name(fleet)?;
     let node = ipc::node(fleet, &format!("stop.{}", std::process::id()))?;
@@ -123,8 +139,31 @@ pub fn stop(fleet: &str) -> Result<(), ControlError> {
         ..Control::default()
     })?;
     wake.notify(ipc::EV_CONTROL)?;
-    // Keep the message available a moment for subscribers that drain late.
-    std::thread::sleep(Duration::from_millis(200));
+    let daemon = |r: &String| r == "publisher" || r.starts_with("exec.") || r.starts_with("track.");
+    let deadline = Instant::now() + STOP_PATIENCE;
+    let mut running: Vec<String>;
+    loop {
+        // Keep the message available a moment for subscribers that drain late.
+        if wake.wait(Duration::from_millis(100))?.signal {
+            break;
+        }
+        running = ipc::live_roles(fleet).into_iter().filter(daemon).collect();
+        if running.is_empty() {
+            break;
+        }
+        if Instant::now() > deadline {
+            running.sort();
+            return Err(ControlError::StillRunning {
+                fleet: fleet.into(),
+                roles: running.join(", "),
+                secs: STOP_PATIENCE.as_secs(),
+            });
+        }
+        // A daemon that subscribed after the send gets the history now.
+        tx.update_connections()?;
+        wake.notify(ipc::EV_CONTROL)?;
+    }
+    ipc::clean_dead_nodes(&node);
     // A publisher or tracker that was killed and not restarted left its
     // journal; the fleet is over, so are they (a running process removes
     // its own when it exits).

@@ -113,8 +113,9 @@ pub fn run(table: &Path, fleet: &str) -> Result<(), PublishError> {
     if ipc::node_alive(fleet, ROLE) {
         return Err(PublishError::AlreadyPublished { fleet: fleet.into() });
     }
-    let buf = TableBuf::load(table)?;
+    // The node first, so `paracord stop` sees this publisher while it loads.
     let node = ipc::node(fleet, ROLE)?;
+    let buf = TableBuf::load(table)?;
     // A predecessor killed with SIGKILL leaves its node and ports behind.
     let cleaned = ipc::clean_dead_nodes(&node);
     if cleaned > 0 {
@@ -155,7 +156,7 @@ pub fn run(table: &Path, fleet: &str) -> Result<(), PublishError> {
         state.version = if prior.header_crc == header_crc {
             prior.version
         } else {
-            prior.version + 1
+            prior.version.saturating_add(1)
         };
         state.weights = prior.weights;
         eprintln!(
@@ -334,7 +335,7 @@ fn serve(
                         );
                         continue;
                     }
-                    state.version += 1;
+                    state.version = state.version.saturating_add(1);
                     publish(new.bytes(), state.version, m.scenario_hash)?;
                     state.header_crc = crc32fast::hash(&new.bytes()[..HEADER_LEN]);
                     state.table_path = path.clone();
