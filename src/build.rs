@@ -59,11 +59,17 @@ impl Built {
                 Some(rs.robots.iter().map(|r| r.geometry.clone()).collect()),
             ),
         };
+        // Goal sets are recorded only when some robot has more than its goal cell.
+        let goal_sets = match &self.space {
+            Space::Roadmaps(rs) if rs.goal_sets.iter().any(|s| s.len() > 1) => Some(rs.goal_sets.clone()),
+            _ => None,
+        };
         TableParts {
             meta: self.meta.clone(),
             arrays: table_arrays(&self.solution),
             poses,
             roadmaps,
+            goal_sets,
         }
     }
 

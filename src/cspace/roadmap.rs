@@ -46,6 +46,9 @@ pub struct RoadmapSpace {
     pub model: CollisionModel,
     /// Each robot's cell graph.
     pub robots: Vec<CellGraph>,
+    /// Each robot's goal set, sorted: its goal cell on a roadmap, the cells
+    /// of its goal region in free motion.
+    pub goal_sets: Vec<Vec<u32>>,
     /// One table per pair i < j, in order (0,1), (0,2), .., (1,2), ..
     pub pairs: Vec<MotionPairs>,
     /// What the build counted.
@@ -62,6 +65,11 @@ impl RoadmapSpace {
     pub fn pair(&self, i: usize, j: usize) -> &MotionPairs {
         let n = self.robots.len();
         &self.pairs[i * (2 * n - i - 1) / 2 + (j - i - 1)]
+    }
+
+    /// Whether `cell` is in robot `robot`'s goal set.
+    pub(crate) fn in_goal(&self, robot: usize, cell: u32) -> bool {
+        self.goal_sets[robot].binary_search(&cell).is_ok()
     }
 
     /// Whether robots at `cells` are pairwise clear.
@@ -99,6 +107,15 @@ fn motions_of(g: &CellGraph) -> Motions {
 /// Builds each robot's cell graph and every pair's motion table on `threads`
 /// threads (0 = all cores). `scenario` must be a roadmap scenario.
 pub fn build(scenario: &Scenario, threads: usize, progress: &dyn Progress) -> RoadmapSpace {
+    let goal_sets: Vec<Vec<u32>> = scenario
+        .robots
+        .iter()
+        .map(|r| match &r.route {
+            Route::Roadmap(rr) => CellGraph::goal_set_of(rr),
+            // A fixed path is a one-edge roadmap from node 0 to node 1.
+            Route::Path(_) => vec![1],
+        })
+        .collect();
     let robots: Vec<CellGraph> = scenario
         .robots
         .iter()
@@ -112,6 +129,7 @@ pub fn build(scenario: &Scenario, threads: usize, progress: &dyn Progress) -> Ro
                     )),
                     start: 0,
                     goal: 1,
+                    goals: vec![1],
                 },
                 r.speed,
                 scenario.dt,
@@ -205,6 +223,7 @@ pub fn build(scenario: &Scenario, threads: usize, progress: &dyn Progress) -> Ro
     RoadmapSpace {
         model,
         robots,
+        goal_sets,
         pairs,
         stats,
     }

@@ -18,8 +18,8 @@
 use std::collections::{BTreeMap, VecDeque};
 
 use crate::model::scenario::{
-    CollisionModel, DiscFile, EdgeFile, LossConvention, RoadmapFile, RoadmapRef, RobotFile, ScenarioFile,
-    ShapeFile, MAX_ROBOTS,
+    CollisionModel, DiscFile, EdgeFile, GoalFile, LossConvention, RoadmapFile, RoadmapRef, RobotFile,
+    ScenarioFile, ShapeFile, StartFile, MAX_ROBOTS,
 };
 
 /// Terrain characters treated as passable.
@@ -488,8 +488,8 @@ pub fn to_scenario(
             speed: 1.0,
             path: None,
             roadmap: Some(RoadmapRef::Named(ROADMAP.to_string())),
-            start: Some(node_name(e.start[0], e.start[1])),
-            goal: Some(node_name(e.goal[0], e.goal[1])),
+            start: Some(StartFile::Node(node_name(e.start[0], e.start[1]))),
+            goal: Some(GoalFile::Node(node_name(e.goal[0], e.goal[1]))),
         })
         .collect();
     Ok(ScenarioFile {
@@ -503,6 +503,8 @@ pub fn to_scenario(
             RoadmapFile { nodes, edges },
         )])),
         loss: Some(LossConvention::Arrival),
+        workspace: None,
+        lattice: None,
     })
 }
 
@@ -610,8 +612,8 @@ mod tests {
         assert_eq!((grid.nodes.len(), grid.edges.len()), (14, 16));
         assert_eq!(grid.nodes["3,2"], [3.0, -2.0]);
         assert!(grid.edges.iter().all(|e| e.via.is_empty()));
-        assert_eq!(file.robots[3].start.as_deref(), Some("1,2"));
-        assert_eq!(file.robots[3].goal.as_deref(), Some("3,2"));
+        assert_eq!(file.robots[3].start, Some(StartFile::Node("1,2".into())));
+        assert_eq!(file.robots[3].goal, Some(GoalFile::Node("3,2".into())));
         assert_eq!(
             (file.dt, file.loss, file.weights.is_none()),
             (1.0, Some(LossConvention::Arrival), true)

@@ -312,6 +312,18 @@ impl CellGraph {
         Self::assemble(geometry, paths, per_stage)
     }
 
+    /// The goal set of a robot on `route`, sorted: `[goal]` on a roadmap,
+    /// every cell of the goal region for a free-motion robot (the cells of
+    /// [`CellGraph::layout`] begin with the roadmap's nodes, so a goal node
+    /// is the cell of the same number).
+    pub(crate) fn goal_set_of(route: &RobotRoadmap) -> Vec<u32> {
+        let mut set: Vec<u32> = route.goals.iter().map(|c| *c as u32).collect();
+        set.push(route.goal as u32);
+        set.sort_unstable();
+        set.dedup();
+        set
+    }
+
     /// Rebuilds the cell graph a table recorded (`geometry` must have passed
     /// [`RoadmapGeometry::check`]).
     pub(crate) fn from_geometry(
@@ -375,10 +387,17 @@ impl CellGraph {
     /// Stages from every cell to the goal along the cell graph (`u32::MAX`
     /// where the goal cannot be reached).
     pub(crate) fn stages_to_goal(&self) -> Vec<u32> {
+        self.stages_to(&[self.geometry.goal])
+    }
+
+    /// Stages from every cell to the nearest cell of `set` along the cell
+    /// graph (`u32::MAX` where no cell of it can be reached).
+    pub(crate) fn stages_to(&self, set: &[u32]) -> Vec<u32> {
         let mut dist = vec![u32::MAX; self.cells() as usize];
-        let goal = self.geometry.goal;
-        dist[goal as usize] = 0;
-        let mut queue = std::collections::VecDeque::from([goal]);
+        for &g in set {
+            dist[g as usize] = 0;
+        }
+        let mut queue: std::collections::VecDeque<u32> = set.iter().copied().collect();
         while let Some(c) = queue.pop_front() {
             // Steps come in both directions: c's neighbours are the cells with a step into c.
             for s in self.geometry.steps_from(c) {

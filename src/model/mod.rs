@@ -4,6 +4,7 @@
 //! these types; this layer imports nothing else of the crate.
 
 pub mod cells;
+pub mod free;
 pub mod geometry;
 pub mod math;
 pub mod pareto;

@@ -106,8 +106,12 @@ pub struct RobotRoadmap {
     pub map: Arc<Roadmap>,
     /// Start node index.
     pub start: usize,
-    /// Goal node index.
+    /// Goal node index (for a free-motion robot, the designated cell of
+    /// its goal set: where the table's strategies end when they can).
     pub goal: usize,
+    /// Every goal node: `[goal]` on a roadmap, the goal set of a
+    /// free-motion robot (it includes `goal`).
+    pub goals: Vec<usize>,
 }
 
 /// Validates a roadmap declared at `label` (a field path), adding every problem found.

@@ -76,6 +76,113 @@ pub struct ScenarioFile {
     /// finding's sum-of-costs convention). On fixed paths the two coincide.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub loss: Option<LossConvention>,
+    /// Free motion: the bounded workspace (with convex obstacles) that
+    /// free-motion robots (`start: [x, y]` and a `goal` region) move in.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub workspace: Option<WorkspaceFile>,
+    /// Free motion: each robot's lattice, `grid4` (default: 4 headings) or
+    /// `hex` (6 headings), anchored at its start with spacing speed * dt.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub lattice: Option<LatticeKind>,
+}
+
+/// The workspace of free-motion robots (docs/reference.md, "Free-motion scenarios").
+#[derive(Clone, Debug, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct WorkspaceFile {
+    /// `[[xmin, ymin], [xmax, ymax]]`: every point of a robot's body stays inside.
+    pub bounds: [[f64; 2]; 2],
+    /// Convex obstacles, each a list of vertices `[x, y]` counter-clockwise;
+    /// give a non-convex obstacle as several convex ones.
+    #[serde(default)]
+    pub obstacles: Vec<Vec<[f64; 2]>>,
+}
+
+/// The lattice free-motion robots move on.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize, JsonSchema)]
+pub enum LatticeKind {
+    /// Square lattice: points start + h * (a, b), 4 headings.
+    #[default]
+    #[serde(rename = "grid4")]
+    Grid4,
+    /// Hexagonal lattice: points start + h * (a + b / 2, b * sqrt(3) / 2), 6 headings.
+    #[serde(rename = "hex")]
+    Hex,
+}
+
+/// Where a robot starts: a roadmap node's name, or `[x, y]` for a free-motion robot.
+#[derive(Clone, Debug, PartialEq, Serialize, JsonSchema)]
+#[serde(untagged)]
+pub enum StartFile {
+    /// Roadmap node the robot starts at.
+    Node(String),
+    /// Free motion: the point `[x, y]` the robot starts at (its lattice's anchor).
+    Point([f64; 2]),
+}
+
+impl<'de> Deserialize<'de> for StartFile {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        impl<'de> serde::de::Visitor<'de> for V {
+            type Value = StartFile;
+            fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+                f.write_str("a roadmap node's name, or [x, y] for a free-motion robot")
+            }
+            fn visit_str<E: serde::de::Error>(self, v: &str) -> Result<StartFile, E> {
+                Ok(StartFile::Node(v.to_string()))
+            }
+            fn visit_seq<A: serde::de::SeqAccess<'de>>(self, seq: A) -> Result<StartFile, A::Error> {
+                <[f64; 2]>::deserialize(serde::de::value::SeqAccessDeserializer::new(seq))
+                    .map(StartFile::Point)
+            }
+        }
+        d.deserialize_any(V)
+    }
+}
+
+/// Where a robot must end: a roadmap node's name, or a goal region for a free-motion robot.
+#[derive(Clone, Debug, PartialEq, Serialize, JsonSchema)]
+#[serde(untagged)]
+pub enum GoalFile {
+    /// Roadmap node the robot must reach.
+    Node(String),
+    /// Free motion: the region its goal set of cells lies in.
+    Region(GoalRegionFile),
+}
+
+impl<'de> Deserialize<'de> for GoalFile {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        impl<'de> serde::de::Visitor<'de> for V {
+            type Value = GoalFile;
+            fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+                f.write_str("a roadmap node's name, or a goal region { \"center\": [x, y], \"radius\": r } or { \"polygon\": [[x, y], ...] }")
+            }
+            fn visit_str<E: serde::de::Error>(self, v: &str) -> Result<GoalFile, E> {
+                Ok(GoalFile::Node(v.to_string()))
+            }
+            fn visit_map<A: serde::de::MapAccess<'de>>(self, map: A) -> Result<GoalFile, A::Error> {
+                GoalRegionFile::deserialize(serde::de::value::MapAccessDeserializer::new(map))
+                    .map(GoalFile::Region)
+            }
+        }
+        d.deserialize_any(V)
+    }
+}
+
+/// A goal region: a disc (`center` and `radius`) or a convex polygon (`polygon`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct GoalRegionFile {
+    /// Disc: its centre `[x, y]` (with `radius`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub center: Option<[f64; 2]>,
+    /// Disc: its radius, > 0; a lattice point at distance <= radius from the centre is in the goal set.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub radius: Option<f64>,
+    /// Polygon: convex, counter-clockwise vertices `[x, y]`; a lattice point inside or on it is in the goal set.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub polygon: Option<Vec<[f64; 2]>>,
 }
 
 /// Which loss each robot counts (docs/reference.md, "Roadmap scenarios").
@@ -223,12 +330,14 @@ pub struct RobotFile {
     /// `roadmaps`, or a roadmap object of this robot's own. Needs `start` and `goal`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub roadmap: Option<RoadmapRef>,
-    /// Roadmap node the robot starts at.
+    /// Roadmap node the robot starts at; or, for a free-motion robot (no
+    /// `path`, no `roadmap`), the point `[x, y]` it starts at.
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub start: Option<String>,
-    /// Roadmap node the robot must reach.
+    pub start: Option<StartFile>,
+    /// Roadmap node the robot must reach; or, for a free-motion robot, its
+    /// goal region `{ "center": [x, y], "radius": r }` or `{ "polygon": [[x, y], ...] }`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub goal: Option<String>,
+    pub goal: Option<GoalFile>,
 }
 
 /// A robot body: a disc or a convex polygon.
@@ -475,6 +584,57 @@ pub(crate) fn validate(label: &str, raw: &ScenarioFile) -> Result<Scenario, Scen
         maps.insert(name.clone(), map.map(Arc::new));
     }
 
+    // Free motion: which robots are free-motion robots, and their workspace.
+    let free: Vec<bool> = raw.robots.iter().map(is_free).collect();
+    let any_free = free.iter().any(|f| *f);
+    let workspace = match &raw.workspace {
+        Some(w) => crate::model::free::check_workspace("workspace", w, &mut problems),
+        None => None,
+    };
+    if any_free && raw.workspace.is_none() {
+        bad(
+            &mut problems,
+            "workspace".into(),
+            "missing: free-motion robots (start [x, y] and a goal region) move in a workspace { \"bounds\": [[xmin, ymin], [xmax, ymax]], \"obstacles\": [...] }".into(),
+        );
+    }
+    if !any_free && !raw.robots.is_empty() {
+        for (field, given) in [
+            ("workspace", raw.workspace.is_some()),
+            ("lattice", raw.lattice.is_some()),
+        ] {
+            if given {
+                bad(
+                    &mut problems,
+                    field.into(),
+                    "only free-motion robots (start [x, y] and a goal region) use it; this scenario has none"
+                        .into(),
+                );
+            }
+        }
+    }
+    if any_free && free.iter().any(|f| !*f) {
+        let names = |want: bool| {
+            raw.robots
+                .iter()
+                .zip(&free)
+                .filter(|(_, f)| **f == want)
+                .map(|(r, _)| r.name.as_str())
+                .collect::<Vec<_>>()
+                .join(", ")
+        };
+        bad(
+            &mut problems,
+            "robots".into(),
+            format!(
+                "free-motion robots ({}) and robots on fixed paths or roadmaps ({}) cannot share a scenario; give every robot start [x, y] and a goal region",
+                names(true),
+                names(false)
+            ),
+        );
+    }
+    let lattice = raw.lattice.unwrap_or_default();
+
     let mut robots = Vec::with_capacity(raw.robots.len());
     for (i, r) in raw.robots.iter().enumerate() {
         let at = format!("robots[{i}]");
@@ -519,7 +679,21 @@ pub(crate) fn validate(label: &str, raw: &ScenarioFile) -> Result<Scenario, Scen
                 }
             },
         };
-        let route = route_of(&at, r, &maps, &mut problems);
+        let route = if free[i] {
+            let h = r.speed * raw.dt;
+            match (&shape, &workspace) {
+                (Some(shape), Some(ws)) if h.is_finite() && h > 0.0 => {
+                    free_route(&at, r, shape, h, lattice, ws, &mut problems)
+                }
+                _ => {
+                    // Its lattice cannot be laid out; still check its fields.
+                    free_fields(&at, r, &mut problems);
+                    None
+                }
+            }
+        } else {
+            route_of(&at, r, &maps, &mut problems)
+        };
         if let (Some(shape), Some(route)) = (shape, route) {
             robots.push(Robot {
                 name: r.name.clone(),
@@ -539,6 +713,7 @@ pub(crate) fn validate(label: &str, raw: &ScenarioFile) -> Result<Scenario, Scen
                     map: Arc::new(map),
                     start: 0,
                     goal: 1,
+                    goals: vec![1],
                 });
             }
         }
@@ -571,7 +746,36 @@ pub(crate) fn validate(label: &str, raw: &ScenarioFile) -> Result<Scenario, Scen
         }
     };
 
-    if problems.is_empty() {
+    if problems.is_empty() && any_free {
+        let cells: Vec<u64> = robots
+            .iter()
+            .map(|r| match &r.route {
+                Route::Roadmap(m) => m.map.nodes.len() as u64,
+                Route::Path(_) => 0,
+            })
+            .collect();
+        let states = cells.iter().fold(1u64, |s, c| s.saturating_mul(*c));
+        if states > MAX_STATES {
+            let each: Vec<String> = robots
+                .iter()
+                .zip(&cells)
+                .map(|(r, c)| format!("{}: {c} cells", r.name))
+                .collect();
+            bad(
+                &mut problems,
+                "robots".into(),
+                format!(
+                    "the joint lattice has {states} joint states ({}); at most {MAX_STATES} are supported (raise dt or speed, or shrink the workspace)",
+                    each.join(", ")
+                ),
+            );
+        }
+        if problems.is_empty() {
+            designate_goals(&mut robots);
+        }
+    }
+
+    if problems.is_empty() && !any_free {
         // Size of the coordination space, before any geometry is computed.
         let mut states: u64 = 1;
         for (i, r) in robots.iter().enumerate() {
@@ -617,7 +821,13 @@ pub(crate) fn validate(label: &str, raw: &ScenarioFile) -> Result<Scenario, Scen
         // Robots must be clear of each other where they start and where they stop.
         for a in 0..robots.len() {
             for b in a + 1..robots.len() {
-                for (what, pick) in [("start", 0usize), ("goal", 1usize)] {
+                // Free-motion robots have goal sets: only their starts must be apart.
+                let checks: &[(&str, usize)] = if any_free {
+                    &[("start", 0)]
+                } else {
+                    &[("start", 0), ("goal", 1)]
+                };
+                for &(what, pick) in checks {
                     let pose = |r: &Robot| if pick == 0 { r.start_pose() } else { r.goal_pose() };
                     let (pa, pb) = (pose(&robots[a]), pose(&robots[b]));
                     if !crate::model::geometry::static_clear(&robots[a].shape, &pa, &robots[b].shape, &pb) {
@@ -672,12 +882,15 @@ fn route_of(
         (None, None) => {
             bad(
                 at.to_string(),
-                "needs a `path` (fixed path) or a `roadmap` with `start` and `goal`".into(),
+                "needs a `path` (fixed path), a `roadmap` with `start` and `goal`, or (free motion) `start: [x, y]` and a `goal` region".into(),
             );
             None
         }
         (Some(path), None) => {
-            for (field, v) in [("start", &r.start), ("goal", &r.goal)] {
+            for (field, v) in [
+                ("start", node_name_start(&r.start)),
+                ("goal", node_name_goal(&r.goal)),
+            ] {
                 if let Some(v) = v {
                     bad(
                         format!("{at}.{field}"),
@@ -746,8 +959,8 @@ fn route_of(
                 }
                 found
             };
-            let start = node("start", &r.start);
-            let goal = node("goal", &r.goal);
+            let start = node("start", &node_name_start(&r.start).cloned());
+            let goal = node("goal", &node_name_goal(&r.goal).cloned());
             let (start, goal) = (start?, goal?);
             if !map.connected(start, goal) {
                 bad(
@@ -759,7 +972,155 @@ fn route_of(
                 );
                 return None;
             }
-            Some(Route::Roadmap(RobotRoadmap { map, start, goal }))
+            Some(Route::Roadmap(RobotRoadmap {
+                map,
+                start,
+                goal,
+                goals: vec![goal],
+            }))
+        }
+    }
+}
+
+/// A roadmap start node's name (free-motion starts are routed elsewhere).
+fn node_name_start(v: &Option<StartFile>) -> Option<&String> {
+    match v {
+        Some(StartFile::Node(n)) => Some(n),
+        _ => None,
+    }
+}
+
+/// A roadmap goal node's name (free-motion goals are routed elsewhere).
+fn node_name_goal(v: &Option<GoalFile>) -> Option<&String> {
+    match v {
+        Some(GoalFile::Node(n)) => Some(n),
+        _ => None,
+    }
+}
+
+/// Whether robot file `r` is a free-motion robot: `start: [x, y]` or a goal region.
+fn is_free(r: &RobotFile) -> bool {
+    matches!(r.start, Some(StartFile::Point(_))) || matches!(r.goal, Some(GoalFile::Region(_)))
+}
+
+/// Checks the fields of free-motion robot `r` (at `at`) that do not need
+/// its lattice; returns its start point and goal region when they are usable.
+fn free_fields(
+    at: &str,
+    r: &RobotFile,
+    problems: &mut Vec<Problem>,
+) -> Option<([f64; 2], crate::model::free::GoalRegion)> {
+    let before = problems.len();
+    if r.path.is_some() || r.roadmap.is_some() {
+        problems.push(Problem {
+            field: at.to_string(),
+            message: format!(
+                "a free-motion robot (start [x, y] and a goal region) moves in the workspace; it takes no {}",
+                if r.path.is_some() { "path" } else { "roadmap" }
+            ),
+        });
+    }
+    let start = match &r.start {
+        Some(StartFile::Point(p)) => Some(*p),
+        Some(StartFile::Node(n)) => {
+            problems.push(Problem {
+                field: format!("{at}.start"),
+                message: format!("a free-motion robot starts at a point [x, y], got the node name {n:?}"),
+            });
+            None
+        }
+        None => {
+            problems.push(Problem {
+                field: format!("{at}.start"),
+                message: "a free-motion robot needs a start [x, y] (missing field `start`)".into(),
+            });
+            None
+        }
+    };
+    let goal = match &r.goal {
+        Some(GoalFile::Region(g)) => crate::model::free::check_goal(&format!("{at}.goal"), g, problems),
+        Some(GoalFile::Node(n)) => {
+            problems.push(Problem {
+                field: format!("{at}.goal"),
+                message: format!(
+                    "a free-motion robot's goal is a region {{ \"center\": [x, y], \"radius\": r }} or {{ \"polygon\": [...] }}, got the node name {n:?}"
+                ),
+            });
+            None
+        }
+        None => {
+            problems.push(Problem {
+                field: format!("{at}.goal"),
+                message: "a free-motion robot needs a goal region (missing field `goal`)".into(),
+            });
+            None
+        }
+    };
+    if problems.len() > before {
+        return None;
+    }
+    Some((start?, goal?))
+}
+
+/// The route of free-motion robot `r`: its lattice over `ws` as a roadmap
+/// with its goal set, or `None` after adding its problems.
+fn free_route(
+    at: &str,
+    r: &RobotFile,
+    shape: &Shape,
+    h: Real,
+    kind: LatticeKind,
+    ws: &crate::model::free::Workspace,
+    problems: &mut Vec<Problem>,
+) -> Option<Route> {
+    let (start, goal) = free_fields(at, r, problems)?;
+    let input = crate::model::free::LatticeInput {
+        at,
+        name: &r.name,
+        shape,
+        start,
+        h,
+        kind,
+        goal: &goal,
+    };
+    let g = crate::model::free::lattice(&input, ws, problems)?;
+    Some(Route::Roadmap(RobotRoadmap {
+        map: Arc::new(g.map),
+        start: g.start,
+        goal: g.goals[0],
+        goals: g.goals,
+    }))
+}
+
+/// Designates each free-motion robot's goal cell, where the table's
+/// strategies end when they can: robot by robot, the first cell of its goal
+/// set (nearest the region's centre) whose body is clear of the cells
+/// designated before it, or its first cell when none is.
+fn designate_goals(robots: &mut [Robot]) {
+    let mut taken: Vec<(Shape, Pose)> = Vec::new();
+    for r in robots.iter_mut() {
+        let shape = r.shape.clone();
+        if let Route::Roadmap(m) = &mut r.route {
+            let pose_of = |c: usize| {
+                let at = m.map.nodes[c].at;
+                Pose {
+                    x: at[0],
+                    y: at[1],
+                    theta: 0.0,
+                }
+            };
+            let pick = m
+                .goals
+                .iter()
+                .copied()
+                .find(|&c| {
+                    taken
+                        .iter()
+                        .all(|(s, p)| crate::model::geometry::static_clear(&shape, &pose_of(c), s, p))
+                })
+                .unwrap_or(m.goals[0]);
+            m.goal = pick;
+            taken.push((shape, pose_of(pick)));
         }
     }
 }

@@ -145,6 +145,8 @@ fn star(robots: usize, cells_per_robot: u32, seed: u64, model: CollisionModel, b
         weights: None,
         roadmaps: None,
         loss: None,
+        workspace: None,
+        lattice: None,
     }
 }
 

@@ -152,6 +152,14 @@ fn kernel<const N: usize>(
         goal_cells[i] = space.robots[i].geometry.goal;
         goal += goal_cells[i] as usize * strides[i];
     }
+    // Goal sets: one cell on roadmaps, a goal region's cells in free motion.
+    let in_goal: Vec<Vec<bool>> = (0..N)
+        .map(|i| {
+            (0..space.robots[i].cells())
+                .map(|c| space.in_goal(i, c))
+                .collect()
+        })
+        .collect();
     // Ways into every cell, per robot: halting first, then each step that ends there.
     let mut into_off: Vec<Vec<u32>> = Vec::with_capacity(N);
     let mut into: Vec<Vec<Into>> = Vec::with_capacity(N);
@@ -185,7 +193,12 @@ fn kernel<const N: usize>(
         into_off.push(off);
         into.push(flat);
     }
-    let togo: Vec<Vec<u32>> = space.robots.iter().map(|g| g.stages_to_goal()).collect();
+    let togo: Vec<Vec<u32>> = space
+        .robots
+        .iter()
+        .zip(&space.goal_sets)
+        .map(|(g, set)| g.stages_to(set))
+        .collect();
     let mut pair_of = [[usize::MAX; N]; N];
     for (k, p) in space.pairs.iter().enumerate() {
         pair_of[p.i][p.j] = k;
@@ -221,8 +234,21 @@ fn kernel<const N: usize>(
     let mut reached_count = 0u64;
     let mut reported = 0u64;
     let mut sum = 0usize;
+    // Joint goal states other than the designated one get their own root
+    // (halt-all, 0) only after every loss-0 label has been spread from the
+    // designated goal, so strategies end there whenever they can at no cost.
+    let mut other_roots_added = false;
     while sum < buckets.len() {
         let bucket = std::mem::take(&mut buckets[sum]);
+        if bucket.is_empty() {
+            if sum == 0 && !other_roots_added {
+                other_roots_added = true;
+                add_goal_roots(space, &strides, &mut labels, &mut head, &mut buckets);
+                continue;
+            }
+            sum += 1;
+            continue;
+        }
         for &id in &bucket {
             let id = id as usize;
             if labels.rec[id].flag == DEAD {
@@ -308,8 +334,11 @@ fn kernel<const N: usize>(
                         moving += 1;
                         progress += togo[i][w.from as usize] as i32 - togo[i][c2[i] as usize] as i32;
                     }
-                    let free = w.action == 0
-                        && w.from == goal_cells[i]
+                    // No cost: the stage begins and ends in the goal set
+                    // (on a roadmap: halting at the goal), and, for
+                    // `arrival`, the robot never leaves it again.
+                    let free = in_goal[i][w.from as usize]
+                        && in_goal[i][c2[i] as usize]
                         && (loss == LossConvention::TimeAway || l2[i] == 0);
                     cand[i] = l2[i] + (!free) as u32;
                 }
@@ -333,10 +362,8 @@ fn kernel<const N: usize>(
                 idx[r] += 1;
             }
         }
-        buckets[sum] = bucket;
-        buckets[sum].clear();
-        buckets[sum].shrink_to_fit();
-        sum += 1;
+        // Loss-free stages (every robot inside its goal set) add labels to
+        // the bucket being worked: take it again until it stays empty.
     }
     progress.inc(reached_count - reported);
     progress.finish();
@@ -418,6 +445,47 @@ fn kernel<const N: usize>(
         valid_states,
         max_entries: max_entries as u32,
     })
+}
+
+/// Offers every joint goal state (each robot in its goal set, robots
+/// pairwise clear) the root label (halt-all, 0, -): it joins where no label
+/// of losses 0 is there yet, and removes the tentative labels it dominates.
+fn add_goal_roots<const N: usize>(
+    space: &RoadmapSpace,
+    strides: &[usize; N],
+    labels: &mut Labels<N>,
+    head: &mut [Slot<N>],
+    buckets: &mut Vec<Vec<u32>>,
+) {
+    let sets: Vec<&[u32]> = space.goal_sets.iter().map(|s| s.as_slice()).collect();
+    if sets.iter().any(|s| s.is_empty()) {
+        return;
+    }
+    let mut idx = [0usize; N];
+    loop {
+        let mut cells = [0u32; N];
+        let mut s = 0usize;
+        for i in 0..N {
+            cells[i] = sets[i][idx[i]];
+            s += cells[i] as usize * strides[i];
+        }
+        if space.state_free(&cells) {
+            insert(labels, head, buckets, s, [0; N], ([0; N], 0), NONE);
+        }
+        // Next combination, the last robot fastest.
+        let mut r = N;
+        loop {
+            if r == 0 {
+                return;
+            }
+            r -= 1;
+            idx[r] += 1;
+            if idx[r] < sets[r].len() {
+                break;
+            }
+            idx[r] = 0;
+        }
+    }
 }
 
 /// Offers candidate `cand` (joint action `act`, continuing label `parent`) to state `s`.

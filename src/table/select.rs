@@ -99,8 +99,15 @@ pub(crate) fn walk(view: &TableView<'_>, state: u64, entry: u64) -> Result<Walk,
     let losses = view.losses(g);
     // Every stage before the goal state costs some robot a stage (on a
     // roadmap under `time_away` a robot at its goal may step aside for free
-    // only while another pays), so a walk has at most sum(losses) stages.
-    let limit = losses.iter().map(|l| *l as usize).sum::<usize>() + 1;
+    // only while another pays), so a walk has at most sum(losses) stages;
+    // with goal sets (free motion) it may add loss-free stages once every
+    // robot is inside its goal set, each to another joint state.
+    let free_tail = if view.goal_sets().is_some() {
+        view.states() as usize
+    } else {
+        0
+    };
+    let limit = losses.iter().map(|l| *l as usize).sum::<usize>() + 1 + free_tail;
     let mut states = vec![state];
     let (mut s, mut e) = (state, entry);
     while let Some((s2, e2)) = view.follow(s, e)? {

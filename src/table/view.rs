@@ -179,6 +179,8 @@ pub struct TableLayout {
     pose_base: Vec<usize>,
     /// Per robot, for roadmap tables: its cell graph.
     roadmaps: Option<Vec<RoadmapGeometry>>,
+    /// Per robot, for tables with goal sets (free motion): its goal set, sorted.
+    goal_sets: Option<Vec<Vec<u32>>>,
     start: u64,
     goal: u64,
 }
@@ -407,6 +409,45 @@ fn layout_from_parts(
             (Some(graphs), start, goal)
         }
     };
+    let goal_sets = match meta.sections.iter().find(|s| s.name == "goal_sets") {
+        None => None,
+        Some(s) => {
+            let Some(graphs) = &roadmaps else {
+                return bad("a \"goal_sets\" section in a table without cell graphs".into());
+            };
+            let range = s
+                .offset
+                .checked_add(s.len)
+                .filter(|e| *e <= body.len() as u64 && s.len <= MAX_META)
+                .map(|e| s.offset as usize..e as usize)
+                .ok_or_else(|| {
+                    TableLoadError::Inconsistent("the \"goal_sets\" section runs past the body".into())
+                })?;
+            let (sets, used): (Vec<Vec<u32>>, usize) = bincode::serde::decode_from_slice(
+                &body[range.clone()],
+                bincode::config::standard().with_limit::<{ 16 << 20 }>(),
+            )
+            .map_err(|e| TableLoadError::Inconsistent(format!("goal_sets section: {e}")))?;
+            if used != range.len() || sets.len() != n {
+                return bad(format!(
+                    "goal_sets section holds {} robots in {used} of {} bytes",
+                    sets.len(),
+                    range.len()
+                ));
+            }
+            for (i, (set, g)) in sets.iter().zip(graphs).enumerate() {
+                let sorted = set.windows(2).all(|w| w[0] < w[1]);
+                let inside = set.last().is_some_and(|c| *c < meta.robots[i].cells);
+                if !sorted || !inside || set.binary_search(&g.goal).is_err() {
+                    return bad(format!(
+                        "robot {i} ({}): its goal set is not a sorted list of its cells holding its goal cell {}",
+                        meta.robots[i].name, g.goal
+                    ));
+                }
+            }
+            Some(sets)
+        }
+    };
     Ok(TableLayout {
         meta,
         total_len: body_offset + body.len(),
@@ -420,6 +461,7 @@ fn layout_from_parts(
         poses,
         pose_base,
         roadmaps,
+        goal_sets,
         start,
         goal,
     })
@@ -480,7 +522,27 @@ impl<'a> TableView<'a> {
         self.layout.roadmaps.as_deref()
     }
 
-    /// The goal cell of robot `robot`.
+    /// Each robot's goal set, for tables with goal sets (free motion; each
+    /// holds [`TableView::goal_cell`]); `None`: each robot's goal set is its goal cell.
+    pub fn goal_sets(&self) -> Option<&[Vec<u32>]> {
+        self.layout.goal_sets.as_deref()
+    }
+
+    /// Whether `cell` is in robot `robot`'s goal set.
+    pub fn in_goal(&self, robot: usize, cell: u32) -> bool {
+        match &self.layout.goal_sets {
+            Some(sets) => sets[robot].binary_search(&cell).is_ok(),
+            None => cell == self.goal_cell(robot),
+        }
+    }
+
+    /// Whether every robot of joint state `state` is in its goal set.
+    pub fn is_goal_state(&self, state: u64) -> bool {
+        (0..self.robots()).all(|i| self.in_goal(i, self.cell_of(state, i)))
+    }
+
+    /// The goal cell of robot `robot` (with goal sets: the designated cell
+    /// of its goal set, where strategies end whenever they can).
     pub fn goal_cell(&self, robot: usize) -> u32 {
         match &self.layout.roadmaps {
             Some(g) => g[robot].goal,
@@ -666,7 +728,7 @@ impl<'a> TableView<'a> {
             moves = true;
         }
         if !moves {
-            if next != super::NO_NEXT || state != self.goal_state() {
+            if next != super::NO_NEXT || !(state == self.goal_state() || self.is_goal_state(state)) {
                 return Err(TableLookupError::Corrupt {
                     state,
                     what: format!("entry {entry} halts every robot away from the goal"),

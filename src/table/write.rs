@@ -40,6 +40,9 @@ pub struct TableParts<'s> {
     pub poses: Vec<Vec<[f64; 3]>>,
     /// Per robot, for roadmap tables: its cell graph.
     pub roadmaps: Option<Vec<RoadmapGeometry>>,
+    /// Per robot, for roadmap tables with goal sets (free motion): its goal
+    /// set, sorted (written as the "goal_sets" section).
+    pub goal_sets: Option<Vec<Vec<u32>>>,
 }
 
 trait ToLe {
@@ -123,6 +126,13 @@ pub fn write<W: Write + Seek>(mut out: W, parts: TableParts<'_>) -> std::io::Res
             .map_err(|e| std::io::Error::other(format!("cannot encode the roadmap section: {e}")))?,
         None => Vec::new(),
     };
+    let goal_bytes = match (&parts.roadmaps, &parts.goal_sets) {
+        (Some(_), Some(g)) => Some(
+            bincode::serde::encode_to_vec(g, bincode::config::standard())
+                .map_err(|e| std::io::Error::other(format!("cannot encode the goal_sets section: {e}")))?,
+        ),
+        _ => None,
+    };
     let mut at = 0u64;
     let mut sections = Vec::new();
     let mut list = vec![
@@ -134,6 +144,9 @@ pub fn write<W: Write + Seek>(mut out: W, parts: TableParts<'_>) -> std::io::Res
     ];
     if parts.roadmaps.is_some() {
         list.push(("roadmap", roadmap_bytes.len() as u64));
+    }
+    if let Some(g) = &goal_bytes {
+        list.push(("goal_sets", g.len() as u64));
     }
     for (name, len) in list {
         sections.push(Section {
@@ -187,6 +200,11 @@ pub fn write<W: Write + Seek>(mut out: W, parts: TableParts<'_>) -> std::io::Res
     if let Some(s) = sections.get(5) {
         w.pad_to(&mut written, s.offset)?;
         w.put(&roadmap_bytes)?;
+        written += s.len;
+    }
+    if let (Some(s), Some(g)) = (sections.get(6), &goal_bytes) {
+        w.pad_to(&mut written, s.offset)?;
+        w.put(g)?;
     }
     w.flush_buf()?;
     let body_crc = w.crc.finalize();
