@@ -936,3 +936,167 @@ fn movingai_agents_flag_that_is_not_a_number_is_rejected() {
     let (out, _) = import_fixture("movingai-flag", TINY_MAP, "version 1\n", "many");
     out.assert_rejected(&["--agents", "many"]);
 }
+
+// ---------------------------------------------------------------- free motion
+
+#[test]
+fn free_start_outside_the_bounds_is_rejected_naming_the_start_and_the_bounds() {
+    solve_fixture_is_rejected(
+        "free-start-outside-bounds.json",
+        &[
+            "robots[0].start",
+            "[0.1, 0.5] is not a cell",
+            "not inside the workspace bounds",
+        ],
+    );
+}
+
+#[test]
+fn free_start_on_an_obstacle_is_rejected_naming_the_obstacle() {
+    solve_fixture_is_rejected(
+        "free-start-in-obstacle.json",
+        &[
+            "robots[1].start",
+            "[4.0, 0.5] is not a cell",
+            "overlaps workspace.obstacles[0]",
+        ],
+    );
+}
+
+#[test]
+fn free_goal_region_without_a_cell_is_rejected_naming_the_nearest_cell() {
+    solve_fixture_is_rejected(
+        "free-goal-no-cell.json",
+        &[
+            "robots[0].goal",
+            "no cell of a's lattice",
+            "radius 0.2",
+            "nearest cell, at [6.5, 4.5]",
+        ],
+    );
+}
+
+#[test]
+fn free_goal_set_unreachable_from_the_start_is_rejected_for_each_robot() {
+    solve_fixture_is_rejected(
+        "free-goal-unreachable.json",
+        &[
+            "robots[0].goal",
+            "none of the 1 cells of the goal region",
+            "can be reached from the start [0.5, 0.5]",
+            "18 of its 36 cells",
+        ],
+    );
+    solve_fixture_is_rejected(
+        "free-goal-unreachable.json",
+        &["robots[1].goal", "can be reached from the start [7.5, 0.5]"],
+    );
+}
+
+#[test]
+fn free_clockwise_obstacle_is_rejected_naming_the_obstacle() {
+    solve_fixture_is_rejected(
+        "free-obstacle-clockwise.json",
+        &["workspace.obstacles[1]", "clockwise"],
+    );
+}
+
+#[test]
+fn free_non_convex_obstacle_is_rejected_naming_the_vertex() {
+    solve_fixture_is_rejected(
+        "free-obstacle-non-convex.json",
+        &[
+            "workspace.obstacles[0]",
+            "not convex at vertex 3 [4.0, 1.0]",
+            "several convex ones",
+        ],
+    );
+}
+
+#[test]
+fn free_inverted_bounds_are_rejected_with_their_value() {
+    solve_fixture_is_rejected(
+        "free-bounds-inverted.json",
+        &["workspace.bounds", "xmin < xmax", "[[8.0, 6.0], [0.0, 0.0]]"],
+    );
+}
+
+#[test]
+fn free_joint_lattice_too_large_is_rejected_with_the_count_and_each_robots_cells() {
+    solve_fixture_is_rejected(
+        "free-too-many-states.json",
+        &[
+            "robots: ",
+            "3317760000 joint states",
+            "a: 57600 cells",
+            "b: 57600 cells",
+            "2147483648",
+        ],
+    );
+}
+
+#[test]
+fn free_lattice_spanning_too_many_points_is_rejected_before_it_is_laid_out() {
+    solve_fixture_is_rejected(
+        "free-lattice-too-large.json",
+        &[
+            "robots[0]: ",
+            "spacing speed * dt = 0.001",
+            "56812212 points",
+            "2097152",
+        ],
+    );
+}
+
+#[test]
+fn free_robot_beside_a_fixed_path_robot_is_refused_naming_both() {
+    solve_fixture_is_rejected(
+        "free-mixed-with-path.json",
+        &[
+            "robots: ",
+            "free-motion robots (a)",
+            "fixed paths or roadmaps (b)",
+        ],
+    );
+}
+
+#[test]
+fn free_robots_without_a_workspace_are_rejected() {
+    solve_fixture_is_rejected(
+        "free-missing-workspace.json",
+        &["workspace: ", "missing", "bounds"],
+    );
+}
+
+#[test]
+fn free_goal_disc_without_a_radius_is_rejected_naming_the_forms() {
+    solve_fixture_is_rejected(
+        "free-goal-disc-without-radius.json",
+        &["robots[0].goal", "\"center\"", "\"radius\"", "\"polygon\""],
+    );
+}
+
+#[test]
+fn free_goal_given_as_a_node_name_is_rejected() {
+    solve_fixture_is_rejected(
+        "free-goal-node-name.json",
+        &["robots[0].goal", "got the node name \"d\""],
+    );
+}
+
+#[test]
+fn free_unknown_lattice_is_rejected_naming_the_known_ones() {
+    solve_fixture_is_rejected("free-unknown-lattice.json", &["lattice", "grid8", "grid4", "hex"]);
+}
+
+#[test]
+fn workspace_without_free_motion_robots_is_rejected() {
+    solve_fixture_is_rejected(
+        "free-workspace-without-free-robots.json",
+        &["workspace: ", "only free-motion robots"],
+    );
+    solve_fixture_is_rejected(
+        "free-workspace-without-free-robots.json",
+        &["lattice: ", "only free-motion robots"],
+    );
+}

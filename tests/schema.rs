@@ -117,6 +117,7 @@ fn structurally_bad_fixtures_fail_the_schema() {
         ("unknown-shape.json", "/robots/1/shape"),
         ("unknown-collision-model.json", "/collision_model"),
         ("scenario-as-array.json", ""),
+        ("free-unknown-lattice.json", "/lattice"),
     ] {
         let instance = read_json(&bad.join(fixture));
         let errs = errors(&validator, &instance);

@@ -138,10 +138,7 @@ impl TableMeta {
                 ShapeMeta::Polygon(v) => {
                     for (k, p) in v.iter().enumerate() {
                         if let Some(a) = p.iter().position(|x| !x.is_finite()) {
-                            return Some(format!(
-                                "robots[{i}].shape.polygon[{k}][{a}] = {}",
-                                p[a]
-                            ));
+                            return Some(format!("robots[{i}].shape.polygon[{k}][{a}] = {}", p[a]));
                         }
                     }
                 }
