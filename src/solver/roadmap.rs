@@ -29,7 +29,21 @@
 //! lexicographically smaller action bytes. On fixed paths, where every move
 //! is progress, this is the fixed-path solver's rule (more moves first).
 //! Every candidate for a label exists before the label is taken, so the
-//! choice does not depend on the order of the work.
+//! choice does not depend on the order of the work (except among the
+//! loss-free stages inside goal sets below, which are settled in the order
+//! they are found, deterministically).
+//!
+//! Goal sets (free motion, docs/reference.md "Free-motion scenarios"): each
+//! robot has a set of goal cells (one on roadmaps) and a designated one of
+//! them. A stage is free for a robot that begins and ends it in its goal
+//! set (with `arrival`: and never leaves it again), moving or not. The
+//! designated joint goal state is the first root; once every loss-0 label
+//! has spread from it (loss-free moves inside the goal sets), every other
+//! joint goal state that has none gets its own root (halt-all, 0, -). So a
+//! strategy ends at the designated goal state whenever the robots can get
+//! there inside their goal sets, which is where executors stop, and the
+//! loss vectors are those of plans that stop as soon as every robot is in
+//! its goal set. Tie-break progress is measured towards the designated cells.
 
 use crate::cspace::roadmap::RoadmapSpace;
 use crate::model::pareto::no_worse;
@@ -193,12 +207,10 @@ fn kernel<const N: usize>(
         into_off.push(off);
         into.push(flat);
     }
-    let togo: Vec<Vec<u32>> = space
-        .robots
-        .iter()
-        .zip(&space.goal_sets)
-        .map(|(g, set)| g.stages_to(set))
-        .collect();
+    // Progress is measured towards each robot's designated goal cell, so
+    // among equal losses robots head for it, and the loss-free moves inside
+    // the goal sets take the fewest stages there.
+    let togo: Vec<Vec<u32>> = space.robots.iter().map(|g| g.stages_to_goal()).collect();
     let mut pair_of = [[usize::MAX; N]; N];
     for (k, p) in space.pairs.iter().enumerate() {
         pair_of[p.i][p.j] = k;
