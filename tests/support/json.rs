@@ -42,8 +42,18 @@ pub fn is_roadmap(rel: &str) -> bool {
         .any(|r| r.get("roadmap").is_some())
 }
 
+/// Whether scenario file `rel` is a free-motion scenario (a robot starts at a point `[x, y]`).
+pub fn is_free_motion(rel: &str) -> bool {
+    read(rel)["robots"]
+        .as_array()
+        .expect("robots")
+        .iter()
+        .any(|r| r["start"].is_array())
+}
+
 /// The bundled scenarios (`scenarios/*.json`, as paths relative to the crate
-/// root, sorted) on roadmaps (`roadmap`) or on fixed paths (`!roadmap`).
+/// root, sorted) on roadmaps (`roadmap`) or on fixed paths (`!roadmap`);
+/// free-motion scenarios are in neither list (`tests/free_motion.rs`).
 pub fn bundled_scenarios(roadmap: bool) -> Vec<String> {
     let mut v: Vec<String> = std::fs::read_dir(root().join("scenarios"))
         .expect("scenarios/ exists")
@@ -55,7 +65,7 @@ pub fn bundled_scenarios(roadmap: bool) -> Vec<String> {
                 p.file_name().and_then(|n| n.to_str()).expect("utf-8 name")
             )
         })
-        .filter(|p| is_roadmap(p) == roadmap)
+        .filter(|p| !is_free_motion(p) && is_roadmap(p) == roadmap)
         .collect();
     v.sort();
     v
