@@ -1,13 +1,13 @@
 //! Free motion (docs/reference.md, "Free-motion scenarios"; paper §V): the
 //! Pareto table over the joint lattice, judged against the independent
 //! references of `tests/support/free_search.rs` (own lattice, own goal sets,
-//! own exact disc geometry, own forward multi-objective search; nothing of
+//! own exact geometry of translating bodies, own forward multi-objective search; nothing of
 //! paracord's solver or geometry):
 //!
 //! - random small workspaces with 0–3 convex obstacles (rectangles, rotated
 //!   rectangles, triangles), both lattices, both collision models, both
-//!   losses, goal discs of one cell and of several, goal polygons; 2 robots
-//!   and 3: paracord's cells, steps and goal sets are the own ones; the loss
+//!   losses, goal discs of one cell and of several, goal polygons, disc and
+//!   translating polygon bodies (rectangles, triangles); 2 robots and 3: paracord's cells, steps and goal sets are the own ones; the loss
 //!   vectors of M(s) from the start and from random joint states are the own
 //!   search's; every minimal strategy from the start is checked pose by pose
 //!   (each robot halts or moves exactly h_i to a neighbouring lattice point,
@@ -235,6 +235,7 @@ fn random_states(own: &Own, rng: &mut Rng, count: usize) -> Vec<Vec<usize>> {
 fn random_cases(robots: usize, cases: u64, seed: u64, max_cells: usize, max_states: usize) {
     let (mut hex, mut robust, mut arrival, mut multi, mut poly, mut obst, mut strategies) =
         (0, 0, 0, 0, 0, 0, 0);
+    let mut bodies = 0;
     for k in 0..cases {
         let mut rng = Rng::new(seed.wrapping_mul(1_000_003).wrapping_add(k));
         let (json, kinds) = random_scenario(&mut rng, robots, max_cells, max_states);
@@ -258,6 +259,7 @@ fn random_cases(robots: usize, cases: u64, seed: u64, max_cells: usize, max_stat
         multi += kinds.multi_goal as u32;
         poly += kinds.polygon_goal as u32;
         obst += (kinds.obstacles > 0) as u32;
+        bodies += kinds.polygon_body as u32;
     }
     // The cases must cover what they claim to.
     for (what, count) in [
@@ -270,12 +272,13 @@ fn random_cases(robots: usize, cases: u64, seed: u64, max_cells: usize, max_stat
         ("goal sets of several cells", multi),
         ("goal polygons", poly),
         ("obstacles", obst),
+        ("polygon bodies", bodies),
     ] {
         assert!(count > 0, "no case with {what} among {cases}");
     }
     assert!(strategies > 0, "no strategy checked");
     eprintln!(
-        "{robots} robots, {cases} cases: {hex} hex, {robust} delay_robust, {arrival} arrival, {multi} with goal sets of several cells, {poly} goal polygons, {obst} with obstacles; {strategies} strategies checked pose by pose"
+        "{robots} robots, {cases} cases: {hex} hex, {robust} delay_robust, {arrival} arrival, {multi} with goal sets of several cells, {poly} goal polygons, {bodies} with polygon bodies, {obst} with obstacles; {strategies} strategies checked pose by pose"
     );
 }
 

@@ -1,14 +1,17 @@
 //! Test support for `tests/free_motion.rs`: a seeded generator of small
-//! free-motion scenarios (disc robots in a workspace with convex
-//! obstacles), an own reading of the scenario JSON, an own lattice per robot
-//! (docs/reference.md, "Free-motion scenarios"), own exact disc geometry, and
-//! a forward multi-objective search over the joint lattice.
+//! free-motion scenarios (disc and translating convex polygon robots in a
+//! workspace with convex obstacles), an own reading of the scenario JSON, an
+//! own lattice per robot (docs/reference.md, "Free motion"), own exact
+//! geometry, and a forward multi-objective search over the joint lattice.
 //!
 //! Nothing here calls paracord: the lattice, the goal sets, every clearance
 //! (robot to obstacle, robot to robot in both collision models) and the
-//! search are computed from the JSON by this file's own code. Bodies are
-//! discs, for which every check is exact: a disc sweeping a segment is a
-//! capsule, so clearances are point–segment and segment–segment distances.
+//! search are computed from the JSON by this file's own code. Bodies
+//! translate, so every check is exact in configuration space: body A at
+//! `pa` and body B at `pb` overlap exactly when `pb - pa` lies in the
+//! configuration obstacle {a - b} (a convex polygon, possibly grown by a
+//! disc's radius); over a stage `pb - pa` runs along a segment (one clock)
+//! or over a parallelogram (delay-robust, both moving: any two instants).
 
 #![allow(dead_code)]
 
@@ -69,11 +72,18 @@ impl Goal {
     }
 }
 
+/// A robot body in its own frame.
+#[derive(Clone, Debug)]
+pub enum Body {
+    Disc(f64),
+    Polygon(Vec<[f64; 2]>),
+}
+
 /// One robot as the JSON gives it.
 #[derive(Clone, Debug)]
 pub struct Robot {
     pub name: String,
-    pub radius: f64,
+    pub body: Body,
     pub speed: f64,
     pub start: [f64; 2],
     pub goal: Goal,
@@ -100,7 +110,7 @@ fn pts(v: &Value) -> Vec<[f64; 2]> {
 }
 
 impl Spec {
-    /// Reads scenario JSON (disc robots only).
+    /// Reads free-motion scenario JSON.
     pub fn from_json(text: &str) -> Spec {
         let v: Value = serde_json::from_str(text).expect("scenario JSON");
         let model = match v["collision_model"].as_str().unwrap_or("synchronous") {
@@ -133,7 +143,10 @@ impl Spec {
                 };
                 Robot {
                     name: r["name"].as_str().expect("name").to_string(),
-                    radius: r["shape"]["disc"]["radius"].as_f64().expect("disc robots only"),
+                    body: match r["shape"]["disc"]["radius"].as_f64() {
+                        Some(radius) => Body::Disc(radius),
+                        None => Body::Polygon(pts(&r["shape"]["polygon"]["vertices"])),
+                    },
                     speed: r["speed"].as_f64().expect("speed"),
                     start: pt(&r["start"]),
                     goal,
@@ -211,22 +224,107 @@ pub struct OwnLattice {
     pub start: Option<usize>,
 }
 
-fn disc_cell(spec: &Spec, r: f64, p: [f64; 2]) -> bool {
-    let [lo, hi] = spec.bounds;
-    p[0] - r >= lo[0] - TOUCH
-        && p[1] - r >= lo[1] - TOUCH
-        && p[0] + r <= hi[0] + TOUCH
-        && p[1] + r <= hi[1] + TOUCH
-        && spec
-            .obstacles
-            .iter()
-            .all(|o| point_polygon_sd(p, o) - r >= -TOUCH)
+/// The convex hull of `pts`, counter-clockwise, without repeated or
+/// collinear points (1 or 2 points when degenerate).
+pub fn hull(mut pts: Vec<[f64; 2]>) -> Vec<[f64; 2]> {
+    pts.sort_by(|a, b| a.partial_cmp(b).expect("finite"));
+    pts.dedup();
+    if pts.len() < 3 {
+        return pts;
+    }
+    let mut lower: Vec<[f64; 2]> = Vec::new();
+    for p in &pts {
+        while lower.len() >= 2 && cross(lower[lower.len() - 2], lower[lower.len() - 1], *p) <= 0.0 {
+            lower.pop();
+        }
+        lower.push(*p);
+    }
+    let mut upper: Vec<[f64; 2]> = Vec::new();
+    for p in pts.iter().rev() {
+        while upper.len() >= 2 && cross(upper[upper.len() - 2], upper[upper.len() - 1], *p) <= 0.0 {
+            upper.pop();
+        }
+        upper.push(*p);
+    }
+    lower.pop();
+    upper.pop();
+    lower.extend(upper);
+    lower
 }
 
-fn disc_step(spec: &Spec, r: f64, a: [f64; 2], b: [f64; 2]) -> bool {
-    spec.obstacles
-        .iter()
-        .all(|o| segment_polygon_sd(a, b, o) - r >= -TOUCH)
+/// The configuration obstacle of body `a` against body `b`: the set of
+/// `d = pb - pa` at which they overlap is the hull returned (a point, or a
+/// convex polygon) grown by the radius returned.
+fn cobstacle(a: &Body, b: &Body) -> (Vec<[f64; 2]>, f64) {
+    match (a, b) {
+        (Body::Disc(ra), Body::Disc(rb)) => (vec![[0.0, 0.0]], ra + rb),
+        (Body::Polygon(va), Body::Disc(rb)) => (hull(va.clone()), *rb),
+        (Body::Disc(ra), Body::Polygon(vb)) => (hull(vb.iter().map(|p| [-p[0], -p[1]]).collect()), *ra),
+        (Body::Polygon(va), Body::Polygon(vb)) => (
+            hull(
+                va.iter()
+                    .flat_map(|p| vb.iter().map(move |q| [p[0] - q[0], p[1] - q[1]]))
+                    .collect(),
+            ),
+            0.0,
+        ),
+    }
+}
+
+fn edges_of(s: &[[f64; 2]]) -> Vec<([f64; 2], [f64; 2])> {
+    match s.len() {
+        1 => vec![(s[0], s[0])],
+        2 => vec![(s[0], s[1])],
+        n => (0..n).map(|k| (s[k], s[(k + 1) % n])).collect(),
+    }
+}
+
+/// Whether the convex hulls `p` and `q` (1, 2 or more points) are at least
+/// `r` apart (`r` = 0: their interiors do not overlap), touching within [`TOUCH`].
+fn apart(p: &[[f64; 2]], q: &[[f64; 2]], r: f64) -> bool {
+    if p.len() >= 3 && q.len() >= 3 {
+        return planar::polygon_polygon_sd(p, q) >= r - TOUCH;
+    }
+    let inside = |x: &[f64; 2], poly: &[[f64; 2]]| poly.len() >= 3 && point_polygon_sd(*x, poly) < 0.0;
+    if p.iter().any(|x| inside(x, q)) || q.iter().any(|x| inside(x, p)) {
+        return false;
+    }
+    let mut d = f64::INFINITY;
+    for (a0, a1) in edges_of(p) {
+        for (b0, b1) in edges_of(q) {
+            d = d.min(segment_distance(a0, a1, b0, b1));
+        }
+    }
+    if r == 0.0 {
+        d > 0.0
+    } else {
+        d >= r - TOUCH
+    }
+}
+
+/// Whether a body at `p` is a cell: inside the bounds, clear of every obstacle.
+fn own_cell(spec: &Spec, body: &Body, p: [f64; 2]) -> bool {
+    let [lo, hi] = spec.bounds;
+    let within =
+        |x: f64, y: f64| x >= lo[0] - TOUCH && y >= lo[1] - TOUCH && x <= hi[0] + TOUCH && y <= hi[1] + TOUCH;
+    let inside = match body {
+        Body::Disc(r) => within(p[0] - r, p[1] - r) && within(p[0] + r, p[1] + r),
+        Body::Polygon(v) => v.iter().all(|q| within(p[0] + q[0], p[1] + q[1])),
+    };
+    // An obstacle is a body at the origin: d = -p.
+    inside
+        && spec.obstacles.iter().all(|o| {
+            let (core, r) = cobstacle(body, &Body::Polygon(o.clone()));
+            apart(&[[-p[0], -p[1]]], &core, r)
+        })
+}
+
+/// Whether a body swept from `a` to `b` is clear of every obstacle.
+fn own_step(spec: &Spec, body: &Body, a: [f64; 2], b: [f64; 2]) -> bool {
+    spec.obstacles.iter().all(|o| {
+        let (core, r) = cobstacle(body, &Body::Polygon(o.clone()));
+        apart(&[[-a[0], -a[1]], [-b[0], -b[1]]], &core, r)
+    })
 }
 
 impl OwnLattice {
@@ -254,7 +352,7 @@ impl OwnLattice {
         for b in -k..=k {
             for a in -k..=k {
                 let p = place(a, b);
-                if disc_cell(spec, rb.radius, p) {
+                if own_cell(spec, &rb.body, p) {
                     coords.push((a, b));
                     at.push(p);
                 }
@@ -271,7 +369,7 @@ impl OwnLattice {
             .map(|(ci, &(a, b))| {
                 dirs.iter()
                     .filter_map(|(da, db)| find((a + da, b + db)))
-                    .filter(|&d| disc_step(spec, rb.radius, at[ci], at[d]))
+                    .filter(|&d| own_step(spec, &rb.body, at[ci], at[d]))
                     .collect()
             })
             .collect();
@@ -335,15 +433,17 @@ impl Own {
         b0: [f64; 2],
         b1: [f64; 2],
     ) -> bool {
-        let need = self.spec.robots[i].radius + self.spec.robots[j].radius - TOUCH;
+        let (core, r) = cobstacle(&self.spec.robots[i].body, &self.spec.robots[j].body);
+        let d = |a: [f64; 2], b: [f64; 2]| [b[0] - a[0], b[1] - a[1]];
         let (ma, mb) = (a0 != a1, b0 != b1);
-        if ma && mb && self.spec.model == Model::DelayRobust {
-            return segment_distance(a0, a1, b0, b1) >= need;
-        }
-        // A shared clock: the relative position runs along a segment.
-        let d0 = [b0[0] - a0[0], b0[1] - a0[1]];
-        let d1 = [b1[0] - a1[0], b1[1] - a1[1]];
-        point_segment_distance([0.0, 0.0], d0, d1) >= need
+        let region = if ma && mb && self.spec.model == Model::DelayRobust {
+            // Any instant of one against any instant of the other.
+            hull(vec![d(a0, b0), d(a0, b1), d(a1, b0), d(a1, b1)])
+        } else {
+            // A shared clock: the relative position runs along a segment.
+            hull(vec![d(a0, b0), d(a1, b1)])
+        };
+        apart(&region, &core, r)
     }
 
     /// Whether joint cells `c` are pairwise clear.
@@ -587,6 +687,7 @@ pub struct Kinds {
     pub arrival: bool,
     pub multi_goal: bool,
     pub polygon_goal: bool,
+    pub polygon_body: bool,
     pub obstacles: usize,
 }
 
@@ -615,7 +716,22 @@ pub fn random_scenario(rng: &mut Rng, robots: usize, max_cells: usize, max_state
         };
         let mut rs = Vec::new();
         for i in 0..robots {
-            let radius = rng.range(0.15, 0.35);
+            let (shape, radius) = match rng.below(3) {
+                0 => {
+                    kinds.polygon_body = true;
+                    let (a, b) = (rng.range(0.1, 0.3), rng.range(0.1, 0.3));
+                    let v = if rng.below(2) == 0 {
+                        vec![[-a, -b], [a, -b], [a, b], [-a, b]]
+                    } else {
+                        vec![[-a, -b], [a, -b * 0.5], [0.0, b]]
+                    };
+                    (json!({ "polygon": { "vertices": v } }), a.hypot(b))
+                }
+                _ => {
+                    let r = rng.range(0.15, 0.35);
+                    (json!({ "disc": { "radius": r } }), r)
+                }
+            };
             let speed = rng.range(0.8, 1.3);
             let start = [rng.range(radius, w - radius), rng.range(radius, hgt - radius)];
             let goal = match rng.below(3) {
@@ -635,7 +751,7 @@ pub fn random_scenario(rng: &mut Rng, robots: usize, max_cells: usize, max_state
                 }
             };
             rs.push(json!({
-                "name": format!("r{i}"), "shape": { "disc": { "radius": radius } }, "speed": speed,
+                "name": format!("r{i}"), "shape": shape, "speed": speed,
                 "start": start, "goal": goal,
             }));
         }
