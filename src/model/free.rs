@@ -406,6 +406,19 @@ pub(crate) fn lattice(
     }
     let r = reach(shape);
     let [lo, hi] = ws.bounds;
+    // A start whose body cannot be inside the bounds is no cell; saying so
+    // first also keeps every lattice coordinate below within the span of
+    // the bounds (checked against MAX_LATTICE_POINTS next).
+    if !(start[0] >= lo[0] - r && start[0] <= hi[0] + r && start[1] >= lo[1] - r && start[1] <= hi[1] + r) {
+        bad(
+            format!("{at}.start"),
+            format!(
+                "{start:?} is not a cell: the body placed there is not inside the workspace bounds {:?}",
+                ws.bounds
+            ),
+        );
+        return None;
+    }
     let row = match kind {
         LatticeKind::Grid4 => h,
         LatticeKind::Hex => h * Real::sqrt(3.0) / 2.0,
