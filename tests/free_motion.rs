@@ -396,3 +396,56 @@ fn the_hex_lattice_moves_in_six_headings_of_length_h() {
     })
     .unwrap_or_else(|e| panic!("{e}"));
 }
+
+#[test]
+fn inspect_lists_each_goal_set_holding_the_designated_goal_cell() {
+    // two-rooms with goal discs of radius 1.1: each goal set is the corner
+    // cell and its two lattice neighbours.
+    let json = bundled("two-rooms.json").replace("\"radius\": 0.6", "\"radius\": 1.1");
+    let dir = harness::TestDir::new("free-inspect");
+    std::fs::write(dir.path().join("wide.json"), &json).expect("write");
+    let (scen, table) = (dir.arg("wide.json"), dir.arg("wide.tbl"));
+    harness::paracord_ok(&["build", &scen, "-o", &table]);
+    let out: serde_json::Value =
+        serde_json::from_str(&harness::paracord_ok(&["inspect", &table, "--json"])).expect("inspect JSON");
+    let own = Own::new(Spec::from_json(&json));
+    for (i, r) in out["robots"].as_array().expect("robots").iter().enumerate() {
+        let set: Vec<u64> = r["goal_set"]
+            .as_array()
+            .expect("goal_set")
+            .iter()
+            .map(|c| c.as_u64().expect("cell"))
+            .collect();
+        assert_eq!(set.len(), 3, "robot {i}: {r}");
+        assert_eq!(set.len(), own.lat[i].goal.iter().filter(|g| **g).count());
+        assert!(
+            set.windows(2).all(|w| w[0] < w[1]),
+            "robot {i}: not ascending: {set:?}"
+        );
+        assert!(
+            set.contains(&r["goal_cell"].as_u64().expect("goal_cell")),
+            "robot {i}: {r}"
+        );
+    }
+    // Its strategies end at the designated cells, the corners.
+    let solved = harness::solve_json(&scen, &[]);
+    for s in solved["strategies"].as_array().expect("strategies") {
+        let last = s["poses"]
+            .as_array()
+            .expect("poses")
+            .last()
+            .expect("a pose")
+            .clone();
+        assert_eq!(last, serde_json::json!([[7.5, 5.5, 0.0], [0.5, 5.5, 0.0]]));
+    }
+    // Without goal sets of several cells, inspect says nothing of them.
+    let plain = dir.arg("plain.tbl");
+    let rooms = harness::root()
+        .join("scenarios/two-rooms.json")
+        .display()
+        .to_string();
+    harness::paracord_ok(&["build", &rooms, "-o", &plain]);
+    let out: serde_json::Value =
+        serde_json::from_str(&harness::paracord_ok(&["inspect", &plain, "--json"])).expect("inspect JSON");
+    assert!(out["robots"][0].get("goal_set").is_none(), "{out}");
+}

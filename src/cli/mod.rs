@@ -802,6 +802,7 @@ fn cmd_inspect(file: &Path, json: bool) -> Result<i32> {
                 goal_cell: view.goal_cell(i),
                 roadmap_nodes: view.roadmaps().map(|g| g[i].nodes.len()),
                 roadmap_edges: view.roadmaps().map(|g| g[i].edges.len()),
+                goal_set: view.goal_sets().map(|g| g[i].clone()),
             })
             .collect(),
         weights: m.weights.clone(),
@@ -827,8 +828,12 @@ fn cmd_inspect(file: &Path, json: bool) -> Result<i32> {
             out.scenario, out.scenario_hash, out.problem, out.collision_model, out.loss, out.dt
         );
         for r in &out.robots {
+            let goals = match &r.goal_set {
+                Some(g) => format!(", goal set of {} cells", g.len()),
+                None => String::new(),
+            };
             println!(
-                "  robot       {:<12} {:>6} cells  speed {} m/s",
+                "  robot       {:<12} {:>6} cells  speed {} m/s{goals}",
                 r.name, r.cells, r.speed
             );
         }

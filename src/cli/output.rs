@@ -147,4 +147,9 @@ pub(crate) struct InspectRobot {
     #[serde(skip_serializing_if = "Option::is_none")]
     #[schemars(with = "usize")]
     pub roadmap_edges: Option<usize>,
+    /// Tables with goal sets (free motion): the cells of the robot's goal
+    /// set, ascending (`goal_cell` is the designated one among them).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    #[schemars(with = "Vec<u32>")]
+    pub goal_set: Option<Vec<u32>>,
 }
