@@ -1100,3 +1100,11 @@ fn workspace_without_free_motion_robots_is_rejected() {
         &["lattice: ", "only free-motion robots"],
     );
 }
+
+#[test]
+fn free_lattices_with_more_cells_than_a_table_records_are_rejected_with_the_counts() {
+    solve_fixture_is_rejected(
+        "free-too-many-cells.json",
+        &["robots: ", "90000 cells in all", "r0: 90000", "at most 65536"],
+    );
+}

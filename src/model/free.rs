@@ -34,6 +34,11 @@ use crate::model::scenario::{GoalRegionFile, LatticeKind, Problem, WorkspaceFile
 /// (points looked at, cells or not).
 pub const MAX_LATTICE_POINTS: u64 = 1 << 21;
 
+/// The most cells the lattices of one scenario may hold in all: a table
+/// records every cell and step of each lattice (about 220 bytes a cell), in
+/// a section readers accept up to 16 MiB.
+pub const MAX_FREE_CELLS: u64 = 1 << 16;
+
 /// A lattice point on the boundary of a goal region (within this many
 /// metres) is inside it.
 pub const GOAL_TOLERANCE: Real = 1e-9;

@@ -770,6 +770,23 @@ pub(crate) fn validate(label: &str, raw: &ScenarioFile) -> Result<Scenario, Scen
                 ),
             );
         }
+        let total: u64 = cells.iter().sum();
+        if total > crate::model::free::MAX_FREE_CELLS {
+            let each: Vec<String> = robots
+                .iter()
+                .zip(&cells)
+                .map(|(r, c)| format!("{}: {c}", r.name))
+                .collect();
+            bad(
+                &mut problems,
+                "robots".into(),
+                format!(
+                    "the lattices hold {total} cells in all ({}); at most {} are supported, since a table records every cell's steps (raise dt or speed, or shrink the workspace)",
+                    each.join(", "),
+                    crate::model::free::MAX_FREE_CELLS
+                ),
+            );
+        }
         if problems.is_empty() {
             designate_goals(&mut robots);
         }

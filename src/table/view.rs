@@ -382,11 +382,17 @@ fn layout_from_parts(
             let range = s
                 .offset
                 .checked_add(s.len)
-                .filter(|e| *e <= body.len() as u64 && s.len <= MAX_META)
+                .filter(|e| *e <= body.len() as u64)
                 .map(|e| s.offset as usize..e as usize)
                 .ok_or_else(|| {
                     TableLoadError::Inconsistent("the \"roadmap\" section runs past the body".into())
                 })?;
+            if s.len > MAX_META {
+                return bad(format!(
+                    "the \"roadmap\" section holds {} bytes, more than the {MAX_META} a table may hold there",
+                    s.len
+                ));
+            }
             let (graphs, used): (Vec<RoadmapGeometry>, usize) = bincode::serde::decode_from_slice(
                 &body[range.clone()],
                 bincode::config::standard().with_limit::<{ 16 << 20 }>(),
@@ -418,11 +424,17 @@ fn layout_from_parts(
             let range = s
                 .offset
                 .checked_add(s.len)
-                .filter(|e| *e <= body.len() as u64 && s.len <= MAX_META)
+                .filter(|e| *e <= body.len() as u64)
                 .map(|e| s.offset as usize..e as usize)
                 .ok_or_else(|| {
                     TableLoadError::Inconsistent("the \"goal_sets\" section runs past the body".into())
                 })?;
+            if s.len > MAX_META {
+                return bad(format!(
+                    "the \"goal_sets\" section holds {} bytes, more than the {MAX_META} a table may hold there",
+                    s.len
+                ));
+            }
             let (sets, used): (Vec<Vec<u32>>, usize) = bincode::serde::decode_from_slice(
                 &body[range.clone()],
                 bincode::config::standard().with_limit::<{ 16 << 20 }>(),

@@ -4,7 +4,7 @@
 use std::io::{Seek, SeekFrom, Write};
 use std::path::Path as FsPath;
 
-use super::header::{pad8, Header, HEADER_LEN};
+use super::header::{pad8, Header, HEADER_LEN, MAX_META};
 use super::meta::{Section, TableMeta};
 use crate::model::cells::RoadmapGeometry;
 
@@ -126,6 +126,14 @@ pub fn write<W: Write + Seek>(mut out: W, parts: TableParts<'_>) -> std::io::Res
             .map_err(|e| std::io::Error::other(format!("cannot encode the roadmap section: {e}")))?,
         None => Vec::new(),
     };
+    // Readers refuse these sections beyond MAX_META: never write one.
+    if roadmap_bytes.len() as u64 > MAX_META {
+        return Err(std::io::Error::other(format!(
+            "the roadmap section would hold {} bytes (the robots' cell graphs, {} cells in all); a table holds at most {MAX_META}",
+            roadmap_bytes.len(),
+            cells_total
+        )));
+    }
     let goal_bytes = match (&parts.roadmaps, &parts.goal_sets) {
         (Some(_), Some(g)) => Some(
             bincode::serde::encode_to_vec(g, bincode::config::standard())
@@ -250,4 +258,67 @@ pub fn write_file(path: &FsPath, parts: TableParts<'_>) -> std::io::Result<u64> 
         let _ = std::fs::remove_file(&tmp);
     }
     result
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::cells::RoadmapGeometry;
+    use crate::model::scenario::{CollisionModel, LossConvention};
+    use crate::table::{ProblemKind, RobotMeta, ShapeMeta};
+
+    #[test]
+    fn a_roadmap_section_larger_than_readers_accept_is_not_written() {
+        let meta = TableMeta {
+            scenario: "big".into(),
+            scenario_hash: 0,
+            problem: ProblemKind::Roadmaps,
+            collision_model: CollisionModel::Synchronous,
+            loss: LossConvention::TimeAway,
+            dt: 1.0,
+            robots: vec![RobotMeta {
+                name: "r0".into(),
+                cells: 2,
+                speed: 1.0,
+                shape: ShapeMeta::Disc(0.1),
+                path: Vec::new(),
+            }],
+            weights: vec![1.0],
+            states: 2,
+            valid_states: 2,
+            entries: 0,
+            max_entries: 0,
+            collision_checks: 0,
+            build_seconds: 0.0,
+            built_by: String::new(),
+            sections: Vec::new(),
+        };
+        // One node name longer than the section may be.
+        let graph = RoadmapGeometry {
+            nodes: vec!["n".repeat(MAX_META as usize + 1)],
+            node_at: vec![[0.0, 0.0]],
+            edges: Vec::new(),
+            start: 0,
+            goal: 1,
+            step_offsets: vec![0, 0, 0],
+            steps: Vec::new(),
+        };
+        let parts = TableParts {
+            meta,
+            arrays: TableArrays {
+                robots: 1,
+                offsets: &[0, 0, 0],
+                losses: &[],
+                next: &[],
+                actions: &[],
+                valid_states: 2,
+                max_entries: 0,
+            },
+            poses: vec![vec![[0.0; 3]; 2]],
+            roadmaps: Some(vec![graph]),
+            goal_sets: None,
+        };
+        let err = write(std::io::Cursor::new(Vec::new()), parts).expect_err("refused");
+        assert!(err.to_string().contains("roadmap section would hold"), "{err}");
+    }
 }
