@@ -449,3 +449,54 @@ fn inspect_lists_each_goal_set_holding_the_designated_goal_cell() {
         serde_json::from_str(&harness::paracord_ok(&["inspect", &plain, "--json"])).expect("inspect JSON");
     assert!(out["robots"][0].get("goal_set").is_none(), "{out}");
 }
+
+#[test]
+fn a_goal_set_split_by_an_obstacle_ends_strategies_in_whichever_part_is_nearer() {
+    // One robot; its goal polygon holds the cells (2.5, 0.5) and (4.5, 0.5),
+    // split by an obstacle on (3.5, 0.5): no loss-free way joins them. The
+    // designated goal cell is (2.5, 0.5) (equally near the polygon's centre,
+    // lower number); from (5.5, 0.5) the minimal strategy stops at
+    // (4.5, 0.5) after one stage instead of going round, and at (4.5, 0.5)
+    // the robot is home: one halting entry, loss 0.
+    let json = r#"{
+      "name": "split-goal", "dt": 1.0, "lattice": "grid4",
+      "workspace": { "bounds": [[0, 0], [6, 2]], "obstacles": [[[3.2, 0], [3.8, 0], [3.8, 1.0], [3.2, 1.0]]] },
+      "robots": [ { "name": "r", "shape": { "disc": { "radius": 0.3 } }, "speed": 1.0, "start": [0.5, 0.5],
+                    "goal": { "polygon": [[2.2, 0.2], [4.8, 0.2], [4.8, 0.8], [2.2, 0.8]] } } ]
+    }"#;
+    let case = Case::new(json).expect("builds");
+    case.run(|c| c.check_lattices()).unwrap_or_else(|e| panic!("{e}"));
+    let view = case.view();
+    let cell_at = |x: f64, y: f64| {
+        (0..view.meta().robots[0].cells)
+            .find(|&c| {
+                let p = view.pose(0, c);
+                (p[0] - x).abs() < 1e-9 && (p[1] - y).abs() < 1e-9
+            })
+            .expect("a cell there")
+    };
+    assert_eq!(view.goal_cell(0), cell_at(2.5, 0.5));
+    let walk = |x: f64, y: f64| {
+        let s = view.state_index(&[cell_at(x, y)]).expect("a state");
+        select::all_from(&view, s).expect("walks")
+    };
+    let from_start = walk(0.5, 0.5);
+    assert_eq!(from_start.len(), 1);
+    assert_eq!(from_start[0].losses, [2]);
+    assert_eq!(
+        view.cell_of(*from_start[0].states.last().expect("a state"), 0),
+        cell_at(2.5, 0.5)
+    );
+    let from_right = walk(5.5, 0.5);
+    assert_eq!(from_right.len(), 1);
+    assert_eq!(from_right[0].losses, [1]);
+    assert_eq!(from_right[0].states.len(), 2);
+    assert_eq!(view.cell_of(from_right[0].states[1], 0), cell_at(4.5, 0.5));
+    let home = walk(4.5, 0.5);
+    assert_eq!(home.len(), 1);
+    assert_eq!((home[0].losses.clone(), home[0].states.len()), (vec![0], 1));
+    for own in [[0usize], [5]] {
+        case.run(|c| c.check_pareto(&own))
+            .unwrap_or_else(|e| panic!("{e}"));
+    }
+}
