@@ -387,7 +387,11 @@ fn probe_state(view: &TableView<'_>, s: u64, weightings: &[Vec<f64>], strict: bo
                 let c2 = view.entry_count(s2).expect("follow checked the successor's list");
                 assert!(e2 < c2, "continuation {e2} of {c2}");
             }
-            Ok(None) => assert_eq!(s, view.goal_state(), "only the goal's entry halts everyone"),
+            // With goal sets, any joint goal state may be home.
+            Ok(None) => assert!(
+                view.is_goal_state(s),
+                "only a goal's entry halts everyone (state {s})"
+            ),
             Err(err) => {
                 assert!(!strict, "a built table: state {s} entry {e}: {err}");
                 let _ = err.to_string();
@@ -437,14 +441,13 @@ fn probe_state(view: &TableView<'_>, s: u64, weightings: &[Vec<f64>], strict: bo
                 assert_eq!(walks.len() as u64, count);
                 for (e, w) in walks.iter().enumerate() {
                     assert_eq!(w.states.first(), Some(&s));
-                    assert_eq!(
-                        w.states.last(),
-                        Some(&view.goal_state()),
-                        "a walk ends at the goal"
-                    );
+                    let last = *w.states.last().expect("a walk has states");
+                    assert!(view.is_goal_state(last), "a walk ends at a goal (state {last})");
+                    // Moves inside goal sets are free, so only without them
+                    // does every stage of a walk cost someone.
                     let sum: u64 = w.losses.iter().map(|&l| l as u64).sum();
                     assert!(
-                        w.states.len() as u64 - 1 <= sum,
+                        view.goal_sets().is_some() || w.states.len() as u64 - 1 <= sum,
                         "a walk takes at most its losses' sum"
                     );
                     assert!(w.states.iter().all(|&x| x < states));

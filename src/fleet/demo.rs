@@ -248,6 +248,11 @@ pub fn run(opts: &DemoOptions) -> Result<RunReport, DemoError> {
     };
     let meta = view.meta().clone();
     let goal: Vec<u32> = (0..meta.robots.len()).map(|i| view.goal_cell(i)).collect();
+    // A robot is home anywhere in its goal set (free motion), else at its goal cell.
+    let goal_sets: Vec<Vec<u32>> = match view.goal_sets() {
+        Some(sets) => sets.to_vec(),
+        None => goal.iter().map(|&g| vec![g]).collect(),
+    };
     drop(view);
 
     let exe = std::env::current_exe().map_err(io("finding the paracord executable"))?;
@@ -399,7 +404,7 @@ pub fn run(opts: &DemoOptions) -> Result<RunReport, DemoError> {
             .write(p)
             .map_err(io(format!("writing the trace {}", p.display())))?;
     }
-    let report = report::build(&meta, &goal, &fleet_name, &planned, &rec);
+    let report = report::build(&meta, &goal, &goal_sets, &fleet_name, &planned, &rec);
     let _ = std::fs::remove_file(&table_path);
     Ok(report)
 }

@@ -191,11 +191,13 @@ impl Track {
 }
 
 /// Builds the report of a recorded run of the fleet described by `meta`
-/// (robot i's goal cell `goals[i]`), whose selected strategy at the start had
-/// losses `planned`.
+/// (robot i's goal cell `goals[i]`, its goal set `goal_sets[i]`: the cells
+/// where it is home, `[goals[i]]` but for free motion), whose selected
+/// strategy at the start had losses `planned`.
 pub(crate) fn build(
     meta: &TableMeta,
     goals: &[u32],
+    goal_sets: &[Vec<u32>],
     fleet: &str,
     planned: &[u32],
     rec: &Recording,
@@ -211,6 +213,7 @@ pub(crate) fn build(
     let mut robots = Vec::with_capacity(n);
     for (i, rm) in meta.robots.iter().enumerate() {
         let goal = goals.get(i).copied().unwrap_or(rm.cells - 1);
+        let home = |c: u32| goal_sets.get(i).map_or(c == goal, |set| set.contains(&c));
         let mine: Vec<&Progress> = rec.progress.iter().filter(|p| p.robot as usize == i).collect();
         // Where the robot was at the end of every stage it reported (stage 0: the start).
         let mut at_end: std::collections::BTreeMap<u64, &Progress> = std::collections::BTreeMap::new();
@@ -223,11 +226,11 @@ pub(crate) fn build(
         // At its goal for good from this stage on (on a roadmap a robot may
         // pass its goal, or leave it to make way, and come back).
         let home_from = match at_end.iter().next_back() {
-            Some((_, p)) if p.cell == goal => Some(
+            Some((_, p)) if home(p.cell) => Some(
                 at_end
                     .iter()
                     .rev()
-                    .find(|(_, p)| p.cell != goal)
+                    .find(|(_, p)| !home(p.cell))
                     .map_or(0, |(k, _)| k + 1),
             ),
             _ => None,
@@ -240,8 +243,8 @@ pub(crate) fn build(
             crate::model::scenario::LossConvention::Arrival => k as u32,
             crate::model::scenario::LossConvention::TimeAway => (1..=k)
                 .filter(|s| {
-                    !(at_end.get(&(s - 1)).is_some_and(|p| p.cell == goal)
-                        && at_end.get(s).is_some_and(|p| p.cell == goal))
+                    !(at_end.get(&(s - 1)).is_some_and(|p| home(p.cell))
+                        && at_end.get(s).is_some_and(|p| home(p.cell)))
                 })
                 .count() as u32,
         });
@@ -255,7 +258,7 @@ pub(crate) fn build(
             .filter(|c| {
                 c.kind == crate::fleet::ipc::command_kind::HALT
                     && c.stage <= arrived_stage
-                    && c.from_cell != goal
+                    && !home(c.from_cell)
             })
             .count() as u32;
         // Waiting at a boundary: from our report of stage k to our command for k+1.
@@ -621,7 +624,7 @@ mod tests {
     }
 
     fn report(rec: &Recording) -> RunReport {
-        build(&meta(), &[8, 8], "unit", &[8, 8], rec)
+        build(&meta(), &[8, 8], &[vec![8], vec![8]], "unit", &[8, 8], rec)
     }
 
     #[test]
