@@ -679,7 +679,7 @@ fn table_samples_of_another_scenario_or_an_old_version_are_ignored() {
     fleet.wait_log(
         &mut peer,
         &execs(&table),
-        "table version 1 ignored: this executor runs version 1",
+        "table version 1 published again (a restarted publisher, or another process); keeping the one attached",
     );
     // A replacement request naming another scenario's table, sent as a raw
     // control message (not through `publish --replace`, which checks it).

@@ -258,7 +258,7 @@ pub fn run(opts: &ExecOptions) -> Result<ExecExit, ExecutorError> {
                 Ok(t) if t.version() == table.version() => gate.complain(
                     Complaint::Table,
                     format_args!(
-                        "table version {} published again (a restarted publisher); keeping the one attached",
+                        "table version {} published again (a restarted publisher, or another process); keeping the one attached",
                         t.version()
                     ),
                 ),
