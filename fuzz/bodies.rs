@@ -1423,15 +1423,22 @@ pub fn messages(data: &[u8]) {
             // gives it its executor's last command (or an arbitrary one).
             17 => {
                 let here = (robots[r].tracker.stage_done(), robots[r].tracker.cell());
+                let prev = progress_log
+                    .iter()
+                    .rev()
+                    .find(|p| p.robot as usize == r)
+                    .map_or(here.1, |p| p.prev_cell);
                 let resume = if inp.u8() & 1 == 0 {
                     Some(Resume {
                         stage_done: here.0,
                         cell: here.1,
+                        prev_cell: prev,
                     })
                 } else {
                     Some(Resume {
                         stage_done: inp.u64_near(here.0),
                         cell: inp.u64_near(here.1 as u64) as u32,
+                        prev_cell: inp.u64_near(prev as u64) as u32,
                     })
                 };
                 let last = if inp.u8() & 1 == 0 {

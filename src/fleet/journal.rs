@@ -102,6 +102,8 @@ pub struct TrackerState {
     pub stage_done: u64,
     /// The cell it is at (or left, when halted between cells).
     pub cell: u32,
+    /// The cell the last stage finished began from.
+    pub prev_cell: u32,
     /// Process id of the tracker that wrote this.
     pub pid: u32,
 }

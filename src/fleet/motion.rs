@@ -199,14 +199,18 @@ pub enum TrackOutput {
     Note(TrackNote),
 }
 
-/// Where a restarted tracker's robot is: the last stage it finished and
-/// the cell it is at (the cell it left, if it was halted between cells).
+/// Where a restarted tracker's robot is: the last stage it finished, the
+/// cell it is at (the cell it left, if it was halted between cells) and the
+/// cell that stage began from (the executors read the joint state at a
+/// boundary from it when this robot is a stage ahead).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Resume {
     /// Last stage finished.
     pub stage_done: u64,
     /// Cell.
     pub cell: u32,
+    /// Cell the last stage finished began from.
+    pub prev_cell: u32,
 }
 
 /// Something worth a log line.
@@ -319,10 +323,12 @@ impl TrackerMachine {
         };
         // A journal of another table (a cell past the last, a stage no run
         // reaches) is not this robot's: start afresh.
-        if let Some(r) = resume.filter(|r| r.cell <= last && r.stage_done <= crate::fleet::ipc::MAX_STAGE) {
+        if let Some(r) = resume
+            .filter(|r| r.cell <= last && r.prev_cell <= last && r.stage_done <= crate::fleet::ipc::MAX_STAGE)
+        {
             m.stage_done = r.stage_done;
             m.cell = r.cell;
-            m.prev_cell = m.cell;
+            m.prev_cell = r.prev_cell;
             out(TrackOutput::Note(TrackNote::Resuming {
                 cell: m.cell,
                 stage_done: m.stage_done,
@@ -761,6 +767,7 @@ mod tests {
         let resume = Resume {
             stage_done: 2,
             cell: 2,
+            prev_cell: 1,
         };
         let (mut m, out) = machine(&view, Faults::default(), Some(resume));
         assert!(out.iter().any(|o| matches!(
@@ -771,7 +778,11 @@ mod tests {
             })
         )));
         let first = progress(&out);
-        assert_eq!((first[0].stage_done, first[0].cell), (2, 2), "{first:?}");
+        assert_eq!(
+            (first[0].stage_done, first[0].cell, first[0].prev_cell),
+            (2, 2, 1),
+            "{first:?}"
+        );
         assert_eq!((m.stage_done(), m.cell()), (2, 2));
         // The command history still holds stage 2's command (done): ignored.
         m.command(advance(2, 1, &view));
@@ -790,6 +801,7 @@ mod tests {
         let far = Resume {
             stage_done: 2,
             cell: 10_000,
+            prev_cell: 1,
         };
         let (m, out) = machine(&view, Faults::default(), Some(far));
         assert!(!out

@@ -666,6 +666,7 @@ fn one_run(view: &TableView<'_>, p: &Prepared, seed: u64) -> RunOutcome {
                 let resume = Resume {
                     stage_done: newest[i].stage_done,
                     cell: newest[i].cell,
+                    prev_cell: newest[i].prev_cell,
                 };
                 tracker_down = Some((i, tick + down, resume));
                 tracker_crash = None;

@@ -290,10 +290,13 @@ impl FleetView {
         for r in 0..self.robots {
             let p = self.latest[r].as_ref()?;
             // MOVING with stage_done k has finished stage k and started k+1,
-            // from the cell it reports; HALTED stopped between cells.
-            if p.status == progress_status::HALTED {
-                return None;
-            }
+            // from the cell it reports. HALTED stopped between cells on
+            // stage k+1 and reports the cell it began it from: it stands at
+            // boundary k, where the only decisions are those for stage k+1,
+            // made already by every executor that was running (the same
+            // ones: they are a function of the boundary); an executor
+            // restarted meanwhile makes its own again and sends it, and its
+            // halted robot goes on.
             lo = lo.min(p.stage_done);
             hi = hi.max(p.stage_done);
         }

@@ -123,6 +123,7 @@ pub fn run(opts: &TrackOptions) -> Result<(), TrackerError> {
             robot: opts.robot.clone(),
             stage_done: 0,
             cell: 0,
+            prev_cell: 0,
             pid: std::process::id(),
         },
     };
@@ -196,6 +197,7 @@ impl Outbox<'_> {
                 // killed after this report resumes from it.
                 self.state.stage_done = p.stage_done;
                 self.state.cell = p.cell;
+                self.state.prev_cell = p.prev_cell;
                 if let Err(e) = self.journal.save(&self.state) {
                     say(self.robot, format_args!("{e}"));
                 }
@@ -247,5 +249,6 @@ fn resume_from(journal: &Journal, opts: &TrackOptions, scenario_hash: u64) -> Op
     Some(Resume {
         stage_done: state.stage_done,
         cell: state.cell,
+        prev_cell: state.prev_cell,
     })
 }
