@@ -100,22 +100,7 @@ fn wait(
     limit: Duration,
     cond: impl Fn(&Observer) -> bool,
 ) {
-    let deadline = Instant::now() + limit;
-    loop {
-        obs.pump();
-        poses.pump();
-        if cond(obs) {
-            return;
-        }
-        fleet.check_running();
-        if Instant::now() > deadline {
-            fleet.fail(&format!(
-                "watchdog: {what} did not happen within {limit:?}; latest progress {:?}",
-                obs.latest
-            ));
-        }
-        std::thread::sleep(Duration::from_millis(10));
-    }
+    fleet.wait_for_pumping(obs, || poses.pump(), what, limit, cond);
 }
 
 /// State files of `fleet` (publisher and tracker journals).

@@ -256,9 +256,23 @@ impl Fleet {
         limit: Duration,
         cond: impl Fn(&Observer) -> bool,
     ) {
+        self.wait_for_pumping(obs, || {}, what, limit, cond);
+    }
+
+    /// [`Fleet::wait_for`], calling `pump` on every poll too (to drain
+    /// another subscriber of the test).
+    pub fn wait_for_pumping(
+        &mut self,
+        obs: &mut Observer,
+        mut pump: impl FnMut(),
+        what: &str,
+        limit: Duration,
+        cond: impl Fn(&Observer) -> bool,
+    ) {
         let deadline = Instant::now() + limit;
         loop {
             obs.pump();
+            pump();
             if cond(obs) {
                 return;
             }
