@@ -409,9 +409,15 @@ fn a_fleet_killed_without_cleanup_fails_the_leftover_check() {
     };
     let node = format!("node paracord.{name}.publisher (dead)");
     let service = format!("service paracord/{name}/table");
+    let journal = format!("{name}.publisher.json");
     assert!(
-        message.contains(&node) && message.contains(&service),
-        "the leftover check did not name {node:?} and {service:?}:\n{message}"
+        message.contains(&node) && message.contains(&service) && message.contains(&journal),
+        "the leftover check did not name {node:?}, {service:?} and {journal:?}:\n{message}"
+    );
+    let journals = paracord::fleet::journal::journals_of(&name);
+    assert!(
+        journals.is_empty(),
+        "the publisher's journal was not removed after the report"
     );
     let again = harness::one_fleet_at_a_time();
     let left: Vec<(String, bool)> = fleet_nodes(&name);

@@ -717,6 +717,17 @@ pub fn iceoryx2_services(prefix: &str) -> Vec<String> {
 
 impl FleetLock {
     /// What the fleets named by this guard left behind (empty: nothing).
+    /// Removes the journals the fleets' killed daemons left (as `paracord
+    /// stop` would).
+    fn remove_state_files(&self) {
+        let names = self.names.lock().unwrap_or_else(|e| e.into_inner()).clone();
+        for f in &names {
+            for (_, journal) in paracord::fleet::journal::journals_of(f) {
+                let _ = journal.remove();
+            }
+        }
+    }
+
     fn leftovers(&self) -> Vec<String> {
         let names = self.names.lock().unwrap_or_else(|e| e.into_inner()).clone();
         let mut found = Vec::new();
@@ -773,6 +784,7 @@ impl Drop for FleetLock {
             // A failed test's daemons were killed: remove what they left, so
             // that one failure does not leave the root dirty for the rest.
             clean_dead_nodes();
+            self.remove_state_files();
             return;
         }
         let deadline = Instant::now() + LEFTOVER_PATIENCE;
@@ -785,6 +797,7 @@ impl Drop for FleetLock {
                 let names = self.names.lock().unwrap_or_else(|e| e.into_inner()).clone();
                 // Reported, then removed, so later tests start clean.
                 clean_dead_nodes();
+                self.remove_state_files();
                 panic!(
                     "fleets {names:?} left iceoryx2 resources behind under {} ({LEFTOVER_PATIENCE:?} after the \
                      test):\n  {}",
