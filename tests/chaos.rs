@@ -26,7 +26,7 @@ mod rng;
 use std::time::{Duration, Instant};
 
 use fleet::*;
-use harness::FleetLock;
+use harness::{state_files, FleetLock};
 use iceoryx2::prelude::*;
 use paracord::fleet::ipc::{self, PoseReport, Receiver};
 use paracord::fleet::journal::STATE_DIR;
@@ -101,18 +101,6 @@ fn wait(
     cond: impl Fn(&Observer) -> bool,
 ) {
     fleet.wait_for_pumping(obs, || poses.pump(), what, limit, cond);
-}
-
-/// State files of `fleet` (publisher and tracker journals).
-fn state_files(fleet: &str) -> Vec<String> {
-    std::fs::read_dir(STATE_DIR)
-        .map(|d| {
-            d.flatten()
-                .map(|e| e.file_name().to_string_lossy().to_string())
-                .filter(|n| n.starts_with(&format!("{fleet}.")))
-                .collect()
-        })
-        .unwrap_or_default()
 }
 
 /// One seeded run: which process was killed, when, for how long.

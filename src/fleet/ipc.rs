@@ -573,19 +573,7 @@ pub fn live_roles(fleet: &str) -> Vec<String> {
 
 /// Whether a node named `paracord.FLEET.ROLE` is alive.
 pub fn node_alive(fleet: &str, role: &str) -> bool {
-    let want = format!("paracord.{fleet}.{role}");
-    let mut alive = false;
-    let _ = Node::<Svc>::list(&config(), |state| {
-        if let NodeState::Alive(view) = state {
-            if let Some(d) = iceoryx2::node::NodeView::details(&view) {
-                if d.name().as_str() == want {
-                    alive = true;
-                }
-            }
-        }
-        CallbackProgression::Continue
-    });
-    alive
+    live_roles(fleet).iter().any(|r| r == role)
 }
 
 /// Publishes the fleet's table: each version is one shared-memory sample,

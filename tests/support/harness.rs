@@ -739,13 +739,11 @@ impl FleetLock {
                 found.push(format!("service {service}"));
             }
             // State files of the fleet's publisher and trackers.
-            if let Ok(dir) = std::fs::read_dir(paracord::fleet::journal::STATE_DIR) {
-                for e in dir.flatten() {
-                    let name = e.file_name().to_string_lossy().to_string();
-                    if name.starts_with(&format!("{f}.")) {
-                        found.push(format!("state file {}", e.path().display()));
-                    }
-                }
+            for name in state_files(f) {
+                found.push(format!(
+                    "state file {}/{name}",
+                    paracord::fleet::journal::STATE_DIR
+                ));
             }
         }
         if found.is_empty() && !any_node_alive() {
@@ -757,6 +755,18 @@ impl FleetLock {
         }
         found
     }
+}
+
+/// The names of every file of `fleet` under the journals' directory.
+pub fn state_files(fleet: &str) -> Vec<String> {
+    std::fs::read_dir(paracord::fleet::journal::STATE_DIR)
+        .map(|d| {
+            d.flatten()
+                .map(|e| e.file_name().to_string_lossy().to_string())
+                .filter(|n| n.starts_with(&format!("{fleet}.")))
+                .collect()
+        })
+        .unwrap_or_default()
 }
 
 /// Removes the resources of every dead iceoryx2 node under the root (as
