@@ -6,8 +6,11 @@ use crate::cspace::fixed_path::{self as cspace, CSpace, CspaceStats};
 use crate::cspace::roadmap::RoadmapSpace;
 use crate::model::scenario::{LossConvention, Scenario};
 use crate::progress::Progress;
+use crate::solver::navigation::NavSolution;
 use crate::solver::{self, Solution, SolveError};
-use crate::table::{ProblemKind, RobotMeta, ShapeMeta, TableArrays, TableMeta, TableParts};
+use crate::table::{
+    NavArrays, ProblemKind, RobotMeta, ShapeMeta, TableArrays, TableBody, TableMeta, TableParts,
+};
 
 /// How to run a build.
 #[derive(Clone, Copy, Debug, Default)]
@@ -25,13 +28,66 @@ pub enum Space {
     Roadmaps(RoadmapSpace),
 }
 
+/// What the DP produced: the complete sets of minimal strategies, or (for
+/// a scenario with an `objective`) one weighted navigation function.
+#[derive(Debug)]
+pub enum Solved {
+    /// The Pareto table's arrays.
+    Strategies(Solution),
+    /// The navigation function's arrays.
+    Navigation(NavSolution),
+}
+
+impl Solved {
+    /// Entries: minimal strategies summed over states (navigation function:
+    /// the states it reaches, one strategy each).
+    pub fn entries(&self) -> u64 {
+        match self {
+            Solved::Strategies(s) => s.entries(),
+            Solved::Navigation(n) => n.reached,
+        }
+    }
+
+    /// States whose robots are clear of each other.
+    pub fn valid_states(&self) -> u64 {
+        match self {
+            Solved::Strategies(s) => s.valid_states,
+            Solved::Navigation(n) => n.valid_states,
+        }
+    }
+
+    /// The most strategies at one state.
+    pub fn max_entries(&self) -> u32 {
+        match self {
+            Solved::Strategies(s) => s.max_entries,
+            Solved::Navigation(n) => (n.reached > 0) as u32,
+        }
+    }
+
+    /// Cells per robot.
+    pub fn cells(&self) -> &[u32] {
+        match self {
+            Solved::Strategies(s) => &s.cells,
+            Solved::Navigation(n) => &n.cells,
+        }
+    }
+
+    /// Strategies from joint state `state`.
+    pub fn strategies_at(&self, state: usize) -> u64 {
+        match self {
+            Solved::Strategies(s) => (s.offsets[state + 1] - s.offsets[state]) as u64,
+            Solved::Navigation(n) => (n.cost[state] != solver::navigation::UNREACHABLE) as u64,
+        }
+    }
+}
+
 /// The result of a build, before it is written anywhere.
 #[derive(Debug)]
 pub struct Built {
     /// The coordination space (cells and pairwise tables).
     pub space: Space,
     /// The DP's arrays.
-    pub solution: Solution,
+    pub solution: Solved,
     /// Self-description for the table.
     pub meta: TableMeta,
     /// Seconds spent on the pairwise tables.
@@ -66,7 +122,16 @@ impl Built {
         };
         TableParts {
             meta: self.meta.clone(),
-            arrays: table_arrays(&self.solution),
+            arrays: match &self.solution {
+                Solved::Strategies(s) => TableBody::Strategies(table_arrays(s)),
+                Solved::Navigation(n) => TableBody::Navigation(NavArrays {
+                    weights: &n.weights,
+                    cost: &n.cost,
+                    policy: &n.policy,
+                    valid_states: n.valid_states,
+                    reached: n.reached,
+                }),
+            },
             poses,
             roadmaps,
             goal_sets,
@@ -119,13 +184,23 @@ pub fn build(
     let (space, t1, solution) = if scenario.is_roadmap() {
         let rs = crate::cspace::roadmap::build(scenario, options.threads, progress);
         let t1 = Instant::now();
-        let solution = solver::roadmap::solve(&rs, scenario.loss, progress)?;
+        let solution = match &scenario.objective {
+            None => Solved::Strategies(solver::roadmap::solve(&rs, scenario.loss, progress)?),
+            Some(weights) => {
+                Solved::Navigation(solver::navigation::solve(&rs, scenario.loss, weights, progress)?)
+            }
+        };
         (Space::Roadmaps(rs), t1, solution)
+    } else if scenario.objective.is_some() {
+        return Err(SolveError::Unsupported(
+            "a navigation function needs robots on roadmaps or in free motion; these are on fixed paths"
+                .into(),
+        ));
     } else {
         let cs = cspace::build(scenario, options.threads, progress)
             .map_err(|e| SolveError::Unsupported(e.to_string()))?;
         let t1 = Instant::now();
-        let solution = solver::fixed_path::solve(&cs, progress)?;
+        let solution = Solved::Strategies(solver::fixed_path::solve(&cs, progress)?);
         (Space::FixedPaths(cs), t1, solution)
     };
     let t2 = Instant::now();
@@ -176,11 +251,15 @@ pub fn build(
                 },
             })
             .collect(),
-        weights: scenario.weights.clone(),
+        // A navigation function's table records the weights it was built for.
+        weights: match &scenario.objective {
+            Some(w) => w.iter().map(|x| *x as f64).collect(),
+            None => scenario.weights.clone(),
+        },
         states,
-        valid_states: solution.valid_states,
+        valid_states: solution.valid_states(),
         entries: solution.entries(),
-        max_entries: solution.max_entries,
+        max_entries: solution.max_entries(),
         collision_checks: stats.collision_checks,
         build_seconds: (t2 - t0).as_secs_f64(),
         built_by: format!("paracord {}", env!("CARGO_PKG_VERSION")),

@@ -75,6 +75,10 @@ pub(crate) enum Command {
         /// Print a JSON summary on stdout instead of text; no progress bar.
         #[arg(long)]
         json: bool,
+        /// Build the weighted navigation function for these whole weights
+        /// (`1,2`) instead of the Pareto table (overrides the scenario's `objective`).
+        #[arg(long, value_name = "BETAS")]
+        weights: Option<String>,
     },
     /// Print the minimal strategies from the start (or another) joint state.
     Solve {
@@ -297,7 +301,8 @@ pub(crate) fn run(cli: Cli) -> Result<i32> {
             output,
             threads,
             json,
-        } => cmd_build(&scenario, &output, threads, json),
+            weights,
+        } => cmd_build(&scenario, &output, threads, json, weights.as_deref()),
         Command::Solve {
             input,
             json,
@@ -584,25 +589,45 @@ fn cmd_import_movingai(
     Ok(0)
 }
 
-fn cmd_build(scenario_file: &Path, output: &Path, threads: usize, json: bool) -> Result<i32> {
-    let scenario = scenario::load(scenario_file)?;
+fn cmd_build(
+    scenario_file: &Path,
+    output: &Path,
+    threads: usize,
+    json: bool,
+    weights: Option<&str>,
+) -> Result<i32> {
+    let mut scenario = scenario::load(scenario_file)?;
+    if let Some(text) = weights {
+        let w = select::parse_weights(text).map_err(|e| anyhow::anyhow!("--weights {text}: {e}"))?;
+        select::check_weights(&w, scenario.robots.len())
+            .map_err(|e| anyhow::anyhow!("--weights {text}: {e}"))?;
+        let mut problems = Vec::new();
+        let whole = scenario::objective_weights(&w, &mut problems);
+        match (whole, problems.first()) {
+            (Some(w), _) => scenario.objective = Some(w),
+            (None, Some(p)) => anyhow::bail!(
+                "--weights {text}: {}",
+                p.message.replace("must be", "each weight must be")
+            ),
+            (None, None) => anyhow::bail!("--weights {text}: not whole weights"),
+        }
+    }
     let built = build_scenario(&scenario, threads, json)?;
     let t = std::time::Instant::now();
     let bytes = table::write_file(output, built.parts())
         .with_context(|| format!("{}: cannot write the table", output.display()))?;
     let write_seconds = t.elapsed().as_secs_f64();
     let sol = &built.solution;
-    let start = built.start_state() as usize;
-    let start_strategies = (sol.offsets[start + 1] - sol.offsets[start]) as u64;
+    let start_strategies = sol.strategies_at(built.start_state() as usize);
     let summary = BuildSummary {
         scenario: &scenario.name,
         table: output.display().to_string(),
         robots: scenario.robots.iter().map(|r| r.name.as_str()).collect(),
-        cells: sol.cells.clone(),
+        cells: sol.cells().to_vec(),
         states: built.meta.states,
-        valid_states: sol.valid_states,
+        valid_states: sol.valid_states(),
         entries: sol.entries(),
-        max_entries_per_state: sol.max_entries,
+        max_entries_per_state: sol.max_entries(),
         bytes,
         bytes_per_state: bytes as f64 / built.meta.states as f64,
         collision_checks: built.cspace_stats().collision_checks,

@@ -12,6 +12,7 @@
 use super::{parallel_map, thread_count};
 use crate::cspace::fixed_path::CspaceStats;
 use crate::model::geometry::{self, CheckStats, Motion, Shape};
+use crate::model::math::{Real, TOUCH_TOLERANCE};
 use crate::model::scenario::{CollisionModel, Route, Scenario};
 use crate::progress::Progress;
 
@@ -51,6 +52,8 @@ pub struct RoadmapSpace {
     pub goal_sets: Vec<Vec<u32>>,
     /// One table per pair i < j, in order (0,1), (0,2), .., (1,2), ..
     pub pairs: Vec<MotionPairs>,
+    /// Per robot, the largest distance of a body point from its reference point.
+    pub reach: Vec<Real>,
     /// What the build counted.
     pub stats: CspaceStats,
 }
@@ -104,6 +107,107 @@ fn motions_of(g: &CellGraph) -> Motions {
     m
 }
 
+/// The motions of one robot bucketed by the centre of their bounding
+/// circles, to find those that can meet a given motion of another robot.
+struct Near {
+    /// Bucket side: at least the largest distance at which two motions' bodies can meet.
+    side: Real,
+    lo: [Real; 2],
+    dims: [usize; 2],
+    /// Motions per bucket, row by row, in ascending motion order.
+    start: Vec<u32>,
+    members: Vec<u32>,
+    /// Per motion: its circle's centre and radius grown by the body's reach.
+    circles: Vec<([Real; 2], Real)>,
+}
+
+impl Near {
+    /// Buckets `motions` of a body of reach `reach`, for queries by motions
+    /// whose circle radius plus reach is at most `other`.
+    fn new(motions: &[Motion], reach: Real, other: Real) -> Near {
+        let circles: Vec<([Real; 2], Real)> = motions
+            .iter()
+            .map(|m| {
+                let (c, r) = m.bounds();
+                ([c.x, c.y], r + reach)
+            })
+            .collect();
+        let own = circles.iter().map(|c| c.1).fold(0.0, Real::max);
+        let side = (own + other).max(1e-9) * (1.0 + 1e-9) + TOUCH_TOLERANCE;
+        let mut lo = [Real::INFINITY; 2];
+        let mut hi = [Real::NEG_INFINITY; 2];
+        for (c, _) in &circles {
+            for k in 0..2 {
+                lo[k] = lo[k].min(c[k]);
+                hi[k] = hi[k].max(c[k]);
+            }
+        }
+        if circles.is_empty() {
+            lo = [0.0; 2];
+            hi = [0.0; 2];
+        }
+        // Far-flung coordinates would need too many buckets: cap each axis.
+        let dims = [0, 1].map(|k| (((hi[k] - lo[k]) / side) as usize + 1).min(4096));
+        let side_k = [0, 1].map(|k| side.max((hi[k] - lo[k]) / dims[k] as Real));
+        let side = side_k[0].max(side_k[1]);
+        let dims = [0, 1].map(|k| (((hi[k] - lo[k]) / side) as usize + 1).min(4096));
+        let bucket = |c: &[Real; 2]| -> usize {
+            let x = (((c[0] - lo[0]) / side) as usize).min(dims[0] - 1);
+            let y = (((c[1] - lo[1]) / side) as usize).min(dims[1] - 1);
+            y * dims[0] + x
+        };
+        let mut count = vec![0u32; dims[0] * dims[1] + 1];
+        for (c, _) in &circles {
+            count[bucket(c) + 1] += 1;
+        }
+        for k in 1..count.len() {
+            count[k] += count[k - 1];
+        }
+        let mut fill = count.clone();
+        let mut members = vec![0u32; circles.len()];
+        for (m, (c, _)) in circles.iter().enumerate() {
+            let b = bucket(c);
+            members[fill[b] as usize] = m as u32;
+            fill[b] += 1;
+        }
+        Near {
+            side,
+            lo,
+            dims,
+            start: count,
+            members,
+            circles,
+        }
+    }
+
+    /// Calls `f(b)` for every motion b whose body can meet that of motion
+    /// `m` (a body of reach `reach`), in ascending order of b.
+    fn each(&self, m: &Motion, reach: Real, mut f: impl FnMut(usize)) {
+        let (c, r) = m.bounds();
+        let (c, r) = ([c.x, c.y], r + reach);
+        let cell =
+            |k: usize| (((c[k] - self.lo[k]) / self.side).floor() as i64).clamp(-1, self.dims[k] as i64);
+        let (x, y) = (cell(0), cell(1));
+        let mut found: Vec<u32> = Vec::new();
+        for by in (y - 1).max(0)..=(y + 1).min(self.dims[1] as i64 - 1) {
+            for bx in (x - 1).max(0)..=(x + 1).min(self.dims[0] as i64 - 1) {
+                let b = by as usize * self.dims[0] + bx as usize;
+                for &other in &self.members[self.start[b] as usize..self.start[b + 1] as usize] {
+                    let (oc, or) = self.circles[other as usize];
+                    let d = (oc[0] - c[0]).hypot(oc[1] - c[1]);
+                    if d <= r + or + TOUCH_TOLERANCE {
+                        found.push(other);
+                    }
+                }
+            }
+        }
+        found.sort_unstable();
+        for b in found {
+            f(b as usize);
+        }
+    }
+}
+
 /// Builds each robot's cell graph and every pair's motion table on `threads`
 /// threads (0 = all cores). `scenario` must be a roadmap scenario.
 pub fn build(scenario: &Scenario, threads: usize, progress: &dyn Progress) -> RoadmapSpace {
@@ -155,15 +259,26 @@ pub fn build(scenario: &Scenario, threads: usize, progress: &dyn Progress) -> Ro
         let (mi, mj) = (&motions[i], &motions[j]);
         let (ci, cj) = (robots[i].cells() as usize, robots[j].cells() as usize);
         let (si, sj) = (shapes[i], shapes[j]);
-        // Static clearance of every cell pair first; every motion check reads it.
-        let mut free = vec![false; ci * cj];
+        // Only motions whose bodies' bounding circles meet are checked: every
+        // other pair is clear in every model (each body stays within its
+        // motion's circle, grown by the body's reach, throughout the stage).
+        let near_j = Near::new(
+            &mj.motion,
+            sj.reach(),
+            mi.motion.iter().map(|m| m.bounds().1).fold(0.0, Real::max) + si.reach(),
+        );
+        // Static clearance of the cell pairs that can touch; every motion check reads it.
+        let mut free = vec![true; ci * cj];
         for a in 0..ci {
-            for b in 0..cj {
-                free[a * cj + b] = geometry::static_clear(si, &robots[i].poses[a], sj, &robots[j].poses[b]);
-            }
+            near_j.each(&mi.motion[a], si.reach(), |b| {
+                if b < cj {
+                    free[a * cj + b] =
+                        geometry::static_clear(si, &robots[i].poses[a], sj, &robots[j].poses[b]);
+                    stats.collision_checks += 1;
+                    stats.geometry.distance_queries += 1;
+                }
+            });
         }
-        stats.collision_checks += (ci * cj) as u64;
-        stats.geometry.distance_queries += (ci * cj) as u64;
         let cols = mj.from.len();
         let total_rows = mi.from.len();
         // Rows of single moves first (delay_robust double moves read them).
@@ -173,13 +288,14 @@ pub fn build(scenario: &Scenario, threads: usize, progress: &dyn Progress) -> Ro
                 && free[ends_a.1 as usize * cj + ends_b.1 as usize]
                 && (a < ci && b < cj || geometry::sync_clear(si, &mi.motion[a], sj, &mj.motion[b], geo))
         };
-        let row = |a: usize, geo: &mut CheckStats| -> (Vec<bool>, u64) {
-            let mut out = vec![false; cols];
+        // One row: the motions of j that cannot share a stage with motion a.
+        let row = |a: usize, geo: &mut CheckStats| -> (Vec<u32>, u64) {
+            let mut clash = Vec::new();
             let mut checks = 0u64;
-            for (b, slot) in out.iter_mut().enumerate() {
+            near_j.each(&mi.motion[a], si.reach(), |b| {
                 let (a_moves, b_moves) = (a >= ci, b >= cj);
                 checks += (a_moves || b_moves) as u64;
-                *slot = if a_moves && b_moves {
+                let ok = if a_moves && b_moves {
                     match model {
                         CollisionModel::Synchronous => single(a, b, geo),
                         CollisionModel::DelayRobust => {
@@ -196,8 +312,11 @@ pub fn build(scenario: &Scenario, threads: usize, progress: &dyn Progress) -> Ro
                 } else {
                     single(a, b, geo)
                 };
-            }
-            (out, checks)
+                if !ok {
+                    clash.push(b as u32);
+                }
+            });
+            (clash, checks)
         };
         let (done, geos) = parallel_map(threads, total_rows, |a, geo: &mut CheckStats| {
             let r = row(a, geo);
@@ -207,14 +326,12 @@ pub fn build(scenario: &Scenario, threads: usize, progress: &dyn Progress) -> Ro
         for g in &geos {
             stats.geometry.add(g);
         }
-        let mut bits = vec![0u64; (total_rows * cols).div_ceil(64)];
-        for (a, (r, checks)) in done.into_iter().enumerate() {
+        let mut bits = vec![u64::MAX; (total_rows * cols).div_ceil(64)];
+        for (a, (clash, checks)) in done.into_iter().enumerate() {
             stats.collision_checks += checks;
-            for (b, ok) in r.into_iter().enumerate() {
-                if ok {
-                    let k = a * cols + b;
-                    bits[k >> 6] |= 1 << (k & 63);
-                }
+            for b in clash {
+                let k = a * cols + b as usize;
+                bits[k >> 6] &= !(1 << (k & 63));
             }
         }
         pairs.push(MotionPairs { i, j, cols, bits });
@@ -225,6 +342,7 @@ pub fn build(scenario: &Scenario, threads: usize, progress: &dyn Progress) -> Ro
         robots,
         goal_sets,
         pairs,
+        reach: shapes.iter().map(|s| s.reach()).collect(),
         stats,
     }
 }

@@ -20,6 +20,14 @@ pub enum ControlError {
     /// No table is being published for the fleet.
     #[error("fleet {0:?} has no table published (is `paracord publish` running?)")]
     NoFleet(String),
+    /// The fleet runs a navigation function, which has one strategy per state.
+    #[error("fleet {fleet:?} runs a navigation function built for weights {weights:?}: its strategies cannot be re-weighted while it runs; rebuild with `paracord build --weights` (or build the Pareto table) and publish that")]
+    FixedWeights {
+        /// Fleet name.
+        fleet: String,
+        /// The weights its table was built for.
+        weights: Vec<u32>,
+    },
     /// The fleet name is unusable.
     #[error(transparent)]
     BadFleet(#[from] crate::fleet::ipc::FleetNameError),
@@ -64,6 +72,12 @@ pub fn set_weights(
             Ok::<_, IpcError>(waited > Duration::from_secs(5))
         })?
         .ok_or_else(|| ControlError::NoFleet(fleet.into()))?;
+    if let Some(w) = table.layout().navigation() {
+        return Err(ControlError::FixedWeights {
+            fleet: fleet.into(),
+            weights: w.to_vec(),
+        });
+    }
     let names: Vec<String> = table
         .layout()
         .meta()

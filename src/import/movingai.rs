@@ -505,6 +505,7 @@ pub fn to_scenario(
         loss: Some(LossConvention::Arrival),
         workspace: None,
         lattice: None,
+        objective: None,
     })
 }
 

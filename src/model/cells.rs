@@ -158,6 +158,17 @@ impl RoadmapGeometry {
         self.step_offsets.len().saturating_sub(1) as u32
     }
 
+    /// How many action bytes a robot on this graph uses: 0 (halt) and one
+    /// per step out of its busiest cell. A navigation-function table packs
+    /// the robots' actions into one number in this radix (robot 0 most
+    /// significant).
+    pub fn action_radix(&self) -> u32 {
+        1 + (0..self.cells())
+            .map(|c| self.steps_from(c).len() as u32)
+            .max()
+            .unwrap_or(0)
+    }
+
     /// The steps out of cell `c` (empty for an unknown cell).
     pub fn steps_from(&self, c: u32) -> &[StepMeta] {
         let c = c as usize;

@@ -261,18 +261,6 @@ pub(crate) struct LatticeGraph {
     pub goals: Vec<usize>,
 }
 
-/// Largest distance of a body point from its reference point.
-fn reach(shape: &Shape) -> Real {
-    match shape.disc_radius() {
-        Some(r) => r,
-        None => shape
-            .polygon_vertices()
-            .iter()
-            .map(|p| p[0].hypot(p[1]))
-            .fold(0.0, Real::max),
-    }
-}
-
 /// Why a lattice point is not a cell.
 enum Blocked {
     Bounds,
@@ -409,7 +397,7 @@ pub(crate) fn lattice(
         );
         return None;
     }
-    let r = reach(shape);
+    let r = shape.reach();
     let [lo, hi] = ws.bounds;
     // A start whose body cannot be inside the bounds is no cell; saying so
     // first also keeps every lattice coordinate below within the span of

@@ -110,6 +110,11 @@ impl Shape {
         })
     }
 
+    /// Largest distance of a body point from the reference point.
+    pub(crate) fn reach(&self) -> Real {
+        self.reach
+    }
+
     /// The disc radius, if this is a disc.
     pub(crate) fn disc_radius(&self) -> Option<Real> {
         match &self.kind {
@@ -355,6 +360,12 @@ pub struct Motion {
 }
 
 impl Motion {
+    /// A circle holding the reference point throughout the stage: its
+    /// centre and radius (the body stays within radius + reach of the centre).
+    pub(crate) fn bounds(&self) -> (Point, Real) {
+        (self.center, self.radius)
+    }
+
     /// Holding still at `pose` for the whole stage.
     pub(crate) fn stationary(pose: Pose) -> Motion {
         Motion {

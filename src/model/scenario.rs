@@ -84,7 +84,23 @@ pub struct ScenarioFile {
     /// `hex` (6 headings), anchored at its start with spacing speed * dt.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub lattice: Option<LatticeKind>,
+    /// Build the paper's weighted navigation function for these weights
+    /// instead of the Pareto table (roadmap and free-motion scenarios, loss
+    /// `time_away`): one cost and one joint action per joint state.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub objective: Option<ObjectiveFile>,
 }
+
+/// What a navigation-function table minimises (docs/reference.md, "The navigation function").
+#[derive(Clone, Debug, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct ObjectiveFile {
+    /// One whole number 1..=10000 per robot: the table minimises Σ βᵢ·Lᵢ.
+    pub weights: Vec<f64>,
+}
+
+/// The largest weight of a navigation function (so that no cost overflows).
+pub const MAX_NAV_WEIGHT: u32 = 10_000;
 
 /// The workspace of free-motion robots (docs/reference.md, "Free-motion scenarios").
 #[derive(Clone, Debug, Serialize, Deserialize, JsonSchema)]
@@ -449,6 +465,9 @@ pub struct Scenario {
     pub loss: LossConvention,
     /// Default priorities, one per robot (all 1 when the file gives none).
     pub weights: Vec<Real>,
+    /// Weights of the navigation function to build instead of the Pareto
+    /// table (from `objective`, or `paracord build --weights`).
+    pub objective: Option<Vec<u32>>,
     /// FNV-1a hash of the canonical JSON of the file, recorded in tables.
     pub hash: u64,
 }
@@ -863,6 +882,36 @@ pub(crate) fn validate(label: &str, raw: &ScenarioFile) -> Result<Scenario, Scen
         }
     }
 
+    let objective = raw.objective.as_ref().and_then(|o| {
+        let mut problems_here = Vec::new();
+        let w = objective_weights(&o.weights, &mut problems_here);
+        if !raw.robots.is_empty() && o.weights.len() != raw.robots.len() {
+            problems_here.push(Problem {
+                field: "objective.weights".into(),
+                message: format!(
+                    "needs one weight per robot ({}), got {}",
+                    raw.robots.len(),
+                    o.weights.len()
+                ),
+            });
+        }
+        if raw.loss == Some(LossConvention::Arrival) {
+            problems_here.push(Problem {
+                field: "objective".into(),
+                message: "a navigation function needs loss \"time_away\" (with \"arrival\" a stage's cost depends on the future); drop the objective to build the Pareto table".into(),
+            });
+        }
+        if !robots.is_empty() && !robots.iter().any(|r| matches!(r.route, Route::Roadmap(_))) {
+            problems_here.push(Problem {
+                field: "objective".into(),
+                message: "a navigation function needs robots on roadmaps or in free motion; these are on fixed paths, whose Pareto table is small".into(),
+            });
+        }
+        let ok = problems_here.is_empty();
+        problems.extend(problems_here);
+        w.filter(|_| ok)
+    });
+
     if !problems.is_empty() {
         return Err(ScenarioError::Invalid {
             file: label.to_string(),
@@ -877,8 +926,26 @@ pub(crate) fn validate(label: &str, raw: &ScenarioFile) -> Result<Scenario, Scen
         robots,
         loss: raw.loss.unwrap_or_default(),
         weights,
+        objective,
         hash: fnv1a64(&canonical),
     })
+}
+
+/// Checks a navigation function's weights: whole numbers 1..=[`MAX_NAV_WEIGHT`],
+/// each problem named `objective.weights[i]`; `None` after adding problems.
+pub(crate) fn objective_weights(weights: &[f64], problems: &mut Vec<Problem>) -> Option<Vec<u32>> {
+    let mut out = Vec::with_capacity(weights.len());
+    for (i, w) in weights.iter().enumerate() {
+        if w.fract() == 0.0 && *w >= 1.0 && *w <= MAX_NAV_WEIGHT as f64 {
+            out.push(*w as u32);
+        } else {
+            problems.push(Problem {
+                field: format!("objective.weights[{i}]"),
+                message: format!("must be a whole number 1..={MAX_NAV_WEIGHT}, got {w}"),
+            });
+        }
+    }
+    (out.len() == weights.len()).then_some(out)
 }
 
 /// The route of robot file `r` (at field path `at`), or `None` after adding its problems.

@@ -147,6 +147,7 @@ fn star(robots: usize, cells_per_robot: u32, seed: u64, model: CollisionModel, b
         loss: None,
         workspace: None,
         lattice: None,
+        objective: None,
     }
 }
 

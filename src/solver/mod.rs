@@ -3,8 +3,13 @@
 //!
 //! `fixed_path` is the paper's §III dynamic program, `roadmap` the §IV one
 //! (label-setting over cycles). Both produce the same [`Solution`] shape.
+//! `navigation` is the §V weighted navigation function over the roadmap
+//! coordination space: one cost and one joint action per joint state
+//! ([`navigation::NavSolution`]).
 
 pub mod fixed_path;
+mod joint;
+pub mod navigation;
 pub mod roadmap;
 
 /// `next` value of an entry that has no continuation (the goal's halt-all entry).

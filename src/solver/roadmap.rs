@@ -50,6 +50,7 @@ use crate::model::pareto::no_worse;
 use crate::model::scenario::LossConvention;
 use crate::progress::Progress;
 
+use super::joint::{tie_key, WaysIn};
 use super::{Solution, SolveError, NO_NEXT};
 
 const NONE: u32 = u32::MAX;
@@ -76,14 +77,6 @@ pub fn solve(
         8 => kernel::<8>(space, loss, progress),
         n => Err(SolveError::TooManyRobots { robots: n }),
     }
-}
-
-/// A way into a cell: from cell `from` by action `action` (0 = halt), as motion `motion`.
-#[derive(Clone, Copy)]
-struct Into {
-    from: u32,
-    action: u8,
-    motion: u32,
 }
 
 /// What a walk along a state's label list reads, kept together (one cache line).
@@ -142,13 +135,6 @@ impl<const N: usize> Labels<N> {
     }
 }
 
-/// Tie-break key of a joint action that makes `progress` stages towards the
-/// robots' goals in total and moves `moving` robots: higher is preferred.
-#[inline]
-fn tie_key(progress: i32, moving: u32) -> u16 {
-    (((progress + 1024) as u16) << 4) | (15 - moving as u16)
-}
-
 fn kernel<const N: usize>(
     space: &RoadmapSpace,
     loss: LossConvention,
@@ -175,47 +161,11 @@ fn kernel<const N: usize>(
         })
         .collect();
     // Ways into every cell, per robot: halting first, then each step that ends there.
-    let mut into_off: Vec<Vec<u32>> = Vec::with_capacity(N);
-    let mut into: Vec<Vec<Into>> = Vec::with_capacity(N);
-    for g in &space.robots {
-        let cells = g.cells() as usize;
-        let mut lists: Vec<Vec<Into>> = (0..cells as u32)
-            .map(|c| {
-                vec![Into {
-                    from: c,
-                    action: 0,
-                    motion: c,
-                }]
-            })
-            .collect();
-        for p in 0..cells as u32 {
-            let base = g.geometry.step_offsets[p as usize];
-            for (k, s) in g.geometry.steps_from(p).iter().enumerate() {
-                lists[s.to as usize].push(Into {
-                    from: p,
-                    action: (k + 1) as u8,
-                    motion: cells as u32 + base + k as u32,
-                });
-            }
-        }
-        let mut off = vec![0u32];
-        let mut flat = Vec::new();
-        for l in lists {
-            flat.extend(l);
-            off.push(flat.len() as u32);
-        }
-        into_off.push(off);
-        into.push(flat);
-    }
+    let ways_in = WaysIn::<N>::new(space);
     // Progress is measured towards each robot's designated goal cell, so
     // among equal losses robots head for it, and the loss-free moves inside
     // the goal sets take the fewest stages there.
     let togo: Vec<Vec<u32>> = space.robots.iter().map(|g| g.stages_to_goal()).collect();
-    let mut pair_of = [[usize::MAX; N]; N];
-    for (k, p) in space.pairs.iter().enumerate() {
-        pair_of[p.i][p.j] = k;
-    }
-
     let mut head: Vec<Slot<N>> = vec![Slot::EMPTY; states];
     // Per state, the losses of its first final label when all are below
     // NO_FIRST (else NO_FIRST in component 0: unknown).
@@ -296,42 +246,7 @@ fn kernel<const N: usize>(
                 c2[i] = (rest / strides[i]) as u32;
                 rest %= strides[i];
             }
-            let mut lo = [0usize; N];
-            let mut hi = [0usize; N];
-            for i in 0..N {
-                lo[i] = into_off[i][c2[i] as usize] as usize;
-                hi[i] = into_off[i][c2[i] as usize + 1] as usize;
-            }
-            let mut idx = lo;
-            let mut m = [0u32; N];
-            let mut r = 0usize;
-            loop {
-                if idx[r] == hi[r] {
-                    if r == 0 {
-                        break;
-                    }
-                    r -= 1;
-                    idx[r] += 1;
-                    continue;
-                }
-                let way = into[r][idx[r]];
-                let mut good = true;
-                for q in 0..r {
-                    if !space.pairs[pair_of[q][r]].ok(m[q] as usize, way.motion as usize) {
-                        good = false;
-                        break;
-                    }
-                }
-                if !good {
-                    idx[r] += 1;
-                    continue;
-                }
-                m[r] = way.motion;
-                if r + 1 < N {
-                    r += 1;
-                    idx[r] = lo[r];
-                    continue;
-                }
+            ways_in.each(&c2, |ways| {
                 // A complete joint way in.
                 let mut s = 0usize;
                 let mut act = [0u8; N];
@@ -339,7 +254,7 @@ fn kernel<const N: usize>(
                 let mut moving = 0u32;
                 let mut progress = 0i32;
                 for i in 0..N {
-                    let w = into[i][idx[i]];
+                    let w = ways[i];
                     s += w.from as usize * strides[i];
                     act[i] = w.action;
                     if w.action != 0 {
@@ -371,8 +286,7 @@ fn kernel<const N: usize>(
                         id as u32,
                     );
                 }
-                idx[r] += 1;
-            }
+            });
         }
         // Loss-free stages (every robot inside its goal set) add labels to
         // the bucket being worked: take it again until it stays empty.

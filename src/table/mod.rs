@@ -19,7 +19,24 @@
 //!       "poses"    f64 × 3 × Σ cells   [x, y, theta] of every robot's every cell
 //!       "roadmap"  (roadmap tables only) bincode of one
 //!                  [`RoadmapGeometry`] per robot: its cell graph, start and goal
+//!       "goal_sets" (free motion, optional) bincode of each robot's sorted goal set
 //! ```
+//!
+//! A *navigation-function* table (roadmap and free-motion problems only)
+//! replaces the four entry sections by three:
+//!
+//! ```text
+//!       "navigation" u32 × N       the whole weights β it was built for
+//!       "cost"       u32 × states  Σ βᵢ·Lᵢ of the state's one strategy (u32::MAX: none)
+//!       "policy"     u16 × states  its joint action, packed: Σ aᵢ·Πₖ₍ₖ>ᵢ₎ rₖ with
+//!                                  rᵢ = 1 + the most steps out of one of robot i's cells
+//! ```
+//!
+//! Its view answers the same lookups: a reached state has one entry (global
+//! index = the state), its action bytes unpack from the policy, every move
+//! continues at the successor's one entry and halting every robot ends it;
+//! loss vectors are walked out (see [`TableView::entry_losses`]).
+//! [`select::select`] takes that one entry whatever the weights.
 //!
 //! State index is lexicographic over the robots' cells, robot 0 most
 //! significant. Fixed-path tables have one move per robot (1 = advance one
@@ -45,8 +62,11 @@ pub use header::{FORMAT_VERSION, HEADER_LEN, MAGIC};
 
 /// The next-index of an entry with no continuation: the goal's halt-all.
 pub const NO_NEXT: u16 = u16::MAX;
+
+/// A navigation-function table's cost at a joint state with no strategy.
+pub const NAV_UNREACHABLE: u32 = u32::MAX;
 pub use meta::{ProblemKind, RobotMeta, Section, ShapeMeta, ShapeMetaError, TableMeta};
 pub use view::{
     BadAction, TableBuf, TableFileError, TableLayout, TableLoadError, TableLookupError, TableView,
 };
-pub use write::{to_bytes, write, write_file, TableArrays, TableParts};
+pub use write::{to_bytes, write, write_file, NavArrays, TableArrays, TableBody, TableParts};

@@ -74,6 +74,10 @@ pub(crate) fn parse_weights(text: &str) -> Result<Vec<f64>, WeightsError> {
 /// no strategy. Allocates nothing.
 pub fn select(view: &TableView<'_>, state: u64, weights: &[f64]) -> Result<Option<u64>, TableLookupError> {
     let range = view.entry_range(state)?;
+    if view.navigation().is_some() {
+        // One strategy per state, chosen when the table was built.
+        return Ok((!range.is_empty()).then_some(0));
+    }
     let mut best: Option<(f64, u64)> = None;
     for g in range.clone() {
         let sum = weighted((0..view.robots()).map(|i| view.loss(g, i)), weights);
@@ -96,7 +100,7 @@ pub struct Walk {
 /// Walks entry `entry` of M(state) to the goal.
 pub(crate) fn walk(view: &TableView<'_>, state: u64, entry: u64) -> Result<Walk, TableLookupError> {
     let g = view.entry_index(state, entry)?;
-    let losses = view.losses(g);
+    let losses = view.entry_losses(g)?;
     // Every stage before the goal state costs some robot a stage (on a
     // roadmap under `time_away` a robot at its goal may step aside for free
     // only while another pays), so a walk has at most sum(losses) stages;

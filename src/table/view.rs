@@ -5,8 +5,9 @@ use std::borrow::Cow;
 use std::ops::Range;
 use std::path::Path as FsPath;
 
-use super::header::{pad8, u32_at, u64_at, Header, HEADER_LEN, MAX_META};
+use super::header::{pad8, u16_at, u32_at, u64_at, Header, HEADER_LEN, MAX_META};
 use super::meta::{ProblemKind, TableMeta};
+use super::NAV_UNREACHABLE;
 use crate::model::cells::RoadmapGeometry;
 
 /// Why bytes are not a usable table.
@@ -181,8 +182,22 @@ pub struct TableLayout {
     roadmaps: Option<Vec<RoadmapGeometry>>,
     /// Per robot, for tables with goal sets (free motion): its goal set, sorted.
     goal_sets: Option<Vec<Vec<u32>>>,
+    /// For navigation-function tables: where costs and joint actions lie.
+    nav: Option<NavLayout>,
     start: u64,
     goal: u64,
+}
+
+/// Where a navigation-function table keeps its per-state arrays, and how
+/// its packed joint actions unpack.
+#[derive(Clone, Debug)]
+struct NavLayout {
+    weights: Vec<u32>,
+    cost: Range<usize>,
+    policy: Range<usize>,
+    /// Per robot: the radix of its action, and its place value.
+    radix: Vec<u32>,
+    place: Vec<u32>,
 }
 
 /// A validated, zero-copy view of table bytes for lookups.
@@ -223,6 +238,11 @@ impl TableLayout {
     /// Each robot's cell graph, for roadmap tables.
     pub(crate) fn roadmaps(&self) -> Option<&[RoadmapGeometry]> {
         self.roadmaps.as_deref()
+    }
+
+    /// The weights a navigation-function table was built for (`None`: a Pareto table).
+    pub fn navigation(&self) -> Option<&[u32]> {
+        self.nav.as_ref().map(|n| n.weights.as_slice())
     }
 }
 
@@ -347,18 +367,43 @@ fn layout_from_parts(
         Ok(s.offset as usize..end as usize)
     };
     let n64 = n as u64;
-    let offsets = find("offsets", (states + 1) * 4)?;
-    let losses = find("losses", entries * n64 * 4)?;
-    let next = find("next", entries * 2)?;
-    let actions = find("actions", entries * n64)?;
+    let navigation = meta.sections.iter().any(|s| s.name == "navigation");
+    // Navigation-function tables hold a cost and a joint action per state
+    // instead of entry lists; their ranges of the entry sections stay empty.
+    let (offsets, losses, next, actions, nav_parts) = if navigation {
+        let weights_at = find("navigation", n64 * 4)?;
+        let weights: Vec<u32> = (0..n).map(|i| u32_at(body, weights_at.start + 4 * i)).collect();
+        for (i, (w, m)) in weights.iter().zip(&meta.weights).enumerate() {
+            if *w == 0 || *w as f64 != *m {
+                return bad(format!(
+                    "navigation function built for weight {w} of robot {i}, but the metadata says {m}"
+                ));
+            }
+        }
+        if entries > states || meta.max_entries > 1 {
+            return bad(format!(
+                "a navigation function with {entries} reached states of {states} and up to {} entries at one",
+                meta.max_entries
+            ));
+        }
+        let cost = find("cost", states * 4)?;
+        let policy = find("policy", states * 2)?;
+        (0..0, 0..0, 0..0, 0..0, Some((weights, cost, policy)))
+    } else {
+        let offsets = find("offsets", (states + 1) * 4)?;
+        let losses = find("losses", entries * n64 * 4)?;
+        let next = find("next", entries * 2)?;
+        let actions = find("actions", entries * n64)?;
+        let first = u32_at(body, offsets.start) as u64;
+        let last = u32_at(body, offsets.end - 4) as u64;
+        if first != 0 || last != entries {
+            return bad(format!(
+                "entry offsets run {first}..{last}, expected 0..{entries}"
+            ));
+        }
+        (offsets, losses, next, actions, None)
+    };
     let poses = find("poses", cells_total * 24)?;
-    let first = u32_at(body, offsets.start) as u64;
-    let last = u32_at(body, offsets.end - 4) as u64;
-    if first != 0 || last != entries {
-        return bad(format!(
-            "entry offsets run {first}..{last}, expected 0..{entries}"
-        ));
-    }
     let mut strides = vec![1u64; n];
     for i in (0..n.saturating_sub(1)).rev() {
         strides[i] = strides[i + 1] * meta.robots[i + 1].cells as u64;
@@ -460,6 +505,32 @@ fn layout_from_parts(
             Some(sets)
         }
     };
+    let nav = match nav_parts {
+        None => None,
+        Some((weights, cost, policy)) => {
+            let Some(graphs) = &roadmaps else {
+                return bad("a navigation function in a table without cell graphs".into());
+            };
+            let radix: Vec<u32> = graphs.iter().map(|g| g.action_radix()).collect();
+            let joint: u64 = radix.iter().map(|r| *r as u64).product();
+            if joint > 1 << 16 {
+                return bad(format!(
+                    "the robots' actions combine into {joint} joint actions, more than a navigation function packs"
+                ));
+            }
+            let mut place = vec![1u32; n];
+            for i in (0..n.saturating_sub(1)).rev() {
+                place[i] = place[i + 1] * radix[i + 1];
+            }
+            Some(NavLayout {
+                weights,
+                cost,
+                policy,
+                radix,
+                place,
+            })
+        }
+    };
     Ok(TableLayout {
         meta,
         total_len: body_offset + body.len(),
@@ -474,6 +545,7 @@ fn layout_from_parts(
         pose_base,
         roadmaps,
         goal_sets,
+        nav,
         start,
         goal,
     })
@@ -644,6 +716,11 @@ impl<'a> TableView<'a> {
     /// The global entry indices of M(state), validated against the table.
     pub fn entry_range(&self, state: u64) -> Result<Range<u64>, TableLookupError> {
         self.check_state(state)?;
+        if let Some(nav) = &self.layout.nav {
+            // One strategy per reached state, its global index the state's.
+            let reached = u32_at(self.body, nav.cost.start + state as usize * 4) != NAV_UNREACHABLE;
+            return Ok(state..state + reached as u64);
+        }
         let at = self.layout.offsets.start + state as usize * 4;
         let a = u32_at(self.body, at) as u64;
         let b = u32_at(self.body, at + 4) as u64;
@@ -687,30 +764,103 @@ impl<'a> TableView<'a> {
         )
     }
 
-    /// Writes the loss vector of global entry `g` into `out`.
-    pub(crate) fn losses_into(&self, g: u64, out: &mut [u32]) {
-        for (i, l) in out.iter_mut().enumerate().take(self.robots()) {
-            *l = self.loss(g, i);
+    /// The loss vector of global entry `g`. A navigation-function table
+    /// stores no loss vectors: its strategy is walked out to the goal (and
+    /// checked against the stored costs on the way).
+    pub fn entry_losses(&self, g: u64) -> Result<Vec<u32>, TableLookupError> {
+        match &self.layout.nav {
+            Some(_) => self.nav_losses(g),
+            None => Ok((0..self.robots()).map(|i| self.loss(g, i)).collect()),
         }
     }
 
-    /// The loss vector of global entry `g`.
+    /// The loss vector of global entry `g` (see [`entry_losses`](Self::entry_losses);
+    /// `u32::MAX` for every robot where a navigation function's walk finds the table corrupt).
     pub fn losses(&self, g: u64) -> Vec<u32> {
-        let mut v = vec![0; self.robots()];
-        self.losses_into(g, &mut v);
-        v
+        self.entry_losses(g)
+            .unwrap_or_else(|_| vec![u32::MAX; self.robots()])
+    }
+
+    /// The weights a navigation-function table was built for (`None`: a
+    /// Pareto table, whose strategies any weights select among).
+    pub fn navigation(&self) -> Option<&[u32]> {
+        self.layout.nav.as_ref().map(|n| n.weights.as_slice())
+    }
+
+    /// A navigation-function table's cost-to-go Σ βᵢ·Lᵢ at `state` (`None`:
+    /// no strategy there, or not a navigation-function table).
+    pub fn nav_cost(&self, state: u64) -> Result<Option<u32>, TableLookupError> {
+        self.check_state(state)?;
+        Ok(self.layout.nav.as_ref().and_then(|nav| {
+            let c = u32_at(self.body, nav.cost.start + state as usize * 4);
+            (c != NAV_UNREACHABLE).then_some(c)
+        }))
+    }
+
+    /// Walks a navigation function's strategy from `state` to the goal and
+    /// adds up each robot's loss (`time_away`: a stage costs a robot unless
+    /// it begins and ends it in its goal set). Every stage must lower the
+    /// stored cost by exactly its weighted cost, so a corrupt table cannot
+    /// send the walk round in circles for long.
+    fn nav_losses(&self, state: u64) -> Result<Vec<u32>, TableLookupError> {
+        let n = self.robots();
+        let weights = self.navigation().map(|w| w.to_vec()).unwrap_or_default();
+        let corrupt = |what: String| TableLookupError::Corrupt { state, what };
+        let Some(mut left) = self.nav_cost(state)? else {
+            return Err(corrupt("no strategy from here".into()));
+        };
+        // Cost-free stages (every robot inside its goal set) visit distinct joint goal states.
+        let free_limit: u64 = match self.goal_sets() {
+            Some(sets) => sets.iter().map(|s| s.len() as u64).product(),
+            None => 1,
+        };
+        let mut losses = vec![0u32; n];
+        let (mut s, mut free_run) = (state, 0u64);
+        while let Some((s2, _)) = self.follow(s, 0)? {
+            let mut paid = 0u64;
+            for (i, l) in losses.iter_mut().enumerate() {
+                if !(self.in_goal(i, self.cell_of(s, i)) && self.in_goal(i, self.cell_of(s2, i))) {
+                    *l += 1;
+                    paid += weights[i] as u64;
+                }
+            }
+            let next = self.nav_cost(s2)?.unwrap_or(NAV_UNREACHABLE);
+            if next as u64 + paid != left as u64 {
+                return Err(corrupt(format!(
+                    "the navigation function steps from cost {left} to {next} at a stage costing {paid}"
+                )));
+            }
+            free_run = if paid == 0 { free_run + 1 } else { 0 };
+            if free_run > free_limit {
+                return Err(corrupt(
+                    "the navigation function goes round in circles inside the goal sets".into(),
+                ));
+            }
+            (s, left) = (s2, next);
+        }
+        Ok(losses)
     }
 
     /// Action byte of robot `robot` in global entry `g`: 0 halt, k > 0 the
     /// k-th move (fixed paths: 1 = advance; see [`step_target`](Self::step_target)).
     #[inline]
     pub(crate) fn action(&self, g: u64, robot: usize) -> u8 {
+        if let Some(nav) = &self.layout.nav {
+            let packed = u16_at(self.body, nav.policy.start + g as usize * 2) as u32;
+            // Cannot exceed 255: the radix is one more than a cell's step count (a u8).
+            return ((packed / nav.place[robot]) % nav.radix[robot]) as u8;
+        }
         self.body[self.layout.actions.start + g as usize * self.robots() + robot]
     }
 
     /// Raw continuation index of global entry `g` ([`super::NO_NEXT`] at the goal).
     #[inline]
     pub(crate) fn next_raw(&self, g: u64) -> u16 {
+        if let Some(nav) = &self.layout.nav {
+            // Every robot halting ends the strategy; any move continues it at the successor's one entry.
+            let packed = u16_at(self.body, nav.policy.start + g as usize * 2);
+            return if packed == 0 { super::NO_NEXT } else { 0 };
+        }
         let at = self.layout.next.start + g as usize * 2;
         u16::from_le_bytes([self.body[at], self.body[at + 1]])
     }

@@ -28,6 +28,31 @@ pub struct TableArrays<'s> {
     pub max_entries: u32,
 }
 
+/// The arrays of a navigation-function table (docs/design.md, "The
+/// navigation function"): per joint state one cost and one packed joint action.
+#[derive(Clone, Copy, Debug)]
+pub struct NavArrays<'s> {
+    /// The whole weights it was built for, one per robot.
+    pub weights: &'s [u32],
+    /// Per joint state: Σ βᵢ·Lᵢ of its best strategy (`u32::MAX`: none).
+    pub cost: &'s [u32],
+    /// Per joint state: the packed joint action (see [`crate::model::cells::RoadmapGeometry::action_radix`]).
+    pub policy: &'s [u16],
+    /// States whose robots are clear of each other.
+    pub valid_states: u64,
+    /// States with a strategy.
+    pub reached: u64,
+}
+
+/// What a table holds per joint state.
+#[derive(Clone, Copy, Debug)]
+pub enum TableBody<'s> {
+    /// The complete sets of minimal strategies (the Pareto table).
+    Strategies(TableArrays<'s>),
+    /// One weighted cost-to-go and joint action (roadmap and free-motion tables only).
+    Navigation(NavArrays<'s>),
+}
+
 /// What the writer needs: the self-description (its `sections`, `states`,
 /// `entries` are filled in by the writer), the solved arrays and the pose of
 /// every robot's every cell.
@@ -35,7 +60,7 @@ pub struct TableParts<'s> {
     /// Self-description.
     pub meta: TableMeta,
     /// The solved arrays.
-    pub arrays: TableArrays<'s>,
+    pub arrays: TableBody<'s>,
     /// Per robot, `[x, y, theta]` of each cell.
     pub poses: Vec<Vec<[f64; 3]>>,
     /// Per robot, for roadmap tables: its cell graph.
@@ -109,18 +134,47 @@ impl<W: Write> CrcWriter<W> {
     }
 }
 
+/// One section's contents, as the writer puts them out.
+enum Payload<'a> {
+    U32(&'a [u32]),
+    U16(&'a [u16]),
+    Bytes(&'a [u8]),
+    Poses(&'a [Vec<[f64; 3]>]),
+}
+
+impl Payload<'_> {
+    fn len(&self) -> u64 {
+        match self {
+            Payload::U32(x) => x.len() as u64 * 4,
+            Payload::U16(x) => x.len() as u64 * 2,
+            Payload::Bytes(x) => x.len() as u64,
+            Payload::Poses(p) => p.iter().map(|r| r.len() as u64).sum::<u64>() * 24,
+        }
+    }
+
+    fn put<W: Write>(&self, w: &mut CrcWriter<W>) -> std::io::Result<()> {
+        match self {
+            Payload::U32(x) => w.put_all(x),
+            Payload::U16(x) => w.put_all(x),
+            Payload::Bytes(x) => w.put(x),
+            Payload::Poses(robots) => {
+                for robot in robots.iter() {
+                    for p in robot {
+                        for v in p {
+                            w.put(&v.to_bits().to_le_bytes())?;
+                        }
+                    }
+                }
+                Ok(())
+            }
+        }
+    }
+}
+
 /// Writes a table to `out`; returns its length in bytes.
 pub fn write<W: Write + Seek>(mut out: W, parts: TableParts<'_>) -> std::io::Result<u64> {
-    let sol = parts.arrays;
-    let n = sol.robots as u64;
-    let entries = sol.next.len() as u64;
-    let states = sol.offsets.len() as u64 - 1;
     let cells_total: u64 = parts.poses.iter().map(|p| p.len() as u64).sum();
     let mut meta = parts.meta;
-    meta.states = states;
-    meta.entries = entries;
-    meta.valid_states = sol.valid_states;
-    meta.max_entries = sol.max_entries;
     let roadmap_bytes = match &parts.roadmaps {
         Some(g) => bincode::serde::encode_to_vec(g, bincode::config::standard())
             .map_err(|e| std::io::Error::other(format!("cannot encode the roadmap section: {e}")))?,
@@ -141,28 +195,52 @@ pub fn write<W: Write + Seek>(mut out: W, parts: TableParts<'_>) -> std::io::Res
         ),
         _ => None,
     };
-    let mut at = 0u64;
-    let mut sections = Vec::new();
-    let mut list = vec![
-        ("offsets", (states + 1) * 4),
-        ("losses", entries * n * 4),
-        ("next", entries * 2),
-        ("actions", entries * n),
-        ("poses", cells_total * 24),
-    ];
+    let mut list: Vec<(&str, Payload<'_>)> = match parts.arrays {
+        TableBody::Strategies(sol) => {
+            meta.states = sol.offsets.len() as u64 - 1;
+            meta.entries = sol.next.len() as u64;
+            meta.valid_states = sol.valid_states;
+            meta.max_entries = sol.max_entries;
+            vec![
+                ("offsets", Payload::U32(sol.offsets)),
+                ("losses", Payload::U32(sol.losses)),
+                ("next", Payload::U16(sol.next)),
+                ("actions", Payload::Bytes(sol.actions)),
+            ]
+        }
+        TableBody::Navigation(nav) => {
+            if parts.roadmaps.is_none() {
+                return Err(std::io::Error::other(
+                    "a navigation function needs the robots' cell graphs (roadmap and free-motion tables only)",
+                ));
+            }
+            meta.states = nav.cost.len() as u64;
+            meta.entries = nav.reached;
+            meta.valid_states = nav.valid_states;
+            meta.max_entries = (nav.reached > 0) as u32;
+            vec![
+                ("navigation", Payload::U32(nav.weights)),
+                ("cost", Payload::U32(nav.cost)),
+                ("policy", Payload::U16(nav.policy)),
+            ]
+        }
+    };
+    list.push(("poses", Payload::Poses(&parts.poses)));
     if parts.roadmaps.is_some() {
-        list.push(("roadmap", roadmap_bytes.len() as u64));
+        list.push(("roadmap", Payload::Bytes(&roadmap_bytes)));
     }
     if let Some(g) = &goal_bytes {
-        list.push(("goal_sets", g.len() as u64));
+        list.push(("goal_sets", Payload::Bytes(g)));
     }
-    for (name, len) in list {
+    let mut at = 0u64;
+    let mut sections = Vec::new();
+    for (name, payload) in &list {
         sections.push(Section {
-            name: name.into(),
+            name: (*name).into(),
             offset: at,
-            len,
+            len: payload.len(),
         });
-        at = pad8(at + len);
+        at = pad8(at + payload.len());
     }
     let body_len = sections.last().map(|s| s.offset + s.len).unwrap_or(0);
     meta.sections = sections.clone();
@@ -185,34 +263,10 @@ pub fn write<W: Write + Seek>(mut out: W, parts: TableParts<'_>) -> std::io::Res
         buf: Vec::with_capacity(1 << 17),
     };
     let mut written = 0u64;
-    w.put_all(sol.offsets)?;
-    written += sections[0].len;
-    w.pad_to(&mut written, sections[1].offset)?;
-    w.put_all(sol.losses)?;
-    written += sections[1].len;
-    w.pad_to(&mut written, sections[2].offset)?;
-    w.put_all(sol.next)?;
-    written += sections[2].len;
-    w.pad_to(&mut written, sections[3].offset)?;
-    w.put(sol.actions)?;
-    written += sections[3].len;
-    w.pad_to(&mut written, sections[4].offset)?;
-    for robot in &parts.poses {
-        for p in robot {
-            for v in p {
-                w.put(&v.to_bits().to_le_bytes())?;
-            }
-        }
-    }
-    written += sections[4].len;
-    if let Some(s) = sections.get(5) {
-        w.pad_to(&mut written, s.offset)?;
-        w.put(&roadmap_bytes)?;
-        written += s.len;
-    }
-    if let (Some(s), Some(g)) = (sections.get(6), &goal_bytes) {
-        w.pad_to(&mut written, s.offset)?;
-        w.put(g)?;
+    for (section, (_, payload)) in sections.iter().zip(&list) {
+        w.pad_to(&mut written, section.offset)?;
+        payload.put(&mut w)?;
+        written += section.len;
     }
     w.flush_buf()?;
     let body_crc = w.crc.finalize();
@@ -305,7 +359,7 @@ mod tests {
         };
         let parts = TableParts {
             meta,
-            arrays: TableArrays {
+            arrays: TableBody::Strategies(TableArrays {
                 robots: 1,
                 offsets: &[0, 0, 0],
                 losses: &[],
@@ -313,7 +367,7 @@ mod tests {
                 actions: &[],
                 valid_states: 2,
                 max_entries: 0,
-            },
+            }),
             poses: vec![vec![[0.0; 3]; 2]],
             roadmaps: Some(vec![graph]),
             goal_sets: None,
