@@ -1108,3 +1108,120 @@ fn free_lattices_with_more_cells_than_a_table_records_are_rejected_with_the_coun
         &["robots: ", "90000 cells in all", "r0: 90000", "at most 65536"],
     );
 }
+
+#[test]
+fn navigation_objective_weights_that_are_not_whole_are_rejected_naming_the_weight() {
+    solve_fixture_is_rejected(
+        "nav-weight-not-whole.json",
+        &["objective.weights[1]", "whole number 1..=10000", "got 2.5"],
+    );
+    solve_fixture_is_rejected("nav-weight-zero.json", &["objective.weights[0]", "got 0"]);
+}
+
+#[test]
+fn navigation_objective_with_the_wrong_weight_count_is_rejected_with_both_counts() {
+    solve_fixture_is_rejected(
+        "nav-weight-count.json",
+        &["objective.weights", "one weight per robot (2), got 1"],
+    );
+}
+
+#[test]
+fn navigation_objective_with_arrival_or_fixed_paths_is_rejected_saying_why() {
+    solve_fixture_is_rejected("nav-arrival.json", &["objective", "needs loss \"time_away\""]);
+    solve_fixture_is_rejected(
+        "nav-fixed-paths.json",
+        &["objective", "needs robots on roadmaps or in free motion"],
+    );
+    solve_fixture_is_rejected(
+        "nav-objective-unknown-field.json",
+        &["objective.beta", "unknown field"],
+    );
+}
+
+#[test]
+fn build_weights_flag_rejects_bad_values_naming_the_flag() {
+    let dir = harness::TestDir::new("nav-flags");
+    let out = dir.arg("x.table");
+    for (weights, scenario, needles) in [
+        ("1,x", "two-rooms.json", &["--weights 1,x", "not a number"][..]),
+        (
+            "1,1.5",
+            "two-rooms.json",
+            &["--weights 1,1.5", "whole number", "1.5"][..],
+        ),
+        (
+            "1",
+            "two-rooms.json",
+            &["--weights 1", "one weight per robot (2), got 1"][..],
+        ),
+        ("1,0", "two-rooms.json", &["--weights 1,0", "must be > 0"][..]),
+        ("1,1", "crossing.json", &["--weights 1,1", "fixed paths"][..]),
+    ] {
+        let s = scenarios_dir().join(scenario).display().to_string();
+        run(&["build", &s, "-o", &out, "--weights", weights]).assert_rejected(needles);
+        assert!(
+            !dir.join("x.table").exists(),
+            "--weights {weights}: a table was written"
+        );
+    }
+}
+
+#[test]
+fn navigation_table_with_a_damaged_policy_or_cost_is_refused_by_solve() {
+    let dir = harness::TestDir::new("nav-damage");
+    let t = dir.arg("nav.table");
+    let s = scenarios_dir().join("two-rooms.json").display().to_string();
+    run(&["build", &s, "-o", &t, "--weights", "1,2"]).assert_success();
+    let bytes = std::fs::read(&t).expect("table");
+    let view = paracord::table::TableView::parse(&bytes).expect("table parses");
+    let section = |name: &str| {
+        view.meta()
+            .sections
+            .iter()
+            .find(|x| x.name == name)
+            .map(|x| x.offset as usize)
+            .expect("section")
+    };
+    let body = u64::from_le_bytes(bytes[24..32].try_into().expect("8 bytes")) as usize;
+    let start = view.start_state() as usize;
+    // The start state's joint action turned into one no cell has (every
+    // robot's radix - 1 in each digit), and its cost lowered by one: each is
+    // found by the walk even with the checksums made right again.
+    for (what, at, value, needles) in [
+        (
+            "policy",
+            section("policy") + 2 * start,
+            u16::MAX as u32,
+            &["corrupted table"][..],
+        ),
+        (
+            "cost",
+            section("cost") + 4 * start,
+            0,
+            &["corrupted table", "navigation function steps from cost"][..],
+        ),
+    ] {
+        let mut damaged = bytes.clone();
+        let at = body + at;
+        if what == "policy" {
+            damaged[at..at + 2].copy_from_slice(&(value as u16).to_le_bytes());
+        } else {
+            let old = u32_at(&damaged, at);
+            damaged[at..at + 4].copy_from_slice(&(old - 1 + value).to_le_bytes());
+        }
+        let fixed = refresh_checksums(damaged, body);
+        let name = format!("nav-{what}.table");
+        std::fs::write(dir.join(&name), &fixed).expect("write");
+        run(&["solve", &dir.arg(&name), "--json"]).assert_rejected(needles);
+    }
+}
+
+/// `bytes` with the body and header checksums made right again (the body at `body`).
+fn refresh_checksums(mut bytes: Vec<u8>, body: usize) -> Vec<u8> {
+    let body_crc = crc32(&bytes[body..]);
+    bytes[44..48].copy_from_slice(&body_crc.to_le_bytes());
+    let crc = crc32(&bytes[..60]);
+    bytes[60..64].copy_from_slice(&crc.to_le_bytes());
+    bytes
+}

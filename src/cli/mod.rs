@@ -601,6 +601,18 @@ fn cmd_build(
         let w = select::parse_weights(text).map_err(|e| anyhow::anyhow!("--weights {text}: {e}"))?;
         select::check_weights(&w, scenario.robots.len())
             .map_err(|e| anyhow::anyhow!("--weights {text}: {e}"))?;
+        if !scenario.is_roadmap() {
+            bail!(
+                "--weights {text}: {}: a navigation function needs robots on roadmaps or in free motion; these are on fixed paths (build without --weights)",
+                scenario_file.display()
+            );
+        }
+        if scenario.loss == scenario::LossConvention::Arrival {
+            bail!(
+                "--weights {text}: {}: a navigation function needs loss \"time_away\", the scenario has \"arrival\" (build without --weights for the Pareto table)",
+                scenario_file.display()
+            );
+        }
         let mut problems = Vec::new();
         let whole = scenario::objective_weights(&w, &mut problems);
         match (whole, problems.first()) {
@@ -690,6 +702,14 @@ fn cmd_solve(
         Some(t) => {
             let w = select::parse_weights(t).map_err(|e| anyhow::anyhow!("--weights {t}: {e}"))?;
             select::check_weights(&w, view.robots()).map_err(|e| anyhow::anyhow!("--weights {t}: {e}"))?;
+            if let Some(built) = view.navigation() {
+                if w != meta.weights {
+                    bail!(
+                        "--weights {t}: {} is a navigation function built for weights {built:?}; rebuild it with `paracord build --weights {t}`, or build the Pareto table to choose by any weights",
+                        input.display()
+                    );
+                }
+            }
             w
         }
         None => meta.weights.clone(),
@@ -840,6 +860,7 @@ fn cmd_inspect(file: &Path, json: bool) -> Result<i32> {
         build_seconds: m.build_seconds,
         built_by: m.built_by.clone(),
         start_strategies: view.entry_count(view.start_state())?,
+        navigation_weights: view.navigation().map(|w| w.to_vec()),
     };
     if json {
         println!("{}", serde_json::to_string_pretty(&out)?);
@@ -862,7 +883,12 @@ fn cmd_inspect(file: &Path, json: bool) -> Result<i32> {
                 r.name, r.cells, r.speed
             );
         }
-        println!("  weights     {:?}", out.weights);
+        match &out.navigation_weights {
+            Some(w) => {
+                println!("  objective   navigation function for weights {w:?}: one strategy per state")
+            }
+            None => println!("  weights     {:?}", out.weights),
+        }
         println!(
             "  states      {} ({} valid), {} entries (at most {} per state)",
             out.states, out.valid_states, out.entries, out.max_entries_per_state

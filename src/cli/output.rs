@@ -124,6 +124,10 @@ pub(crate) struct InspectOutput {
     pub built_by: String,
     /// Minimal strategies from the start state.
     pub start_strategies: u64,
+    /// For a navigation-function table: the whole weights it was built for
+    /// (one strategy per state, chosen by them; `set-weights` is refused).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub navigation_weights: Option<Vec<u32>>,
 }
 
 /// One robot of an `inspect --json` report.
