@@ -882,16 +882,35 @@ fn unknown_loss_convention_is_rejected_listing_the_known_ones() {
 
 /// `paracord import movingai` on fixture files written into a scratch dir.
 fn import_fixture(test: &str, map: &str, scen: &str, agents: &str) -> (Output, TestDir) {
+    import_fixture_with(test, map, scen, agents, &[])
+}
+
+/// [`import_fixture`] with `extra` arguments.
+fn import_fixture_with(test: &str, map: &str, scen: &str, agents: &str, extra: &[&str]) -> (Output, TestDir) {
     let dir = TestDir::new(test);
     std::fs::write(dir.join("m.map"), map).expect("write map");
     std::fs::write(dir.join("m.scen"), scen).expect("write scen");
-    let out = run_in(
-        &dir,
-        &[
-            "import", "movingai", "m.map", "m.scen", "--agents", agents, "-o", "out.json",
-        ],
-    );
+    let mut args = vec![
+        "import", "movingai", "m.map", "m.scen", "--agents", agents, "-o", "out.json",
+    ];
+    args.extend_from_slice(extra);
+    let out = run_in(&dir, &args);
     (out, dir)
+}
+
+/// An open `width` x `height` map and a `.scen` of `agents` agents along its
+/// first row, each going one cell down.
+fn open_instance(width: usize, height: usize, agents: usize) -> (String, String) {
+    let mut map = format!("type octile\nheight {height}\nwidth {width}\nmap\n");
+    for _ in 0..height {
+        map.push_str(&".".repeat(width));
+        map.push('\n');
+    }
+    let mut scen = String::from("version 1\n");
+    for x in 0..agents {
+        scen.push_str(&format!("0\tm.map\t{width}\t{height}\t{x}\t0\t{x}\t1\t1\n"));
+    }
+    (map, scen)
 }
 
 const TINY_MAP: &str = "type octile\nheight 2\nwidth 3\nmap\n...\n.@.\n";
@@ -935,6 +954,59 @@ fn movingai_asking_for_more_agents_than_listed_is_rejected() {
 fn movingai_agents_flag_that_is_not_a_number_is_rejected() {
     let (out, _) = import_fixture("movingai-flag", TINY_MAP, "version 1\n", "many");
     out.assert_rejected(&["--agents", "many"]);
+}
+
+#[test]
+fn movingai_free_import_with_more_lattice_cells_than_supported_is_rejected_naming_the_limit() {
+    // Each agent has its own lattice over the 182 x 182 = 33124 free cells:
+    // 2 agents hold 66248 cells in all, above MAX_FREE_CELLS = 65536.
+    let (map, scen) = open_instance(182, 182, 2);
+    let (out, dir) = import_fixture_with("movingai-free-cells", &map, &scen, "2", &["--free"]);
+    out.assert_rejected(&[
+        "m.map",
+        "--free",
+        "2 x 33124 = 66248 cells",
+        "65536 (MAX_FREE_CELLS)",
+        "take 1 agent",
+    ]);
+    assert!(!dir.join("out.json").exists(), "a scenario was written");
+    // The agents share one roadmap: the same instance imports without --free.
+    let (out, _) = import_fixture_with("movingai-free-cells-roadmap", &map, &scen, "2", &[]);
+    assert_eq!(out.code(), Some(0), "{}", out.describe());
+}
+
+#[test]
+fn movingai_free_import_of_a_map_too_wide_for_a_lattice_is_rejected_naming_the_limit() {
+    // A 1 x 2100 corridor over a 1000-row map of walls: (1000 + 4) * (2100 + 5)
+    // lattice points, above MAX_LATTICE_POINTS = 2^21.
+    let (w, h) = (2100, 1000);
+    let mut map = format!("type octile\nheight {h}\nwidth {w}\nmap\n");
+    map.push_str(&".".repeat(w));
+    map.push('\n');
+    for _ in 1..h {
+        map.push_str(&"@".repeat(w));
+        map.push('\n');
+    }
+    let scen = format!("version 1\n0\tm.map\t{w}\t{h}\t0\t0\t5\t0\t5\n");
+    let (out, _) = import_fixture_with("movingai-free-points", &map, &scen, "1", &["--free"]);
+    out.assert_rejected(&[
+        "m.map",
+        "--free",
+        "2113420 lattice points over the 2100x1000 map",
+        "2097152 (MAX_LATTICE_POINTS)",
+    ]);
+}
+
+#[test]
+fn movingai_free_import_with_too_many_joint_states_is_rejected_naming_the_limit() {
+    let (map, scen) = open_instance(40, 40, 3);
+    let (out, _) = import_fixture_with("movingai-free-states", &map, &scen, "3", &["--free"]);
+    out.assert_rejected(&[
+        "m.map",
+        "--free",
+        "3 agents on 1600 cells make 4096000000 joint states",
+        "2147483648 (MAX_STATES)",
+    ]);
 }
 
 // ---------------------------------------------------------------- free motion

@@ -56,6 +56,10 @@ pub(crate) enum ImportCommand {
         /// Keep free cells the agents cannot reach (larger tables).
         #[arg(long)]
         keep_unreachable: bool,
+        /// Write a free-motion scenario instead: blocked cells as unit-square
+        /// obstacles, agents as discs on `grid4` lattices (the same problem).
+        #[arg(long)]
+        free: bool,
     },
 }
 
@@ -320,7 +324,8 @@ pub(crate) fn run(cli: Cli) -> Result<i32> {
             output,
             name,
             keep_unreachable,
-        }) => cmd_import_movingai(&map, &scen, agents, &output, name, keep_unreachable),
+            free,
+        }) => cmd_import_movingai(&map, &scen, agents, &output, name, keep_unreachable, free),
         Command::Plot {
             input,
             kind,
@@ -549,6 +554,7 @@ fn cmd_import_movingai(
     output: &Path,
     name: Option<String>,
     keep_unreachable: bool,
+    free_motion: bool,
 ) -> Result<i32> {
     use crate::import::movingai;
     let read = |p: &Path| std::fs::read_to_string(p).with_context(|| format!("{}: cannot read", p.display()));
@@ -561,21 +567,31 @@ fn cmd_import_movingai(
     let options = movingai::ImportOptions {
         prune: !keep_unreachable,
     };
-    let file = movingai::to_scenario(&name, &grid, &entries, agents, &options)?;
+    let file = if free_motion {
+        movingai::to_free_scenario(&name, &grid, &entries, agents, &options)?
+    } else {
+        movingai::to_scenario(&name, &grid, &entries, agents, &options)?
+    };
     let mut text = serde_json::to_string_pretty(&file)?;
     text.push('\n');
     // Whatever is written must load: validate it the way `build` will.
     let checked = scenario::parse(&output.display().to_string(), &text)?;
-    let free = file
-        .roadmaps
-        .as_ref()
-        .and_then(|m| m.values().next())
-        .map_or(0, |m| m.nodes.len());
+    // Cells of the first robot's roadmap: the shared grid, or its lattice.
+    let free = match checked.robots.first().map(|r| &r.route) {
+        Some(scenario::Route::Roadmap(m)) => m.map.nodes.len(),
+        _ => 0,
+    };
     std::fs::write(output, &text).with_context(|| format!("{}: cannot write", output.display()))?;
+    let obstacles = file
+        .workspace
+        .as_ref()
+        .map(|w| format!(", {} unit-square obstacles", w.obstacles.len()))
+        .unwrap_or_default();
     eprintln!(
-        "{}: {} agents on {free} free cells of {} ({}x{}): {} joint states",
+        "{}: {} {}agents on {free} free cells of {} ({}x{}{obstacles}): {} joint states",
         output.display(),
         checked.robots.len(),
+        if free_motion { "free-motion " } else { "" },
         map.display(),
         grid.width(),
         grid.height(),

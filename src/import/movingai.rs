@@ -1,6 +1,7 @@
 //! The movingai multi-agent path finding benchmark format
 //! (<https://movingai.com/benchmarks/formats.html>): a `.map` grid and a
-//! `.scen` list of agents, turned into a roadmap [`ScenarioFile`].
+//! `.scen` list of agents, turned into a roadmap [`ScenarioFile`] or a
+//! free-motion one.
 //!
 //! Conventions:
 //! - Terrain `.`, `G` (ground) and `S` (swamp) are passable; `@`, `O` (out of
@@ -14,12 +15,17 @@
 //!   right-angle "following" move stays `sqrt(0.5)` > 0.6 apart: only same-cell
 //!   and head-on swap moves collide, the usual MAPF vertex and edge conflicts.
 //! - The loss is [`LossConvention::Arrival`] (MAPF's sum of costs).
+//! - [`to_free_scenario`] describes the same problem in free motion: the
+//!   cells not on the roadmap become unit-square obstacles of a workspace
+//!   spanning the map, and each robot a free-motion disc on a `grid4`
+//!   lattice of spacing 1 anchored at its start cell's centre, so its cells
+//!   are the roadmap's nodes and its steps the roadmap's edges.
 
 use std::collections::{BTreeMap, VecDeque};
 
 use crate::model::scenario::{
-    CollisionModel, DiscFile, EdgeFile, GoalFile, LossConvention, RoadmapFile, RoadmapRef, RobotFile,
-    ScenarioFile, ShapeFile, StartFile, MAX_ROBOTS,
+    CollisionModel, DiscFile, EdgeFile, GoalFile, GoalRegionFile, LatticeKind, LossConvention, RoadmapFile,
+    RoadmapRef, RobotFile, ScenarioFile, ShapeFile, StartFile, WorkspaceFile, MAX_ROBOTS, MAX_STATES,
 };
 
 /// Terrain characters treated as passable.
@@ -30,6 +36,9 @@ pub(crate) const BLOCKED: &[u8] = b"@OTW";
 pub const ROADMAP: &str = "grid";
 /// Disc radius of imported robots, in cells.
 pub const RADIUS: f64 = 0.3;
+/// Radius of the goal disc of robots imported as free-motion robots
+/// ([`to_free_scenario`]): it holds only the goal cell's lattice point.
+pub const GOAL_RADIUS: f64 = 0.1;
 
 /// Why a movingai file could not be imported. Displays as `FILE: line N: ...`
 /// (or `FILE: ...` for what concerns the whole file).
@@ -371,17 +380,17 @@ fn components(map: &GridMap) -> Vec<usize> {
     comp
 }
 
-/// Builds a roadmap scenario from the first `agents` entries of `scen` on
-/// `map`: robots `a0, a1, ...` on the shared roadmap [`ROADMAP`], after
-/// checking that every start and goal is a passable cell inside the map, that
-/// no two agents share a start or a goal, and that each goal is reachable.
-pub fn to_scenario(
-    name: &str,
+/// The first `agents` entries of `scen` and the cells kept on `map` for them,
+/// after checking that every start and goal is a passable cell inside the
+/// map, that no two agents share a start or a goal, and that each goal is
+/// reachable. The kept cells are the passable ones, only those of the
+/// components holding a start when `options.prune`; row-major.
+fn chosen_agents<'a>(
     map: &GridMap,
-    scen: &[ScenEntry],
+    scen: &'a [ScenEntry],
     agents: usize,
     options: &ImportOptions,
-) -> Result<ScenarioFile, ImportError> {
+) -> Result<(&'a [ScenEntry], Vec<bool>), ImportError> {
     let scen_file = scen.first().map(|e| e.file.as_str()).unwrap_or("scen");
     let whole = |message: String| ImportError::File {
         file: scen_file.to_string(),
@@ -457,9 +466,26 @@ pub fn to_scenario(
         }
     }
     let reached: Vec<usize> = chosen.iter().map(|e| comp_at(e.start)).collect();
-    let keep = |x: usize, y: usize| {
-        x < w && y < h && map.passable(x, y) && (!options.prune || reached.contains(&comp_at([x, y])))
-    };
+    let kept = (0..comp.len())
+        .map(|i| comp[i] != usize::MAX && (!options.prune || reached.contains(&comp[i])))
+        .collect();
+    Ok((chosen, kept))
+}
+
+/// Builds a roadmap scenario from the first `agents` entries of `scen` on
+/// `map`: robots `a0, a1, ...` on the shared roadmap [`ROADMAP`], after
+/// checking that every start and goal is a passable cell inside the map, that
+/// no two agents share a start or a goal, and that each goal is reachable.
+pub fn to_scenario(
+    name: &str,
+    map: &GridMap,
+    scen: &[ScenEntry],
+    agents: usize,
+    options: &ImportOptions,
+) -> Result<ScenarioFile, ImportError> {
+    let (chosen, kept) = chosen_agents(map, scen, agents, options)?;
+    let (w, h) = (map.width, map.height);
+    let keep = |x: usize, y: usize| x < w && y < h && kept[y * w + x];
     let mut nodes = BTreeMap::new();
     let mut edges = Vec::new();
     for y in 0..h {
@@ -505,6 +531,117 @@ pub fn to_scenario(
         loss: Some(LossConvention::Arrival),
         workspace: None,
         lattice: None,
+    })
+}
+
+/// The world point of the centre of cell `(x, y)`: `[x, -y]`, as the roadmap
+/// import places node `"x,y"`.
+fn centre(x: usize, y: usize) -> [f64; 2] {
+    [x as f64, -(y as f64)]
+}
+
+/// How many lattice points one robot's `grid4` lattice (spacing 1, disc of
+/// radius [`RADIUS`], anchored at a cell centre) spans over a `width` x
+/// `height` map, as [`crate::model::free`] counts them: `(height + 4) *
+/// (width + 5)`.
+fn lattice_points(width: usize, height: usize) -> u64 {
+    (height as u64 + 4).saturating_mul(width as u64 + 5)
+}
+
+/// Builds a free-motion scenario from the first `agents` entries of `scen`
+/// on `map`, the same problem as [`to_scenario`] describes: the workspace is
+/// the map's extent, each cell not kept (blocked, or when `options.prune`
+/// unreachable from every start) a unit-square obstacle; robots `a0, a1, ...`
+/// are discs of radius [`RADIUS`] at speed 1 with `dt` 1 on `grid4` lattices,
+/// starting at their start cell's centre, with a goal disc of radius
+/// [`GOAL_RADIUS`] at their goal cell's centre. The checks are those of
+/// [`to_scenario`], and the free-motion limits
+/// ([`crate::model::free::MAX_LATTICE_POINTS`],
+/// [`crate::model::free::MAX_FREE_CELLS`], [`MAX_STATES`]) are checked here,
+/// before any geometry, with an error naming the value.
+pub fn to_free_scenario(
+    name: &str,
+    map: &GridMap,
+    scen: &[ScenEntry],
+    agents: usize,
+    options: &ImportOptions,
+) -> Result<ScenarioFile, ImportError> {
+    use crate::model::free::{MAX_FREE_CELLS, MAX_LATTICE_POINTS};
+    let (chosen, kept) = chosen_agents(map, scen, agents, options)?;
+    let (w, h) = (map.width, map.height);
+    let too_large = |message: String| ImportError::File {
+        file: map.label.clone(),
+        message: format!("as a free-motion scenario (--free): {message}"),
+    };
+    let points = lattice_points(w, h);
+    if points > MAX_LATTICE_POINTS {
+        return Err(too_large(format!(
+            "each agent's lattice spans {points} lattice points over the {w}x{h} map; at most {MAX_LATTICE_POINTS} (MAX_LATTICE_POINTS) are supported; import it without --free"
+        )));
+    }
+    let free = kept.iter().filter(|k| **k).count() as u64;
+    let k = chosen.len() as u64;
+    let states = (0..k).fold(1u64, |s, _| s.saturating_mul(free));
+    if states > MAX_STATES {
+        return Err(too_large(format!(
+            "{k} agents on {free} cells make {states} joint states; at most {MAX_STATES} (MAX_STATES) are supported"
+        )));
+    }
+    let cells = free.saturating_mul(k);
+    if cells > MAX_FREE_CELLS {
+        let fewer = match MAX_FREE_CELLS / free.max(1) {
+            0 => "even one agent's is too large".to_string(),
+            1 => "take 1 agent".to_string(),
+            n => format!("take at most {n} agents"),
+        };
+        return Err(too_large(format!(
+            "the {k} agents' lattices would hold {k} x {free} = {cells} cells in all (each its own lattice over the {free} free cells); at most {MAX_FREE_CELLS} (MAX_FREE_CELLS) are supported: {fewer}, or import without --free (a roadmap is shared by all agents)"
+        )));
+    }
+    let mut obstacles = Vec::with_capacity(kept.iter().filter(|k| !**k).count());
+    for y in 0..h {
+        for x in 0..w {
+            if !kept[y * w + x] {
+                let [cx, cy] = centre(x, y);
+                obstacles.push(vec![
+                    [cx - 0.5, cy - 0.5],
+                    [cx + 0.5, cy - 0.5],
+                    [cx + 0.5, cy + 0.5],
+                    [cx - 0.5, cy + 0.5],
+                ]);
+            }
+        }
+    }
+    let robots = chosen
+        .iter()
+        .enumerate()
+        .map(|(i, e)| RobotFile {
+            name: format!("a{i}"),
+            shape: ShapeFile::Disc(DiscFile { radius: RADIUS }),
+            speed: 1.0,
+            path: None,
+            roadmap: None,
+            start: Some(StartFile::Point(centre(e.start[0], e.start[1]))),
+            goal: Some(GoalFile::Region(GoalRegionFile {
+                center: Some(centre(e.goal[0], e.goal[1])),
+                radius: Some(GOAL_RADIUS),
+                polygon: None,
+            })),
+        })
+        .collect();
+    Ok(ScenarioFile {
+        name: name.to_string(),
+        dt: 1.0,
+        collision_model: CollisionModel::Synchronous,
+        robots,
+        weights: None,
+        roadmaps: None,
+        loss: Some(LossConvention::Arrival),
+        workspace: Some(WorkspaceFile {
+            bounds: [[-0.5, 0.5 - h as f64], [w as f64 - 0.5, 0.5]],
+            obstacles,
+        }),
+        lattice: Some(LatticeKind::Grid4),
     })
 }
 
