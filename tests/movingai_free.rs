@@ -3,13 +3,18 @@
 //! scenario is the same problem, so the two answer the same.
 //!
 //! - The bundled instances, through the binary: `solve --json` of both
-//!   imports gives the same loss vectors from the start and the same poses,
-//!   stage by stage, along every minimal strategy.
+//!   imports gives the same loss vectors from the start, and each minimal
+//!   strategy's poses, replayed on the other import's scenario file, are a
+//!   conflict-free walk there with the same losses, from the same start
+//!   poses to the same goal poses. (Equal loss vectors may come with
+//!   different, equally good walks: the tables number cells differently and
+//!   break ties by cell number.)
 //! - Small seeded maps with blocked cells and cut-off pockets, through the
 //!   library, with and without pruning: each robot's lattice cells sit at
 //!   the roadmap's nodes (one to one, by position) and its steps join the
 //!   same cells as the roadmap's edges; from every joint state the two
-//!   tables hold the same loss vectors and the same walks, pose by pose.
+//!   tables hold the same loss vectors, and every walk of either table,
+//!   carried over by position, is a minimal strategy of the other.
 //!
 //! A failure prints the map and the scenario files.
 
@@ -145,14 +150,146 @@ fn bundled_instances_imported_free_solve_as_their_roadmap_imports() {
                 losses(&road_answer),
                 "{what}: loss vectors from the start"
             );
+            // Equal loss vectors may be reached along different, equally good
+            // walks (the two tables number their cells differently, and ties
+            // go by cell number), so each answer's poses are replayed on the
+            // other import's scenario.
             for ((l, free_poses), (_, road_poses)) in free_answer.iter().zip(&road_answer) {
-                assert_eq!(
-                    free_poses, road_poses,
-                    "{what}: poses of the strategy with losses {l:?}"
-                );
+                let (fa, ra) = (free_poses.first(), road_poses.first());
+                assert_eq!(fa, ra, "{what}: start poses of {l:?}");
+                let (fz, rz) = (free_poses.last(), road_poses.last());
+                assert_eq!(fz, rz, "{what}: final poses of {l:?}");
+                if let Err(e) = replay_on_roadmap(&road, free_poses, l) {
+                    panic!("{what}: the free import's strategy {l:?} on the roadmap: {e}\n{free_poses:?}");
+                }
+                if let Err(e) = replay_in_workspace(&free, road_poses, l) {
+                    panic!("{what}: the roadmap import's strategy {l:?} in the workspace: {e}\n{road_poses:?}");
+                }
             }
         }
     }
+}
+
+/// `arrival` losses of a walk: per robot, the first stage from which it
+/// stays at its goal (`at_goal(stage, robot)`).
+fn arrival_losses(stages: usize, robots: usize, at_goal: impl Fn(usize, usize) -> bool) -> Vec<u32> {
+    (0..robots)
+        .map(|i| (0..stages).rev().take_while(|&k| at_goal(k, i)).last().unwrap_or(stages) as u32)
+        .collect()
+}
+
+/// Whether `poses` is a walk on roadmap scenario `sc`'s grid: every pose a
+/// node, every stage a wait or an edge, no two robots on one node or
+/// swapping, ending at the goals with `losses` (arrival).
+fn replay_on_roadmap(sc: &Value, poses: &[Vec<[f64; 3]>], losses: &[u32]) -> Result<(), String> {
+    let grid = &sc["roadmaps"]["grid"];
+    let nodes: HashMap<(i64, i64), String> = grid["nodes"]
+        .as_object()
+        .ok_or("no nodes")?
+        .iter()
+        .map(|(name, p)| (key([num(&p[0]), num(&p[1]), 0.0]), name.clone()))
+        .collect();
+    let edges: BTreeSet<(String, String)> = grid["edges"]
+        .as_array()
+        .ok_or("no edges")?
+        .iter()
+        .flat_map(|e| {
+            let (a, b) = (e[0].as_str().unwrap_or("").to_string(), e[1].as_str().unwrap_or("").to_string());
+            [(a.clone(), b.clone()), (b, a)]
+        })
+        .collect();
+    let robots = sc["robots"].as_array().ok_or("no robots")?;
+    let names: Vec<Vec<String>> = poses
+        .iter()
+        .enumerate()
+        .map(|(k, joint)| {
+            joint
+                .iter()
+                .map(|p| nodes.get(&key(*p)).cloned().ok_or(format!("stage {k}: {p:?} is no node")))
+                .collect::<Result<Vec<_>, _>>()
+        })
+        .collect::<Result<_, _>>()?;
+    for (k, joint) in names.iter().enumerate() {
+        for i in 0..joint.len() {
+            for j in 0..i {
+                if joint[i] == joint[j] {
+                    return Err(format!("stage {k}: robots {j} and {i} both on {}", joint[i]));
+                }
+                if k > 0 && names[k - 1][i] == joint[j] && names[k - 1][j] == joint[i] {
+                    return Err(format!("stage {k}: robots {j} and {i} swap"));
+                }
+            }
+            if k > 0 && names[k - 1][i] != joint[i] && !edges.contains(&(names[k - 1][i].clone(), joint[i].clone())) {
+                return Err(format!("stage {k}: robot {i} jumps from {} to {}", names[k - 1][i], joint[i]));
+            }
+        }
+    }
+    let goal = |i: usize| robots[i]["goal"].as_str().unwrap_or("").to_string();
+    let mine = arrival_losses(names.len(), robots.len(), |k, i| names[k][i] == goal(i));
+    if mine != losses {
+        return Err(format!("arrival losses of the walk are {mine:?}"));
+    }
+    Ok(())
+}
+
+/// Whether `poses` is a walk in free-motion scenario `sc`: every pose a
+/// lattice point (integer offset from the robot's start) inside the bounds
+/// and off the obstacles, every stage a wait or a unit step, no two robots
+/// at one point or swapping, ending in the goal discs with `losses`
+/// (arrival).
+fn replay_in_workspace(sc: &Value, poses: &[Vec<[f64; 3]>], losses: &[u32]) -> Result<(), String> {
+    let ws = &sc["workspace"];
+    let b = &ws["bounds"];
+    let blocked: BTreeSet<(i64, i64)> = ws["obstacles"]
+        .as_array()
+        .ok_or("no obstacles")?
+        .iter()
+        .map(|o| key([(num(&o[0][0]) + num(&o[2][0])) / 2.0, (num(&o[0][1]) + num(&o[2][1])) / 2.0, 0.0]))
+        .collect();
+    let robots = sc["robots"].as_array().ok_or("no robots")?;
+    for (k, joint) in poses.iter().enumerate() {
+        for (i, p) in joint.iter().enumerate() {
+            let start = &robots[i]["start"];
+            let (dx, dy) = (p[0] - num(&start[0]), p[1] - num(&start[1]));
+            if dx.fract() != 0.0 || dy.fract() != 0.0 {
+                return Err(format!("stage {k}: robot {i} at {p:?}, off its lattice"));
+            }
+            let inside = p[0] - 0.3 >= num(&b[0][0])
+                && p[1] - 0.3 >= num(&b[0][1])
+                && p[0] + 0.3 <= num(&b[1][0])
+                && p[1] + 0.3 <= num(&b[1][1]);
+            if !inside || blocked.contains(&key(*p)) {
+                return Err(format!("stage {k}: robot {i} at {p:?}, outside the bounds or on an obstacle"));
+            }
+            if k > 0 {
+                let q = poses[k - 1][i];
+                let d = (p[0] - q[0]).abs() + (p[1] - q[1]).abs();
+                if d != 0.0 && d != 1.0 {
+                    return Err(format!("stage {k}: robot {i} moves from {q:?} to {p:?}"));
+                }
+                for j in 0..i {
+                    if poses[k - 1][j] == *p && joint[j] == q {
+                        return Err(format!("stage {k}: robots {j} and {i} swap"));
+                    }
+                }
+            }
+            for j in 0..i {
+                if joint[j] == *p {
+                    return Err(format!("stage {k}: robots {j} and {i} both at {p:?}"));
+                }
+            }
+        }
+    }
+    let in_goal = |k: usize, i: usize| {
+        let g = &robots[i]["goal"];
+        let c = [num(&g["center"][0]), num(&g["center"][1])];
+        (poses[k][i][0] - c[0]).hypot(poses[k][i][1] - c[1]) <= num(&g["radius"])
+    };
+    let mine = arrival_losses(poses.len(), robots.len(), in_goal);
+    if mine != losses {
+        return Err(format!("arrival losses of the walk are {mine:?}"));
+    }
+    Ok(())
 }
 
 /// A `width` x `height` map with about `blocked` of its cells blocked, a
@@ -260,6 +397,29 @@ fn key(p: [f64; 3]) -> (i64, i64) {
     (p[0] as i64, p[1] as i64)
 }
 
+/// Whether `states` (a walk with `losses` under `arrival`, from another
+/// table) is one in `view`: from each stage k on, `max(0, l - k)` is a loss
+/// vector of M(states[k]), and the last state is the goal.
+fn check_walk_in(view: &TableView<'_>, losses: &[u32], states: &[u64]) -> Result<(), String> {
+    for (k, &s) in states.iter().enumerate() {
+        let left: Vec<u32> = losses.iter().map(|l| l.saturating_sub(k as u32)).collect();
+        let there: Vec<Vec<u32>> = select::all_from(view, s)
+            .map_err(|e| e.to_string())?
+            .into_iter()
+            .map(|w| w.losses)
+            .collect();
+        if !there.contains(&left) {
+            return Err(format!("stage {k}: {left:?} is not among {there:?}"));
+        }
+    }
+    let last = *states.last().ok_or("an empty walk")?;
+    let n = view.meta().robots.len();
+    if !(0..n).all(|i| view.in_goal(i, view.cell_of(last, i))) {
+        return Err("it does not end at the goals".into());
+    }
+    Ok(())
+}
+
 /// The two imports of one instance answer the same; `Err` says where not.
 fn compare(road: &Built, free: &Built) -> Result<usize, String> {
     let (rv, fv) = (road.view(), free.view());
@@ -302,15 +462,17 @@ fn compare(road: &Built, free: &Built) -> Result<usize, String> {
         let cells: Vec<u32> = (0..n).map(|i| to_road[i][fv.cell_of(s, i) as usize]).collect();
         rv.state_index(&cells).map_err(|e| e.to_string())
     };
+    let mut to_free: Vec<HashMap<u32, u32>> = Vec::new();
+    for map in &to_road {
+        to_free.push(map.iter().enumerate().map(|(f, r)| (*r, f as u32)).collect());
+    }
+    let free_state = |s: u64| -> Result<u64, String> {
+        let cells: Vec<u32> = (0..n).map(|i| to_free[i][&rv.cell_of(s, i)]).collect();
+        fv.state_index(&cells).map_err(|e| e.to_string())
+    };
     if road_state(fv.start_state())? != rv.start_state() {
         return Err("start states differ".into());
     }
-    let poses = |v: &TableView<'_>, w: &select::Walk| -> Vec<Vec<[f64; 3]>> {
-        w.states
-            .iter()
-            .map(|&s| (0..n).map(|i| v.pose(i, v.cell_of(s, i))).collect())
-            .collect()
-    };
     let mut strategies = 0;
     for s in 0..fv.meta().states {
         let r = road_state(s)?;
@@ -329,16 +491,18 @@ fn compare(road: &Built, free: &Built) -> Result<usize, String> {
                 losses(&rw)
             ));
         }
-        for (a, b) in fw.iter().zip(&rw) {
-            if poses(&fv, a) != poses(&rv, b) {
-                return Err(format!(
-                    "from {:?}, losses {:?}: free walk {:?}, roadmap walk {:?}",
-                    (0..n).map(|i| fv.pose(i, fv.cell_of(s, i))).collect::<Vec<_>>(),
-                    a.losses,
-                    poses(&fv, a),
-                    poses(&rv, b)
-                ));
-            }
+        // Each table's walks, carried over cell by cell (by position) into
+        // the other table: from every stage on, what is left of the walk's
+        // losses is a minimal loss vector there (arrival: max(0, l - k)).
+        for w in &fw {
+            let road_states: Vec<u64> = w.states.iter().map(|&f| road_state(f)).collect::<Result<_, _>>()?;
+            check_walk_in(&rv, &w.losses, &road_states)
+                .map_err(|e| format!("the free walk {:?} from {s} on the roadmap: {e}", w.losses))?;
+        }
+        for w in &rw {
+            let free_states: Vec<u64> = w.states.iter().map(|&r| free_state(r)).collect::<Result<_, _>>()?;
+            check_walk_in(&fv, &w.losses, &free_states)
+                .map_err(|e| format!("the roadmap walk {:?} on the lattices: {e}", w.losses))?;
         }
         strategies += fw.len();
     }
