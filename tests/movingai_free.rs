@@ -10,7 +10,9 @@
 //!   different, equally good walks: the tables number cells differently and
 //!   break ties by cell number.)
 //! - Small seeded maps with blocked cells and cut-off pockets, through the
-//!   library, with and without pruning: each robot's lattice cells sit at
+//!   library, with and without pruning, with the obstacles as written (one
+//!   rectangle per row run of blocked cells) and split into the unit squares
+//!   of the cells: each robot's lattice cells sit at
 //!   the roadmap's nodes (one to one, by position) and its steps join the
 //!   same cells as the roadmap's edges; from every joint state the two
 //!   tables hold the same loss vectors, and every walk of either table,
@@ -46,9 +48,7 @@ fn import(dir: &TestDir, stem: &str, agents: usize, out: &str, extra: &[&str]) -
     let scen = format!("tests/data/movingai/{stem}.scen");
     let out = dir.arg(out);
     let k = agents.to_string();
-    let mut args = vec![
-        "import", "movingai", &map, &scen, "--agents", &k, "-o", &out,
-    ];
+    let mut args = vec!["import", "movingai", &map, &scen, "--agents", &k, "-o", &out];
     args.extend_from_slice(extra);
     let o = run(&args);
     assert_eq!(o.code(), Some(0), "import failed:\n{}", o.describe());
@@ -101,34 +101,28 @@ fn bundled_instances_imported_free_solve_as_their_roadmap_imports() {
             }
             assert_eq!(free["lattice"], "grid4", "{what}");
             let nodes = road["roadmaps"]["grid"]["nodes"].as_object().expect("nodes");
-            let obstacles = free["workspace"]["obstacles"].as_array().expect("obstacles");
             let bounds = &free["workspace"]["bounds"];
-            let (w, h) = (num(&bounds[1][0]) - num(&bounds[0][0]), num(&bounds[1][1]) - num(&bounds[0][1]));
-            assert_eq!(
-                nodes.len() + obstacles.len(),
-                (w * h) as usize,
-                "{what}: every cell is a node or an obstacle"
+            let (w, h) = (
+                num(&bounds[1][0]) - num(&bounds[0][0]),
+                num(&bounds[1][1]) - num(&bounds[0][1]),
             );
-            for o in obstacles {
-                let v: Vec<[f64; 2]> = o
-                    .as_array()
-                    .expect("vertices")
-                    .iter()
-                    .map(|p| [num(&p[0]), num(&p[1])])
-                    .collect();
-                let c = [(v[0][0] + v[2][0]) / 2.0, (v[0][1] + v[2][1]) / 2.0];
-                assert_eq!(
-                    v,
-                    [
-                        [c[0] - 0.5, c[1] - 0.5],
-                        [c[0] + 0.5, c[1] - 0.5],
-                        [c[0] + 0.5, c[1] + 0.5],
-                        [c[0] - 0.5, c[1] + 0.5]
-                    ],
-                    "{what}: obstacle {o} is not a counter-clockwise unit square"
+            assert_eq!(
+                (num(&bounds[0][0]), num(&bounds[1][1])),
+                (-0.5, 0.5),
+                "{what}: cell (0, 0) is centred on [0, 0]"
+            );
+            let covered = obstacle_cells(&free);
+            assert_eq!(
+                nodes.len() + covered.len(),
+                (w * h) as usize,
+                "{what}: every cell is a node or under an obstacle"
+            );
+            for (x, y) in &covered {
+                let name = format!("{x},{}", -y);
+                assert!(
+                    !nodes.contains_key(&name),
+                    "{what}: node {name} is under an obstacle"
                 );
-                let name = format!("{},{}", c[0], -c[1]);
-                assert!(!nodes.contains_key(&name), "{what}: node {name} is also an obstacle");
             }
             let robots = free["robots"].as_array().expect("robots");
             for (r, q) in robots.iter().zip(road["robots"].as_array().expect("robots")) {
@@ -144,7 +138,8 @@ fn bundled_instances_imported_free_solve_as_their_roadmap_imports() {
             let road_answer = solve(&dir.arg(&road_file));
             let free_answer = solve(&dir.arg(&free_file));
             assert!(!road_answer.is_empty(), "{what}: no strategy");
-            let losses = |a: &[(Vec<u32>, Vec<Vec<[f64; 3]>>)]| a.iter().map(|s| s.0.clone()).collect::<Vec<_>>();
+            let losses =
+                |a: &[(Vec<u32>, Vec<Vec<[f64; 3]>>)]| a.iter().map(|s| s.0.clone()).collect::<Vec<_>>();
             assert_eq!(
                 losses(&free_answer),
                 losses(&road_answer),
@@ -163,18 +158,65 @@ fn bundled_instances_imported_free_solve_as_their_roadmap_imports() {
                     panic!("{what}: the free import's strategy {l:?} on the roadmap: {e}\n{free_poses:?}");
                 }
                 if let Err(e) = replay_in_workspace(&free, road_poses, l) {
-                    panic!("{what}: the roadmap import's strategy {l:?} in the workspace: {e}\n{road_poses:?}");
+                    panic!(
+                        "{what}: the roadmap import's strategy {l:?} in the workspace: {e}\n{road_poses:?}"
+                    );
                 }
             }
         }
     }
 }
 
+/// The cell centres under the obstacles of free-motion scenario `sc`, each
+/// obstacle checked to be a counter-clockwise rectangle one cell high over
+/// whole cells, apart from the others, and a maximal run (no cell left or
+/// right of it is under an obstacle).
+fn obstacle_cells(sc: &Value) -> BTreeSet<(i64, i64)> {
+    let mut cells = BTreeSet::new();
+    let mut runs = Vec::new();
+    for o in sc["workspace"]["obstacles"].as_array().expect("obstacles") {
+        let v: Vec<[f64; 2]> = o
+            .as_array()
+            .expect("vertices")
+            .iter()
+            .map(|p| [num(&p[0]), num(&p[1])])
+            .collect();
+        let ([x0, y0], [x1, y1]) = (v[0], v[2]);
+        assert_eq!(
+            v,
+            [[x0, y0], [x1, y0], [x1, y1], [x0, y1]],
+            "obstacle {o} is not a counter-clockwise rectangle"
+        );
+        let (a, b, y) = (x0 + 0.5, x1 - 0.5, y0 + 0.5);
+        assert!(
+            y1 - y0 == 1.0 && a.fract() == 0.0 && y.fract() == 0.0 && b >= a,
+            "obstacle {o} is not a row of whole cells"
+        );
+        for x in a as i64..=b as i64 {
+            assert!(cells.insert((x, y as i64)), "cell ({x}, {y}) under two obstacles");
+        }
+        runs.push((a as i64, b as i64, y as i64));
+    }
+    for (a, b, y) in runs {
+        assert!(
+            !cells.contains(&(a - 1, y)) && !cells.contains(&(b + 1, y)),
+            "the run of cells {a}..={b} at y = {y} is not maximal"
+        );
+    }
+    cells
+}
+
 /// `arrival` losses of a walk: per robot, the first stage from which it
 /// stays at its goal (`at_goal(stage, robot)`).
 fn arrival_losses(stages: usize, robots: usize, at_goal: impl Fn(usize, usize) -> bool) -> Vec<u32> {
     (0..robots)
-        .map(|i| (0..stages).rev().take_while(|&k| at_goal(k, i)).last().unwrap_or(stages) as u32)
+        .map(|i| {
+            (0..stages)
+                .rev()
+                .take_while(|&k| at_goal(k, i))
+                .last()
+                .unwrap_or(stages) as u32
+        })
         .collect()
 }
 
@@ -194,7 +236,10 @@ fn replay_on_roadmap(sc: &Value, poses: &[Vec<[f64; 3]>], losses: &[u32]) -> Res
         .ok_or("no edges")?
         .iter()
         .flat_map(|e| {
-            let (a, b) = (e[0].as_str().unwrap_or("").to_string(), e[1].as_str().unwrap_or("").to_string());
+            let (a, b) = (
+                e[0].as_str().unwrap_or("").to_string(),
+                e[1].as_str().unwrap_or("").to_string(),
+            );
             [(a.clone(), b.clone()), (b, a)]
         })
         .collect();
@@ -205,7 +250,12 @@ fn replay_on_roadmap(sc: &Value, poses: &[Vec<[f64; 3]>], losses: &[u32]) -> Res
         .map(|(k, joint)| {
             joint
                 .iter()
-                .map(|p| nodes.get(&key(*p)).cloned().ok_or(format!("stage {k}: {p:?} is no node")))
+                .map(|p| {
+                    nodes
+                        .get(&key(*p))
+                        .cloned()
+                        .ok_or(format!("stage {k}: {p:?} is no node"))
+                })
                 .collect::<Result<Vec<_>, _>>()
         })
         .collect::<Result<_, _>>()?;
@@ -219,8 +269,15 @@ fn replay_on_roadmap(sc: &Value, poses: &[Vec<[f64; 3]>], losses: &[u32]) -> Res
                     return Err(format!("stage {k}: robots {j} and {i} swap"));
                 }
             }
-            if k > 0 && names[k - 1][i] != joint[i] && !edges.contains(&(names[k - 1][i].clone(), joint[i].clone())) {
-                return Err(format!("stage {k}: robot {i} jumps from {} to {}", names[k - 1][i], joint[i]));
+            if k > 0
+                && names[k - 1][i] != joint[i]
+                && !edges.contains(&(names[k - 1][i].clone(), joint[i].clone()))
+            {
+                return Err(format!(
+                    "stage {k}: robot {i} jumps from {} to {}",
+                    names[k - 1][i],
+                    joint[i]
+                ));
             }
         }
     }
@@ -240,12 +297,7 @@ fn replay_on_roadmap(sc: &Value, poses: &[Vec<[f64; 3]>], losses: &[u32]) -> Res
 fn replay_in_workspace(sc: &Value, poses: &[Vec<[f64; 3]>], losses: &[u32]) -> Result<(), String> {
     let ws = &sc["workspace"];
     let b = &ws["bounds"];
-    let blocked: BTreeSet<(i64, i64)> = ws["obstacles"]
-        .as_array()
-        .ok_or("no obstacles")?
-        .iter()
-        .map(|o| key([(num(&o[0][0]) + num(&o[2][0])) / 2.0, (num(&o[0][1]) + num(&o[2][1])) / 2.0, 0.0]))
-        .collect();
+    let blocked = obstacle_cells(sc);
     let robots = sc["robots"].as_array().ok_or("no robots")?;
     for (k, joint) in poses.iter().enumerate() {
         for (i, p) in joint.iter().enumerate() {
@@ -259,7 +311,9 @@ fn replay_in_workspace(sc: &Value, poses: &[Vec<[f64; 3]>], losses: &[u32]) -> R
                 && p[0] + 0.3 <= num(&b[1][0])
                 && p[1] + 0.3 <= num(&b[1][1]);
             if !inside || blocked.contains(&key(*p)) {
-                return Err(format!("stage {k}: robot {i} at {p:?}, outside the bounds or on an obstacle"));
+                return Err(format!(
+                    "stage {k}: robot {i} at {p:?}, outside the bounds or on an obstacle"
+                ));
             }
             if k > 0 {
                 let q = poses[k - 1][i];
@@ -296,7 +350,13 @@ fn replay_in_workspace(sc: &Value, poses: &[Vec<[f64; 3]>], losses: &[u32]) -> R
 /// wall or two that may cut pockets off, and a `.scen` of `agents` agents
 /// with distinct starts and goals that can reach each other; `None` when the
 /// draw leaves no such agents.
-fn random_instance(rng: &mut Rng, width: usize, height: usize, blocked: f64, agents: usize) -> Option<(String, String)> {
+fn random_instance(
+    rng: &mut Rng,
+    width: usize,
+    height: usize,
+    blocked: f64,
+    agents: usize,
+) -> Option<(String, String)> {
     let mut open: Vec<Vec<bool>> = (0..height)
         .map(|_| (0..width).map(|_| rng.unit() >= blocked).collect())
         .collect();
@@ -376,7 +436,8 @@ impl Built {
     fn new(file: &scenario::ScenarioFile) -> Built {
         let json = serde_json::to_string_pretty(file).expect("serialises");
         let sc = scenario::parse("imported.json", &json).unwrap_or_else(|e| panic!("{e:#}\n{json}"));
-        let built = build(&sc, BuildOptions { threads: 1 }, &Silent).unwrap_or_else(|e| panic!("{e:#}\n{json}"));
+        let built =
+            build(&sc, BuildOptions { threads: 1 }, &Silent).unwrap_or_else(|e| panic!("{e:#}\n{json}"));
         Built {
             json,
             bytes: table::to_bytes(built.parts()),
@@ -429,7 +490,10 @@ fn compare(road: &Built, free: &Built) -> Result<usize, String> {
     }
     // Free cell c of robot i is roadmap cell to_road[i][c]: the one at its place.
     let mut to_road: Vec<Vec<u32>> = Vec::new();
-    let (rg, fg) = (rv.roadmaps().ok_or("no roadmap")?, fv.roadmaps().ok_or("no lattice")?);
+    let (rg, fg) = (
+        rv.roadmaps().ok_or("no roadmap")?,
+        fv.roadmaps().ok_or("no lattice")?,
+    );
     for i in 0..n {
         let (rc, fc) = (rv.meta().robots[i].cells, fv.meta().robots[i].cells);
         if rc != fc {
@@ -438,9 +502,12 @@ fn compare(road: &Built, free: &Built) -> Result<usize, String> {
         let at: HashMap<(i64, i64), u32> = (0..rc).map(|c| (key(rv.pose(i, c)), c)).collect();
         let map: Vec<u32> = (0..fc)
             .map(|c| {
-                at.get(&key(fv.pose(i, c)))
-                    .copied()
-                    .ok_or_else(|| format!("robot {i}: lattice cell at {:?} is no roadmap node", fv.pose(i, c)))
+                at.get(&key(fv.pose(i, c))).copied().ok_or_else(|| {
+                    format!(
+                        "robot {i}: lattice cell at {:?} is no roadmap node",
+                        fv.pose(i, c)
+                    )
+                })
             })
             .collect::<Result<_, _>>()?;
         for c in 0..fc {
@@ -480,7 +547,13 @@ fn compare(road: &Built, free: &Built) -> Result<usize, String> {
         let (fw, rw) = match (fw, rw) {
             (Ok(f), Ok(r)) => (f, r),
             (Err(_), Err(_)) => continue,
-            (f, r) => return Err(format!("state {s}: free {:?}, roadmap {:?}", f.map(|_| ()), r.map(|_| ()))),
+            (f, r) => {
+                return Err(format!(
+                    "state {s}: free {:?}, roadmap {:?}",
+                    f.map(|_| ()),
+                    r.map(|_| ())
+                ))
+            }
         };
         let losses = |w: &[select::Walk]| w.iter().map(|w| w.losses.clone()).collect::<Vec<_>>();
         if losses(&fw) != losses(&rw) {
@@ -495,12 +568,20 @@ fn compare(road: &Built, free: &Built) -> Result<usize, String> {
         // the other table: from every stage on, what is left of the walk's
         // losses is a minimal loss vector there (arrival: max(0, l - k)).
         for w in &fw {
-            let road_states: Vec<u64> = w.states.iter().map(|&f| road_state(f)).collect::<Result<_, _>>()?;
+            let road_states: Vec<u64> = w
+                .states
+                .iter()
+                .map(|&f| road_state(f))
+                .collect::<Result<_, _>>()?;
             check_walk_in(&rv, &w.losses, &road_states)
                 .map_err(|e| format!("the free walk {:?} from {s} on the roadmap: {e}", w.losses))?;
         }
         for w in &rw {
-            let free_states: Vec<u64> = w.states.iter().map(|&r| free_state(r)).collect::<Result<_, _>>()?;
+            let free_states: Vec<u64> = w
+                .states
+                .iter()
+                .map(|&r| free_state(r))
+                .collect::<Result<_, _>>()?;
             check_walk_in(&fv, &w.losses, &free_states)
                 .map_err(|e| format!("the roadmap walk {:?} on the lattices: {e}", w.losses))?;
         }
@@ -526,13 +607,31 @@ fn generated_maps_imported_free_have_the_roadmaps_cells_steps_and_strategies() {
             let options = ImportOptions { prune };
             let road = movingai::to_scenario("gen", &map, &scen, agents, &options).expect("roadmap import");
             let free = movingai::to_free_scenario("gen", &map, &scen, agents, &options).expect("free import");
-            let (road, free) = (Built::new(&road), Built::new(&free));
-            match compare(&road, &free) {
-                Ok(k) => strategies += k,
-                Err(e) => panic!(
-                    "seed {seed}, prune {prune}: {e}\nmap:\n{map_text}scen:\n{scen_text}roadmap import:\n{}\nfree import:\n{}",
-                    road.json, free.json
-                ),
+            // The form, one unit square a cell, for comparison.
+            let mut squares = free.clone();
+            if let Some(ws) = squares.workspace.as_mut() {
+                ws.obstacles = ws
+                    .obstacles
+                    .iter()
+                    .flat_map(|o| {
+                        let ([x0, y0], [x1, y1]) = (o[0], o[2]);
+                        (0..(x1 - x0) as usize).map(move |k| {
+                            let x = x0 + k as f64;
+                            vec![[x, y0], [x + 1.0, y0], [x + 1.0, y1], [x, y1]]
+                        })
+                    })
+                    .collect();
+            }
+            let road = Built::new(&road);
+            for (form, file) in [("rows", &free), ("unit squares", &squares)] {
+                let free = Built::new(file);
+                match compare(&road, &free) {
+                    Ok(k) => strategies += k,
+                    Err(e) => panic!(
+                        "seed {seed}, prune {prune}, obstacles as {form}: {e}\nmap:\n{map_text}scen:\n{scen_text}roadmap import:\n{}\nfree import:\n{}",
+                        road.json, free.json
+                    ),
+                }
             }
             compared += 1;
         }

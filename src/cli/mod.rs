@@ -56,8 +56,9 @@ pub(crate) enum ImportCommand {
         /// Keep free cells the agents cannot reach (larger tables).
         #[arg(long)]
         keep_unreachable: bool,
-        /// Write a free-motion scenario instead: blocked cells as unit-square
-        /// obstacles, agents as discs on `grid4` lattices (the same problem).
+        /// Write a free-motion scenario instead: blocked cells as obstacles
+        /// (one rectangle per row run), agents as discs on `grid4` lattices
+        /// (the same problem).
         #[arg(long)]
         free: bool,
     },
@@ -585,7 +586,7 @@ fn cmd_import_movingai(
     let obstacles = file
         .workspace
         .as_ref()
-        .map(|w| format!(", {} unit-square obstacles", w.obstacles.len()))
+        .map(|w| format!(", {} obstacles (rows of blocked cells)", w.obstacles.len()))
         .unwrap_or_default();
     eprintln!(
         "{}: {} {}agents on {free} free cells of {} ({}x{}{obstacles}): {} joint states",

@@ -16,10 +16,11 @@
 //!   and head-on swap moves collide, the usual MAPF vertex and edge conflicts.
 //! - The loss is [`LossConvention::Arrival`] (MAPF's sum of costs).
 //! - [`to_free_scenario`] describes the same problem in free motion: the
-//!   cells not on the roadmap become unit-square obstacles of a workspace
-//!   spanning the map, and each robot a free-motion disc on a `grid4`
-//!   lattice of spacing 1 anchored at its start cell's centre, so its cells
-//!   are the roadmap's nodes and its steps the roadmap's edges.
+//!   cells not on the roadmap become obstacles of a workspace spanning the
+//!   map (their unit squares, one rectangle per horizontal run), and each
+//!   robot a free-motion disc on a `grid4` lattice of spacing 1 anchored at
+//!   its start cell's centre, so its cells are the roadmap's nodes and its
+//!   steps the roadmap's edges.
 
 use std::collections::{BTreeMap, VecDeque};
 
@@ -550,8 +551,9 @@ fn lattice_points(width: usize, height: usize) -> u64 {
 
 /// Builds a free-motion scenario from the first `agents` entries of `scen`
 /// on `map`, the same problem as [`to_scenario`] describes: the workspace is
-/// the map's extent, each cell not kept (blocked, or when `options.prune`
-/// unreachable from every start) a unit-square obstacle; robots `a0, a1, ...`
+/// the map's extent, the cells not kept (blocked, or when `options.prune`
+/// unreachable from every start) obstacles: the union of their unit squares,
+/// one rectangle per maximal horizontal run, row by row; robots `a0, a1, ...`
 /// are discs of radius [`RADIUS`] at speed 1 with `dt` 1 on `grid4` lattices,
 /// starting at their start cell's centre, with a goal disc of radius
 /// [`GOAL_RADIUS`] at their goal cell's centre. The checks are those of
@@ -598,18 +600,28 @@ pub fn to_free_scenario(
             "the {k} agents' lattices would hold {k} x {free} = {cells} cells in all (each its own lattice over the {free} free cells); at most {MAX_FREE_CELLS} (MAX_FREE_CELLS) are supported: {fewer}, or import without --free (a roadmap is shared by all agents)"
         )));
     }
-    let mut obstacles = Vec::with_capacity(kept.iter().filter(|k| !**k).count());
+    // One rectangle per maximal horizontal run of cells not kept: the union
+    // of their unit squares, so the lattices are the same as with one square
+    // a cell, but the workspace holds fewer obstacles for the lattice layout
+    // to check every point and step against.
+    let mut obstacles = Vec::new();
     for y in 0..h {
-        for x in 0..w {
-            if !kept[y * w + x] {
-                let [cx, cy] = centre(x, y);
-                obstacles.push(vec![
-                    [cx - 0.5, cy - 0.5],
-                    [cx + 0.5, cy - 0.5],
-                    [cx + 0.5, cy + 0.5],
-                    [cx - 0.5, cy + 0.5],
-                ]);
+        let row = &kept[y * w..(y + 1) * w];
+        let mut x = 0;
+        while x < w {
+            if row[x] {
+                x += 1;
+                continue;
             }
+            let run = row[x..].iter().take_while(|k| !**k).count();
+            let ([x0, cy], [x1, _]) = (centre(x, y), centre(x + run - 1, y));
+            obstacles.push(vec![
+                [x0 - 0.5, cy - 0.5],
+                [x1 + 0.5, cy - 0.5],
+                [x1 + 0.5, cy + 0.5],
+                [x0 - 0.5, cy + 0.5],
+            ]);
+            x += run;
         }
     }
     let robots = chosen
@@ -774,6 +786,24 @@ mod tests {
                 .len(),
             4
         );
+    }
+
+    #[test]
+    fn free_import_writes_rows_of_blocked_cells_as_rectangles() {
+        // Column 2 walls off the right two columns; row 1 has a run of two.
+        let map = parse_map("cut.map", "type octile\nheight 2\nwidth 5\nmap\n..@..\n.@@..\n").unwrap();
+        let scen = parse_scen("cut.scen", "version 1\n0\tcut.map\t5\t2\t0\t0\t0\t1\t1\n").unwrap();
+        let obstacles = |prune| {
+            let f = to_free_scenario("cut", &map, &scen, 1, &ImportOptions { prune }).unwrap();
+            let ws = f.workspace.unwrap();
+            assert_eq!(ws.bounds, [[-0.5, -1.5], [4.5, 0.5]]);
+            assert_eq!(f.robots[0].start, Some(StartFile::Point([0.0, -0.0])));
+            ws.obstacles
+        };
+        let sq = |x0: f64, x1: f64, y: f64| vec![[x0, y - 0.5], [x1, y - 0.5], [x1, y + 0.5], [x0, y + 0.5]];
+        assert_eq!(obstacles(false), vec![sq(1.5, 2.5, 0.0), sq(0.5, 2.5, -1.0)]);
+        // Pruned, the cut-off cells join the runs.
+        assert_eq!(obstacles(true), vec![sq(1.5, 4.5, 0.0), sq(0.5, 4.5, -1.0)]);
     }
 
     #[test]
