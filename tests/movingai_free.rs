@@ -55,8 +55,11 @@ fn import(dir: &TestDir, stem: &str, agents: usize, out: &str, extra: &[&str]) -
     serde_json::from_str(&std::fs::read_to_string(&out).expect("scenario written")).expect("json")
 }
 
-/// `(losses, poses)` of every strategy `solve --json` prints for `file`.
-fn solve(file: &str) -> Vec<(Vec<u32>, Vec<Vec<[f64; 3]>>)> {
+/// A strategy of `solve --json`: its losses and its poses, stage by stage.
+type Strategy = (Vec<u32>, Vec<Vec<[f64; 3]>>);
+
+/// Every strategy `solve --json` prints for `file`.
+fn solve(file: &str) -> Vec<Strategy> {
     let o = run(&["solve", file, "--json"]);
     assert_eq!(o.code(), Some(0), "solve failed:\n{}", o.describe());
     let out = o.stdout_json();
@@ -138,8 +141,7 @@ fn bundled_instances_imported_free_solve_as_their_roadmap_imports() {
             let road_answer = solve(&dir.arg(&road_file));
             let free_answer = solve(&dir.arg(&free_file));
             assert!(!road_answer.is_empty(), "{what}: no strategy");
-            let losses =
-                |a: &[(Vec<u32>, Vec<Vec<[f64; 3]>>)]| a.iter().map(|s| s.0.clone()).collect::<Vec<_>>();
+            let losses = |a: &[Strategy]| a.iter().map(|s| s.0.clone()).collect::<Vec<_>>();
             assert_eq!(
                 losses(&free_answer),
                 losses(&road_answer),
@@ -327,10 +329,8 @@ fn replay_in_workspace(sc: &Value, poses: &[Vec<[f64; 3]>], losses: &[u32]) -> R
                     }
                 }
             }
-            for j in 0..i {
-                if joint[j] == *p {
-                    return Err(format!("stage {k}: robots {j} and {i} both at {p:?}"));
-                }
+            if let Some(j) = joint[..i].iter().position(|o| o == p) {
+                return Err(format!("stage {k}: robots {j} and {i} both at {p:?}"));
             }
         }
     }
