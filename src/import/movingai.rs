@@ -655,6 +655,7 @@ pub fn to_free_scenario(
             obstacles,
         }),
         lattice: Some(LatticeKind::Grid4),
+        objective: None,
     })
 }
 
