@@ -14,6 +14,7 @@ use harness::{root, solve_json as solve, Output, TestDir};
 use paracord::cspace::fixed_path::{self as cspace, STATE_FREE};
 use paracord::model::scenario::{self, CollisionModel};
 use paracord::progress::Silent;
+use paracord::table::TableView;
 use roxmltree::{Document, Node};
 use serde_json::{json, Value};
 
@@ -634,8 +635,9 @@ fn check_workspace(input: &str, svg: &str, sol: &Value, chosen: usize) {
             map.to_px(start.0, start.1),
             "start",
         );
-        if spec.get("roadmap").is_some() {
-            // The route: one polyline along the edges through every pose of the strategy.
+        let free_motion = spec["goal"].is_object();
+        if spec.get("roadmap").is_some() || free_motion {
+            // The route: one polyline along the edges (lattice steps) through every pose of the strategy.
             let route = one(*g, "route");
             assert_eq!(attr(route, "data-strategy"), chosen.to_string());
             let lines = elements(route, "polyline");
@@ -1334,6 +1336,489 @@ fn simplified_invalid_sets_cover_exactly_the_invalid_cells() {
         for cj in 0..cols {
             if grid.get(ci, cj) {
                 assert!(covered(&s.rects, ci as f64, cj as f64), "cell ({ci},{cj}) lost");
+            }
+        }
+    }
+}
+
+/// The free-motion scenarios (2 and 3 robots, disc and polygon goals).
+const FREE: [&str; 2] = ["scenarios/two-rooms.json", "scenarios/doorway-three.json"];
+
+/// Builds `input` into a table file in `dir` and returns its path and bytes.
+fn build_table(input: &str, dir: &TestDir, name: &str) -> (String, Vec<u8>) {
+    let t = dir.join(name);
+    let t = t.to_str().expect("utf-8 path").to_string();
+    ok(&["build", input, "-o", &t]);
+    let bytes = std::fs::read(&t).unwrap_or_else(|e| panic!("{t}: {e}"));
+    (t, bytes)
+}
+
+fn pair(v: &Value) -> (f64, f64) {
+    (v[0].as_f64().expect("x"), v[1].as_f64().expect("y"))
+}
+
+fn near_px(a: (f64, f64), b: (f64, f64), what: &str) {
+    assert!(
+        (a.0 - b.0).abs() <= 1.5 && (a.1 - b.1).abs() <= 1.5,
+        "{what}: drawn at {a:?}, expected {b:?}"
+    );
+}
+
+/// The centre of a `rect`.
+fn rect_centre(r: Node<'_, '_>) -> (f64, f64) {
+    (
+        num(r, "x") + num(r, "width") / 2.0,
+        num(r, "y") + num(r, "height") / 2.0,
+    )
+}
+
+/// Checks the free-motion background of a workspace figure against the
+/// scenario JSON (`None`: drawn from a table alone) and the table.
+fn check_free_background(label: &str, doc: &Document<'_>, scenario: Option<&Value>, view: &TableView<'_>) {
+    let ws = one(doc.root_element(), "workspace");
+    let map = Map::of(ws);
+    let free = one(ws, "free-motion");
+    let meta = view.meta();
+    let n = meta.robots.len();
+    match scenario {
+        Some(spec) => {
+            assert_eq!(attr(free, "data-workspace"), "scenario", "{label}");
+            // Bounds: one rect from (xmin, ymax) to (xmax, ymin) in pixels.
+            let b = &spec["workspace"]["bounds"];
+            let (lo, hi) = (pair(&b[0]), pair(&b[1]));
+            let bounds = one(free, "bounds");
+            assert_eq!(
+                attr(bounds, "data-bounds"),
+                format!("{},{},{},{}", lo.0, lo.1, hi.0, hi.1),
+                "{label}: bounds"
+            );
+            let r = elements(bounds, "rect");
+            assert_eq!(r.len(), 1, "{label}: the bounds are one rect");
+            let (a, c) = (map.to_px(lo.0, hi.1), map.to_px(hi.0, lo.1));
+            near_px((num(r[0], "x"), num(r[0], "y")), a, &format!("{label}: bounds corner"));
+            near_px(
+                (num(r[0], "x") + num(r[0], "width"), num(r[0], "y") + num(r[0], "height")),
+                c,
+                &format!("{label}: bounds corner"),
+            );
+            // Obstacles: one filled polygon each, at its vertices.
+            let want = spec["workspace"]["obstacles"].as_array().expect("obstacles");
+            let drawn = groups(free, "obstacle");
+            assert_eq!(drawn.len(), want.len(), "{label}: one polygon per obstacle");
+            for (k, (g, o)) in drawn.iter().zip(want).enumerate() {
+                assert_eq!(attr(*g, "data-obstacle"), k.to_string());
+                let vs: Vec<(f64, f64)> = o.as_array().expect("vertices").iter().map(pair).collect();
+                let poly = elements(*g, "polygon");
+                assert_eq!(poly.len(), 1, "{label}: obstacle {k} is one polygon");
+                let pts = points(poly[0]);
+                assert_eq!(pts.len(), vs.len(), "{label}: obstacle {k} vertices");
+                for (p, v) in pts.iter().zip(&vs) {
+                    near_px(*p, map.to_px(v.0, v.1), &format!("{label}: obstacle {k}"));
+                }
+            }
+            // Goal regions: a ring of the disc's radius, or the polygon closed.
+            let regions = groups(free, "goal-region");
+            assert_eq!(regions.len(), n, "{label}: one goal region per robot");
+            for (i, g) in regions.iter().enumerate() {
+                assert_eq!(attr(*g, "data-robot"), i.to_string());
+                let goal = &spec["robots"][i]["goal"];
+                let what = format!("{label}: robot {i}'s goal region");
+                match goal.get("polygon") {
+                    None => {
+                        assert_eq!(attr(*g, "data-shape"), "disc", "{what}");
+                        let c = elements(*g, "circle");
+                        assert_eq!(c.len(), 1, "{what}: one circle");
+                        let centre = pair(&goal["center"]);
+                        near_px((num(c[0], "cx"), num(c[0], "cy")), map.to_px(centre.0, centre.1), &what);
+                        let r = goal["radius"].as_f64().expect("radius");
+                        assert!((num(c[0], "r") - r * map.scale()).abs() <= 1.0, "{what}: radius to scale");
+                    }
+                    Some(v) => {
+                        assert_eq!(attr(*g, "data-shape"), "polygon", "{what}");
+                        let vs: Vec<(f64, f64)> = v.as_array().expect("polygon").iter().map(pair).collect();
+                        let pts = points(elements(*g, "polyline")[0]);
+                        assert_eq!(pts.len(), vs.len() + 1, "{what}: closed");
+                        for (p, v) in pts.iter().zip(&vs) {
+                            near_px(*p, map.to_px(v.0, v.1), &what);
+                        }
+                    }
+                }
+            }
+        }
+        None => {
+            assert_eq!(attr(free, "data-workspace"), "none", "{label}");
+            for class in ["bounds", "obstacle", "goal-region"] {
+                assert!(groups(free, class).is_empty(), "{label}: no {class} without the scenario");
+            }
+        }
+    }
+    // The lattices: each distinct one once, its points at the table's cell poses.
+    let lattices = groups(free, "lattice");
+    let mut covered = vec![false; n];
+    for g in &lattices {
+        let on: Vec<usize> = attr(*g, "data-robots")
+            .split(',')
+            .map(|r| r.parse().expect("robot"))
+            .collect();
+        let i = on[0];
+        let cells = meta.robots[i].cells;
+        assert_eq!(attr(*g, "data-cells"), cells.to_string(), "{label}: robot {i}'s cells");
+        let maps = view.roadmaps().expect("free motion has cell graphs");
+        let steps = maps[i].edges.len();
+        assert_eq!(attr(*g, "data-steps"), steps.to_string(), "{label}: robot {i}'s steps");
+        // Every robot on it has the same cells at the same places.
+        for &j in &on {
+            covered[j] = true;
+            assert_eq!(meta.robots[j].cells, cells, "{label}: robots {on:?} share a lattice");
+            for c in 0..cells {
+                assert_eq!(view.pose(j, c), view.pose(i, c), "{label}: robots {on:?} share a lattice");
+            }
+        }
+        let small = (cells as usize) <= 20_000;
+        let expect = match (small, steps <= 5_000) {
+            (true, true) => "steps points",
+            (true, false) => "points",
+            (false, _) => "none",
+        };
+        assert_eq!(attr(*g, "data-drawn"), expect, "{label}: robot {i}'s lattice drawn by the size rule");
+        let dots = elements(one(*g, "points"), "circle");
+        assert_eq!(dots.len(), if small { cells as usize } else { 0 }, "{label}: one dot per cell");
+        for (c, d) in dots.iter().enumerate() {
+            let [x, y, _] = view.pose(i, c as u32);
+            near_px((num(*d, "cx"), num(*d, "cy")), map.to_px(x, y), &format!("{label}: robot {i} cell {c}"));
+        }
+        let lines = elements(one(*g, "steps"), "polyline");
+        if expect == "steps points" {
+            assert_eq!(lines.len(), steps, "{label}: one line per step");
+            let h = meta.robots[i].speed * meta.dt;
+            let px: Vec<(f64, f64)> = (0..cells)
+                .map(|c| {
+                    let [x, y, _] = view.pose(i, c);
+                    map.to_px(x, y)
+                })
+                .collect();
+            let is_cell = |p: (f64, f64)| px.iter().any(|q| (p.0 - q.0).abs() <= 1.5 && (p.1 - q.1).abs() <= 1.5);
+            for l in &lines {
+                let pts = points(*l);
+                assert_eq!(pts.len(), 2, "{label}: a step is one segment");
+                assert!(is_cell(pts[0]) && is_cell(pts[1]), "{label}: a step joins two cells");
+                let len = (pts[0].0 - pts[1].0).hypot(pts[0].1 - pts[1].1);
+                assert!((len - h * map.scale()).abs() <= 1.5, "{label}: a step is speed * dt long");
+            }
+        }
+    }
+    assert!(covered.iter().all(|c| *c), "{label}: every robot's lattice is drawn");
+    // The goal sets: the table's, one square per cell at its pose.
+    let sets = groups(free, "goal-set");
+    assert_eq!(sets.len(), n, "{label}: one goal set per robot");
+    for (i, g) in sets.iter().enumerate() {
+        let want: Vec<u32> = match view.goal_sets() {
+            Some(s) => s[i].clone(),
+            None => vec![view.goal_cell(i)],
+        };
+        let listed: Vec<String> = want.iter().map(|c| c.to_string()).collect();
+        assert_eq!(attr(*g, "data-cells"), listed.join(","), "{label}: robot {i}'s goal set");
+        let squares = elements(*g, "rect");
+        assert_eq!(squares.len(), want.len(), "{label}: one square per goal cell");
+        for (r, &c) in squares.iter().zip(&want) {
+            let [x, y, _] = view.pose(i, c);
+            near_px(rect_centre(*r), map.to_px(x, y), &format!("{label}: robot {i} goal cell {c}"));
+        }
+    }
+}
+
+#[test]
+fn free_motion_workspace_draws_bounds_obstacles_lattices_goal_regions_and_the_strategy() {
+    let dir = TestDir::new("free-workspace");
+    for input in FREE {
+        let (_, bytes) = build_table(input, &dir, "t.table");
+        let view = TableView::parse(&bytes).expect("table parses");
+        let spec = harness::json::read(input);
+        let sol = solve(input, &[]);
+        let chosen = sol["selected"].as_u64().expect("a selected strategy") as usize;
+        let svg = plot(input, "workspace", &[], &dir.join("w.svg"));
+        let doc = parse(&svg, input);
+        assert_eq!(attr(doc.root_element().first_element_child().expect("figure"), "data-problem"), "free-motion");
+        assert!(groups(doc.root_element(), "roadmap").is_empty(), "{input}: lattices are not drawn as roadmaps");
+        check_free_background(input, &doc, Some(&spec), &view);
+        // Starts, routes along the lattice steps, trails and designated goals.
+        check_workspace(input, &svg, &sol, chosen);
+    }
+}
+
+#[test]
+fn a_free_motion_table_plots_its_lattices_alone_and_with_scenario_its_workspace() {
+    let dir = TestDir::new("free-table");
+    let input = "scenarios/two-rooms.json";
+    let (table, bytes) = build_table(input, &dir, "two-rooms.table");
+    let view = TableView::parse(&bytes).expect("table parses");
+    let out = dir.join("alone.svg");
+    let o = out.to_str().expect("path");
+    let res = ok(&["plot", &table, "--kind", "workspace", "-o", o]);
+    assert!(
+        res.stdout.contains("no bounds, obstacles or goal regions") && res.stdout.contains("--scenario"),
+        "the table-only figure says what it lacks: {}",
+        res.stdout
+    );
+    let svg = std::fs::read_to_string(&out).expect("svg");
+    let doc = parse(&svg, "table alone");
+    check_free_background("table alone", &doc, None, &view);
+    assert!(svg.contains("from a table alone"), "the legend says so");
+    let sol = solve(input, &[]);
+    check_workspace(input, &svg, &sol, sol["selected"].as_u64().expect("selected") as usize);
+    // With --scenario: the scenario's figure.
+    let with = plot(&table, "workspace", &["--scenario", input], &dir.join("with.svg"));
+    let from_scenario = plot(input, "workspace", &[], &dir.join("scen.svg"));
+    assert_eq!(with, from_scenario, "table + --scenario draws what the scenario draws");
+    check_free_background("table + scenario", &parse(&with, "with"), Some(&harness::json::read(input)), &view);
+    // Another scenario, or a scenario beside a scenario, is refused by name.
+    for (args, want) in [
+        (
+            vec!["plot", &table, "--kind", "workspace", "--scenario", "scenarios/doorway-three.json", "-o", o],
+            "--scenario scenarios/doorway-three.json: ",
+        ),
+        (
+            vec!["plot", &table, "--kind", "workspace", "--scenario", "scenarios/h-map.json", "-o", o],
+            "--scenario scenarios/h-map.json: not a free-motion scenario",
+        ),
+        (
+            vec!["plot", input, "--kind", "workspace", "--scenario", input, "-o", o],
+            "--scenario scenarios/two-rooms.json: scenarios/two-rooms.json is a scenario itself",
+        ),
+    ] {
+        let r = run(&args);
+        assert_ne!(r.code(), Some(0), "{args:?} should fail");
+        assert!(r.stderr.contains(want), "{args:?}: expected {want:?} in {}", r.stderr);
+        assert!(!r.stderr.contains("panicked"), "{}", r.stderr);
+    }
+}
+
+/// Checks every cell of a cost-to-go figure against `solve --json --from`
+/// at its joint state (with `weights`, or the table's defaults); returns the
+/// count of cells per status.
+fn check_cost_to_go(label: &str, table: &str, svg: &str, view: &TableView<'_>, fixed: (usize, u32), weights: &[f64]) -> [usize; 3] {
+    let doc = parse(svg, label);
+    let ws = one(doc.root_element(), "workspace");
+    let map = Map::of(ws);
+    let g = one(ws, "cost-to-go");
+    let robot = 1 - fixed.0;
+    assert_eq!(attr(g, "data-robot"), robot.to_string(), "{label}");
+    assert_eq!(attr(g, "data-fixed-robot"), fixed.0.to_string(), "{label}");
+    assert_eq!(attr(g, "data-fixed-cell"), fixed.1.to_string(), "{label}");
+    let cells = groups(g, "cell");
+    let n = view.meta().robots[robot].cells;
+    assert_eq!(cells.len(), n as usize, "{label}: one square per cell of robot {robot}");
+    let w: Vec<String> = weights.iter().map(|w| w.to_string()).collect();
+    let mut counts = [0; 3];
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    for (c, cell) in cells.iter().enumerate() {
+        assert_eq!(attr(*cell, "data-cell"), c.to_string(), "{label}: cells in order");
+        let mut joint = [0u32; 2];
+        joint[fixed.0] = fixed.1;
+        joint[robot] = c as u32;
+        let from = format!("{},{}", joint[0], joint[1]);
+        let what = format!("{label}: cell {c} (joint state {from})");
+        let rect = elements(*cell, "rect");
+        assert_eq!(rect.len(), 1, "{what}: one square");
+        let [x, y, _] = view.pose(robot, c as u32);
+        near_px(rect_centre(rect[0]), map.to_px(x, y), &what);
+        let out = run(&["solve", table, "--json", "--from", &from, "--weights", &w.join(",")]);
+        match attr(*cell, "data-status").as_str() {
+            "cost" => {
+                counts[0] += 1;
+                assert_eq!(out.code(), Some(0), "{what}: solve --from fails: {}", out.stderr);
+                let sol: Value = serde_json::from_str(&out.stdout).expect("solve JSON");
+                let k = sol["selected"].as_u64().unwrap_or_else(|| panic!("{what}: solve selects nothing")) as usize;
+                let losses = u32s(&sol["strategies"][k]["losses"]);
+                let want: f64 = losses.iter().zip(weights).map(|(l, w)| *l as f64 * w).sum();
+                let got = num(*cell, "data-cost");
+                assert!((got - want).abs() <= 1e-9 * want.abs().max(1.0), "{what}: cost {got}, solve says {want} ({losses:?})");
+                let listed: Vec<String> = losses.iter().map(|l| l.to_string()).collect();
+                assert_eq!(attr(*cell, "data-losses"), listed.join(","), "{what}: losses");
+                assert_eq!(attr(*cell, "data-entry"), k.to_string(), "{what}: the selected entry");
+                lo = lo.min(got);
+                hi = hi.max(got);
+            }
+            "collides" => {
+                counts[1] += 1;
+                assert_ne!(out.code(), Some(0), "{what}: drawn as overlapping, but solve --from accepts it");
+                assert!(out.stderr.contains("overlap"), "{what}: {}", out.stderr);
+            }
+            "no-strategy" => {
+                counts[2] += 1;
+                assert_eq!(out.code(), Some(0), "{what}: {}", out.stderr);
+                let sol: Value = serde_json::from_str(&out.stdout).expect("solve JSON");
+                assert_eq!(sol["strategies"], json!([]), "{what}: drawn without a strategy");
+            }
+            other => panic!("{what}: unknown status {other:?}"),
+        }
+    }
+    if counts[0] > 0 {
+        assert_eq!(num(g, "data-min"), lo, "{label}: smallest cost");
+        assert_eq!(num(g, "data-max"), hi, "{label}: largest cost");
+    }
+    let scale = one(doc.root_element(), "scale");
+    assert_eq!(attr(scale, "data-min"), attr(g, "data-min"), "{label}: the legend's scale");
+    counts
+}
+
+#[test]
+fn cost_to_go_cells_hold_the_weighted_cost_solve_gives_from_each_joint_state() {
+    let dir = TestDir::new("cost-to-go");
+    for (input, fix, weights) in [
+        ("scenarios/two-rooms.json", None, None),
+        ("scenarios/two-rooms.json", Some("b=30"), Some("1,3")),
+        ("scenarios/h-map.json", Some("1=2"), Some("2,1")),
+    ] {
+        let (table, bytes) = build_table(input, &dir, "t.table");
+        let view = TableView::parse(&bytes).expect("table parses");
+        let mut extra = Vec::new();
+        if let Some(f) = fix {
+            extra.extend(["--fix", f]);
+        }
+        if let Some(w) = weights {
+            extra.extend(["--weights", w]);
+        }
+        let label = format!("{input} {extra:?}");
+        let svg = plot(input, "cost-to-go", &extra, &dir.join("c.svg"));
+        let fixed = match fix {
+            None => (0, view.cells(view.start_state())[0]),
+            Some(f) => {
+                let (r, c) = f.split_once('=').expect("R=C");
+                let names: Vec<&str> = view.meta().robots.iter().map(|r| r.name.as_str()).collect();
+                let r = names.iter().position(|n| *n == r).unwrap_or_else(|| r.parse().expect("robot"));
+                (r, c.parse().expect("cell"))
+            }
+        };
+        let w: Vec<f64> = match weights {
+            Some(t) => t.split(',').map(|x| x.parse().expect("weight")).collect(),
+            None => view.meta().weights.clone(),
+        };
+        let counts = check_cost_to_go(&label, &table, &svg, &view, fixed, &w);
+        assert!(counts[0] > 0, "{label}: some cell has a cost");
+        if fix.is_none() {
+            // Robot a at its start overlaps b only at b's cells next to it: none here.
+            assert_eq!(attr(one(parse(&svg, &label).root_element(), "free-motion"), "data-workspace"), "scenario");
+        }
+        // From the table the figure is the same.
+        let from_table = plot(&table, "cost-to-go", &extra, &dir.join("ct.svg"));
+        let strip = |s: &str| s.replace(&table, "").replace(input, "");
+        let doc_t = parse(&from_table, "from table");
+        let costs = |d: &Document<'_>| -> Vec<String> {
+            groups(d.root_element(), "cell").iter().map(|c| format!("{}/{}", attr(*c, "data-status"), c.attribute("data-cost").unwrap_or(""))).collect()
+        };
+        assert_eq!(costs(&doc_t), costs(&parse(&svg, &label)), "{label}: the table's costs are the scenario's");
+        let _ = strip;
+    }
+}
+
+#[test]
+fn cost_to_go_draws_overlapping_cells_apart_from_cells_with_a_cost() {
+    // Robot b held in the doorway of two-rooms: robot a's cells beside it overlap.
+    let dir = TestDir::new("cost-to-go-overlap");
+    let input = "scenarios/two-rooms.json";
+    let (table, bytes) = build_table(input, &dir, "t.table");
+    let view = TableView::parse(&bytes).expect("table parses");
+    // The doorway cell of b's lattice: the point (4.5, 2.5).
+    let door = (0..view.meta().robots[1].cells)
+        .find(|&c| {
+            let [x, y, _] = view.pose(1, c);
+            (x - 4.5).abs() < 1e-9 && (y - 2.5).abs() < 1e-9
+        })
+        .expect("a cell in the doorway");
+    let fix = format!("1={door}");
+    let svg = plot(&table, "cost-to-go", &["--fix", &fix], &dir.join("c.svg"));
+    let counts = check_cost_to_go(input, &table, &svg, &view, (1, door), &view.meta().weights.clone());
+    assert!(counts[1] > 0, "some of a's cells overlap b in the doorway: {counts:?}");
+    let overlap = groups(parse(&svg, input).root_element(), "cell")
+        .iter()
+        .filter(|c| attr(**c, "data-status") == "collides")
+        .map(|c| elements(*c, "rect")[0].attribute("fill").unwrap_or("").to_string())
+        .collect::<Vec<_>>();
+    assert!(overlap.iter().all(|f| f == "#C8C8C8"), "overlapping cells are light grey: {overlap:?}");
+}
+
+#[test]
+fn bad_cost_to_go_flags_are_named_in_the_error() {
+    let dir = TestDir::new("cost-to-go-flags");
+    let out = dir.join("c.svg");
+    let o = out.to_str().expect("path");
+    let two = "scenarios/two-rooms.json";
+    for (args, want) in [
+        (vec!["plot", "scenarios/doorway-three.json", "--kind", "cost-to-go", "-o", o], "two robots"),
+        (vec!["plot", "scenarios/fig5-three-crossing.json", "--kind", "cost-to-go", "-o", o], "has 3 ("),
+        (vec!["plot", two, "--kind", "cost-to-go", "--fix", "x=1", "-o", o], "--fix x=1: no robot \"x\"; the robots are 0 (a), 1 (b)"),
+        (vec!["plot", two, "--kind", "cost-to-go", "--fix", "0=99999", "-o", o], "--fix 0=99999: robot a has cells 0 to "),
+        (vec!["plot", two, "--kind", "cost-to-go", "--fix", "b=nowhere", "-o", o], "--fix b=nowhere: robot b has no cell \"nowhere\""),
+        (vec!["plot", two, "--kind", "cost-to-go", "--fix", "0", "-o", o], "--fix 0: give ROBOT=CELL"),
+        (vec!["plot", two, "--kind", "cost-to-go", "--strategy", "0", "-o", o], "--strategy 0: the cost-to-go figure"),
+        (vec!["plot", two, "--kind", "workspace", "--fix", "0=1", "-o", o], "--fix 0=1: only --kind cost-to-go"),
+        (vec!["plot", two, "--kind", "cost-to-go", "--weights", "1,-1", "-o", o], "--weights 1,-1"),
+    ] {
+        let r = run(&args);
+        assert_ne!(r.code(), Some(0), "{args:?} should fail");
+        assert!(r.stderr.contains(want), "{args:?}: expected {want:?} in {}", r.stderr);
+        assert!(!r.stderr.contains("panicked"), "{}", r.stderr);
+        assert!(!out.exists(), "{args:?} wrote a figure");
+    }
+    // A node name is a cell: b at lattice point "0,0" is b's start.
+    let by_name = plot(two, "cost-to-go", &["--fix", "b=0,0"], &dir.join("n.svg"));
+    let g = one(parse(&by_name, "by name").root_element(), "cost-to-go");
+    let view_bytes = build_table(two, &dir, "t.table").1;
+    let view = TableView::parse(&view_bytes).expect("table");
+    assert_eq!(attr(g, "data-fixed-cell"), view.cells(view.start_state())[1].to_string());
+}
+
+#[test]
+fn a_free_motion_replay_page_carries_the_workspace_and_goal_sets() {
+    let dir = TestDir::new("free-replay");
+    let input = "scenarios/doorway-three.json";
+    let page = dir.join("r.html");
+    let r = ok(&["replay", input, "-o", page.to_str().expect("path")]);
+    assert!(r.stdout.contains("in free motion"), "{}", r.stdout);
+    let html = std::fs::read_to_string(&page).expect("page");
+    let start = html.find("id=\"paracord-data\">").expect("data block") + "id=\"paracord-data\">".len();
+    let end = start + html[start..].find("</script>").expect("end of data");
+    let data: Value = serde_json::from_str(&html[start..end]).expect("data JSON");
+    let spec = harness::json::read(input);
+    let free = &data["free_motion"];
+    assert_eq!(free["bounds"], spec["workspace"]["bounds"], "bounds");
+    assert_eq!(free["obstacles"], spec["workspace"]["obstacles"], "obstacles");
+    let (_, bytes) = build_table(input, &dir, "t.table");
+    let view = TableView::parse(&bytes).expect("table");
+    for (i, set) in free["goal_sets"].as_array().expect("goal sets").iter().enumerate() {
+        let want: Vec<u32> = view.goal_sets().map(|s| s[i].clone()).unwrap_or_else(|| vec![view.goal_cell(i)]);
+        let got: Vec<(f64, f64)> = set.as_array().expect("set").iter().map(pair).collect();
+        assert_eq!(got.len(), want.len(), "robot {i}'s goal set");
+        for (p, c) in got.iter().zip(&want) {
+            let [x, y, _] = view.pose(i, *c);
+            assert!((p.0 - x).abs() < 1e-9 && (p.1 - y).abs() < 1e-9, "robot {i} goal cell {c}");
+        }
+        let region = &free["goal_regions"][i];
+        match spec["robots"][i]["goal"].get("polygon") {
+            Some(v) => assert_eq!(&region["polygon"], v, "robot {i}'s goal polygon"),
+            None => {
+                assert_eq!(region["disc"]["center"], spec["robots"][i]["goal"]["center"]);
+                assert_eq!(region["disc"]["radius"], spec["robots"][i]["goal"]["radius"]);
+            }
+        }
+    }
+    for m in data["roadmaps"].as_array().expect("lattices") {
+        assert_eq!(m["lattice"], json!(true), "lattices are marked");
+    }
+    // The trace is the selected strategy's, at its poses at stage boundaries.
+    let sol = solve(input, &[]);
+    let poses = harness::json::selected(&sol)["poses"].as_array().expect("poses").clone();
+    let trace = &data["trace"];
+    assert_eq!(trace["stages"].as_array().expect("stages").len(), poses.len() - 1);
+    let dt = sol["dt"].as_f64().expect("dt");
+    for (i, r) in trace["robots"].as_array().expect("robots").iter().enumerate() {
+        for p in r["poses"].as_array().expect("poses") {
+            let t = p["t"].as_f64().expect("t");
+            let k = (t / dt).round();
+            if (t - k * dt).abs() < 1e-9 {
+                let want = pose_of(&poses[k as usize][i]);
+                assert!((p["x"].as_f64().expect("x") - want[0]).abs() < 1e-9 && (p["y"].as_f64().expect("y") - want[1]).abs() < 1e-9);
             }
         }
     }

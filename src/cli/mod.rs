@@ -115,7 +115,7 @@ pub(crate) enum Command {
     Plot {
         /// Scenario file (JSON), or a table file built from one.
         input: PathBuf,
-        /// Which figure: the coordination space, a timing diagram or the workspace.
+        /// Which figure: the coordination space, a timing diagram, the workspace, or (two robots) the cost-to-go.
         #[arg(long, value_enum)]
         kind: crate::plot::PlotKind,
         /// Single out minimal strategy K from the start (as listed by `solve`).
@@ -124,6 +124,12 @@ pub(crate) enum Command {
         /// Single out the strategy these priorities select: `1,2,1` (default: the scenario's).
         #[arg(long, value_name = "BETAS")]
         weights: Option<String>,
+        /// Cost-to-go: hold this robot (name or number) at this cell (default: robot 0 at its start).
+        #[arg(long, value_name = "ROBOT=CELL")]
+        fix: Option<String>,
+        /// The free-motion scenario a table input was built from, to draw its workspace and goal regions.
+        #[arg(long, value_name = "FILE")]
+        scenario: Option<PathBuf>,
         /// Where to write the SVG.
         #[arg(short, long, value_name = "FILE.svg")]
         output: PathBuf,
@@ -326,12 +332,18 @@ pub(crate) fn run(cli: Cli) -> Result<i32> {
             kind,
             strategy,
             weights,
+            fix,
+            scenario,
             output,
         } => {
-            println!(
-                "{}",
-                crate::plot::plot_command(&input, kind, strategy, weights.as_deref(), &output)?
-            );
+            let req = crate::plot::PlotRequest {
+                kind,
+                strategy,
+                weights: weights.as_deref(),
+                fix: fix.as_deref(),
+                scenario: scenario.as_deref(),
+            };
+            println!("{}", crate::plot::plot_command(&input, req, &output)?);
             Ok(0)
         }
         Command::Replay { input, trace, output } => {

@@ -14,11 +14,17 @@
 //! for roadmaps the scene keeps every robot's cell graph
 //! ([`Scene::roadmaps`]) and the figures draw the roadmaps' edges instead of
 //! a path, the robots' routes through them, and coordination planes over
-//! the cells the chosen strategy visits ([`cspace`]). The `match`es on
-//! [`ProblemKind`] make sure a new problem class is not drawn as one of
-//! these by accident.
+//! the cells the chosen strategy visits ([`cspace`]). Free-motion tables are
+//! roadmap tables whose cell graphs are lattices; their scenes also carry
+//! the workspace, goal regions and goal sets ([`Scene::free`], [`free`]).
+//! For two robots, [`cost_to_go`] colours every cell of one robot by the
+//! cost of the joint state with the other held at one cell (the paper's
+//! Fig. 15 in spirit). The `match`es on [`ProblemKind`] make sure a new
+//! problem class is not drawn as one of these by accident.
 
+pub mod cost_to_go;
 pub mod cspace;
+pub mod free;
 pub mod replay;
 pub mod roadmap;
 mod svg;
@@ -51,6 +57,8 @@ pub enum PlotKind {
     Timing,
     /// The robots to scale on their paths, the chosen strategy as a fading trail.
     Workspace,
+    /// Two robots: one held at a cell (`--fix`), each cell of the other coloured by its cost.
+    CostToGo,
 }
 
 impl PlotKind {}
@@ -175,6 +183,15 @@ pub enum PlotError {
         file: String,
         /// What is wrong with it.
         error: TraceError,
+    },
+    /// A flag's value that cannot be used (`--fix`, `--scenario`, or a flag
+    /// the figure asked for does not take).
+    #[error("{flag}: {what}")]
+    Flag {
+        /// The flag and its value as given, e.g. `--fix 0=99`.
+        flag: String,
+        /// Why it was refused.
+        what: String,
     },
     /// The plotting crate failed (a bug, not bad input).
     #[error("drawing the {what}: {error}")]
@@ -384,6 +401,9 @@ pub struct Scene {
     pub choice: Choice,
     /// Where the data came from (file name), for messages.
     pub source: String,
+    /// Free motion: goal sets, and the workspace and goal regions when the
+    /// scenario is known ([`free`]); `None` for other tables.
+    pub free: Option<free::FreeMotion>,
     space: Option<Space>,
 }
 
@@ -442,6 +462,17 @@ impl Scene {
             .enumerate()
             .map(|(i, r)| (0..r.cells).map(|c| view.pose(i, c)).collect())
             .collect();
+        let free = match &roadmaps {
+            Some(maps) if view.goal_sets().is_some() || free::is_lattice(maps) => Some(free::FreeMotion {
+                workspace: None,
+                goal_regions: Vec::new(),
+                goal_sets: match view.goal_sets() {
+                    Some(sets) => sets.to_vec(),
+                    None => maps.iter().map(|g| vec![g.goal]).collect(),
+                },
+            }),
+            _ => None,
+        };
         Ok(Scene {
             meta,
             roadmaps,
@@ -450,6 +481,7 @@ impl Scene {
             chosen,
             choice,
             source: source.to_string(),
+            free,
             space,
         })
     }
@@ -463,6 +495,19 @@ impl Scene {
         strategy: Option<usize>,
         weights: Option<&str>,
     ) -> Result<Scene, PlotError> {
+        Scene::load_with(input, strategy, weights, None).map(|(_, scene)| scene)
+    }
+
+    /// [`Scene::load`], also returning the loaded table; `scenario` is the
+    /// free-motion scenario a table was built from (`--scenario`), whose
+    /// workspace and goal regions the figures then draw (a free-motion
+    /// scenario given as `input` is read for them itself).
+    pub(crate) fn load_with(
+        input: &Path,
+        strategy: Option<usize>,
+        weights: Option<&str>,
+        scenario: Option<&Path>,
+    ) -> Result<(Input, Scene), PlotError> {
         let file = input.display().to_string();
         let kind = InputKind::of(input)?;
         let weights_err = |text: &str| {
@@ -473,8 +518,15 @@ impl Scene {
         let parsed_weights = weights
             .map(|text| select::parse_weights(text).map_err(weights_err(text)))
             .transpose()?;
-        let loaded = kind.load(input, 0, &Silent)?;
-        let view = loaded.table.view();
+        let scenario_flag = |s: &Path| format!("--scenario {}", s.display());
+        if let (Some(s), InputKind::Scenario) = (scenario, kind) {
+            return Err(PlotError::Flag {
+                flag: scenario_flag(s),
+                what: format!("{file} is a scenario itself; --scenario goes with a table file"),
+            });
+        }
+        let Input { table, space } = kind.load(input, 0, &Silent)?;
+        let view = table.view();
         let meta = view.meta();
         let choice = match (strategy, parsed_weights, weights) {
             (Some(k), _, _) => Choice::Strategy(k),
@@ -484,7 +536,32 @@ impl Scene {
             }
             _ => Choice::Weights(meta.weights.clone()),
         };
-        Scene::from_view(&view, loaded.space, choice, &file)
+        let extras = match (kind, scenario) {
+            (InputKind::Scenario, _) => free::read_extras(input)?,
+            (InputKind::Table, None) => None,
+            (InputKind::Table, Some(s)) => {
+                let bad = |what: String| PlotError::Flag {
+                    flag: scenario_flag(s),
+                    what,
+                };
+                let extras = free::read_extras(s)?
+                    .ok_or_else(|| bad("not a free-motion scenario (it has no workspace)".to_string()))?;
+                if extras.hash != meta.scenario_hash {
+                    return Err(bad(format!(
+                        "{file} was built from another scenario (the table records scenario hash {:016x}, this file hashes to {:016x})",
+                        meta.scenario_hash, extras.hash
+                    )));
+                }
+                Some(extras)
+            }
+        };
+        let mut scene = Scene::from_view(&view, space, choice, &file)?;
+        if let (Some(f), Some(x)) = (scene.free.as_mut(), extras) {
+            f.workspace = Some(x.workspace);
+            f.goal_regions = x.goal_regions;
+        }
+        // The coordination space went into the scene.
+        Ok((Input { table, space: None }, scene))
     }
 
     /// Number of robots.
@@ -672,19 +749,21 @@ pub(crate) fn figure_data(scene: &Scene, kind: &str) -> Vec<(&'static str, Strin
     ]
 }
 
-/// `fixed-paths` or `roadmaps`.
+/// `fixed-paths`, `roadmaps` or (a roadmap table of lattices) `free-motion`.
 pub(crate) fn problem_name(scene: &Scene) -> &'static str {
-    match scene.meta.problem {
-        ProblemKind::FixedPaths => "fixed-paths",
-        ProblemKind::Roadmaps => "roadmaps",
+    match (scene.meta.problem, &scene.free) {
+        (ProblemKind::FixedPaths, _) => "fixed-paths",
+        (ProblemKind::Roadmaps, None) => "roadmaps",
+        (ProblemKind::Roadmaps, Some(_)) => "free-motion",
     }
 }
 
-/// "on fixed paths" or "on roadmaps", for descriptions.
+/// "on fixed paths", "on roadmaps" or "in free motion", for descriptions.
 fn on_what(scene: &Scene) -> &'static str {
-    match scene.meta.problem {
-        ProblemKind::FixedPaths => "on fixed paths",
-        ProblemKind::Roadmaps => "on roadmaps",
+    match (scene.meta.problem, &scene.free) {
+        (ProblemKind::FixedPaths, _) => "on fixed paths",
+        (ProblemKind::Roadmaps, None) => "on roadmaps",
+        (ProblemKind::Roadmaps, Some(_)) => "in free motion",
     }
 }
 
@@ -795,27 +874,75 @@ fn write_output(output: &Path, text: &str) -> Result<u64, PlotError> {
     Ok(text.len() as u64)
 }
 
-/// Draws figure `kind` of a scene as an SVG document.
+/// Draws figure `kind` of a scene as an SVG document. The cost-to-go
+/// figure reads the table as well, so it is drawn by `paracord plot` only.
 pub fn svg(scene: &Scene, kind: PlotKind) -> Result<String, PlotError> {
     match kind {
         PlotKind::Cspace => cspace::svg(scene),
         PlotKind::Timing => timing::svg(scene),
         PlotKind::Workspace => workspace::svg(scene),
+        PlotKind::CostToGo => Err(PlotError::Unsupported {
+            file: scene.source.clone(),
+            what: "the cost-to-go figure reads the table; draw it with `paracord plot --kind cost-to-go`".into(),
+        }),
     }
 }
 
-/// `paracord plot INPUT --kind K [--strategy K] [--weights ..] -o FILE.svg`:
-/// loads a scenario or table, draws the figure and writes it.
-pub(crate) fn plot_command(
-    input: &Path,
-    kind: PlotKind,
-    strategy: Option<usize>,
-    weights: Option<&str>,
-    output: &Path,
-) -> Result<Written, PlotError> {
+/// What `paracord plot` is asked for, beside its input and output.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct PlotRequest<'a> {
+    /// Which figure.
+    pub kind: PlotKind,
+    /// `--strategy K`.
+    pub strategy: Option<usize>,
+    /// `--weights BETAS`.
+    pub weights: Option<&'a str>,
+    /// `--fix ROBOT=CELL` (cost-to-go only).
+    pub fix: Option<&'a str>,
+    /// `--scenario FILE`: the free-motion scenario a table input was built from.
+    pub scenario: Option<&'a Path>,
+}
+
+/// `paracord plot INPUT --kind K [--strategy K] [--weights ..] [--fix R=C]
+/// [--scenario FILE] -o FILE.svg`: loads a scenario or table, draws the
+/// figure and writes it.
+pub(crate) fn plot_command(input: &Path, req: PlotRequest<'_>, output: &Path) -> Result<Written, PlotError> {
+    let kind = req.kind;
     check_output(output, "plot", "SVG", &["svg"])?;
-    let scene = Scene::load(input, strategy, weights)?;
-    let text = svg(&scene, kind)?;
+    match (kind, req.fix, req.strategy) {
+        (PlotKind::CostToGo, _, Some(k)) => {
+            return Err(PlotError::Flag {
+                flag: format!("--strategy {k}"),
+                what: "the cost-to-go figure colours every cell by the strategy the weights select there; give --weights instead".into(),
+            })
+        }
+        (PlotKind::CostToGo, _, None) | (_, None, _) => {}
+        (_, Some(fix), _) => {
+            return Err(PlotError::Flag {
+                flag: format!("--fix {fix}"),
+                what: "only --kind cost-to-go holds a robot at a cell".into(),
+            })
+        }
+    }
+    let (loaded, scene) = Scene::load_with(input, req.strategy, req.weights, req.scenario)?;
+    let (text, what) = match kind {
+        PlotKind::CostToGo => {
+            cost_to_go::check_robots(&scene)?;
+            let fix = cost_to_go::parse_fix(req.fix, &scene)?;
+            let costs = cost_to_go::compute(&loaded.table.view(), &scene, fix)?;
+            let meta = &scene.meta;
+            let what = format!(
+                "cost-to-go of {}'s {} cells with {} held at cell {}, weights {}",
+                meta.robots[costs.robot].name,
+                costs.cells.len(),
+                meta.robots[fix.robot].name,
+                fix.cell,
+                list(&costs.weights)
+            );
+            (cost_to_go::svg(&scene, &costs)?, what)
+        }
+        _ => (svg(&scene, kind)?, String::new()),
+    };
     let bytes = write_output(output, &text)?;
     let what = match kind {
         PlotKind::Cspace => match (scene.robots(), scene.is_roadmap()) {
@@ -833,7 +960,13 @@ pub(crate) fn plot_command(
             ),
         },
         PlotKind::Timing => format!("timing diagram, {} panels", scene.strategies.len()),
-        PlotKind::Workspace => "workspace with the chosen strategy's trail".to_string(),
+        PlotKind::Workspace => match &scene.free {
+            Some(f) if !f.has_scenario() => {
+                "workspace with the chosen strategy's trail (from the table alone: no bounds, obstacles or goal regions; give --scenario FILE to draw them)".to_string()
+            }
+            _ => "workspace with the chosen strategy's trail".to_string(),
+        },
+        PlotKind::CostToGo => what,
     };
     Ok(Written {
         file: output.to_path_buf(),

@@ -9,6 +9,10 @@
 //! a recorded run of the executive ([`Trace::from_recording`], written by
 //! `paracord demo --trace RUN`). On roadmap tables the page draws every
 //! roadmap's edges and nodes (each distinct roadmap once) instead of a path.
+//! In free motion it draws the lattices faint (by the rule of
+//! [`super::free`]), the goal sets, and, when the scenario is known, the
+//! bounds (`id="bounds"`), the obstacles (`class="obstacle"`) and the goal
+//! regions (`class="goal-region"`).
 //!
 //! # The page
 //!
@@ -20,7 +24,8 @@
 
 use serde_json::json;
 
-use super::{hex, roadmap, robot_colour, PlotError, Scene};
+use super::{free, hex, roadmap, robot_colour, PlotError, Scene};
+use crate::model::free::GoalRegion;
 use crate::fleet::trace::{Decision, Trace, TracePose, TraceRobot, TraceStage, TRACE_FORMAT, TRACE_VERSION};
 use crate::model::geometry;
 use crate::table::ShapeMeta;
@@ -158,6 +163,7 @@ pub fn html(scene: &Scene, trace: &Trace, what: &str) -> Result<String, PlotErro
         })
         .collect();
     let maps = scene.roadmaps.as_deref().unwrap_or(&[]);
+    let lattice = scene.free.is_some();
     let roadmaps: Vec<serde_json::Value> = roadmap::shared(maps)
         .into_iter()
         .map(|fleet| {
@@ -166,23 +172,57 @@ pub fn html(scene: &Scene, trace: &Trace, what: &str) -> Result<String, PlotErro
                 [only] => hex(robot_colour(*only)),
                 _ => "#787878".to_string(),
             };
+            // A lattice as the workspace figure draws it (super::free's rule).
+            let points = !lattice || g.nodes.len() <= free::MAX_DRAWN_POINTS;
+            let steps = points && (!lattice || g.edges.len() <= free::MAX_DRAWN_STEPS);
             json!({
                 "robots": fleet,
                 "colour": colour,
-                "edges": g.edges.iter()
+                "lattice": lattice,
+                "edges": g.edges.iter().filter(|_| steps)
                     .map(|e| e.iter().map(|p| [p[0], p[1]]).collect::<Vec<_>>())
                     .collect::<Vec<_>>(),
-                "nodes": g.nodes.iter().zip(&g.node_at)
+                "nodes": g.nodes.iter().zip(&g.node_at).filter(|_| points)
                     .map(|(n, at)| json!({ "name": n, "at": at }))
                     .collect::<Vec<_>>(),
             })
         })
         .collect();
+    // Free motion: the workspace and goal regions (when the scenario is
+    // known) and the goal sets.
+    let free_motion = scene.free.as_ref().map(|f| {
+        let regions: Vec<serde_json::Value> = f
+            .goal_regions
+            .iter()
+            .map(|g| match g {
+                GoalRegion::Disc { center, radius } => json!({ "disc": { "center": center, "radius": radius } }),
+                GoalRegion::Polygon(v) => json!({ "polygon": v }),
+            })
+            .collect();
+        let sets: Vec<Vec<[f64; 2]>> = f
+            .goal_sets
+            .iter()
+            .enumerate()
+            .map(|(i, set)| {
+                set.iter()
+                    .filter_map(|&c| scene.poses[i].get(c as usize))
+                    .map(|p| [p[0], p[1]])
+                    .collect()
+            })
+            .collect();
+        json!({
+            "bounds": f.workspace.as_ref().map(|w| w.bounds),
+            "obstacles": f.workspace.as_ref().map(|w| w.obstacles.iter().map(|o| o.vertices.clone()).collect::<Vec<_>>()).unwrap_or_default(),
+            "goal_regions": regions,
+            "goal_sets": sets,
+        })
+    });
     let data = json!({
         "scenario": scene.meta.scenario,
         "what": what,
         "robots": robots,
         "roadmaps": roadmaps,
+        "free_motion": free_motion,
         "trace": trace,
     });
     let text = serde_json::to_string(&data).map_err(|e| PlotError::Draw {

@@ -9,16 +9,22 @@
 //! (`data-robots="0,2"`: the robots on it; `data-edges`, `data-nodes`),
 //! holding one `edge` group per edge (`data-edge`, `data-from`, `data-to`:
 //! one `polyline` through its waypoints) and `nodes` (one `circle` per node,
-//! in node order, and their names); then one `robot` per robot
+//! in node order, and their names); in free motion instead the
+//! `free-motion` group of [`super::free`] (bounds, obstacles, the lattices
+//! drawn faint, goal regions, goal sets); then one `robot` per robot
 //! (`data-robot`), holding `path` (fixed paths: the path's polyline) or
-//! `route` (roadmaps: the chosen strategy's way along the edges, one
-//! `polyline`), `start`, `goal`, `trail` (one outline per stage boundary, in
+//! `route` (roadmaps and free motion: the chosen strategy's way along the
+//! edges or lattice steps, one `polyline`), `start`, `goal` (the designated
+//! goal cell), `trail` (one outline per stage boundary, in
 //! order: a `circle` for a disc, a closed `polyline` for a polygon) and
 //! `body`; and `legend`.
 
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
+use std::ops::Range;
+
+use super::free::{self, World};
 use super::svg::{render, Groups};
 use super::{draw_err, list, roadmap, robot_colour, PlotError, Scene};
 use crate::table::ShapeMeta;
@@ -26,7 +32,7 @@ use crate::table::ShapeMeta;
 /// Node names are written beside the nodes of a roadmap of at most this many nodes.
 const MAX_NODE_LABELS: usize = 60;
 /// Colour of a roadmap several robots share.
-const SHARED: RGBColor = RGBColor(120, 120, 120);
+pub(crate) const SHARED: RGBColor = RGBColor(120, 120, 120);
 
 /// Pixels for the longer side of the world.
 const WORLD_PX: f64 = 720.0;
@@ -62,66 +68,81 @@ pub(crate) fn outline(shape: &ShapeMeta, pose: [f64; 3]) -> Vec<(f64, f64)> {
     }
 }
 
-/// Draws the workspace figure of a scene.
-pub(crate) fn svg(scene: &Scene) -> Result<String, PlotError> {
-    let robots = &scene.meta.robots;
-    let pad = robots.iter().map(|r| reach(&r.shape)).fold(0.0, f64::max) + 0.3;
-    let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
-    let mut grow = |x: f64, y: f64| {
-        x0 = x0.min(x);
-        x1 = x1.max(x);
-        y0 = y0.min(y);
-        y1 = y1.max(y);
-    };
-    for p in robots.iter().flat_map(|r| &r.path) {
-        grow(p[0], p[1]);
+/// The world a workspace figure shows, and the pixels it takes: the ranges
+/// of metres on both axes (widened to the plot's aspect, so a metre is as
+/// many pixels across as up) and the plot's size.
+pub(crate) struct Frame {
+    /// Metres along x.
+    pub xr: Range<f64>,
+    /// Metres along y.
+    pub yr: Range<f64>,
+    /// Plot width and height in pixels.
+    pub px: (u32, u32),
+    /// Pixels per metre.
+    pub scale: f64,
+}
+
+impl Frame {
+    /// The frame holding every path, roadmap, cell and (free motion) the
+    /// workspace's bounds of a scene, padded by the largest body.
+    pub(crate) fn of(scene: &Scene) -> Frame {
+        let robots = &scene.meta.robots;
+        let pad = robots.iter().map(|r| reach(&r.shape)).fold(0.0, f64::max) + 0.3;
+        let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
+        let mut grow = |x: f64, y: f64| {
+            x0 = x0.min(x);
+            x1 = x1.max(x);
+            y0 = y0.min(y);
+            y1 = y1.max(y);
+        };
+        for p in robots.iter().flat_map(|r| &r.path) {
+            grow(p[0], p[1]);
+        }
+        for g in scene.roadmaps.as_deref().unwrap_or(&[]) {
+            g.node_at.iter().for_each(|p| grow(p[0], p[1]));
+            g.edges.iter().flatten().for_each(|p| grow(p[0], p[1]));
+        }
+        for p in scene.poses.iter().flatten() {
+            grow(p[0], p[1]);
+        }
+        if let Some(ws) = scene.free.as_ref().and_then(|f| f.workspace.as_ref()) {
+            ws.bounds.iter().for_each(|p| grow(p[0], p[1]));
+        }
+        let (w, h) = (x1 - x0 + 2.0 * pad, y1 - y0 + 2.0 * pad);
+        let scale = WORLD_PX / w.max(h);
+        let (pw, ph) = (
+            (w * scale).round().max(200.0) as u32,
+            (h * scale).round().max(200.0) as u32,
+        );
+        let (cx, cy) = ((x0 + x1) / 2.0, (y0 + y1) / 2.0);
+        let scale = (pw as f64 / w).min(ph as f64 / h);
+        let (hw, hh) = (pw as f64 / scale / 2.0, ph as f64 / scale / 2.0);
+        Frame {
+            xr: cx - hw..cx + hw,
+            yr: cy - hh..cy + hh,
+            px: (pw, ph),
+            scale,
+        }
     }
-    let maps = scene.roadmaps.as_deref().unwrap_or(&[]);
-    for g in maps {
-        g.node_at.iter().for_each(|p| grow(p[0], p[1]));
-        g.edges.iter().flatten().for_each(|p| grow(p[0], p[1]));
+
+    /// Width and height of the chart (plot, margins and axis labels).
+    pub(crate) fn chart_size(&self) -> (u32, u32) {
+        (
+            self.px.0 + 2 * MARGIN + Y_LABELS,
+            self.px.1 + 2 * MARGIN + X_LABELS,
+        )
     }
-    for p in scene.poses.iter().flatten() {
-        grow(p[0], p[1]);
-    }
-    let paths = maps
-        .iter()
-        .zip(robots)
-        .map(|(g, r)| {
-            roadmap::edge_paths(g).map_err(|error| PlotError::Shape {
-                file: scene.source.clone(),
-                robot: r.name.clone(),
-                error: error.into(),
-            })
-        })
-        .collect::<Result<Vec<_>, _>>()?;
-    let (w, h) = (x1 - x0 + 2.0 * pad, y1 - y0 + 2.0 * pad);
-    let scale = WORLD_PX / w.max(h);
-    let (pw, ph) = (
-        (w * scale).round().max(200.0) as u32,
-        (h * scale).round().max(200.0) as u32,
-    );
-    // Widen the ranges to exactly the plot's aspect, so a metre is as many
-    // pixels across as up.
-    let (cx, cy) = ((x0 + x1) / 2.0, (y0 + y1) / 2.0);
-    let scale = (pw as f64 / w).min(ph as f64 / h);
-    let (hw, hh) = (pw as f64 / scale / 2.0, ph as f64 / scale / 2.0);
-    let (xr, yr) = (cx - hw..cx + hw, cy - hh..cy + hh);
-    let chart_w = pw + 2 * MARGIN + Y_LABELS;
-    let chart_h = ph + 2 * MARGIN + X_LABELS;
-    let legend_h = 210 + 22 * robots.len() as u32;
-    let size = (chart_w + LEGEND_W, TITLE_H + chart_h.max(legend_h));
-    render(size, |root, groups| {
-        groups.open(root, "paracord-figure", &super::figure_data(scene, "workspace"))?;
-        let (head, body) = root.split_vertically(TITLE_H);
-        head.draw(&Text::new(
-            format!("{}: workspace, {}", scene.meta.scenario, scene.choice_text()),
-            (12, 12),
-            ("sans-serif", 17).into_font(),
-        ))
-        .map_err(draw_err("title"))?;
-        let (left, right) = body.split_horizontally(chart_w);
-        let mut chart = ChartBuilder::on(&left)
+
+    /// The chart in metres on `area`, with its axes drawn, and the
+    /// `workspace` group opened (`data-world`, `data-px`); the caller closes it.
+    pub(crate) fn chart<'a, DB: DrawingBackend>(
+        &self,
+        root: &DrawingArea<DB, Shift>,
+        area: &'a DrawingArea<DB, Shift>,
+        groups: &mut Groups,
+    ) -> Result<World<'a, DB>, PlotError> {
+        let (xr, yr) = (self.xr.clone(), self.yr.clone());
+        let mut chart = ChartBuilder::on(area)
             .margin(MARGIN)
             .x_label_area_size(X_LABELS)
             .y_label_area_size(Y_LABELS)
@@ -150,9 +171,53 @@ pub(crate) fn svg(scene: &Scene) -> Result<String, PlotError> {
                 ("px", format!("{},{},{},{}", a.0, b.0, a.1, b.1)),
             ],
         )?;
+        Ok(chart)
+    }
+}
+
+/// Draws the workspace figure of a scene.
+pub(crate) fn svg(scene: &Scene) -> Result<String, PlotError> {
+    let robots = &scene.meta.robots;
+    let maps = scene.roadmaps.as_deref().unwrap_or(&[]);
+    let paths = maps
+        .iter()
+        .zip(robots)
+        .map(|(g, r)| {
+            roadmap::edge_paths(g).map_err(|error| PlotError::Shape {
+                file: scene.source.clone(),
+                robot: r.name.clone(),
+                error: error.into(),
+            })
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    let frame = Frame::of(scene);
+    let scale = frame.scale;
+    let (chart_w, chart_h) = frame.chart_size();
+    let legend_h = 210 + 22 * robots.len() as u32 + if scene.free.is_some() { 140 } else { 0 };
+    let size = (chart_w + LEGEND_W, TITLE_H + chart_h.max(legend_h));
+    render(size, |root, groups| {
+        groups.open(root, "paracord-figure", &super::figure_data(scene, "workspace"))?;
+        let (head, body) = root.split_vertically(TITLE_H);
+        head.draw(&Text::new(
+            format!("{}: workspace, {}", scene.meta.scenario, scene.choice_text()),
+            (12, 12),
+            ("sans-serif", 17).into_font(),
+        ))
+        .map_err(draw_err("title"))?;
+        let (left, right) = body.split_horizontally(chart_w);
+        let mut chart = frame.chart(root, &left, groups)?;
+        if let Some(f) = &scene.free {
+            let parts = free::Parts {
+                lattices: true,
+                goals_of: None,
+            };
+            free::draw_background(root, &mut chart, groups, scene, f, scale, parts)?;
+        }
+        // Free motion: the lattices are drawn above, not as roadmaps.
+        let maps_drawn = if scene.free.is_some() { &[][..] } else { maps };
         let chosen = scene.chosen_strategy();
-        for fleet in roadmap::shared(maps) {
-            let g = &maps[fleet[0]];
+        for fleet in roadmap::shared(maps_drawn) {
+            let g = &maps_drawn[fleet[0]];
             let colour = match fleet.as_slice() {
                 [only] => robot_colour(*only).mix(0.45),
                 _ => SHARED.mix(0.55),
@@ -374,7 +439,9 @@ fn legend<DB: DrawingBackend>(
         ],
         None => vec!["no plan from the start: bodies at their starts".to_string()],
     };
-    if scene.is_roadmap() {
+    if let Some(f) = &scene.free {
+        lines.extend(free::legend_lines(scene, f, true));
+    } else if scene.is_roadmap() {
         lines.extend([
             "thin lines and dots: the roadmaps' edges".to_string(),
             "and nodes (grey: shared by several robots);".to_string(),
