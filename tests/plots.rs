@@ -1395,9 +1395,16 @@ fn check_free_background(label: &str, doc: &Document<'_>, scenario: Option<&Valu
             let r = elements(bounds, "rect");
             assert_eq!(r.len(), 1, "{label}: the bounds are one rect");
             let (a, c) = (map.to_px(lo.0, hi.1), map.to_px(hi.0, lo.1));
-            near_px((num(r[0], "x"), num(r[0], "y")), a, &format!("{label}: bounds corner"));
             near_px(
-                (num(r[0], "x") + num(r[0], "width"), num(r[0], "y") + num(r[0], "height")),
+                (num(r[0], "x"), num(r[0], "y")),
+                a,
+                &format!("{label}: bounds corner"),
+            );
+            near_px(
+                (
+                    num(r[0], "x") + num(r[0], "width"),
+                    num(r[0], "y") + num(r[0], "height"),
+                ),
                 c,
                 &format!("{label}: bounds corner"),
             );
@@ -1429,9 +1436,16 @@ fn check_free_background(label: &str, doc: &Document<'_>, scenario: Option<&Valu
                         let c = elements(*g, "circle");
                         assert_eq!(c.len(), 1, "{what}: one circle");
                         let centre = pair(&goal["center"]);
-                        near_px((num(c[0], "cx"), num(c[0], "cy")), map.to_px(centre.0, centre.1), &what);
+                        near_px(
+                            (num(c[0], "cx"), num(c[0], "cy")),
+                            map.to_px(centre.0, centre.1),
+                            &what,
+                        );
                         let r = goal["radius"].as_f64().expect("radius");
-                        assert!((num(c[0], "r") - r * map.scale()).abs() <= 1.0, "{what}: radius to scale");
+                        assert!(
+                            (num(c[0], "r") - r * map.scale()).abs() <= 1.0,
+                            "{what}: radius to scale"
+                        );
                     }
                     Some(v) => {
                         assert_eq!(attr(*g, "data-shape"), "polygon", "{what}");
@@ -1448,7 +1462,10 @@ fn check_free_background(label: &str, doc: &Document<'_>, scenario: Option<&Valu
         None => {
             assert_eq!(attr(free, "data-workspace"), "none", "{label}");
             for class in ["bounds", "obstacle", "goal-region"] {
-                assert!(groups(free, class).is_empty(), "{label}: no {class} without the scenario");
+                assert!(
+                    groups(free, class).is_empty(),
+                    "{label}: no {class} without the scenario"
+                );
             }
         }
     }
@@ -1462,16 +1479,31 @@ fn check_free_background(label: &str, doc: &Document<'_>, scenario: Option<&Valu
             .collect();
         let i = on[0];
         let cells = meta.robots[i].cells;
-        assert_eq!(attr(*g, "data-cells"), cells.to_string(), "{label}: robot {i}'s cells");
+        assert_eq!(
+            attr(*g, "data-cells"),
+            cells.to_string(),
+            "{label}: robot {i}'s cells"
+        );
         let maps = view.roadmaps().expect("free motion has cell graphs");
         let steps = maps[i].edges.len();
-        assert_eq!(attr(*g, "data-steps"), steps.to_string(), "{label}: robot {i}'s steps");
+        assert_eq!(
+            attr(*g, "data-steps"),
+            steps.to_string(),
+            "{label}: robot {i}'s steps"
+        );
         // Every robot on it has the same cells at the same places.
         for &j in &on {
             covered[j] = true;
-            assert_eq!(meta.robots[j].cells, cells, "{label}: robots {on:?} share a lattice");
+            assert_eq!(
+                meta.robots[j].cells, cells,
+                "{label}: robots {on:?} share a lattice"
+            );
             for c in 0..cells {
-                assert_eq!(view.pose(j, c), view.pose(i, c), "{label}: robots {on:?} share a lattice");
+                assert_eq!(
+                    view.pose(j, c),
+                    view.pose(i, c),
+                    "{label}: robots {on:?} share a lattice"
+                );
             }
         }
         let small = (cells as usize) <= 20_000;
@@ -1480,12 +1512,24 @@ fn check_free_background(label: &str, doc: &Document<'_>, scenario: Option<&Valu
             (true, false) => "points",
             (false, _) => "none",
         };
-        assert_eq!(attr(*g, "data-drawn"), expect, "{label}: robot {i}'s lattice drawn by the size rule");
+        assert_eq!(
+            attr(*g, "data-drawn"),
+            expect,
+            "{label}: robot {i}'s lattice drawn by the size rule"
+        );
         let dots = elements(one(*g, "points"), "circle");
-        assert_eq!(dots.len(), if small { cells as usize } else { 0 }, "{label}: one dot per cell");
+        assert_eq!(
+            dots.len(),
+            if small { cells as usize } else { 0 },
+            "{label}: one dot per cell"
+        );
         for (c, d) in dots.iter().enumerate() {
             let [x, y, _] = view.pose(i, c as u32);
-            near_px((num(*d, "cx"), num(*d, "cy")), map.to_px(x, y), &format!("{label}: robot {i} cell {c}"));
+            near_px(
+                (num(*d, "cx"), num(*d, "cy")),
+                map.to_px(x, y),
+                &format!("{label}: robot {i} cell {c}"),
+            );
         }
         let lines = elements(one(*g, "steps"), "polyline");
         if expect == "steps points" {
@@ -1497,17 +1541,29 @@ fn check_free_background(label: &str, doc: &Document<'_>, scenario: Option<&Valu
                     map.to_px(x, y)
                 })
                 .collect();
-            let is_cell = |p: (f64, f64)| px.iter().any(|q| (p.0 - q.0).abs() <= 1.5 && (p.1 - q.1).abs() <= 1.5);
+            let is_cell = |p: (f64, f64)| {
+                px.iter()
+                    .any(|q| (p.0 - q.0).abs() <= 1.5 && (p.1 - q.1).abs() <= 1.5)
+            };
             for l in &lines {
                 let pts = points(*l);
                 assert_eq!(pts.len(), 2, "{label}: a step is one segment");
-                assert!(is_cell(pts[0]) && is_cell(pts[1]), "{label}: a step joins two cells");
+                assert!(
+                    is_cell(pts[0]) && is_cell(pts[1]),
+                    "{label}: a step joins two cells"
+                );
                 let len = (pts[0].0 - pts[1].0).hypot(pts[0].1 - pts[1].1);
-                assert!((len - h * map.scale()).abs() <= 1.5, "{label}: a step is speed * dt long");
+                assert!(
+                    (len - h * map.scale()).abs() <= 1.5,
+                    "{label}: a step is speed * dt long"
+                );
             }
         }
     }
-    assert!(covered.iter().all(|c| *c), "{label}: every robot's lattice is drawn");
+    assert!(
+        covered.iter().all(|c| *c),
+        "{label}: every robot's lattice is drawn"
+    );
     // The goal sets: the table's, one square per cell at its pose.
     let sets = groups(free, "goal-set");
     assert_eq!(sets.len(), n, "{label}: one goal set per robot");
@@ -1517,12 +1573,20 @@ fn check_free_background(label: &str, doc: &Document<'_>, scenario: Option<&Valu
             None => vec![view.goal_cell(i)],
         };
         let listed: Vec<String> = want.iter().map(|c| c.to_string()).collect();
-        assert_eq!(attr(*g, "data-cells"), listed.join(","), "{label}: robot {i}'s goal set");
+        assert_eq!(
+            attr(*g, "data-cells"),
+            listed.join(","),
+            "{label}: robot {i}'s goal set"
+        );
         let squares = elements(*g, "rect");
         assert_eq!(squares.len(), want.len(), "{label}: one square per goal cell");
         for (r, &c) in squares.iter().zip(&want) {
             let [x, y, _] = view.pose(i, c);
-            near_px(rect_centre(*r), map.to_px(x, y), &format!("{label}: robot {i} goal cell {c}"));
+            near_px(
+                rect_centre(*r),
+                map.to_px(x, y),
+                &format!("{label}: robot {i} goal cell {c}"),
+            );
         }
     }
 }
@@ -1538,8 +1602,14 @@ fn free_motion_workspace_draws_bounds_obstacles_lattices_goal_regions_and_the_st
         let chosen = sol["selected"].as_u64().expect("a selected strategy") as usize;
         let svg = plot(input, "workspace", &[], &dir.join("w.svg"));
         let doc = parse(&svg, input);
-        assert_eq!(attr(doc.root_element().first_element_child().expect("figure"), "data-problem"), "free-motion");
-        assert!(groups(doc.root_element(), "roadmap").is_empty(), "{input}: lattices are not drawn as roadmaps");
+        assert_eq!(
+            attr(one(doc.root_element(), "paracord-figure"), "data-problem"),
+            "free-motion"
+        );
+        assert!(
+            groups(doc.root_element(), "roadmap").is_empty(),
+            "{input}: lattices are not drawn as roadmaps"
+        );
         check_free_background(input, &doc, Some(&spec), &view);
         // Starts, routes along the lattice steps, trails and designated goals.
         check_workspace(input, &svg, &sol, chosen);
@@ -1565,20 +1635,51 @@ fn a_free_motion_table_plots_its_lattices_alone_and_with_scenario_its_workspace(
     check_free_background("table alone", &doc, None, &view);
     assert!(svg.contains("from a table alone"), "the legend says so");
     let sol = solve(input, &[]);
-    check_workspace(input, &svg, &sol, sol["selected"].as_u64().expect("selected") as usize);
+    check_workspace(
+        input,
+        &svg,
+        &sol,
+        sol["selected"].as_u64().expect("selected") as usize,
+    );
     // With --scenario: the scenario's figure.
     let with = plot(&table, "workspace", &["--scenario", input], &dir.join("with.svg"));
     let from_scenario = plot(input, "workspace", &[], &dir.join("scen.svg"));
-    assert_eq!(with, from_scenario, "table + --scenario draws what the scenario draws");
-    check_free_background("table + scenario", &parse(&with, "with"), Some(&harness::json::read(input)), &view);
+    assert_eq!(
+        with, from_scenario,
+        "table + --scenario draws what the scenario draws"
+    );
+    check_free_background(
+        "table + scenario",
+        &parse(&with, "with"),
+        Some(&harness::json::read(input)),
+        &view,
+    );
     // Another scenario, or a scenario beside a scenario, is refused by name.
     for (args, want) in [
         (
-            vec!["plot", &table, "--kind", "workspace", "--scenario", "scenarios/doorway-three.json", "-o", o],
+            vec![
+                "plot",
+                &table,
+                "--kind",
+                "workspace",
+                "--scenario",
+                "scenarios/doorway-three.json",
+                "-o",
+                o,
+            ],
             "--scenario scenarios/doorway-three.json: ",
         ),
         (
-            vec!["plot", &table, "--kind", "workspace", "--scenario", "scenarios/h-map.json", "-o", o],
+            vec![
+                "plot",
+                &table,
+                "--kind",
+                "workspace",
+                "--scenario",
+                "scenarios/h-map.json",
+                "-o",
+                o,
+            ],
             "--scenario scenarios/h-map.json: not a free-motion scenario",
         ),
         (
@@ -1588,7 +1689,11 @@ fn a_free_motion_table_plots_its_lattices_alone_and_with_scenario_its_workspace(
     ] {
         let r = run(&args);
         assert_ne!(r.code(), Some(0), "{args:?} should fail");
-        assert!(r.stderr.contains(want), "{args:?}: expected {want:?} in {}", r.stderr);
+        assert!(
+            r.stderr.contains(want),
+            "{args:?}: expected {want:?} in {}",
+            r.stderr
+        );
         assert!(!r.stderr.contains("panicked"), "{}", r.stderr);
     }
 }
@@ -1596,7 +1701,14 @@ fn a_free_motion_table_plots_its_lattices_alone_and_with_scenario_its_workspace(
 /// Checks every cell of a cost-to-go figure against `solve --json --from`
 /// at its joint state (with `weights`, or the table's defaults); returns the
 /// count of cells per status.
-fn check_cost_to_go(label: &str, table: &str, svg: &str, view: &TableView<'_>, fixed: (usize, u32), weights: &[f64]) -> [usize; 3] {
+fn check_cost_to_go(
+    label: &str,
+    table: &str,
+    svg: &str,
+    view: &TableView<'_>,
+    fixed: (usize, u32),
+    weights: &[f64],
+) -> [usize; 3] {
     let doc = parse(svg, label);
     let ws = one(doc.root_element(), "workspace");
     let map = Map::of(ws);
@@ -1607,7 +1719,11 @@ fn check_cost_to_go(label: &str, table: &str, svg: &str, view: &TableView<'_>, f
     assert_eq!(attr(g, "data-fixed-cell"), fixed.1.to_string(), "{label}");
     let cells = groups(g, "cell");
     let n = view.meta().robots[robot].cells;
-    assert_eq!(cells.len(), n as usize, "{label}: one square per cell of robot {robot}");
+    assert_eq!(
+        cells.len(),
+        n as usize,
+        "{label}: one square per cell of robot {robot}"
+    );
     let w: Vec<String> = weights.iter().map(|w| w.to_string()).collect();
     let mut counts = [0; 3];
     let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
@@ -1622,26 +1738,48 @@ fn check_cost_to_go(label: &str, table: &str, svg: &str, view: &TableView<'_>, f
         assert_eq!(rect.len(), 1, "{what}: one square");
         let [x, y, _] = view.pose(robot, c as u32);
         near_px(rect_centre(rect[0]), map.to_px(x, y), &what);
-        let out = run(&["solve", table, "--json", "--from", &from, "--weights", &w.join(",")]);
+        let out = run(&[
+            "solve",
+            table,
+            "--json",
+            "--from",
+            &from,
+            "--weights",
+            &w.join(","),
+        ]);
         match attr(*cell, "data-status").as_str() {
             "cost" => {
                 counts[0] += 1;
                 assert_eq!(out.code(), Some(0), "{what}: solve --from fails: {}", out.stderr);
                 let sol: Value = serde_json::from_str(&out.stdout).expect("solve JSON");
-                let k = sol["selected"].as_u64().unwrap_or_else(|| panic!("{what}: solve selects nothing")) as usize;
+                let k = sol["selected"]
+                    .as_u64()
+                    .unwrap_or_else(|| panic!("{what}: solve selects nothing"))
+                    as usize;
                 let losses = u32s(&sol["strategies"][k]["losses"]);
                 let want: f64 = losses.iter().zip(weights).map(|(l, w)| *l as f64 * w).sum();
                 let got = num(*cell, "data-cost");
-                assert!((got - want).abs() <= 1e-9 * want.abs().max(1.0), "{what}: cost {got}, solve says {want} ({losses:?})");
+                assert!(
+                    (got - want).abs() <= 1e-9 * want.abs().max(1.0),
+                    "{what}: cost {got}, solve says {want} ({losses:?})"
+                );
                 let listed: Vec<String> = losses.iter().map(|l| l.to_string()).collect();
                 assert_eq!(attr(*cell, "data-losses"), listed.join(","), "{what}: losses");
-                assert_eq!(attr(*cell, "data-entry"), k.to_string(), "{what}: the selected entry");
+                assert_eq!(
+                    attr(*cell, "data-entry"),
+                    k.to_string(),
+                    "{what}: the selected entry"
+                );
                 lo = lo.min(got);
                 hi = hi.max(got);
             }
             "collides" => {
                 counts[1] += 1;
-                assert_ne!(out.code(), Some(0), "{what}: drawn as overlapping, but solve --from accepts it");
+                assert_ne!(
+                    out.code(),
+                    Some(0),
+                    "{what}: drawn as overlapping, but solve --from accepts it"
+                );
                 assert!(out.stderr.contains("overlap"), "{what}: {}", out.stderr);
             }
             "no-strategy" => {
@@ -1658,7 +1796,11 @@ fn check_cost_to_go(label: &str, table: &str, svg: &str, view: &TableView<'_>, f
         assert_eq!(num(g, "data-max"), hi, "{label}: largest cost");
     }
     let scale = one(doc.root_element(), "scale");
-    assert_eq!(attr(scale, "data-min"), attr(g, "data-min"), "{label}: the legend's scale");
+    assert_eq!(
+        attr(scale, "data-min"),
+        attr(g, "data-min"),
+        "{label}: the legend's scale"
+    );
     counts
 }
 
@@ -1686,7 +1828,10 @@ fn cost_to_go_cells_hold_the_weighted_cost_solve_gives_from_each_joint_state() {
             Some(f) => {
                 let (r, c) = f.split_once('=').expect("R=C");
                 let names: Vec<&str> = view.meta().robots.iter().map(|r| r.name.as_str()).collect();
-                let r = names.iter().position(|n| *n == r).unwrap_or_else(|| r.parse().expect("robot"));
+                let r = names
+                    .iter()
+                    .position(|n| *n == r)
+                    .unwrap_or_else(|| r.parse().expect("robot"));
                 (r, c.parse().expect("cell"))
             }
         };
@@ -1698,16 +1843,35 @@ fn cost_to_go_cells_hold_the_weighted_cost_solve_gives_from_each_joint_state() {
         assert!(counts[0] > 0, "{label}: some cell has a cost");
         if fix.is_none() {
             // Robot a at its start overlaps b only at b's cells next to it: none here.
-            assert_eq!(attr(one(parse(&svg, &label).root_element(), "free-motion"), "data-workspace"), "scenario");
+            assert_eq!(
+                attr(
+                    one(parse(&svg, &label).root_element(), "free-motion"),
+                    "data-workspace"
+                ),
+                "scenario"
+            );
         }
         // From the table the figure is the same.
         let from_table = plot(&table, "cost-to-go", &extra, &dir.join("ct.svg"));
         let strip = |s: &str| s.replace(&table, "").replace(input, "");
         let doc_t = parse(&from_table, "from table");
         let costs = |d: &Document<'_>| -> Vec<String> {
-            groups(d.root_element(), "cell").iter().map(|c| format!("{}/{}", attr(*c, "data-status"), c.attribute("data-cost").unwrap_or(""))).collect()
+            groups(d.root_element(), "cell")
+                .iter()
+                .map(|c| {
+                    format!(
+                        "{}/{}",
+                        attr(*c, "data-status"),
+                        c.attribute("data-cost").unwrap_or("")
+                    )
+                })
+                .collect()
         };
-        assert_eq!(costs(&doc_t), costs(&parse(&svg, &label)), "{label}: the table's costs are the scenario's");
+        assert_eq!(
+            costs(&doc_t),
+            costs(&parse(&svg, &label)),
+            "{label}: the table's costs are the scenario's"
+        );
         let _ = strip;
     }
 }
@@ -1728,14 +1892,32 @@ fn cost_to_go_draws_overlapping_cells_apart_from_cells_with_a_cost() {
         .expect("a cell in the doorway");
     let fix = format!("1={door}");
     let svg = plot(&table, "cost-to-go", &["--fix", &fix], &dir.join("c.svg"));
-    let counts = check_cost_to_go(input, &table, &svg, &view, (1, door), &view.meta().weights.clone());
-    assert!(counts[1] > 0, "some of a's cells overlap b in the doorway: {counts:?}");
+    let counts = check_cost_to_go(
+        input,
+        &table,
+        &svg,
+        &view,
+        (1, door),
+        &view.meta().weights.clone(),
+    );
+    assert!(
+        counts[1] > 0,
+        "some of a's cells overlap b in the doorway: {counts:?}"
+    );
     let overlap = groups(parse(&svg, input).root_element(), "cell")
         .iter()
         .filter(|c| attr(**c, "data-status") == "collides")
-        .map(|c| elements(*c, "rect")[0].attribute("fill").unwrap_or("").to_string())
+        .map(|c| {
+            elements(*c, "rect")[0]
+                .attribute("fill")
+                .unwrap_or("")
+                .to_string()
+        })
         .collect::<Vec<_>>();
-    assert!(overlap.iter().all(|f| f == "#C8C8C8"), "overlapping cells are light grey: {overlap:?}");
+    assert!(
+        overlap.iter().all(|f| f == "#C8C8C8"),
+        "overlapping cells are light grey: {overlap:?}"
+    );
 }
 
 #[test]
@@ -1745,28 +1927,77 @@ fn bad_cost_to_go_flags_are_named_in_the_error() {
     let o = out.to_str().expect("path");
     let two = "scenarios/two-rooms.json";
     for (args, want) in [
-        (vec!["plot", "scenarios/doorway-three.json", "--kind", "cost-to-go", "-o", o], "two robots"),
-        (vec!["plot", "scenarios/fig5-three-crossing.json", "--kind", "cost-to-go", "-o", o], "has 3 ("),
-        (vec!["plot", two, "--kind", "cost-to-go", "--fix", "x=1", "-o", o], "--fix x=1: no robot \"x\"; the robots are 0 (a), 1 (b)"),
-        (vec!["plot", two, "--kind", "cost-to-go", "--fix", "0=99999", "-o", o], "--fix 0=99999: robot a has cells 0 to "),
-        (vec!["plot", two, "--kind", "cost-to-go", "--fix", "b=nowhere", "-o", o], "--fix b=nowhere: robot b has no cell \"nowhere\""),
-        (vec!["plot", two, "--kind", "cost-to-go", "--fix", "0", "-o", o], "--fix 0: give ROBOT=CELL"),
-        (vec!["plot", two, "--kind", "cost-to-go", "--strategy", "0", "-o", o], "--strategy 0: the cost-to-go figure"),
-        (vec!["plot", two, "--kind", "workspace", "--fix", "0=1", "-o", o], "--fix 0=1: only --kind cost-to-go"),
-        (vec!["plot", two, "--kind", "cost-to-go", "--weights", "1,-1", "-o", o], "--weights 1,-1"),
+        (
+            vec![
+                "plot",
+                "scenarios/doorway-three.json",
+                "--kind",
+                "cost-to-go",
+                "-o",
+                o,
+            ],
+            "two robots",
+        ),
+        (
+            vec![
+                "plot",
+                "scenarios/fig5-three-crossing.json",
+                "--kind",
+                "cost-to-go",
+                "-o",
+                o,
+            ],
+            "has 3 (",
+        ),
+        (
+            vec!["plot", two, "--kind", "cost-to-go", "--fix", "x=1", "-o", o],
+            "--fix x=1: no robot \"x\"; the robots are 0 (a), 1 (b)",
+        ),
+        (
+            vec!["plot", two, "--kind", "cost-to-go", "--fix", "0=99999", "-o", o],
+            "--fix 0=99999: robot a has cells 0 to ",
+        ),
+        (
+            vec!["plot", two, "--kind", "cost-to-go", "--fix", "b=nowhere", "-o", o],
+            "--fix b=nowhere: robot b has no cell \"nowhere\"",
+        ),
+        (
+            vec!["plot", two, "--kind", "cost-to-go", "--fix", "0", "-o", o],
+            "--fix 0: give ROBOT=CELL",
+        ),
+        (
+            vec!["plot", two, "--kind", "cost-to-go", "--strategy", "0", "-o", o],
+            "--strategy 0: the cost-to-go figure",
+        ),
+        (
+            vec!["plot", two, "--kind", "workspace", "--fix", "0=1", "-o", o],
+            "--fix 0=1: only --kind cost-to-go",
+        ),
+        (
+            vec!["plot", two, "--kind", "cost-to-go", "--weights", "1,-1", "-o", o],
+            "--weights 1,-1",
+        ),
     ] {
         let r = run(&args);
         assert_ne!(r.code(), Some(0), "{args:?} should fail");
-        assert!(r.stderr.contains(want), "{args:?}: expected {want:?} in {}", r.stderr);
+        assert!(
+            r.stderr.contains(want),
+            "{args:?}: expected {want:?} in {}",
+            r.stderr
+        );
         assert!(!r.stderr.contains("panicked"), "{}", r.stderr);
         assert!(!out.exists(), "{args:?} wrote a figure");
     }
     // A node name is a cell: b at lattice point "0,0" is b's start.
     let by_name = plot(two, "cost-to-go", &["--fix", "b=0,0"], &dir.join("n.svg"));
-    let g = one(parse(&by_name, "by name").root_element(), "cost-to-go");
+    let doc = parse(&by_name, "by name");
+    let g = one(doc.root_element(), "cost-to-go");
     let view_bytes = build_table(two, &dir, "t.table").1;
     let view = TableView::parse(&view_bytes).expect("table");
-    assert_eq!(attr(g, "data-fixed-cell"), view.cells(view.start_state())[1].to_string());
+    assert_eq!(
+        attr(g, "data-fixed-cell"),
+        view.cells(view.start_state())[1].to_string()
+    );
 }
 
 #[test]
@@ -1782,24 +2013,65 @@ fn a_free_motion_replay_page_carries_the_workspace_and_goal_sets() {
     let data: Value = serde_json::from_str(&html[start..end]).expect("data JSON");
     let spec = harness::json::read(input);
     let free = &data["free_motion"];
-    assert_eq!(free["bounds"], spec["workspace"]["bounds"], "bounds");
-    assert_eq!(free["obstacles"], spec["workspace"]["obstacles"], "obstacles");
+    // Numbers compared as numbers (the file writes 7, the page 7.0).
+    let flat = |v: &Value| -> Vec<f64> {
+        let mut out = Vec::new();
+        let mut stack = vec![v.clone()];
+        while let Some(x) = stack.pop() {
+            match x {
+                Value::Array(a) => stack.extend(a.into_iter().rev()),
+                Value::Number(n) => out.push(n.as_f64().expect("number")),
+                other => panic!("not a number: {other}"),
+            }
+        }
+        out
+    };
+    assert_eq!(
+        flat(&free["bounds"]),
+        flat(&spec["workspace"]["bounds"]),
+        "bounds"
+    );
+    assert_eq!(
+        flat(&free["obstacles"]),
+        flat(&spec["workspace"]["obstacles"]),
+        "obstacles"
+    );
     let (_, bytes) = build_table(input, &dir, "t.table");
     let view = TableView::parse(&bytes).expect("table");
-    for (i, set) in free["goal_sets"].as_array().expect("goal sets").iter().enumerate() {
-        let want: Vec<u32> = view.goal_sets().map(|s| s[i].clone()).unwrap_or_else(|| vec![view.goal_cell(i)]);
+    for (i, set) in free["goal_sets"]
+        .as_array()
+        .expect("goal sets")
+        .iter()
+        .enumerate()
+    {
+        let want: Vec<u32> = view
+            .goal_sets()
+            .map(|s| s[i].clone())
+            .unwrap_or_else(|| vec![view.goal_cell(i)]);
         let got: Vec<(f64, f64)> = set.as_array().expect("set").iter().map(pair).collect();
         assert_eq!(got.len(), want.len(), "robot {i}'s goal set");
         for (p, c) in got.iter().zip(&want) {
             let [x, y, _] = view.pose(i, *c);
-            assert!((p.0 - x).abs() < 1e-9 && (p.1 - y).abs() < 1e-9, "robot {i} goal cell {c}");
+            assert!(
+                (p.0 - x).abs() < 1e-9 && (p.1 - y).abs() < 1e-9,
+                "robot {i} goal cell {c}"
+            );
         }
         let region = &free["goal_regions"][i];
         match spec["robots"][i]["goal"].get("polygon") {
-            Some(v) => assert_eq!(&region["polygon"], v, "robot {i}'s goal polygon"),
+            Some(v) => assert_eq!(flat(&region["polygon"]), flat(v), "robot {i}'s goal polygon"),
             None => {
-                assert_eq!(region["disc"]["center"], spec["robots"][i]["goal"]["center"]);
-                assert_eq!(region["disc"]["radius"], spec["robots"][i]["goal"]["radius"]);
+                let goal = &spec["robots"][i]["goal"];
+                assert_eq!(
+                    flat(&region["disc"]["center"]),
+                    flat(&goal["center"]),
+                    "robot {i}'s goal centre"
+                );
+                assert_eq!(
+                    region["disc"]["radius"].as_f64(),
+                    goal["radius"].as_f64(),
+                    "robot {i}'s goal radius"
+                );
             }
         }
     }
@@ -1808,7 +2080,10 @@ fn a_free_motion_replay_page_carries_the_workspace_and_goal_sets() {
     }
     // The trace is the selected strategy's, at its poses at stage boundaries.
     let sol = solve(input, &[]);
-    let poses = harness::json::selected(&sol)["poses"].as_array().expect("poses").clone();
+    let poses = harness::json::selected(&sol)["poses"]
+        .as_array()
+        .expect("poses")
+        .clone();
     let trace = &data["trace"];
     assert_eq!(trace["stages"].as_array().expect("stages").len(), poses.len() - 1);
     let dt = sol["dt"].as_f64().expect("dt");
@@ -1818,7 +2093,10 @@ fn a_free_motion_replay_page_carries_the_workspace_and_goal_sets() {
             let k = (t / dt).round();
             if (t - k * dt).abs() < 1e-9 {
                 let want = pose_of(&poses[k as usize][i]);
-                assert!((p["x"].as_f64().expect("x") - want[0]).abs() < 1e-9 && (p["y"].as_f64().expect("y") - want[1]).abs() < 1e-9);
+                assert!(
+                    (p["x"].as_f64().expect("x") - want[0]).abs() < 1e-9
+                        && (p["y"].as_f64().expect("y") - want[1]).abs() < 1e-9
+                );
             }
         }
     }

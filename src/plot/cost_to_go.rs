@@ -13,8 +13,8 @@
 //!
 //! Groups in the SVG: `workspace` (the metres-to-pixels map of
 //! [`super::workspace`]); in free motion the `free-motion` group of
-//! [`super::free`] with the coloured robot's goal region and goal set (no
-//! lattice), else `graph` (the coloured robot's path or roadmap edges, one
+//! [`super::free`] with the coloured robot's goal region (no lattice), else
+//! `graph` (the coloured robot's path or roadmap edges, one
 //! `polyline` each); `cost-to-go` (`data-robot`: the coloured robot,
 //! `data-fixed-robot`, `data-fixed-cell`, `data-weights`, `data-min`,
 //! `data-max`: the smallest and largest cost drawn, `data-cells`) holding
@@ -22,7 +22,8 @@
 //! (`data-cell`, `data-state`: the joint state's index, `data-status`:
 //! `cost`, `collides` or `no-strategy`; with `cost` also `data-cost`,
 //! `data-losses` and `data-entry`, the entry of M(state) selected), each one
-//! `rect` centred on the cell; `fixed` (`data-robot`, `data-cell`: the held
+//! `rect` centred on the cell; in free motion the coloured robot's
+//! `goal-set` (as in [`super::free`], drawn over the cells); `fixed` (`data-robot`, `data-cell`: the held
 //! robot's body, filled); `start` (the coloured robot's start cell); and
 //! `legend` with `scale` (`data-min`, `data-max`: one `rect` per colour
 //! step, lowest cost at the bottom).
@@ -216,7 +217,9 @@ pub(crate) fn compute(view: &TableView<'_>, scene: &Scene, fix: Fix) -> Result<C
                 let cost = weighted(&losses, &weights);
                 CellCost::Cost { entry, losses, cost }
             }
-            None if !geometry::static_clear(&held_shape, &held, &shape, &pose(robot, c)) => CellCost::Collides,
+            None if !geometry::static_clear(&held_shape, &held, &shape, &pose(robot, c)) => {
+                CellCost::Collides
+            }
             None => CellCost::NoStrategy,
         };
         cells.push((state, cost));
@@ -279,7 +282,15 @@ pub(crate) fn svg(scene: &Scene, costs: &CostToGo) -> Result<String, PlotError> 
     let name = &meta.robots[robot].name;
     render(size, |root, groups| {
         let mut data = super::figure_data(scene, "cost-to-go");
-        data.push(("weights", costs.weights.iter().map(|w| w.to_string()).collect::<Vec<_>>().join(",")));
+        data.push((
+            "weights",
+            costs
+                .weights
+                .iter()
+                .map(|w| w.to_string())
+                .collect::<Vec<_>>()
+                .join(","),
+        ));
         groups.open(root, "paracord-figure", &data)?;
         let (head, body) = root.split_vertically(TITLE_H);
         head.draw(&Text::new(
@@ -300,6 +311,7 @@ pub(crate) fn svg(scene: &Scene, costs: &CostToGo) -> Result<String, PlotError> 
                 let parts = free::Parts {
                     lattices: false,
                     goals_of: Some(robot),
+                    goal_sets: false,
                 };
                 free::draw_background(root, &mut chart, groups, scene, f, frame.scale, parts)?;
             }
@@ -313,7 +325,15 @@ pub(crate) fn svg(scene: &Scene, costs: &CostToGo) -> Result<String, PlotError> 
                 ("robot", robot.to_string()),
                 ("fixed-robot", fix.robot.to_string()),
                 ("fixed-cell", fix.cell.to_string()),
-                ("weights", costs.weights.iter().map(|w| w.to_string()).collect::<Vec<_>>().join(",")),
+                (
+                    "weights",
+                    costs
+                        .weights
+                        .iter()
+                        .map(|w| w.to_string())
+                        .collect::<Vec<_>>()
+                        .join(","),
+                ),
                 ("min", range.map(|r| r.0.to_string()).unwrap_or_default()),
                 ("max", range.map(|r| r.1.to_string()).unwrap_or_default()),
                 ("cells", costs.cells.len().to_string()),
@@ -326,7 +346,10 @@ pub(crate) fn svg(scene: &Scene, costs: &CostToGo) -> Result<String, PlotError> 
                 CellCost::Cost { entry, losses, cost } => {
                     data.push(("status", "cost".to_string()));
                     data.push(("cost", cost.to_string()));
-                    data.push(("losses", losses.iter().map(|l| l.to_string()).collect::<Vec<_>>().join(",")));
+                    data.push((
+                        "losses",
+                        losses.iter().map(|l| l.to_string()).collect::<Vec<_>>().join(","),
+                    ));
                     data.push(("entry", entry.to_string()));
                     colour(position(*cost, lo, hi)).filled()
                 }
@@ -350,6 +373,9 @@ pub(crate) fn svg(scene: &Scene, costs: &CostToGo) -> Result<String, PlotError> 
             groups.close(root)?;
         }
         groups.close(root)?;
+        if let Some(f) = &scene.free {
+            free::draw_goal_set(root, &mut chart, groups, scene, f, robot)?;
+        }
         let held = scene.poses[fix.robot][fix.cell as usize];
         groups.open(
             root,
@@ -412,7 +438,11 @@ fn graph<DB: DrawingBackend>(
             .iter()
             .map(|e| e.iter().map(|p| (p[0], p[1])).collect())
             .collect(),
-        None => vec![scene.meta.robots[robot].path.iter().map(|p| (p[0], p[1])).collect()],
+        None => vec![scene.meta.robots[robot]
+            .path
+            .iter()
+            .map(|p| (p[0], p[1]))
+            .collect()],
     };
     chart
         .draw_series(lines.into_iter().map(|l| PathElement::new(l, style)))
@@ -436,7 +466,7 @@ fn legend<DB: DrawingBackend>(
     let (name, fixed) = (&meta.robots[costs.robot].name, &meta.robots[costs.fix.robot].name);
     let mut y = 20;
     area.draw(&Text::new(
-        format!("cost of {name}'s cells, Σ βᵢ·Lᵢ"),
+        format!("cost of {name}'s cells: Σ βi·Li"),
         (10, y),
         font.clone(),
     ))
@@ -445,11 +475,7 @@ fn legend<DB: DrawingBackend>(
     let (top, height) = (y, 240);
     match range {
         Some((lo, hi)) => {
-            groups.open(
-                root,
-                "scale",
-                &[("min", lo.to_string()), ("max", hi.to_string())],
-            )?;
+            groups.open(root, "scale", &[("min", lo.to_string()), ("max", hi.to_string())])?;
             let step = height as f64 / SCALE_STEPS as f64;
             for k in 0..SCALE_STEPS {
                 let t = k as f64 / (SCALE_STEPS - 1) as f64;
@@ -468,12 +494,8 @@ fn legend<DB: DrawingBackend>(
             y = top + height + 20;
         }
         None => {
-            area.draw(&Text::new(
-                "no cell has a strategy",
-                (10, y),
-                small.clone(),
-            ))
-            .map_err(&e)?;
+            area.draw(&Text::new("no cell has a strategy", (10, y), small.clone()))
+                .map_err(&e)?;
             y += 24;
         }
     }
@@ -490,9 +512,7 @@ fn legend<DB: DrawingBackend>(
     let count = |want: fn(&CellCost) -> bool| costs.cells.iter().filter(|(_, c)| want(c)).count();
     let lines = [
         format!("{fixed} held at cell {} (filled body);", costs.fix.cell),
-        format!(
-            "each square: {name} at that cell, coloured by"
-        ),
+        format!("each square: {name} at that cell, coloured by"),
         format!("the strategy weights {} select there", list(&costs.weights)),
         format!(
             "{} cells: {} with a cost, {} overlap, {} none",

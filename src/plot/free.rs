@@ -5,7 +5,8 @@
 //! A free-motion table is a roadmap table whose cell graphs are the
 //! lattices, with the goal sets beside them; the workspace and the goal
 //! regions are only in the scenario. So a scene is drawn as free motion
-//! when its table has goal sets or its cell graphs are lattices ([`is_lattice`]),
+//! when its table has goal sets or its cell graphs are lattices
+//! ([`is_lattice`], a test on the recorded names and places of the cells),
 //! and the bounds, obstacles and goal regions are drawn when the scenario is
 //! at hand: the input itself, or `--scenario FILE` beside a table (checked
 //! against the table's scenario hash). From a table alone the figure says
@@ -31,10 +32,11 @@ use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 
 use super::svg::Groups;
-use super::{draw_err, robot_colour, roadmap, PlotError, Scene};
+use super::{draw_err, roadmap, robot_colour, PlotError, Scene};
 use crate::model::cells::RoadmapGeometry;
 use crate::model::free::{self, GoalRegion, Workspace};
 use crate::model::scenario::{self, GoalFile, ScenarioError, ScenarioFile};
+use crate::table::TableMeta;
 
 /// A lattice's steps are drawn when it has at most this many (each is one
 /// `polyline` of about 110 bytes); above, only its points.
@@ -109,22 +111,49 @@ pub(crate) fn read_extras(file: &Path) -> Result<Option<ScenarioExtras>, Scenari
                 hash: sc.hash,
             }))
         }
-        _ => Err(ScenarioError::Invalid { file: label, problems }),
+        _ => Err(ScenarioError::Invalid {
+            file: label,
+            problems,
+        }),
     }
 }
 
 /// Whether every cell graph is a free-motion lattice: one node per cell,
-/// named `"a,b"` by its lattice coordinates, and every edge one straight step.
-pub(crate) fn is_lattice(maps: &[RoadmapGeometry]) -> bool {
-    let coords = |n: &str| {
-        n.split_once(',')
-            .is_some_and(|(a, b)| a.parse::<i64>().is_ok() && b.parse::<i64>().is_ok())
+/// every edge one straight step, the robot's start named `0,0`, and every
+/// node named `a,b` where the lattice puts point (a, b): at
+/// `start + h * (a, b)` (`grid4`) or `start + h * (a + b / 2, b * sqrt(3) / 2)`
+/// (`hex`), `h` the robot's speed times `dt`. (A roadmap drawn by hand on
+/// integer coordinates has its robots start elsewhere than `0,0`.)
+pub(crate) fn is_lattice(maps: &[RoadmapGeometry], meta: &TableMeta) -> bool {
+    let lattice = |g: &RoadmapGeometry, h: f64, hex: bool| {
+        let Some(origin) = g.node_at.get(g.start as usize) else {
+            return false;
+        };
+        g.nodes.iter().zip(&g.node_at).all(|(n, at)| {
+            let Some((a, b)) = n
+                .split_once(',')
+                .and_then(|(a, b)| Some((a.parse::<i64>().ok()? as f64, b.parse::<i64>().ok()? as f64)))
+            else {
+                return false;
+            };
+            let want = match hex {
+                false => [origin[0] + h * a, origin[1] + h * b],
+                true => [
+                    origin[0] + h * (a + b / 2.0),
+                    origin[1] + h * b * 3f64.sqrt() / 2.0,
+                ],
+            };
+            (want[0] - at[0]).abs() <= 1e-6 * h.max(1.0) && (want[1] - at[1]).abs() <= 1e-6 * h.max(1.0)
+        })
     };
     !maps.is_empty()
-        && maps.iter().all(|g| {
+        && maps.len() == meta.robots.len()
+        && maps.iter().zip(&meta.robots).all(|(g, r)| {
+            let h = r.speed * meta.dt;
             g.nodes.len() as u32 == g.cells()
-                && g.nodes.iter().all(|n| coords(n))
+                && g.nodes.get(g.start as usize).is_some_and(|n| n == "0,0")
                 && g.edges.iter().all(|e| e.len() == 2)
+                && (lattice(g, h, false) || lattice(g, h, true))
         })
 }
 
@@ -144,8 +173,10 @@ pub(crate) type World<'a, DB> = ChartContext<'a, DB, Cartesian2d<RangedCoordf64,
 pub(crate) struct Parts {
     /// The lattices (faint).
     pub lattices: bool,
-    /// Goal regions and goal sets of these robots (`None`: every robot).
+    /// Goal regions and goal sets of this robot only (`None`: every robot).
     pub goals_of: Option<usize>,
+    /// The goal sets (a figure that covers the cells draws them later, with [`draw_goal_set`]).
+    pub goal_sets: bool,
 }
 
 /// Draws the `free-motion` group: bounds, obstacles, lattices, goal regions
@@ -180,7 +211,10 @@ pub(crate) fn draw_background<DB: DrawingBackend>(
             groups.open(
                 root,
                 "obstacle",
-                &[("obstacle", k.to_string()), ("vertices", vertex_list(&o.vertices))],
+                &[
+                    ("obstacle", k.to_string()),
+                    ("vertices", vertex_list(&o.vertices)),
+                ],
             )?;
             chart
                 .draw_series(std::iter::once(Polygon::new(
@@ -200,7 +234,10 @@ pub(crate) fn draw_background<DB: DrawingBackend>(
                 _ => super::workspace::SHARED.mix(0.3),
             };
             let (cells, steps) = (g.nodes.len(), g.edges.len());
-            let (points_drawn, steps_drawn) = (cells <= MAX_DRAWN_POINTS, steps <= MAX_DRAWN_STEPS && cells <= MAX_DRAWN_POINTS);
+            let (points_drawn, steps_drawn) = (
+                cells <= MAX_DRAWN_POINTS,
+                steps <= MAX_DRAWN_STEPS && cells <= MAX_DRAWN_POINTS,
+            );
             let drawn = match (steps_drawn, points_drawn) {
                 (true, _) => "steps points",
                 (false, true) => "points",
@@ -291,20 +328,40 @@ pub(crate) fn draw_background<DB: DrawingBackend>(
             }
             groups.close(root)?;
         }
-        let set = free.goal_sets.get(i).map(Vec::as_slice).unwrap_or(&[]);
-        let listed: Vec<String> = set.iter().map(|c| c.to_string()).collect();
-        groups.open(
-            root,
-            "goal-set",
-            &[("robot", i.to_string()), ("cells", listed.join(","))],
-        )?;
-        chart
-            .draw_series(set.iter().filter_map(|&c| scene.poses[i].get(c as usize)).map(|p| {
-                EmptyElement::at((p[0], p[1])) + Rectangle::new([(-3, -3), (3, 3)], colour.mix(0.8).filled())
-            }))
-            .map_err(&e)?;
-        groups.close(root)?;
+        if parts.goal_sets {
+            draw_goal_set(root, chart, groups, scene, free, i)?;
+        }
     }
+    groups.close(root)
+}
+
+/// Draws robot `i`'s `goal-set` group: one small square per cell of its goal set.
+pub(crate) fn draw_goal_set<DB: DrawingBackend>(
+    root: &DrawingArea<DB, plotters::coord::Shift>,
+    chart: &mut World<'_, DB>,
+    groups: &mut Groups,
+    scene: &Scene,
+    free: &FreeMotion,
+    i: usize,
+) -> Result<(), PlotError> {
+    let colour = robot_colour(i);
+    let set = free.goal_sets.get(i).map(Vec::as_slice).unwrap_or(&[]);
+    let listed: Vec<String> = set.iter().map(|c| c.to_string()).collect();
+    groups.open(
+        root,
+        "goal-set",
+        &[("robot", i.to_string()), ("cells", listed.join(","))],
+    )?;
+    chart
+        .draw_series(
+            set.iter()
+                .filter_map(|&c| scene.poses[i].get(c as usize))
+                .map(|p| {
+                    EmptyElement::at((p[0], p[1]))
+                        + Rectangle::new([(-3, -3), (3, 3)], colour.mix(0.8).filled())
+                }),
+        )
+        .map_err(draw_err("goal set"))?;
     groups.close(root)
 }
 

@@ -463,14 +463,16 @@ impl Scene {
             .map(|(i, r)| (0..r.cells).map(|c| view.pose(i, c)).collect())
             .collect();
         let free = match &roadmaps {
-            Some(maps) if view.goal_sets().is_some() || free::is_lattice(maps) => Some(free::FreeMotion {
-                workspace: None,
-                goal_regions: Vec::new(),
-                goal_sets: match view.goal_sets() {
-                    Some(sets) => sets.to_vec(),
-                    None => maps.iter().map(|g| vec![g.goal]).collect(),
-                },
-            }),
+            Some(maps) if view.goal_sets().is_some() || free::is_lattice(maps, &meta) => {
+                Some(free::FreeMotion {
+                    workspace: None,
+                    goal_regions: Vec::new(),
+                    goal_sets: match view.goal_sets() {
+                        Some(sets) => sets.to_vec(),
+                        None => maps.iter().map(|g| vec![g.goal]).collect(),
+                    },
+                })
+            }
             _ => None,
         };
         Ok(Scene {
@@ -883,7 +885,8 @@ pub fn svg(scene: &Scene, kind: PlotKind) -> Result<String, PlotError> {
         PlotKind::Workspace => workspace::svg(scene),
         PlotKind::CostToGo => Err(PlotError::Unsupported {
             file: scene.source.clone(),
-            what: "the cost-to-go figure reads the table; draw it with `paracord plot --kind cost-to-go`".into(),
+            what: "the cost-to-go figure reads the table; draw it with `paracord plot --kind cost-to-go`"
+                .into(),
         }),
     }
 }
@@ -966,7 +969,18 @@ pub(crate) fn plot_command(input: &Path, req: PlotRequest<'_>, output: &Path) ->
             }
             _ => "workspace with the chosen strategy's trail".to_string(),
         },
-        PlotKind::CostToGo => what,
+        PlotKind::CostToGo => {
+            return Ok(Written {
+                file: output.to_path_buf(),
+                bytes,
+                description: format!(
+                    "{what} of {} ({} robots {})",
+                    scene.meta.scenario,
+                    scene.robots(),
+                    on_what(&scene)
+                ),
+            })
+        }
     };
     Ok(Written {
         file: output.to_path_buf(),

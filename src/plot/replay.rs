@@ -25,8 +25,8 @@
 use serde_json::json;
 
 use super::{free, hex, roadmap, robot_colour, PlotError, Scene};
-use crate::model::free::GoalRegion;
 use crate::fleet::trace::{Decision, Trace, TracePose, TraceRobot, TraceStage, TRACE_FORMAT, TRACE_VERSION};
+use crate::model::free::GoalRegion;
 use crate::model::geometry;
 use crate::table::ShapeMeta;
 

@@ -210,6 +210,7 @@ pub(crate) fn svg(scene: &Scene) -> Result<String, PlotError> {
             let parts = free::Parts {
                 lattices: true,
                 goals_of: None,
+                goal_sets: true,
             };
             free::draw_background(root, &mut chart, groups, scene, f, scale, parts)?;
         }
