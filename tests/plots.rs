@@ -1842,7 +1842,7 @@ fn cost_to_go_cells_hold_the_weighted_cost_solve_gives_from_each_joint_state() {
         let counts = check_cost_to_go(&label, &table, &svg, &view, fixed, &w);
         assert!(counts[0] > 0, "{label}: some cell has a cost");
         if fix.is_none() {
-            // Robot a at its start overlaps b only at b's cells next to it: none here.
+            // From the scenario the workspace is drawn under the cells.
             assert_eq!(
                 attr(
                     one(parse(&svg, &label).root_element(), "free-motion"),
@@ -1851,9 +1851,8 @@ fn cost_to_go_cells_hold_the_weighted_cost_solve_gives_from_each_joint_state() {
                 "scenario"
             );
         }
-        // From the table the figure is the same.
+        // From the table the costs are the scenario's.
         let from_table = plot(&table, "cost-to-go", &extra, &dir.join("ct.svg"));
-        let strip = |s: &str| s.replace(&table, "").replace(input, "");
         let doc_t = parse(&from_table, "from table");
         let costs = |d: &Document<'_>| -> Vec<String> {
             groups(d.root_element(), "cell")
@@ -1872,7 +1871,6 @@ fn cost_to_go_cells_hold_the_weighted_cost_solve_gives_from_each_joint_state() {
             costs(&parse(&svg, &label)),
             "{label}: the table's costs are the scenario's"
         );
-        let _ = strip;
     }
 }
 

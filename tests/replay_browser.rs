@@ -428,3 +428,46 @@ fn replay_of_a_recorded_roadmap_demo_shows_the_robots_at_their_cells() {
     }
     assert!(seen[0] != seen[1], "moving the slider moves the robots");
 }
+
+#[test]
+fn free_motion_replay_draws_the_workspace_and_the_slider_moves_the_robots_to_the_strategys_cells() {
+    // Three robots through one doorway, one of them a rectangle with a polygon goal.
+    let input = "scenarios/doorway-three.json";
+    let dir = TestDir::new("free");
+    let page = dir.join("replay.html");
+    paracord(&["replay", input, "-o", page.to_str().expect("path")]);
+    let sol = solve(input);
+    let s = harness::json::selected(&sol);
+    let c = cells(s);
+    let poses = s["poses"].as_array().expect("poses");
+    let n = c[0].len();
+    let spec = harness::json::read(input);
+    let obstacles = spec["workspace"]["obstacles"]
+        .as_array()
+        .expect("obstacles")
+        .len();
+    let mut seen = Vec::new();
+    for k in [0, c.len() / 2, c.len() - 1] {
+        let dom = dump_dom(&page, &format!("stage={k}"));
+        let got = shown(&dom, n);
+        assert_eq!(got.stage, k, "the slider is at stage {k}");
+        assert_eq!(count_class(&dom, "bounds"), 1, "the bounds are drawn");
+        assert_eq!(
+            count_class(&dom, "obstacle"),
+            obstacles,
+            "every obstacle is drawn"
+        );
+        assert_eq!(count_class(&dom, "goal-region"), n, "every goal region is drawn");
+        assert!(
+            count_class(&dom, "roadmap lattice") >= 1,
+            "the lattices are drawn"
+        );
+        let want: Vec<_> = (0..n).map(|i| pose(&poses[k][i])).collect();
+        assert_poses(&format!("stage {k}"), &got, &want);
+        seen.push(got.poses);
+    }
+    assert!(
+        seen[0] != seen[1] && seen[1] != seen[2],
+        "moving the slider moves the robots"
+    );
+}
