@@ -186,15 +186,24 @@ const FIXTURE_SCENARIOS: [(&str, &str); 3] = [
     ),
 ];
 
-/// Tables of crossing (fixed paths, 2 robots), h-map (roadmap, 2 robots) and
-/// demo-three-crossing (fixed paths, 3 robots, delay_robust).
+/// Tables of crossing (fixed paths, 2 robots), h-map (roadmap, 2 robots),
+/// demo-three-crossing (fixed paths, 3 robots, delay_robust) and the
+/// navigation function of two-rooms for weights [1, 2] (free motion).
 pub fn fixtures() -> &'static [Fixture] {
     static FIXTURES: OnceLock<Vec<Fixture>> = OnceLock::new();
     FIXTURES.get_or_init(|| {
+        let nav = (
+            "two-rooms.json (weights 1,2)",
+            include_str!("../scenarios/two-rooms.json"),
+            Some(vec![1, 2]),
+        );
         FIXTURE_SCENARIOS
             .iter()
-            .map(|(name, text)| {
-                let sc = scenario::parse(name, text).expect("a bundled scenario is valid");
+            .map(|(name, text)| (*name, *text, None))
+            .chain([nav])
+            .map(|(name, text, objective)| {
+                let mut sc = scenario::parse(name, text).expect("a bundled scenario is valid");
+                sc.objective = objective;
                 let built =
                     build(&sc, BuildOptions { threads: 1 }, &Silent).expect("a bundled scenario builds");
                 Fixture {
@@ -247,10 +256,17 @@ fn take_apart(bytes: &[u8]) -> Parts {
     Parts { meta, body, roadmaps }
 }
 
-/// The bases [`table_mutated`] mutates: crossing and h-map.
+/// The bases [`table_mutated`] mutates: crossing, h-map and the two-rooms
+/// navigation function.
 fn mutation_bases() -> &'static [Parts] {
     static BASES: OnceLock<Vec<Parts>> = OnceLock::new();
-    BASES.get_or_init(|| fixtures()[..2].iter().map(|f| take_apart(&f.bytes)).collect())
+    BASES.get_or_init(|| {
+        let f = fixtures();
+        [&f[0], &f[1], &f[3]]
+            .iter()
+            .map(|f| take_apart(&f.bytes))
+            .collect()
+    })
 }
 
 /// Header, metadata, padding and body, with lengths and checksums as the
@@ -367,7 +383,9 @@ fn probe_state(view: &TableView<'_>, s: u64, weightings: &[Vec<f64>], strict: bo
         }
     };
     let count = range.end - range.start;
-    assert!(range.start <= range.end && range.end <= meta.entries);
+    // A navigation function's one entry per state has the state's index.
+    let global = if view.navigation().is_some() { states } else { meta.entries };
+    assert!(range.start <= range.end && range.end <= global);
     assert!(count <= meta.max_entries as u64);
     assert_eq!(view.entry_count(s), Ok(count));
     assert!(matches!(
@@ -755,7 +773,17 @@ pub fn table(data: &[u8]) {
 // ---------------------------------------------------------------------------
 // Target `table_mutated`.
 
-const SECTION_NAMES: [&str; 6] = ["offsets", "losses", "next", "actions", "poses", "roadmap"];
+const SECTION_NAMES: [&str; 9] = [
+    "offsets",
+    "losses",
+    "next",
+    "actions",
+    "poses",
+    "roadmap",
+    "navigation",
+    "cost",
+    "policy",
+];
 
 /// A value for a body word of `width` bytes that was `old`.
 fn body_value(inp: &mut Bytes<'_>, old: u64, width: usize, meta: &TableMeta) -> u64 {
@@ -1028,8 +1056,8 @@ pub fn table_mutated(data: &[u8]) {
                     continue;
                 };
                 let natural = match name {
-                    "offsets" | "losses" => 4,
-                    "next" => 2,
+                    "offsets" | "losses" | "navigation" | "cost" => 4,
+                    "next" | "policy" => 2,
                     "poses" => 8,
                     _ => 1,
                 };

@@ -380,7 +380,7 @@ fn layout_from_parts(
                 ));
             }
         }
-        if entries > states || meta.max_entries > 1 {
+        if entries > states || meta.max_entries != (entries > 0) as u32 {
             return bad(format!(
                 "a navigation function with {entries} reached states of {states} and up to {} entries at one",
                 meta.max_entries
@@ -713,12 +713,20 @@ impl<'a> TableView<'a> {
         Ok(())
     }
 
-    /// The global entry indices of M(state), validated against the table.
+    /// The global entry indices of M(state), validated against the table
+    /// (below the metadata's `entries`; in a navigation-function table the
+    /// one entry of a reached state has the state's index).
     pub fn entry_range(&self, state: u64) -> Result<Range<u64>, TableLookupError> {
         self.check_state(state)?;
         if let Some(nav) = &self.layout.nav {
             // One strategy per reached state, its global index the state's.
             let reached = u32_at(self.body, nav.cost.start + state as usize * 4) != NAV_UNREACHABLE;
+            if reached && self.layout.meta.max_entries == 0 {
+                return Err(TableLookupError::Corrupt {
+                    state,
+                    what: "a strategy in a navigation function that says it has none".into(),
+                });
+            }
             return Ok(state..state + reached as u64);
         }
         let at = self.layout.offsets.start + state as usize * 4;
