@@ -384,7 +384,11 @@ fn probe_state(view: &TableView<'_>, s: u64, weightings: &[Vec<f64>], strict: bo
     };
     let count = range.end - range.start;
     // A navigation function's one entry per state has the state's index.
-    let global = if view.navigation().is_some() { states } else { meta.entries };
+    let global = if view.navigation().is_some() {
+        states
+    } else {
+        meta.entries
+    };
     assert!(range.start <= range.end && range.end <= global);
     assert!(count <= meta.max_entries as u64);
     assert_eq!(view.entry_count(s), Ok(count));

@@ -143,10 +143,28 @@ fn kernel<const N: usize>(
         .collect();
     let togo: Vec<Vec<u32>> = space.robots.iter().map(|g| g.stages_to_goal()).collect();
     let ways_in = WaysIn::<N>::new(space);
+    // The tie key of packed joint action `p` taken at state `s` (0 for a
+    // root's halt-all), as the search computed it when it chose `p`.
+    let key_of = |p: u16, s: usize| -> u16 {
+        if p == 0 {
+            return 0;
+        }
+        let (mut moving, mut ahead) = (0u32, 0i32);
+        for i in 0..N {
+            let a = (p as u32 / place[i]) % radices[i];
+            if a == 0 {
+                continue;
+            }
+            let from = ((s / strides[i]) % dims[i]) as u32;
+            let to = space.robots[i].geometry.steps_from(from)[a as usize - 1].to;
+            moving += 1;
+            ahead += togo[i][from as usize] as i32 - togo[i][to as usize] as i32;
+        }
+        tie_key(ahead, moving)
+    };
 
     let mut cost = vec![UNREACHABLE; states];
     let mut policy = vec![0u16; states];
-    let mut key = vec![0u16; states];
     let mut done = vec![0u64; states.div_ceil(64)];
     let is_done = |done: &[u64], s: usize| done[s >> 6] >> (s & 63) & 1 == 1;
     let mut buckets: Vec<Vec<u32>> = vec![Vec::new(); ring];
@@ -174,12 +192,7 @@ fn kernel<const N: usize>(
         if bucket.is_empty() {
             if d == 0 && !other_roots_added {
                 other_roots_added = true;
-                pending += add_goal_roots(
-                    space,
-                    &strides,
-                    (&mut cost, &mut policy, &mut key),
-                    &mut buckets[0],
-                );
+                pending += add_goal_roots(space, &strides, (&mut cost, &mut policy), &mut buckets[0]);
                 continue;
             }
             if pending == 0 {
@@ -230,11 +243,15 @@ fn kernel<const N: usize>(
                     overflow = true;
                     return;
                 };
-                let k = tie_key(ahead, moving);
                 let packed = packed as u16;
                 let better = cand < cost[s]
-                    || (cand == cost[s]
-                        && (k, std::cmp::Reverse(packed)) > (key[s], std::cmp::Reverse(policy[s])));
+                    || (cand == cost[s] && {
+                        // A tie: the tie key of the action held is recomputed
+                        // rather than stored (2 bytes a state fewer).
+                        let held = key_of(policy[s], s);
+                        (tie_key(ahead, moving), std::cmp::Reverse(packed))
+                            > (held, std::cmp::Reverse(policy[s]))
+                    });
                 if better {
                     if cand < cost[s] {
                         buckets[cand as usize % ring].push(s as u32);
@@ -242,7 +259,6 @@ fn kernel<const N: usize>(
                     }
                     cost[s] = cand;
                     policy[s] = packed;
-                    key[s] = k;
                 }
             });
         }
@@ -278,7 +294,7 @@ fn kernel<const N: usize>(
 fn add_goal_roots<const N: usize>(
     space: &RoadmapSpace,
     strides: &[usize; N],
-    (cost, policy, key): (&mut [u32], &mut [u16], &mut [u16]),
+    (cost, policy): (&mut [u32], &mut [u16]),
     bucket: &mut Vec<u32>,
 ) -> usize {
     let sets: Vec<&[u32]> = space.goal_sets.iter().map(|s| s.as_slice()).collect();
@@ -297,7 +313,6 @@ fn add_goal_roots<const N: usize>(
         if cost[s] != 0 && space.state_free(&cells) {
             cost[s] = 0;
             policy[s] = 0;
-            key[s] = 0;
             bucket.push(s as u32);
             added += 1;
         }
