@@ -176,3 +176,95 @@ impl<'s, const N: usize> WaysIn<'s, N> {
 pub(super) fn tie_key(progress: i32, moving: u32) -> u16 {
     (((progress + 1024) as u16) << 4) | (15 - moving as u16)
 }
+
+/// How the roadmap solvers index joint states (robot 0 most significant),
+/// and what they ask of every robot's goal set.
+pub(super) struct States<const N: usize> {
+    /// Cells per robot.
+    pub dims: [usize; N],
+    /// State index stride per robot.
+    pub strides: [usize; N],
+    /// Joint states.
+    pub count: usize,
+    /// Every robot at its designated goal cell.
+    pub goal_cells: [u32; N],
+    /// The index of that joint goal state.
+    pub goal: usize,
+    /// Per robot and cell: inside the goal set (one cell on roadmaps, a goal
+    /// region's cells in free motion).
+    pub in_goal: Vec<Vec<bool>>,
+}
+
+impl<const N: usize> States<N> {
+    pub(super) fn new(space: &RoadmapSpace) -> Self {
+        let dims: [usize; N] = std::array::from_fn(|i| space.robots[i].cells() as usize);
+        let mut strides = [1usize; N];
+        for i in (0..N.saturating_sub(1)).rev() {
+            strides[i] = strides[i + 1] * dims[i + 1];
+        }
+        let goal_cells: [u32; N] = std::array::from_fn(|i| space.robots[i].geometry.goal);
+        let goal = (0..N).map(|i| goal_cells[i] as usize * strides[i]).sum();
+        let in_goal = (0..N)
+            .map(|i| {
+                (0..space.robots[i].cells())
+                    .map(|c| space.in_goal(i, c))
+                    .collect()
+            })
+            .collect();
+        States {
+            dims,
+            strides,
+            count: dims.iter().product(),
+            goal_cells,
+            goal,
+            in_goal,
+        }
+    }
+
+    /// The cells of joint state `s`.
+    #[inline]
+    pub(super) fn cells(&self, s: usize) -> [u32; N] {
+        let mut c = [0u32; N];
+        let mut rest = s;
+        for (ci, stride) in c.iter_mut().zip(&self.strides) {
+            *ci = (rest / stride) as u32;
+            rest %= stride;
+        }
+        c
+    }
+
+    /// Joint states whose robots are pairwise clear.
+    pub(super) fn valid(&self, space: &RoadmapSpace) -> u64 {
+        (0..self.count)
+            .filter(|s| space.state_free(&self.cells(*s)))
+            .count() as u64
+    }
+
+    /// Calls `f(s)` for every joint goal state `s` (every robot in its goal
+    /// set, robots pairwise clear), the last robot's cell varying fastest.
+    pub(super) fn each_goal_state(&self, space: &RoadmapSpace, mut f: impl FnMut(usize)) {
+        let sets: Vec<&[u32]> = space.goal_sets.iter().map(|s| s.as_slice()).collect();
+        if sets.iter().any(|s| s.is_empty()) {
+            return;
+        }
+        let mut idx = [0usize; N];
+        loop {
+            let cells: [u32; N] = std::array::from_fn(|i| sets[i][idx[i]]);
+            if space.state_free(&cells) {
+                f((0..N).map(|i| cells[i] as usize * self.strides[i]).sum());
+            }
+            let mut r = N;
+            loop {
+                if r == 0 {
+                    return;
+                }
+                r -= 1;
+                idx[r] += 1;
+                if idx[r] < sets[r].len() {
+                    break;
+                }
+                idx[r] = 0;
+            }
+        }
+    }
+}

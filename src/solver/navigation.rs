@@ -27,7 +27,7 @@ use crate::cspace::roadmap::RoadmapSpace;
 use crate::model::scenario::LossConvention;
 use crate::progress::Progress;
 
-use super::joint::{tie_key, WaysIn};
+use super::joint::{tie_key, States, WaysIn};
 use super::SolveError;
 
 /// The cost of a joint state from which no plan reaches the joint goal.
@@ -103,12 +103,8 @@ fn kernel<const N: usize>(
     weights: &[u32],
     progress: &dyn Progress,
 ) -> Result<NavSolution, SolveError> {
-    let dims: Vec<usize> = space.robots.iter().map(|r| r.cells() as usize).collect();
-    let mut strides = [1usize; N];
-    for i in (0..N.saturating_sub(1)).rev() {
-        strides[i] = strides[i + 1] * dims[i + 1];
-    }
-    let states: usize = dims.iter().product();
+    let st = States::<N>::new(space);
+    let (dims, strides, states) = (st.dims, st.strides, st.count);
     if states > u32::MAX as usize {
         return Err(SolveError::Unsupported(format!(
             "{states} joint states: a navigation function indexes at most {}",
@@ -128,19 +124,7 @@ fn kernel<const N: usize>(
     }
     let w: [u32; N] = std::array::from_fn(|i| weights[i]);
     let ring = w.iter().sum::<u32>() as usize + 1;
-    let mut goal_cells = [0u32; N];
-    let mut goal = 0usize;
-    for i in 0..N {
-        goal_cells[i] = space.robots[i].geometry.goal;
-        goal += goal_cells[i] as usize * strides[i];
-    }
-    let in_goal: Vec<Vec<bool>> = (0..N)
-        .map(|i| {
-            (0..space.robots[i].cells())
-                .map(|c| space.in_goal(i, c))
-                .collect()
-        })
-        .collect();
+    let in_goal = &st.in_goal;
     let togo: Vec<Vec<u32>> = space.robots.iter().map(|g| g.stages_to_goal()).collect();
     let ways_in = WaysIn::<N>::new(space);
     // The tie key of packed joint action `p` taken at state `s` (0 for a
@@ -169,9 +153,9 @@ fn kernel<const N: usize>(
     let is_done = |done: &[u64], s: usize| done[s >> 6] >> (s & 63) & 1 == 1;
     let mut buckets: Vec<Vec<u32>> = vec![Vec::new(); ring];
     let mut pending = 0usize;
-    if space.state_free(&goal_cells) {
-        cost[goal] = 0;
-        buckets[0].push(goal as u32);
+    if space.state_free(&st.goal_cells) {
+        cost[st.goal] = 0;
+        buckets[0].push(st.goal as u32);
         pending += 1;
     }
 
@@ -192,7 +176,16 @@ fn kernel<const N: usize>(
         if bucket.is_empty() {
             if d == 0 && !other_roots_added {
                 other_roots_added = true;
-                pending += add_goal_roots(space, &strides, (&mut cost, &mut policy), &mut buckets[0]);
+                // Every joint goal state that no cost-0 stage reached
+                // becomes a root: cost 0, every robot halts.
+                st.each_goal_state(space, |s| {
+                    if cost[s] != 0 {
+                        cost[s] = 0;
+                        policy[s] = 0;
+                        buckets[0].push(s as u32);
+                        pending += 1;
+                    }
+                });
                 continue;
             }
             if pending == 0 {
@@ -213,12 +206,7 @@ fn kernel<const N: usize>(
                 progress.inc(reached - reported);
                 reported = reached;
             }
-            let mut c2 = [0u32; N];
-            let mut rest = s2;
-            for i in 0..N {
-                c2[i] = (rest / strides[i]) as u32;
-                rest %= strides[i];
-            }
+            let c2 = st.cells(s2);
             ways_in.each(&c2, |ways| {
                 let mut s = 0usize;
                 let mut packed = 0u32;
@@ -266,16 +254,7 @@ fn kernel<const N: usize>(
     progress.inc(reached - reported);
     progress.finish();
 
-    let mut valid_states = 0u64;
-    let mut cells = [0u32; N];
-    for s in 0..states {
-        let mut rest = s;
-        for i in 0..N {
-            cells[i] = (rest / strides[i]) as u32;
-            rest %= strides[i];
-        }
-        valid_states += space.state_free(&cells) as u64;
-    }
+    let valid_states = st.valid(space);
     Ok(NavSolution {
         robots: N,
         cells: dims.iter().map(|d| *d as u32).collect(),
@@ -286,47 +265,4 @@ fn kernel<const N: usize>(
         valid_states,
         reached,
     })
-}
-
-/// Makes every joint goal state (each robot in its goal set, robots pairwise
-/// clear) that no cost-0 stage reached a root: cost 0, every robot halts.
-/// Returns how many.
-fn add_goal_roots<const N: usize>(
-    space: &RoadmapSpace,
-    strides: &[usize; N],
-    (cost, policy): (&mut [u32], &mut [u16]),
-    bucket: &mut Vec<u32>,
-) -> usize {
-    let sets: Vec<&[u32]> = space.goal_sets.iter().map(|s| s.as_slice()).collect();
-    if sets.iter().any(|s| s.is_empty()) {
-        return 0;
-    }
-    let mut added = 0;
-    let mut idx = [0usize; N];
-    loop {
-        let mut cells = [0u32; N];
-        let mut s = 0usize;
-        for i in 0..N {
-            cells[i] = sets[i][idx[i]];
-            s += cells[i] as usize * strides[i];
-        }
-        if cost[s] != 0 && space.state_free(&cells) {
-            cost[s] = 0;
-            policy[s] = 0;
-            bucket.push(s as u32);
-            added += 1;
-        }
-        let mut r = N;
-        loop {
-            if r == 0 {
-                return added;
-            }
-            r -= 1;
-            idx[r] += 1;
-            if idx[r] < sets[r].len() {
-                break;
-            }
-            idx[r] = 0;
-        }
-    }
 }

@@ -50,7 +50,7 @@ use crate::model::pareto::no_worse;
 use crate::model::scenario::LossConvention;
 use crate::progress::Progress;
 
-use super::joint::{tie_key, WaysIn};
+use super::joint::{tie_key, States, WaysIn};
 use super::{Solution, SolveError, NO_NEXT};
 
 const NONE: u32 = u32::MAX;
@@ -140,26 +140,10 @@ fn kernel<const N: usize>(
     loss: LossConvention,
     progress: &dyn Progress,
 ) -> Result<Solution, SolveError> {
-    let dims: Vec<usize> = space.robots.iter().map(|r| r.cells() as usize).collect();
-    let mut strides = [1usize; N];
-    for i in (0..N.saturating_sub(1)).rev() {
-        strides[i] = strides[i + 1] * dims[i + 1];
-    }
-    let states: usize = dims.iter().product();
-    let mut goal_cells = [0u32; N];
-    let mut goal = 0usize;
-    for i in 0..N {
-        goal_cells[i] = space.robots[i].geometry.goal;
-        goal += goal_cells[i] as usize * strides[i];
-    }
     // Goal sets: one cell on roadmaps, a goal region's cells in free motion.
-    let in_goal: Vec<Vec<bool>> = (0..N)
-        .map(|i| {
-            (0..space.robots[i].cells())
-                .map(|c| space.in_goal(i, c))
-                .collect()
-        })
-        .collect();
+    let st = States::<N>::new(space);
+    let (dims, strides, states) = (st.dims, st.strides, st.count);
+    let (goal_cells, goal, in_goal) = (st.goal_cells, st.goal, &st.in_goal);
     // Ways into every cell, per robot: halting first, then each step that ends there.
     let ways_in = WaysIn::<N>::new(space);
     // Progress is measured towards each robot's designated goal cell, so
@@ -205,7 +189,12 @@ fn kernel<const N: usize>(
         if bucket.is_empty() {
             if sum == 0 && !other_roots_added {
                 other_roots_added = true;
-                add_goal_roots(space, &strides, &mut labels, &mut head, &mut buckets);
+                // Every joint goal state is offered the root label
+                // (halt-all, 0, -): it joins where no label of losses 0 is
+                // there yet, and removes the tentative labels it dominates.
+                st.each_goal_state(space, |s| {
+                    insert(&mut labels, &mut head, &mut buckets, s, [0; N], ([0; N], 0), NONE);
+                });
                 continue;
             }
             sum += 1;
@@ -240,12 +229,7 @@ fn kernel<const N: usize>(
                 });
             }
             // The predecessors of s2: every joint way in whose motions are pairwise valid.
-            let mut c2 = [0u32; N];
-            let mut rest = s2;
-            for i in 0..N {
-                c2[i] = (rest / strides[i]) as u32;
-                rest %= strides[i];
-            }
+            let c2 = st.cells(s2);
             ways_in.each(&c2, |ways| {
                 // A complete joint way in.
                 let mut s = 0usize;
@@ -301,7 +285,6 @@ fn kernel<const N: usize>(
     let mut offsets = Vec::with_capacity(states + 1);
     let mut block: Vec<u32> = Vec::with_capacity(16);
     let mut max_entries = 0usize;
-    let mut valid_states = 0u64;
     offsets.push(0u32);
     for (s, slot) in head.iter().enumerate() {
         block.clear();
@@ -323,14 +306,8 @@ fn kernel<const N: usize>(
                 .cmp(&labels.rec[*b as usize].losses)
         });
         if block.len() >= NO_NEXT as usize {
-            let mut cells = Vec::with_capacity(N);
-            let mut rest = s;
-            for st in strides.iter() {
-                cells.push((rest / st) as u32);
-                rest %= st;
-            }
             return Err(SolveError::TooManyStrategies {
-                state: cells,
+                state: st.cells(s).to_vec(),
                 count: block.len(),
             });
         }
@@ -341,15 +318,7 @@ fn kernel<const N: usize>(
         order.extend_from_slice(&block);
         offsets.push(order.len() as u32);
     }
-    let mut cells = [0u32; N];
-    for s in 0..states {
-        let mut rest = s;
-        for i in 0..N {
-            cells[i] = (rest / strides[i]) as u32;
-            rest %= strides[i];
-        }
-        valid_states += space.state_free(&cells) as u64;
-    }
+    let valid_states = st.valid(space);
     let entries = order.len();
     let mut losses = Vec::with_capacity(entries * N);
     let mut actions = Vec::with_capacity(entries * N);
@@ -371,47 +340,6 @@ fn kernel<const N: usize>(
         valid_states,
         max_entries: max_entries as u32,
     })
-}
-
-/// Offers every joint goal state (each robot in its goal set, robots
-/// pairwise clear) the root label (halt-all, 0, -): it joins where no label
-/// of losses 0 is there yet, and removes the tentative labels it dominates.
-fn add_goal_roots<const N: usize>(
-    space: &RoadmapSpace,
-    strides: &[usize; N],
-    labels: &mut Labels<N>,
-    head: &mut [Slot<N>],
-    buckets: &mut Vec<Vec<u32>>,
-) {
-    let sets: Vec<&[u32]> = space.goal_sets.iter().map(|s| s.as_slice()).collect();
-    if sets.iter().any(|s| s.is_empty()) {
-        return;
-    }
-    let mut idx = [0usize; N];
-    loop {
-        let mut cells = [0u32; N];
-        let mut s = 0usize;
-        for i in 0..N {
-            cells[i] = sets[i][idx[i]];
-            s += cells[i] as usize * strides[i];
-        }
-        if space.state_free(&cells) {
-            insert(labels, head, buckets, s, [0; N], ([0; N], 0), NONE);
-        }
-        // Next combination, the last robot fastest.
-        let mut r = N;
-        loop {
-            if r == 0 {
-                return;
-            }
-            r -= 1;
-            idx[r] += 1;
-            if idx[r] < sets[r].len() {
-                break;
-            }
-            idx[r] = 0;
-        }
-    }
 }
 
 /// Offers candidate `cand` (joint action `act`, continuing label `parent`) to state `s`.
