@@ -185,6 +185,74 @@ fn quick_bench_runs_every_suite_and_writes_ordered_percentiles() {
         .iter()
         .all(|c| c["dp_states_per_s"].as_f64().is_some_and(|r| r > 0.0) && u(c, "states", "solver") > 0));
 
+    // Free motion: each lattice with both tables, states the product of the
+    // cells, the navigation function 6 bytes per state (cost u32 + action
+    // u16) plus the cell poses and graphs, the Pareto table more.
+    let free = cases(&results, "free");
+    let f = |c: &Value, k: &str| {
+        c[k].as_f64()
+            .unwrap_or_else(|| panic!("free.{k}: missing or not a number in {c}"))
+    };
+    for (side, robots) in [(16u64, 2u64), (8, 3), (32, 2)] {
+        let of = |kind: &str| {
+            free.iter()
+                .find(|c| c["kind"] == kind && c["side"] == side && c["robots"] == robots)
+                .unwrap_or_else(|| panic!("free: no {kind} case {side}x{side}, {robots} robots in {free:?}"))
+        };
+        let (pareto, nav) = (of("pareto"), of("navigation"));
+        for c in [pareto, nav] {
+            let cells: Vec<u64> = c["cells"]
+                .as_array()
+                .expect("free.cells")
+                .iter()
+                .map(|x| x.as_u64().expect("free.cells: whole numbers"))
+                .collect();
+            assert_eq!(cells, vec![side * side; robots as usize], "free cells: {c}");
+            let states = u(c, "states", "free");
+            assert_eq!(states, cells.iter().product::<u64>(), "free states: {c}");
+            let (valid, entries) = (u(c, "valid_states", "free"), u(c, "entries", "free"));
+            assert!(0 < valid && valid < states, "free valid_states: {c}");
+            // An open workspace: every valid state reaches the goal.
+            assert!(entries >= valid, "free entries: {c}");
+            let bytes = u(c, "table_bytes", "free");
+            assert!(
+                (f(c, "bytes_per_state") - bytes as f64 / states as f64).abs() < 1e-9,
+                "free bytes_per_state: {c}"
+            );
+            assert!(f(c, "pairwise_s") > 0.0 && f(c, "dp_s") > 0.0, "free seconds: {c}");
+            let rate = f(c, "dp_states_per_s");
+            assert!(
+                (rate * f(c, "dp_s") / states as f64 - 1.0).abs() < 1e-6,
+                "free dp_states_per_s: {c}"
+            );
+            assert!(u(c, "peak_rss_bytes", "free") > bytes, "free peak below the table: {c}");
+            assert!(u(c, "runs", "free") >= 1);
+        }
+        assert_eq!(u(nav, "entries", "free"), u(nav, "valid_states", "free"), "{nav}");
+        assert_eq!(nav["weights"].as_array().map(Vec::len), Some(robots as usize), "{nav}");
+        let nav_bps = f(nav, "bytes_per_state");
+        assert!((6.0..8.0).contains(&nav_bps), "navigation bytes per state: {nav}");
+        if u(nav, "states", "free") >= 1 << 20 {
+            assert!(nav_bps < 6.5, "navigation bytes per state on 1 M states: {nav}");
+        }
+        assert!(
+            f(pareto, "bytes_per_state") > nav_bps + 6.0,
+            "the Pareto table is not larger than the navigation function: {pareto} vs {nav}"
+        );
+    }
+    let skipped = results["free"]["skipped"].as_array().expect("free.skipped");
+    assert!(
+        skipped.iter().any(|k| k["kind"] == "navigation"
+            && k["side"] == 32
+            && k["robots"] == 3
+            && k["reason"].as_str().is_some_and(|r| r.contains("--huge"))),
+        "free.skipped does not name the --huge case: {skipped:?}"
+    );
+    assert!(
+        stdout.contains("## Free motion") && stdout.contains("| navigation function | 32×32 | 2 |"),
+        "the report has no free-motion table:\n{stdout}"
+    );
+
     for plot in ["ipc.svg", "lookup.svg", "attach.svg", "solver.svg"] {
         let s = std::fs::read_to_string(svg.join(plot)).unwrap_or_else(|e| panic!("{plot}: {e}"));
         assert!(

@@ -9,6 +9,7 @@
 //! | [`solver`] | pairwise tables and DP, swept over robots and cells | one thread against all cores |
 //! | [`fleet`] | stage boundary to command inside a running four-robot fleet | (the executor's own decision time) |
 //! | [`roadmap`] | whole roadmap table build (3 robots on 8×8, 4 robots on 8×8 with shelves) | single-query joint-space A* per start state |
+//! | [`free`] | free-motion table builds on open lattices (2 robots on 32×32 and 64×64, 3 on 16×16) | the Pareto table and the navigation function on the same lattices |
 //!
 //! Peers run as separate processes: the bench re-executes its own binary
 //! (`paracord bench`) with [`PEER_ENV`] naming the role and [`SPEC_ENV`]
@@ -18,6 +19,7 @@
 
 pub mod attach;
 pub mod fleet;
+pub mod free;
 pub mod ipc_latency;
 pub mod lookup;
 pub mod report;
@@ -55,6 +57,8 @@ pub(crate) enum Suite {
     Fleet,
     /// Roadmap table builds against single-query A*.
     Roadmap,
+    /// Free-motion builds: the Pareto table and the navigation function on open lattices.
+    Free,
     /// Every suite.
     All,
 }
@@ -70,6 +74,9 @@ pub(crate) struct BenchOptions {
     pub json: Option<PathBuf>,
     /// Directory for SVG plots.
     pub svg: Option<PathBuf>,
+    /// Also run the free suite's 3-robot 32×32 navigation function (1.07 G
+    /// joint states, about 10 GB of memory).
+    pub huge: bool,
 }
 
 /// Why a benchmark could not run.
@@ -173,6 +180,10 @@ pub(crate) struct BenchResults {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     #[schemars(with = "report::schema::RoadmapResults")]
     pub roadmap: Option<roadmap::RoadmapResults>,
+    /// The free-motion suite.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schemars(with = "report::schema::FreeResults")]
+    pub free: Option<free::FreeResults>,
 }
 
 /// Runs `paracord bench`: the suites asked for, printing a Markdown report
@@ -236,6 +247,7 @@ pub(crate) fn run(opts: &BenchOptions) -> Result<BenchResults, BenchError> {
         solver: None,
         fleet: None,
         roadmap: None,
+        free: None,
     };
     println!("# `{command}`\n");
     println!(
@@ -277,6 +289,11 @@ pub(crate) fn run(opts: &BenchOptions) -> Result<BenchResults, BenchError> {
         let r = roadmap::run(opts.quick)?;
         print!("{}", r.to_markdown());
         results.roadmap = Some(r);
+    }
+    if want(Suite::Free) {
+        let r = free::run(opts.quick, opts.huge)?;
+        print!("{}", r.to_markdown());
+        results.free = Some(r);
     }
     Ok(results)
 }

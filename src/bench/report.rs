@@ -355,7 +355,7 @@ pub(crate) fn bars_svg(title: &str, y_label: &str, groups: &[(String, Vec<(Strin
 /// The JSON Schema side of the suites' result types (`bench --json`).
 ///
 /// The result types of the suite modules (`ipc_latency`, `lookup`, `attach`,
-/// `solver`, `fleet`, `roadmap`) do not derive [`JsonSchema`]; these types
+/// `solver`, `fleet`, `roadmap`, `free`) do not derive [`JsonSchema`]; these types
 /// mirror them field for field, with the same serde names, and
 /// [`super::super::BenchResults`] takes its schema from them. Every mirror is
 /// built from the real type by an exhaustive destructuring (the `From`
@@ -368,7 +368,7 @@ pub(crate) mod schema {
     use schemars::JsonSchema;
 
     use super::{Latency, Stats};
-    use crate::bench::{attach, fleet, ipc_latency, lookup, roadmap, solver};
+    use crate::bench::{attach, fleet, free, ipc_latency, lookup, roadmap, solver};
 
     /// How the bytes travel.
     #[derive(JsonSchema)]
@@ -969,6 +969,177 @@ pub(crate) mod schema {
             let roadmap::RoadmapResults { cases } = r;
             RoadmapResults {
                 cases: cases.iter().map(Into::into).collect(),
+            }
+        }
+    }
+
+    /// Which table a free-motion case builds.
+    #[derive(JsonSchema)]
+    #[serde(rename_all = "lowercase")]
+    pub(crate) enum FreeKind {
+        /// The complete sets of minimal strategies (label-setting DP).
+        Pareto,
+        /// The weighted navigation function (Dial's algorithm), 6 bytes per state.
+        Navigation,
+    }
+
+    impl From<&free::FreeKind> for FreeKind {
+        fn from(k: &free::FreeKind) -> FreeKind {
+            match k {
+                free::FreeKind::Pareto => FreeKind::Pareto,
+                free::FreeKind::Navigation => FreeKind::Navigation,
+            }
+        }
+    }
+
+    /// One free-motion build.
+    #[derive(JsonSchema)]
+    pub(crate) struct FreeCase {
+        /// Which table.
+        kind: FreeKind,
+        /// Side of the square workspace, metres (= cells along a side).
+        side: u32,
+        /// Robots.
+        robots: usize,
+        /// Cells per robot.
+        cells: Vec<u32>,
+        /// Joint states (the product of the cells).
+        states: u64,
+        /// Joint states whose robots are clear of each other.
+        valid_states: u64,
+        /// Entries (minimal strategies summed over states; navigation function:
+        /// states with a strategy).
+        entries: u64,
+        /// Weights of the navigation function (empty for the Pareto table).
+        weights: Vec<u32>,
+        /// Builds timed (the median is reported).
+        runs: usize,
+        /// Pairwise motion tables (all cores), seconds (median).
+        pairwise_s: f64,
+        /// The DP (one thread), seconds (median).
+        dp_s: f64,
+        /// Joint states per second of the DP.
+        dp_states_per_s: f64,
+        /// Joint states per second of pairwise tables + DP.
+        build_states_per_s: f64,
+        /// Bytes of the table as written.
+        table_bytes: u64,
+        /// Table bytes per joint state.
+        bytes_per_state: f64,
+        /// Peak resident memory of this process over one build, bytes (Linux
+        /// VmHWM, reset before each build; the largest of the runs).
+        peak_rss_bytes: Option<u64>,
+        /// The target for pairwise + DP, seconds.
+        target_s: Option<f64>,
+        /// The memory target for the peak, bytes.
+        target_bytes: Option<u64>,
+        /// Whether the median build (and the peak, if targeted) met the targets.
+        target_met: Option<bool>,
+    }
+
+    impl From<&free::FreeCase> for FreeCase {
+        fn from(c: &free::FreeCase) -> FreeCase {
+            let free::FreeCase {
+                kind,
+                side,
+                robots,
+                cells,
+                states,
+                valid_states,
+                entries,
+                weights,
+                runs,
+                pairwise_s,
+                dp_s,
+                dp_states_per_s,
+                build_states_per_s,
+                table_bytes,
+                bytes_per_state,
+                peak_rss_bytes,
+                target_s,
+                target_bytes,
+                target_met,
+            } = c;
+            FreeCase {
+                kind: kind.into(),
+                side: *side,
+                robots: *robots,
+                cells: cells.clone(),
+                states: *states,
+                valid_states: *valid_states,
+                entries: *entries,
+                weights: weights.clone(),
+                runs: *runs,
+                pairwise_s: *pairwise_s,
+                dp_s: *dp_s,
+                dp_states_per_s: *dp_states_per_s,
+                build_states_per_s: *build_states_per_s,
+                table_bytes: *table_bytes,
+                bytes_per_state: *bytes_per_state,
+                peak_rss_bytes: *peak_rss_bytes,
+                target_s: *target_s,
+                target_bytes: *target_bytes,
+                target_met: *target_met,
+            }
+        }
+    }
+
+    /// A free-motion case not run, and why.
+    #[derive(JsonSchema)]
+    pub(crate) struct FreeSkipped {
+        /// Which table.
+        kind: FreeKind,
+        /// Side of the square workspace.
+        side: u32,
+        /// Robots.
+        robots: usize,
+        /// Joint states.
+        states: u64,
+        /// Why it did not run (and how to run it, if it can).
+        reason: String,
+    }
+
+    impl From<&free::FreeSkipped> for FreeSkipped {
+        fn from(k: &free::FreeSkipped) -> FreeSkipped {
+            let free::FreeSkipped {
+                kind,
+                side,
+                robots,
+                states,
+                reason,
+            } = k;
+            FreeSkipped {
+                kind: kind.into(),
+                side: *side,
+                robots: *robots,
+                states: *states,
+                reason: reason.clone(),
+            }
+        }
+    }
+
+    /// The free-motion suite's figures.
+    #[derive(JsonSchema)]
+    pub(crate) struct FreeResults {
+        /// The collision model of every case.
+        collision_model: String,
+        /// Every build.
+        cases: Vec<FreeCase>,
+        /// Cases not run.
+        skipped: Vec<FreeSkipped>,
+    }
+
+    impl From<&free::FreeResults> for FreeResults {
+        fn from(r: &free::FreeResults) -> FreeResults {
+            let free::FreeResults {
+                collision_model,
+                cases,
+                skipped,
+            } = r;
+            FreeResults {
+                collision_model: collision_model.clone(),
+                cases: cases.iter().map(Into::into).collect(),
+                skipped: skipped.iter().map(Into::into).collect(),
             }
         }
     }

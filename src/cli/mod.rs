@@ -271,6 +271,10 @@ pub(crate) enum Command {
         /// Write SVG plots into this directory.
         #[arg(long, value_name = "DIR")]
         svg: Option<PathBuf>,
+        /// Also run the free suite's navigation function of 3 robots on 32×32
+        /// (1.07 G joint states: about 10 GB of memory and tens of minutes).
+        #[arg(long)]
+        huge: bool,
     },
 }
 
@@ -518,11 +522,13 @@ pub(crate) fn run(cli: Cli) -> Result<i32> {
             quick,
             json,
             svg,
+            huge,
         } => Ok(crate::bench::main(&crate::bench::BenchOptions {
             suite,
             quick,
             json,
             svg,
+            huge,
         })?),
     }
 }
