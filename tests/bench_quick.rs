@@ -219,17 +219,27 @@ fn quick_bench_runs_every_suite_and_writes_ordered_percentiles() {
                 (f(c, "bytes_per_state") - bytes as f64 / states as f64).abs() < 1e-9,
                 "free bytes_per_state: {c}"
             );
-            assert!(f(c, "pairwise_s") > 0.0 && f(c, "dp_s") > 0.0, "free seconds: {c}");
+            assert!(
+                f(c, "pairwise_s") > 0.0 && f(c, "dp_s") > 0.0,
+                "free seconds: {c}"
+            );
             let rate = f(c, "dp_states_per_s");
             assert!(
                 (rate * f(c, "dp_s") / states as f64 - 1.0).abs() < 1e-6,
                 "free dp_states_per_s: {c}"
             );
-            assert!(u(c, "peak_rss_bytes", "free") > bytes, "free peak below the table: {c}");
+            assert!(
+                u(c, "peak_rss_bytes", "free") > bytes,
+                "free peak below the table: {c}"
+            );
             assert!(u(c, "runs", "free") >= 1);
         }
         assert_eq!(u(nav, "entries", "free"), u(nav, "valid_states", "free"), "{nav}");
-        assert_eq!(nav["weights"].as_array().map(Vec::len), Some(robots as usize), "{nav}");
+        assert_eq!(
+            nav["weights"].as_array().map(Vec::len),
+            Some(robots as usize),
+            "{nav}"
+        );
         let nav_bps = f(nav, "bytes_per_state");
         assert!((6.0..8.0).contains(&nav_bps), "navigation bytes per state: {nav}");
         if u(nav, "states", "free") >= 1 << 20 {

@@ -118,6 +118,10 @@ pub(crate) struct FreeResults {
     pub skipped: Vec<FreeSkipped>,
 }
 
+/// Why the Pareto table of 3 robots on 32×32 is not built.
+const PARETO_32X3_SKIPPED: &str = "does not fit: at 16 to 21 bytes per joint state (measured on 2 robots on \
+    64×64 and 3 on 16×16) the table alone would take 17 to 23 GB, and the DP holds more while it runs";
+
 /// One case to run.
 struct Spec {
     kind: FreeKind,
@@ -244,9 +248,7 @@ pub(crate) fn run(quick: bool, huge: bool) -> Result<FreeResults, BenchError> {
         side: 32,
         robots: 3,
         states: states_of(32, 3),
-        reason: "does not fit: at 16 to 21 bytes per joint state (2 robots on 64×64, 3 on 16×16) the table alone \
-                 would take 17 to 23 GB, and the DP holds more while it runs"
-            .into(),
+        reason: PARETO_32X3_SKIPPED.into(),
     }];
     if huge {
         specs.push(Spec {
@@ -411,7 +413,12 @@ mod tests {
             let built = build::build(&sc, BuildOptions { threads: 1 }, &Silent).unwrap();
             assert_eq!(built.solution.cells(), &[16, 16, 16]);
             assert_eq!(built.meta.states, states_of(4, 3));
-            assert!(built.roadmap_space().unwrap().goal_sets.iter().all(|g| g.len() == 1));
+            assert!(built
+                .roadmap_space()
+                .unwrap()
+                .goal_sets
+                .iter()
+                .all(|g| g.len() == 1));
         }
     }
 
