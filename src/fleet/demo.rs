@@ -259,6 +259,30 @@ pub fn run(opts: &DemoOptions) -> Result<RunReport, DemoError> {
     let mut fleet = Fleet { children: Vec::new() };
     let f = fleet_name.clone();
     let table_arg = table_path.display().to_string();
+    // Record the run: the recorder subscribes before any process starts,
+    // so it holds every robot's report from stage 0 on (a subscriber that
+    // joins later gets only the newest sample of each, and a gap would
+    // count as a stage away from the goal in the report).
+    let node = ipc::node(&fleet_name, "demo")?;
+    let wake = Wakeup::new(&node, &fleet_name)?;
+    let mut progress = Vec::new();
+    let mut poses = Vec::new();
+    let mut commands = Vec::new();
+    for name in &names {
+        progress.push(Receiver::new(
+            ipc::progress_service(&node, &fleet_name, name)?,
+            "progress",
+        )?);
+        poses.push(Receiver::new(
+            ipc::pose_service(&node, &fleet_name, name)?,
+            "pose",
+        )?);
+        commands.push(Receiver::new(
+            ipc::command_service(&node, &fleet_name, name)?,
+            "command",
+        )?);
+    }
+    let control = Sender::new(ipc::control_service(&node, &fleet_name)?, "control")?;
     fleet.spawn(
         &exe,
         &dir,
@@ -302,27 +326,6 @@ pub fn run(opts: &DemoOptions) -> Result<RunReport, DemoError> {
         )?;
     }
 
-    // Record the run.
-    let node = ipc::node(&fleet_name, "demo")?;
-    let wake = Wakeup::new(&node, &fleet_name)?;
-    let mut progress = Vec::new();
-    let mut poses = Vec::new();
-    let mut commands = Vec::new();
-    for name in &names {
-        progress.push(Receiver::new(
-            ipc::progress_service(&node, &fleet_name, name)?,
-            "progress",
-        )?);
-        poses.push(Receiver::new(
-            ipc::pose_service(&node, &fleet_name, name)?,
-            "pose",
-        )?);
-        commands.push(Receiver::new(
-            ipc::command_service(&node, &fleet_name, name)?,
-            "command",
-        )?);
-    }
-    let control = Sender::new(ipc::control_service(&node, &fleet_name)?, "control")?;
     wake.notify(ipc::EV_HELLO)?;
 
     // A plan takes at most sum(losses) stages (max on fixed paths).
