@@ -111,7 +111,12 @@ pub(crate) fn walk(view: &TableView<'_>, state: u64, entry: u64) -> Result<Walk,
     } else {
         0
     };
-    let limit = losses.iter().map(|l| *l as usize).sum::<usize>() + 1 + free_tail;
+    // A strategy never comes back to an entry it has left (each continues
+    // towards the goal's), so a walk also has at most as many stages as the
+    // table has entries (a navigation function: states), however large the
+    // losses a damaged table claims.
+    let entries = view.meta().entries.max(view.states()) as usize;
+    let limit = (losses.iter().map(|l| *l as usize).sum::<usize>() + 1 + free_tail).min(entries + 1);
     let mut states = vec![state];
     let (mut s, mut e) = (state, entry);
     while let Some((s2, e2)) = view.follow(s, e)? {
