@@ -467,9 +467,23 @@ fn chosen_agents<'a>(
         }
     }
     let reached: Vec<usize> = chosen.iter().map(|e| comp_at(e.start)).collect();
-    let kept = (0..comp.len())
+    let kept: Vec<bool> = (0..comp.len())
         .map(|i| comp[i] != usize::MAX && (!options.prune || reached.contains(&comp[i])))
         .collect();
+    // A robot needs a second cell: an agent alone on a cell that no other
+    // free cell touches (its start is its goal) has nowhere to be but there.
+    if kept.iter().filter(|k| **k).count() < 2 {
+        if let Some(e) = chosen.first() {
+            return Err(ImportError::Line {
+                file: e.file.clone(),
+                line: e.line,
+                message: format!(
+                    "agent a0: start and goal (x={}, y={}) are one cell of {} that no other free cell touches; a robot needs at least two cells",
+                    e.start[0], e.start[1], map.label
+                ),
+            });
+        }
+    }
     Ok((chosen, kept))
 }
 

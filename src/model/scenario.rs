@@ -713,6 +713,22 @@ pub(crate) fn validate(label: &str, raw: &ScenarioFile) -> Result<Scenario, Scen
         } else {
             route_of(&at, r, &maps, &mut problems)
         };
+        // A robot needs a second cell: a table's robot has at least two
+        // (a roadmap of one node, or a lattice of one cell, has one).
+        let route = match route {
+            Some(Route::Roadmap(m)) if m.map.nodes.len() < 2 => {
+                problems.push(Problem {
+                    field: at.clone(),
+                    message: format!(
+                        "{} holds a single {}, where the robot starts and ends: a robot needs at least two cells",
+                        m.map.label,
+                        if free[i] { "lattice cell" } else { "node" }
+                    ),
+                });
+                None
+            }
+            other => other,
+        };
         if let (Some(shape), Some(route)) = (shape, route) {
             robots.push(Robot {
                 name: r.name.clone(),
