@@ -720,7 +720,7 @@ impl<'a> TableView<'a> {
         self.check_state(state)?;
         if let Some(nav) = &self.layout.nav {
             // One strategy per reached state, its global index the state's.
-            let reached = u32_at(self.body, nav.cost.start + state as usize * 4) != NAV_UNREACHABLE;
+            let reached = Self::cost_at(self.body, nav, state) != NAV_UNREACHABLE;
             if reached && self.layout.meta.max_entries == 0 {
                 return Err(TableLookupError::Corrupt {
                     state,
@@ -800,9 +800,15 @@ impl<'a> TableView<'a> {
     pub fn nav_cost(&self, state: u64) -> Result<Option<u32>, TableLookupError> {
         self.check_state(state)?;
         Ok(self.layout.nav.as_ref().and_then(|nav| {
-            let c = u32_at(self.body, nav.cost.start + state as usize * 4);
+            let c = Self::cost_at(self.body, nav, state);
             (c != NAV_UNREACHABLE).then_some(c)
         }))
+    }
+
+    /// The stored cost of `state` (in range) in a navigation function's body.
+    #[inline]
+    fn cost_at(body: &[u8], nav: &NavLayout, state: u64) -> u32 {
+        u32_at(body, nav.cost.start + state as usize * 4)
     }
 
     /// Walks a navigation function's strategy from `state` to the goal and
