@@ -4,7 +4,7 @@
 //! The library follows one scenario through its layers (docs/design.md, "Layout of the source"), each
 //! folder one layer, imports pointing down only:
 //! [`model`] → [`cspace`] → [`solver`] → [`table`] → [`build`] →
-//! [`fleet`] → [`plot`]; [`import`] reads foreign formats into scenarios,
+//! [`fleet`] → [`plot`]; [`ros`] sits on [`fleet`] and drives ROS 2 robots, [`import`] reads foreign formats into scenarios,
 //! [`bench`](mod@bench) holds the benchmark suites and [`cli`] is the command line.
 //!
 //! From a scenario to its minimal strategies, in memory:
@@ -40,5 +40,6 @@ pub mod import;
 pub mod model;
 pub mod plot;
 pub mod progress;
+pub mod ros;
 pub mod solver;
 pub mod table;

@@ -6,6 +6,7 @@
 //! the bench file (`paracord schema --output ...`).
 
 pub mod output;
+mod ros;
 pub mod schema;
 
 use std::io::Write;
@@ -195,6 +196,10 @@ pub(crate) enum Command {
         #[arg(long, default_value_t = 50.0)]
         pose_hz: f64,
     },
+    /// The tracker of one robot driven by its own ROS 2 stack (daemon; `--features ros2`).
+    RosTracker(ros::RosTrackerArgs),
+    /// A simulated ROS 2 robot: reads goal and hold, publishes odometry (daemon; `--features ros2`).
+    RosSim(ros::RosSimArgs),
     /// Change the priorities of a running fleet.
     SetWeights {
         /// Fleet name.
@@ -433,6 +438,14 @@ pub(crate) fn run(cli: Cli) -> Result<i32> {
                 stall,
                 pose_hz,
             })?;
+            Ok(0)
+        }
+        Command::RosTracker(args) => {
+            crate::ros::tracker::run(&ros::tracker_options(args)?)?;
+            Ok(0)
+        }
+        Command::RosSim(args) => {
+            crate::ros::sim::run(&ros::sim_options(args)?)?;
             Ok(0)
         }
         Command::SetWeights {

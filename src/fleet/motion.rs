@@ -132,6 +132,25 @@ impl Ground {
         }
     }
 
+    /// The pose of a robot standing at `cell`.
+    pub(crate) fn cell_pose(&self, cell: u32) -> Pose {
+        self.pose(self.rest(cell), cell)
+    }
+
+    /// Where a robot seen at `(x, y)` is along the leg from cell `a` to cell
+    /// `b` (its own cell when they are equal): the arc length of the nearest
+    /// point of that stretch of its path or edge.
+    pub(crate) fn arc_near(&self, a: u32, b: u32, x: f64, y: f64) -> f64 {
+        let (k, lo, hi) = match (a == b).then(|| self.rest(a)).flatten() {
+            Some((k, arc)) => (k, arc, arc),
+            None => match self.leg(a, b).or_else(|| self.rest(a).map(|(k, s)| (k, s, s))) {
+                Some(leg) => leg,
+                None => return 0.0,
+            },
+        };
+        self.paths[k].nearest_arc(x, y, lo.min(hi), lo.max(hi))
+    }
+
     fn pose(&self, place: Option<(usize, f64)>, cell: u32) -> Pose {
         match (place, &self.kind) {
             (Some((k, arc)), _) => self.paths[k].pose_at(arc),

@@ -290,6 +290,26 @@ impl Path {
         }
     }
 
+    /// The arc length in `[lo, hi]` of the point of the path nearest to
+    /// `(x, y)`: where a robot seen there is along that stretch.
+    pub fn nearest_arc(&self, x: Real, y: Real, lo: Real, hi: Real) -> Real {
+        let (lo, hi) = (lo.clamp(0.0, self.length()), hi.clamp(0.0, self.length()));
+        let q = Point::new(x, y);
+        let mut best = (Real::INFINITY, lo);
+        for k in self.segment_at(lo)..=self.segment_at(hi) {
+            let (a, b) = (self.points[k], self.points[k + 1]);
+            let len = self.arc[k + 1] - self.arc[k];
+            let u = ((q - a).dot(&(b - a)) / (len * len)).clamp(0.0, 1.0);
+            let s = (self.arc[k] + u * len).clamp(lo, hi);
+            let p = self.pose_at(s);
+            let d = (Point::new(p.x, p.y) - q).norm();
+            if d < best.0 {
+                best = (d, s);
+            }
+        }
+        best.1
+    }
+
     /// Pose at the start of the path.
     pub(crate) fn start_pose(&self) -> Pose {
         self.pose_at(0.0)
