@@ -239,6 +239,12 @@ pub(crate) enum Command {
         /// Record the run (poses, decisions, held robots) for `paracord replay --trace`.
         #[arg(long, value_name = "RUN")]
         trace: Option<PathBuf>,
+        /// Drive the robots through ROS 2: a ros-tracker and a ros-sim per robot over DDS on loopback (`--features ros2`).
+        #[arg(long)]
+        ros: bool,
+        /// DDS domain for --ros (default: 100 + the process id mod 100, so demos do not meet).
+        #[arg(long, requires = "ros")]
+        ros_domain: Option<u16>,
     },
     /// Fault-injected fleet runs in virtual time through the real state machines.
     Soak {
@@ -474,7 +480,16 @@ pub(crate) fn run(cli: Cli) -> Result<i32> {
             fleet,
             deadline,
             trace,
+            ros,
+            ros_domain,
         } => {
+            if ros_domain.is_some_and(|d| d > 232) {
+                bail!(
+                    "--ros-domain: a DDS domain is 0..=232, got {}",
+                    ros_domain.unwrap_or_default()
+                );
+            }
+            let ros_domain = ros.then(|| ros_domain.unwrap_or(100 + (std::process::id() % 100) as u16));
             let delays = delays
                 .iter()
                 .map(|d| crate::fleet::demo::parse_delay(d).map_err(anyhow::Error::msg))
@@ -496,6 +511,7 @@ pub(crate) fn run(cli: Cli) -> Result<i32> {
                 deadline,
                 verbose: !json,
                 trace,
+                ros_domain,
             })?;
             if json {
                 println!("{}", serde_json::to_string_pretty(&report)?);

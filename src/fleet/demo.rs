@@ -36,6 +36,10 @@ pub struct DemoOptions {
     pub verbose: bool,
     /// Write the recorded run here, for `paracord replay --trace`.
     pub trace: Option<PathBuf>,
+    /// Drive the robots through ROS 2 instead: each robot's tracker is a
+    /// `ros-tracker` and its robot a `ros-sim`, talking over DDS on loopback
+    /// in this domain (the binary must be built with `--features ros2`).
+    pub ros_domain: Option<u16>,
 }
 
 /// Why a demo could not run.
@@ -70,6 +74,12 @@ pub enum DemoError {
         /// Robot names.
         known: String,
     },
+    /// `--ros` asked of a binary built without ROS 2.
+    #[error("--ros: this paracord was built without ROS 2 support; run `cargo run --release --features ros2 -- demo --ros`")]
+    RosNotBuilt,
+    /// `--delay`/`--stall` with `--ros`: those faults are the simulated tracker's.
+    #[error("{0} acts on paracord's simulated tracker, which --ros replaces with ros-tracker and ros-sim; drop one of them")]
+    RosFaults(&'static str),
     /// The start state has no plan.
     #[error("scenario {0:?}: no collision-free plan from the start; nothing to run")]
     NoPlan(String),
@@ -160,20 +170,35 @@ impl Fleet {
         Ok(())
     }
 
-    /// Waits for every child to exit, killing those still running after `grace`.
+    /// Waits for every child to exit, killing those still running after
+    /// `grace`. The fleet's own processes go first (a tracker holds its
+    /// robot as it exits); then the simulated ROS 2 robots, which are not
+    /// part of the fleet and do not hear its STOP, are asked to exit
+    /// (SIGTERM, through `kill`).
     fn reap(&mut self, grace: Duration) -> Vec<String> {
-        let deadline = Instant::now() + grace;
+        let is_robot = |role: &str| role.starts_with("ros-sim-");
         let mut killed = Vec::new();
-        for (role, child, _) in &mut self.children {
-            loop {
-                match child.try_wait() {
-                    Ok(Some(_)) => break,
-                    Ok(None) if Instant::now() < deadline => std::thread::sleep(Duration::from_millis(20)),
-                    _ => {
-                        let _ = child.kill();
-                        let _ = child.wait();
-                        killed.push(role.clone());
-                        break;
+        for robots in [false, true] {
+            let deadline = Instant::now() + grace;
+            for (role, child, _) in self.children.iter_mut().filter(|c| is_robot(&c.0) == robots) {
+                if robots {
+                    let _ = Process::new("kill")
+                        .args(["-TERM", &child.id().to_string()])
+                        .stderr(Stdio::null())
+                        .status();
+                }
+                loop {
+                    match child.try_wait() {
+                        Ok(Some(_)) => break,
+                        Ok(None) if Instant::now() < deadline => {
+                            std::thread::sleep(Duration::from_millis(20))
+                        }
+                        _ => {
+                            let _ = child.kill();
+                            let _ = child.wait();
+                            killed.push(role.clone());
+                            break;
+                        }
                     }
                 }
             }
@@ -226,6 +251,17 @@ pub fn run(opts: &DemoOptions) -> Result<RunReport, DemoError> {
         }
     }
 
+    if opts.ros_domain.is_some() {
+        if !cfg!(feature = "ros2") {
+            return Err(DemoError::RosNotBuilt);
+        }
+        if !opts.delays.is_empty() {
+            return Err(DemoError::RosFaults("--delay"));
+        }
+        if !opts.stalls.is_empty() {
+            return Err(DemoError::RosFaults("--stall"));
+        }
+    }
     let fleet_name = opts
         .fleet
         .clone()
@@ -289,7 +325,34 @@ pub fn run(opts: &DemoOptions) -> Result<RunReport, DemoError> {
         "publisher",
         &["publish".into(), table_arg, "--fleet".into(), f.clone()],
     )?;
-    for name in &names {
+    for name in names.iter().filter(|_| opts.ros_domain.is_some()) {
+        let domain = opts.ros_domain.unwrap_or_default().to_string();
+        let dds = [
+            "--domain".to_string(),
+            domain,
+            "--dds-network".into(),
+            "127.0.0.1".into(),
+        ];
+        let mut sim = vec![
+            "ros-sim".to_string(),
+            "--table".into(),
+            table_path.display().to_string(),
+            "--robot".into(),
+            name.clone(),
+        ];
+        sim.extend(dds.iter().cloned());
+        fleet.spawn(&exe, &dir, &format!("ros-sim-{name}"), &sim)?;
+        let mut tracker = vec![
+            "ros-tracker".to_string(),
+            "--fleet".into(),
+            f.clone(),
+            "--robot".into(),
+            name.clone(),
+        ];
+        tracker.extend(dds.iter().cloned());
+        fleet.spawn(&exe, &dir, &format!("track-{name}"), &tracker)?;
+    }
+    for name in names.iter().filter(|_| opts.ros_domain.is_none()) {
         let mut args = vec![
             "track-sim".to_string(),
             "--fleet".into(),
@@ -407,7 +470,10 @@ pub fn run(opts: &DemoOptions) -> Result<RunReport, DemoError> {
             .write(p)
             .map_err(io(format!("writing the trace {}", p.display())))?;
     }
-    let report = report::build(&meta, &goal, &goal_sets, &fleet_name, &planned, &rec);
+    let mut report = report::build(&meta, &goal, &goal_sets, &fleet_name, &planned, &rec);
+    if let Some(d) = opts.ros_domain {
+        report.trackers = format!("ros2 (DDS domain {d})");
+    }
     let _ = std::fs::remove_file(&table_path);
     Ok(report)
 }

@@ -110,6 +110,9 @@ pub struct RunReport {
     pub scenario: String,
     /// Fleet name.
     pub fleet: String,
+    /// What drove the robots: `simulated` (paracord's own trackers) or
+    /// `ros2 (DDS domain N)` (`demo --ros`: ros-tracker and ros-sim over DDS).
+    pub trackers: String,
     /// Collision model of the table.
     #[schemars(with = "crate::model::scenario::CollisionModel")]
     pub collision_model: String,
@@ -448,6 +451,7 @@ pub(crate) fn build(
     RunReport {
         scenario: meta.scenario.clone(),
         fleet: fleet.to_string(),
+        trackers: "simulated".to_string(),
         collision_model: meta.collision_model.as_str().to_string(),
         dt: meta.dt,
         robots,
@@ -498,6 +502,9 @@ impl RunReport {
             self.dt,
             self.fleet
         );
+        if self.trackers != "simulated" {
+            let _ = writeln!(s, "  trackers: {}", self.trackers);
+        }
         let _ = writeln!(
             s,
             "  {:<10} {:>8} {:>9} {:>9} {:>6} {:>10}  status",
