@@ -401,7 +401,7 @@ mod imp {
         if let Err(e) = &result {
             // Whatever went wrong, the robot is told to hold.
             let _ = side.hold(true);
-            say(robot, format_args!("{e}; robot told to hold"));
+            say(robot, format_args!("stopping on an error; robot told to hold"));
         }
         quit.store(true, Ordering::Relaxed);
         let _ = reader.join();
