@@ -1297,3 +1297,70 @@ fn refresh_checksums(mut bytes: Vec<u8>, body: usize) -> Vec<u8> {
     bytes[60..64].copy_from_slice(&crc.to_le_bytes());
     bytes
 }
+
+#[test]
+fn ros_flags_reject_bad_values_naming_the_flag() {
+    // Checked before anything starts, with or without the ros2 feature.
+    let tracker = ["ros-tracker", "--fleet", "f", "--robot", "r1"];
+    for (extra, needles) in [
+        (
+            &["--namespace", "r1"][..],
+            &["--namespace", "\"r1\"", "must start with '/'"][..],
+        ),
+        (
+            &["--namespace", "/robot-1"],
+            &["--namespace", "'-' is not allowed"],
+        ),
+        (
+            &["--goal-topic", "/a//goal"],
+            &["--goal-topic", "\"/a//goal\"", "empty part"],
+        ),
+        (
+            &["--pose-topic", "/1pose"],
+            &["--pose-topic", "starts with a digit"],
+        ),
+        (
+            &["--tolerance=-0.1"],
+            &["--tolerance", "must be a number > 0", "-0.1"],
+        ),
+        (&["--tolerance", "NaN"], &["--tolerance", "NaN"]),
+        (&["--start-tolerance", "0"], &["--start-tolerance", "> 0"]),
+        (
+            &["--republish-hz", "5000"],
+            &["--republish-hz", "at most 1000", "5000"],
+        ),
+        (&["--odom-timeout", "inf"], &["--odom-timeout", "inf"]),
+        (&["--domain", "233"], &["--domain", "0..=232", "233"]),
+        (&["--dds-network", "lo"], &["--dds-network", "lo"]),
+        (&["--frame", " "], &["--frame", "must name a frame"]),
+    ] {
+        let mut args = tracker.to_vec();
+        args.extend_from_slice(extra);
+        run(&args).assert_rejected(needles);
+    }
+    let out = run(&[
+        "ros-tracker",
+        "--fleet",
+        "f",
+        "--robot",
+        "r1",
+        "--odom-topic",
+        "/o",
+        "--pose-topic",
+        "/p",
+    ]);
+    out.assert_rejected(&["--odom-topic", "--pose-topic"]);
+    let t = scenarios_dir().join("crossing.json").display().to_string();
+    for (extra, needles) in [
+        (
+            &["--start", "1,2"][..],
+            &["--start 1,2", "three finite numbers"][..],
+        ),
+        (&["--start", "1,x,0"], &["--start 1,x,0", "X,Y,THETA"]),
+        (&["--rate", "0"], &["--rate", "> 0"]),
+    ] {
+        let mut args = vec!["ros-sim", "--table", &t, "--robot", "east"];
+        args.extend_from_slice(extra);
+        run(&args).assert_rejected(needles);
+    }
+}

@@ -398,7 +398,7 @@ mod imp {
                 machine.tick(clock.now(), &mut |o| out.push(o));
             }
         })();
-        if let Err(e) = &result {
+        if result.is_err() {
             // Whatever went wrong, the robot is told to hold.
             let _ = side.hold(true);
             say(robot, format_args!("stopping on an error; robot told to hold"));
