@@ -91,7 +91,7 @@ fn samples() -> Vec<(&'static str, Value)> {
             "nav_msgs/msg/Path",
             json!({"header": {"stamp": stamp, "frame_id": "map"}, "poses": [
                 {"header": {"stamp": stamp, "frame_id": "map"}, "pose": pose(0.0, 0.0, 0.0, 1.0)},
-                {"header": {"stamp": stamp, "frame_id": "a"}, "pose": pose(0.5, 0.25, 0.7071067811865476, 0.7071067811865476)}
+                {"header": {"stamp": stamp, "frame_id": "a"}, "pose": pose(0.5, 0.25, std::f64::consts::FRAC_1_SQRT_2, std::f64::consts::FRAC_1_SQRT_2)}
             ]}),
         ),
         (
@@ -438,17 +438,18 @@ fn a_robot_far_from_its_start_cell_is_refused_naming_the_distance() {
 }
 
 #[test]
-fn odometry_that_stops_holds_the_fleet_at_the_barrier() {
+fn odometry_that_stops_holds_the_fleet_at_the_barrier_and_the_run_resumes_when_it_is_back() {
     let one = harness::one_fleet_at_a_time();
     let mut rf = RosFleet::new(&one, "ros-silent", 4);
     let mut obs = Observer::new(&rf.fleet.name, &rf.table);
-    // r1 falls silent 1 s after it starts: a few stages into its 2 s run.
-    rf.start(&[("r1", 0.0, "silent-after:1")]);
+    // r1's odometry stops 1 s after it starts (a few stages into its 2 s
+    // run) and comes back 6 s later.
+    rf.start(&[("r1", 0.0, "silent-between:1:7")]);
     rf.wait_log("track-r1", "no usable odometry for", Duration::from_secs(40));
     rf.wait_log("exec-r1", "tracker silent for", Duration::from_secs(20));
     obs.pump();
     let stuck = obs.fleet_stage();
-    std::thread::sleep(Duration::from_secs(3));
+    std::thread::sleep(Duration::from_millis(1500));
     obs.pump();
     assert_eq!(
         obs.fleet_stage(),
@@ -459,6 +460,24 @@ fn odometry_that_stops_holds_the_fleet_at_the_barrier() {
     // r2 is held at the barrier: it never got more than one stage ahead.
     let r2 = obs.latest[1].expect("r2 reported").stage_done;
     assert!(r2 <= stuck + 1, "r2 at stage {r2}, fleet at {stuck}");
+    let robot = rf.log("robot-r1");
+    assert!(
+        robot.contains("\"hold\":true,\"changed\":true"),
+        "the robot was not told to hold:\n{robot}"
+    );
+    // Odometry back: the stage is sent again, and the fleet arrives as planned.
+    rf.fleet.wait_for(
+        &mut obs,
+        "every robot at its goal after the gap",
+        Duration::from_secs(60),
+        |o| o.all_at_goal(),
+    );
+    assert_arrivals_as_planned(&rf.fleet, &obs, &rf.table);
+    assert!(
+        rf.log("track-r1").contains("odometry is back"),
+        "{}",
+        rf.log("track-r1")
+    );
     rf.stop();
 }
 

@@ -423,7 +423,7 @@ mod imp {
         fn carry_out(
             &mut self,
             out: &mut Vec<RosOutput>,
-            mut route: impl FnMut(u64, u64, u64) -> Result<Vec<[f64; 3]>, String>,
+            mut route: impl FnMut(u64, u64, u64) -> Result<Vec<[f64; 3]>, NoPlan>,
         ) -> Result<(), RosError> {
             for o in out.drain(..) {
                 match o {
@@ -449,6 +449,26 @@ mod imp {
         }
     }
 
+    /// Why a plan could not be published (the fleet runs on regardless).
+    #[derive(Debug, thiserror::Error)]
+    enum NoPlan {
+        #[error("table version {version} was refused here: {source}")]
+        Refused {
+            version: u64,
+            source: crate::table::TableLoadError,
+        },
+        #[error("table version {0} has not arrived here")]
+        NotArrived(u64),
+        #[error("weights #{0} were not heard here")]
+        UnknownWeights(u64),
+        #[error(transparent)]
+        Load(#[from] crate::table::TableLoadError),
+        #[error(transparent)]
+        Lookup(#[from] crate::table::TableLookupError),
+        #[error(transparent)]
+        Ipc(#[from] IpcError),
+    }
+
     /// The route from `state` under the weights numbered `seq` (0: the
     /// table's), from table version `version`.
     #[allow(clippy::too_many_arguments)]
@@ -461,17 +481,17 @@ mod imp {
         state: u64,
         version: u64,
         seq: u64,
-    ) -> Result<Vec<[f64; 3]>, String> {
+    ) -> Result<Vec<[f64; 3]>, NoPlan> {
         while table.version() != version {
-            match tables.poll().map_err(|e| e.to_string())? {
+            match tables.poll()? {
                 Some(Ok(t)) => *table = t,
                 Some(Err(refused)) => {
-                    return Err(format!(
-                        "table version {} refused: {}",
-                        refused.version, refused.source
-                    ))
+                    return Err(NoPlan::Refused {
+                        version: refused.version,
+                        source: refused.source,
+                    })
                 }
-                None => return Err(format!("table version {version} has not arrived here")),
+                None => return Err(NoPlan::NotArrived(version)),
             }
         }
         let w: Vec<f64> = if seq == 0 {
@@ -480,11 +500,11 @@ mod imp {
             let c = weights
                 .iter()
                 .find(|c| c.seq == seq)
-                .ok_or_else(|| format!("weights #{seq} were not heard here"))?;
-            c.weights[..c.count as usize].to_vec()
+                .ok_or(NoPlan::UnknownWeights(seq))?;
+            c.weights[..(c.count as usize).min(c.weights.len())].to_vec()
         };
-        let view = table.view().map_err(|e| e.to_string())?;
-        planned_route(&view, state, &w, me).map_err(|e| e.to_string())
+        let view = table.view()?;
+        Ok(planned_route(&view, state, &w, me)?)
     }
 
     /// The odometry thread: takes every sample the DDS reader has, hands it

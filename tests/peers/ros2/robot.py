@@ -3,7 +3,7 @@
 
     robot.py --namespace /r1 --x X --y Y --theta T --speed V --rate HZ
              [--frame map] [--domain 0]
-             [--fault none|nan|frame|silent-after:SECONDS]
+             [--fault none|nan|frame|silent-after:SECONDS|silent-between:A:B]
 
 It speaks to paracord the way a ROS 2 node on rmw_cyclonedds would:
 
@@ -24,6 +24,8 @@ the velocity of the last step in base_link (linear) and zero angular.
 
 Faults: nan      every 5th odometry message has pose.position.x = NaN
         frame    header.frame_id is "odom_wrong"
+        silent-between:A:B  no odometry from A to B seconds after start
+                 (a gap; the robot keeps running and obeying commands)
         silent-after:S  no odometry after S seconds (the robot keeps
                  running and obeying commands, it only stops publishing)
 
@@ -70,6 +72,13 @@ for i in (0, 7, 35):  # x, y, yaw
 def parse_fault(text: str):
     if text in ("none", "nan", "frame"):
         return text, None
+    if text.startswith("silent-between:"):
+        try:
+            a, b = (float(v) for v in text.split(":")[1:3])
+        except ValueError:
+            a, b = -1.0, -1.0
+        if 0 <= a < b and math.isfinite(b):
+            return "gap", (a, b)
     if text.startswith("silent-after:"):
         try:
             secs = float(text.split(":", 1)[1])
@@ -77,7 +86,8 @@ def parse_fault(text: str):
             secs = -1.0
         if secs >= 0 and math.isfinite(secs):
             return "silent", secs
-    raise argparse.ArgumentTypeError(f"bad --fault {text!r}: none, nan, frame or silent-after:SECONDS")
+    raise argparse.ArgumentTypeError(
+        f"bad --fault {text!r}: none, nan, frame, silent-after:SECONDS or silent-between:A:B")
 
 
 def positive(text: str) -> float:
@@ -109,7 +119,9 @@ class Robot:
     def __init__(self, args):
         self.args = args
         self.name = ros_join(args.namespace)
-        self.fault, self.silent_after = args.fault
+        self.fault, param = args.fault
+        self.silent_after = param if self.fault == "silent" else None
+        self.gap = param if self.fault == "gap" else None
         self.pos = [args.x, args.y, 0.0]
         self.orient = r.Quaternion_(x=0.0, y=0.0, z=math.sin(args.theta / 2), w=math.cos(args.theta / 2))
         self.vel_body = (0.0, 0.0)
@@ -253,6 +265,14 @@ class Robot:
                     self.silenced = True
                     self.event("silent", published=self.published)
                 continue
+            if self.gap is not None:
+                since = time.monotonic() - self.t0
+                in_gap = self.gap[0] <= since < self.gap[1]
+                if in_gap != self.silenced:
+                    self.silenced = in_gap
+                    self.event("silent" if in_gap else "odometry_back", published=self.published)
+                if in_gap:
+                    continue
             odom_writer.write(self.odometry())
             self.published += 1
 
@@ -273,7 +293,7 @@ def main(argv=None) -> int:
     ap.add_argument("--frame", default="map", help="odometry header.frame_id")
     ap.add_argument("--domain", type=int, default=0)
     ap.add_argument("--fault", dest="fault_text", default="none",
-                    help="none | nan | frame | silent-after:SECONDS")
+                    help="none | nan | frame | silent-after:SECONDS | silent-between:A:B")
     args = ap.parse_args(argv)
     try:
         args.fault = parse_fault(args.fault_text)
