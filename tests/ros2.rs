@@ -460,10 +460,20 @@ fn odometry_that_stops_holds_the_fleet_at_the_barrier_and_the_run_resumes_when_i
     // r2 is held at the barrier: it never got more than one stage ahead.
     let r2 = obs.latest[1].expect("r2 reported").stage_done;
     assert!(r2 <= stuck + 1, "r2 at stage {r2}, fleet at {stuck}");
+    // The robot was told to hold, and stood still while it had to.
     let robot = rf.log("robot-r1");
+    let held: Vec<Value> = robot
+        .lines()
+        .filter_map(|l| serde_json::from_str::<Value>(l).ok())
+        .skip_while(|e| !(e["event"] == "hold" && e["hold"] == true && e["changed"] == true))
+        .take_while(|e| !(e["event"] == "hold" && e["hold"] == false))
+        .filter(|e| e["event"] == "hold")
+        .collect();
+    assert!(held.len() > 5, "the robot was not held through the gap:\n{robot}");
     assert!(
-        robot.contains("\"hold\":true,\"changed\":true"),
-        "the robot was not told to hold:\n{robot}"
+        held.iter()
+            .all(|e| e["x"] == held[0]["x"] && e["y"] == held[0]["y"]),
+        "it moved while held:\n{robot}"
     );
     // Odometry back: the stage is sent again, and the fleet arrives as planned.
     rf.fleet.wait_for(
@@ -479,6 +489,20 @@ fn odometry_that_stops_holds_the_fleet_at_the_barrier_and_the_run_resumes_when_i
         rf.log("track-r1")
     );
     rf.stop();
+}
+
+/// The QoS paracord's writer offered, as the Cyclone reader discovered it.
+fn assert_offered(events: &str, reliability: &str, durability: &str) {
+    let offered = events
+        .lines()
+        .filter_map(|l| serde_json::from_str::<Value>(l).ok())
+        .find(|e| e["event"] == "publication")
+        .unwrap_or_else(|| panic!("no writer matched:\n{events}"));
+    let qos = &offered["qos"];
+    assert!(
+        qos["reliability"] == reliability && qos["durability"] == durability,
+        "offered {qos}, expected {reliability} and {durability}"
+    );
 }
 
 #[test]
@@ -501,6 +525,7 @@ fn a_late_reader_gets_the_current_hold_and_the_plan() {
         .deadline(Duration::from_secs(30))
         .run();
     hold.assert_success();
+    assert_offered(&hold.stderr, "reliable", "volatile");
     let plan = peer("listen.py")
         .args(["--topic", "/r1/paracord/plan", "--type", "Path", "--count", "1"])
         .args([
@@ -514,6 +539,7 @@ fn a_late_reader_gets_the_current_hold_and_the_plan() {
         .deadline(Duration::from_secs(30))
         .run();
     plan.assert_success();
+    assert_offered(&plan.stderr, "reliable", "transient-local");
     let plan: Value = serde_json::from_str(plan.stdout.lines().next().unwrap_or("")).expect("one JSON line");
     let poses = plan["poses"].as_array().expect("poses");
     // r1's route from the start: -1.0 to 1.0 along x, in cells of 0.25 m.
@@ -522,6 +548,118 @@ fn a_late_reader_gets_the_current_hold_and_the_plan() {
     assert!((x(0) + 1.0).abs() < 1e-9 && (x(8) - 1.0).abs() < 1e-9, "{plan}");
     assert_eq!(plan["header"]["frame_id"], "map");
     rf.stop();
+}
+
+#[test]
+fn new_weights_publish_a_new_plan_while_the_fleet_runs() {
+    let one = harness::one_fleet_at_a_time();
+    let mut rf = RosFleet::new(&one, "ros-weights", 8);
+    let mut obs = Observer::new(&rf.fleet.name, &rf.table);
+    let d = rf.domain.to_string();
+    // A late-joining, transient-local reader of r2's plan, waiting for two.
+    let log = rf.fleet.log_path("listen-plan");
+    let listen = peer("listen.py")
+        .args(["--topic", "/r2/paracord/plan", "--type", "Path", "--count", "2"])
+        .args([
+            "--durability",
+            "transient-local",
+            "--timeout",
+            "60",
+            "--domain",
+            &d,
+        ])
+        .capture_to(rf.fleet.dir.path(), "listen-plan")
+        .deadline(Duration::from_secs(90));
+    let reader = std::thread::spawn(move || listen.run());
+    rf.start(&[]);
+    rf.fleet
+        .wait_for(&mut obs, "the fleet at stage 1", Duration::from_secs(60), |o| {
+            o.fleet_stage() >= 1
+        });
+    let f = rf.fleet.name.clone();
+    rf.fleet
+        .run_ok("set-weights", &["set-weights", "--fleet", &f, "1,10"]);
+    rf.fleet.wait_for(
+        &mut obs,
+        "every robot at its goal",
+        Duration::from_secs(60),
+        |o| o.all_at_goal(),
+    );
+    let out = reader.join().expect("listener thread");
+    assert!(
+        out.success(),
+        "r2's plan was not published again after set-weights ({}):\n{}",
+        log.display(),
+        out.describe()
+    );
+    let plans: Vec<Value> = out
+        .stdout
+        .lines()
+        .map(|l| serde_json::from_str(l).expect("JSON line"))
+        .collect();
+    assert_eq!(plans.len(), 2, "{}", out.stdout);
+    for p in &plans {
+        let poses = p["poses"].as_array().expect("poses");
+        let y = poses.last().expect("a route")["pose"]["position"]["y"]
+            .as_f64()
+            .unwrap();
+        assert!((y - 1.0).abs() < 1e-9, "r2's route ends at its goal (0, 1): {p}");
+    }
+    rf.stop();
+}
+
+#[test]
+fn a_pose_topic_can_stand_for_odometry() {
+    let one = harness::one_fleet_at_a_time();
+    let mut fleet = Fleet::new(&one, "ros-pose-topic");
+    let table = fleet.build("ros-pair.json", "table.paracord");
+    let d = domain(9).to_string();
+    fleet.publisher(&table.path);
+    let f = fleet.name.clone();
+    fleet.spawn(
+        "track-r1",
+        &[
+            "ros-tracker",
+            "--fleet",
+            &f,
+            "--robot",
+            "r1",
+            "--pose-topic",
+            "/r1/amcl_pose_stamped",
+        ]
+        .into_iter()
+        .chain(["--domain", &d, "--dds-network", "127.0.0.1"])
+        .collect::<Vec<_>>(),
+    );
+    let value = json!({"header": {"stamp": {"sec": 1, "nanosec": 0}, "frame_id": "map"},
+                       "pose": {"position": {"x": -1.0, "y": 0.02, "z": 0.0},
+                                "orientation": {"x": 0.0, "y": 0.0, "z": 0.0, "w": 1.0}}});
+    let out = peer("publish.py")
+        .args([
+            "--topic",
+            "/r1/amcl_pose_stamped",
+            "--type",
+            "PoseStamped",
+            "--value",
+            &value.to_string(),
+        ])
+        .args(["--timeout", "30", "--linger", "1", "--domain", &d])
+        .deadline(Duration::from_secs(60))
+        .run();
+    out.assert_success();
+    let log_path = fleet.log_path("track-r1");
+    let deadline = Instant::now() + Duration::from_secs(20);
+    loop {
+        let log = std::fs::read_to_string(&log_path).unwrap_or_default();
+        if log.contains("odometry puts the robot 0.020 m from its start cell: stage 0 reported") {
+            break;
+        }
+        if Instant::now() > deadline {
+            fleet.fail(&format!("the PoseStamped did not place the robot:\n{log}"));
+        }
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    fleet.stop();
 }
 
 // ---------------------------------------------------------------------------

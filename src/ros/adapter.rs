@@ -16,7 +16,9 @@
 //!   adapter refuses to start ([`AdapterRefusal`]).
 //! - **Bad odometry** (another frame, a non-finite value) is logged and
 //!   ignored; odometry that stops is logged, and the executor's silence
-//!   deadline holds the fleet.
+//!   deadline holds the fleet. A HALT_NOW that finds the odometry stale is
+//!   reported (HALTED) only when odometry is back, so the robot holds
+//!   meanwhile (reporting it would get the stage sent again at once).
 
 use std::time::Duration;
 
@@ -202,6 +204,9 @@ pub struct AdapterMachine {
     frame_noted: Option<String>,
     finite_noted: bool,
     plan_key: Option<(u64, u64)>,
+    /// Halted by HALT_NOW with stale odometry: HALTED is reported when
+    /// odometry is back.
+    halted_unreported: bool,
 }
 
 impl AdapterMachine {
@@ -235,6 +240,7 @@ impl AdapterMachine {
             frame_noted: None,
             finite_noted: false,
             plan_key: None,
+            halted_unreported: false,
         };
         out(RosOutput::Hold(true));
         Ok(m)
@@ -306,6 +312,9 @@ impl AdapterMachine {
             self.stopped_noted = false;
             out(RosOutput::Note(RosNote::OdometryBack));
         }
+        if std::mem::take(&mut self.halted_unreported) {
+            self.report(progress_status::HALTED, now, out);
+        }
         if !self.started {
             let at = self.ground.cell_pose(self.cell);
             let distance = (o.x - at.x).hypot(o.y - at.y);
@@ -361,7 +370,14 @@ impl AdapterMachine {
             {
                 self.current = None;
                 out(RosOutput::Note(RosNote::HaltedNow { stage: cur.stage }));
-                self.report(progress_status::HALTED, now, out);
+                // Reporting HALTED gets the stage sent again, which lifts the
+                // hold: with no fresh odometry (the usual reason for a
+                // HALT_NOW here) the robot holds until odometry is back.
+                if self.fresh(now) {
+                    self.report(progress_status::HALTED, now, out);
+                } else {
+                    self.halted_unreported = true;
+                }
             }
             return;
         }
@@ -428,6 +444,12 @@ impl AdapterMachine {
                 silent: silent.as_secs_f64(),
             }));
         }
+    }
+
+    /// Whether the newest usable odometry is within the timeout.
+    fn fresh(&self, now: Clock) -> bool {
+        self.odom
+            .is_some_and(|(t, _)| now.mono.saturating_sub(t) <= self.settings.odom_timeout)
     }
 
     fn set_hold(&mut self, hold: bool, out: &mut impl FnMut(RosOutput)) {
@@ -650,6 +672,42 @@ mod tests {
         );
         assert!(out.iter().any(|o| matches!(o, RosOutput::Hold(false))), "{out:?}");
         assert!(!m.hold());
+    }
+
+    #[test]
+    fn halted_for_stale_odometry_the_robot_holds_until_odometry_is_back() {
+        let bytes = table_bytes("scenarios/crossing.json");
+        let view = TableView::parse(&bytes).unwrap();
+        let (mut m, _) = machine(&view);
+        m.odometry(&odom(view.pose(0, 0)), at(10), &mut |_| {}).unwrap();
+        m.command(
+            command(&view, 1, command_kind::MOVE, 0, 1, 20),
+            at(20),
+            &mut |_| {},
+        );
+        // Odometry stopped at 10 ms; the executor halts the robot at 3 s.
+        let mut out = Vec::new();
+        m.tick(at(1500), &mut |o| out.push(o));
+        m.command(
+            command(&view, 1, command_kind::HALT_NOW, 0, 1, 3000),
+            at(3000),
+            &mut |o| out.push(o),
+        );
+        assert!(
+            progress(&out).is_empty(),
+            "HALTED reported without odometry: {out:?}"
+        );
+        assert!(m.hold());
+        let mut out = Vec::new();
+        m.odometry(&odom(view.pose(0, 0)), at(5000), &mut |o| out.push(o))
+            .unwrap();
+        let p = progress(&out);
+        assert_eq!(
+            (p.len(), p[0].status, p[0].stage_done),
+            (1, progress_status::HALTED, 0),
+            "{out:?}"
+        );
+        // With fresh odometry a HALT_NOW is reported at once (the test above).
     }
 
     #[test]
