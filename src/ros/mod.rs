@@ -88,6 +88,23 @@ pub enum RosError {
     Runtime(String),
 }
 
+/// The index of robot `robot` in a table's metadata, or an error naming
+/// the robots it has.
+pub fn robot_index(meta: &crate::table::TableMeta, robot: &str) -> Result<usize, RosError> {
+    meta.robots
+        .iter()
+        .position(|r| r.name == robot)
+        .ok_or_else(|| RosError::UnknownRobot {
+            robot: robot.into(),
+            known: meta
+                .robots
+                .iter()
+                .map(|r| r.name.as_str())
+                .collect::<Vec<_>>()
+                .join(", "),
+        })
+}
+
 /// The namespace a robot's topics live under when none is given: `/` and
 /// the robot's name, with every character ROS names do not allow made `_`
 /// (and a leading `_` when the name starts with a digit).

@@ -76,19 +76,7 @@ pub struct SimOptions {
 pub fn start_of(table: &crate::table::TableBuf, robot: &str) -> Result<([f64; 3], f64), super::RosError> {
     let view = table.view();
     let meta = view.meta();
-    let me =
-        meta.robots
-            .iter()
-            .position(|r| r.name == robot)
-            .ok_or_else(|| super::RosError::UnknownRobot {
-                robot: robot.into(),
-                known: meta
-                    .robots
-                    .iter()
-                    .map(|r| r.name.as_str())
-                    .collect::<Vec<_>>()
-                    .join(", "),
-            })?;
+    let me = super::robot_index(meta, robot)?;
     let start = view.roadmaps().and_then(|g| g.get(me)).map_or(0, |g| g.start);
     Ok((view.pose(me, start), meta.robots[me].speed))
 }

@@ -211,19 +211,7 @@ mod imp {
         };
         let meta = table.layout().meta().clone();
         let roadmaps: Option<Vec<RoadmapGeometry>> = table.layout().roadmaps().map(|r| r.to_vec());
-        let me = meta
-            .robots
-            .iter()
-            .position(|r| r.name == robot)
-            .ok_or_else(|| RosError::UnknownRobot {
-                robot: robot.into(),
-                known: meta
-                    .robots
-                    .iter()
-                    .map(|r| r.name.as_str())
-                    .collect::<Vec<_>>()
-                    .join(", "),
-            })?;
+        let me = crate::ros::robot_index(&meta, robot)?;
         if meta.collision_model != crate::model::scenario::CollisionModel::DelayRobust {
             say(
                 robot,
