@@ -217,6 +217,46 @@ fn a_damaged_message_is_an_error_not_a_panic() {
     assert!(paracord::ros::dds::from_cdr::<PoseStamped>(&bad).is_err());
 }
 
+#[test]
+fn random_and_cut_bytes_never_panic_the_decoders() {
+    // Every prefix of every golden sample, and seeded random bytes: each
+    // decodes or is refused, and never panics or hangs.
+    fn all<M: DeserializeOwned + 'static>(bytes: &[u8]) {
+        for cut in 0..=bytes.len() {
+            let _ = paracord::ros::dds::from_cdr::<M>(&bytes[..cut]);
+        }
+    }
+    fn encode<M: Serialize + DeserializeOwned>(value: Value) -> Vec<u8> {
+        let m: M = serde_json::from_value(value).expect("the sample fits the Rust type");
+        paracord::ros::dds::cdr_bytes(&m).expect("encodes")
+    }
+    for (ty, value) in samples() {
+        match ty {
+            "geometry_msgs/msg/PoseStamped" => all::<PoseStamped>(&encode::<PoseStamped>(value)),
+            "std_msgs/msg/Bool" => all::<Bool>(&encode::<Bool>(value)),
+            "nav_msgs/msg/Path" => all::<NavPath>(&encode::<NavPath>(value)),
+            "nav_msgs/msg/Odometry" => all::<Odometry>(&encode::<Odometry>(value)),
+            other => panic!("no Rust type for {other}"),
+        }
+    }
+    let mut x: u64 = 0x9e37_79b9_7f4a_7c15;
+    for _ in 0..2000 {
+        let len = (x % 400) as usize;
+        let bytes: Vec<u8> = (0..len)
+            .map(|_| {
+                x ^= x << 13;
+                x ^= x >> 7;
+                x ^= x << 17;
+                x as u8
+            })
+            .collect();
+        let _ = paracord::ros::dds::from_cdr::<PoseStamped>(&bytes);
+        let _ = paracord::ros::dds::from_cdr::<NavPath>(&bytes);
+        let _ = paracord::ros::dds::from_cdr::<Odometry>(&bytes);
+        let _ = paracord::ros::dds::from_cdr::<Bool>(&bytes);
+    }
+}
+
 // ---------------------------------------------------------------------------
 // A fleet of Cyclone DDS robots
 // ---------------------------------------------------------------------------
