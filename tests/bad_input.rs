@@ -1364,3 +1364,35 @@ fn ros_flags_reject_bad_values_naming_the_flag() {
         run(&args).assert_rejected(needles);
     }
 }
+
+#[test]
+fn a_table_too_big_for_dev_shm_is_refused_naming_the_bytes_not_a_bus_error() {
+    // A private mount namespace with a 2 MiB tmpfs on /dev/shm (root, as
+    // the tests run; nothing of it is seen outside this command).
+    let dir = harness::TestDir::new("shm-room");
+    let table = dir.arg("big.table");
+    let s = scenarios_dir().join("four-crossing.json").display().to_string();
+    run(&["build", &s, "-o", &table]).assert_success();
+    let size = std::fs::metadata(dir.join("big.table")).unwrap().len();
+    assert!(size > 2 << 20, "the table ({size} bytes) must not fit in 2 MiB");
+    let script = format!(
+        "mount -t tmpfs -o size=2m tmpfs /dev/shm && exec '{}' publish '{table}' --fleet shm-room-{}",
+        harness::BIN,
+        std::process::id()
+    );
+    let out = TestCommand::new("unshare")
+        .args(["-m", "sh", "-c", &script])
+        .deadline(WATCHDOG)
+        .run();
+    assert_eq!(
+        out.code(),
+        Some(1),
+        "refused with exit 1, not a SIGBUS:\n{}",
+        out.describe()
+    );
+    out.assert_rejected(&[
+        &format!("publishing a {size}-byte table into /dev/shm"),
+        "bytes of shared memory and /dev/shm has",
+        "--shm-size",
+    ]);
+}

@@ -576,6 +576,28 @@ pub fn node_alive(fleet: &str, role: &str) -> bool {
     live_roles(fleet).iter().any(|r| r == role)
 }
 
+/// Refuses to write `needed` bytes into shared memory that has less room
+/// (a full tmpfs would kill the writer with SIGBUS mid-copy). When the free
+/// space cannot be read, the write goes ahead.
+fn check_shm_room(needed: u64) -> Result<(), IpcError> {
+    let Ok(fs) = rustix::fs::statvfs("/dev/shm") else {
+        return Ok(());
+    };
+    let available = fs.f_bavail.saturating_mul(fs.f_frsize);
+    // The sample's pages, plus room for the services' small segments.
+    let want = needed.div_ceil(4096) * 4096 + 256 * 1024;
+    if available < want {
+        return Err(IpcError {
+            what: format!("publishing a {needed}-byte table into /dev/shm"),
+            detail: format!(
+                "it needs about {want} bytes of shared memory and /dev/shm has {available} free; give it more room \
+                 (in a container: docker run --shm-size=SIZE, or mount a larger tmpfs on /dev/shm)"
+            ),
+        });
+    }
+    Ok(())
+}
+
 /// Publishes the fleet's table: each version is one shared-memory sample,
 /// kept as the service's history for subscribers that come later. The
 /// publisher daemon uses it, and so can a test that plays a foreign peer.
@@ -606,6 +628,9 @@ impl TablePublisher {
     /// scenario with hash `scenario_hash`. The bytes are sent as given: the
     /// subscribers check them. The caller wakes the fleet ([`EV_TABLE`]).
     pub fn publish(&self, bytes: &[u8], version: u64, scenario_hash: u64) -> Result<(), IpcError> {
+        // Writing a sample into a full tmpfs kills the writer with SIGBUS:
+        // say so first, naming the bytes.
+        check_shm_room(bytes.len() as u64)?;
         let sample = self
             .publisher
             .loan_slice_uninit(bytes.len())
