@@ -65,6 +65,18 @@ pub struct Odom {
     pub theta: f64,
 }
 
+impl Odom {
+    /// The planar part of a ROS pose, in `frame_id`.
+    pub fn at(pose: &crate::ros::msg::Pose, frame_id: String) -> Odom {
+        Odom {
+            frame_id,
+            x: pose.position.x,
+            y: pose.position.y,
+            theta: pose.orientation.yaw(),
+        }
+    }
+}
+
 /// What the adapter asks its caller to do.
 #[derive(Clone, Debug)]
 pub enum RosOutput {

@@ -541,25 +541,13 @@ mod imp {
             if let Some(s) = &odom {
                 while let Some((m, _)) = s.take().map_err(dds_err(topic))? {
                     any = true;
-                    let p = m.pose.pose;
-                    let _ = tx.try_send(Ok(Odom {
-                        frame_id: m.header.frame_id,
-                        x: p.position.x,
-                        y: p.position.y,
-                        theta: p.orientation.yaw(),
-                    }));
+                    let _ = tx.try_send(Ok(Odom::at(&m.pose.pose, m.header.frame_id)));
                 }
             }
             if let Some(s) = &pose {
                 while let Some((m, _)) = s.take().map_err(dds_err(topic))? {
                     any = true;
-                    let p = m.pose;
-                    let _ = tx.try_send(Ok(Odom {
-                        frame_id: m.header.frame_id,
-                        x: p.position.x,
-                        y: p.position.y,
-                        theta: p.orientation.yaw(),
-                    }));
+                    let _ = tx.try_send(Ok(Odom::at(&m.pose, m.header.frame_id)));
                 }
             }
             if any {
