@@ -397,6 +397,16 @@ fn a_fleet_killed_without_cleanup_fails_the_leftover_check() {
     let table = fleet.build("cross-sync.json", "table.paracord");
     fleet.publisher(&table.path);
     wait_alive(&mut fleet, "publisher");
+    // The node comes up before the journal is written: kill only once the
+    // journal is there, or the check rightly finds no journal to name.
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(10);
+    while paracord::fleet::journal::journals_of(&name).is_empty() {
+        fleet.check_running();
+        if std::time::Instant::now() > deadline {
+            fleet.fail("the publisher wrote no journal within 10 s");
+        }
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
     fleet.kill("publisher");
     drop(fleet);
     let released = std::panic::catch_unwind(std::panic::AssertUnwindSafe(move || drop(one)));
