@@ -887,3 +887,91 @@ fn grid_roadmaps_reach_the_mapf_optimal_sum_of_costs() {
         );
     }
 }
+
+/// The pass that settles the joint states where no robot hinders another
+/// (src/solver/ideal.rs) changes nothing: the DP with it gives the same
+/// arrays, entry for entry, as the label-setting alone, on random roadmap
+/// scenarios of 2 to 4 robots (both models, both loss conventions), random
+/// MAPF grids, and every bundled roadmap and free-motion scenario.
+#[test]
+fn settling_interaction_free_states_first_leaves_every_entry_as_the_label_setting_alone() {
+    use paracord::solver::roadmap::{solve, solve_plain};
+    let compared = Cell::new(0usize);
+    let same = |space: &RoadmapSpace, loss: scenario::LossConvention, what: &str| -> Result<(), String> {
+        let fast = solve(space, loss, &Silent).map_err(|e| format!("{what}: {e}"))?;
+        let plain = solve_plain(space, loss, &Silent).map_err(|e| format!("{what}: {e}"))?;
+        ensure!(fast.offsets == plain.offsets, "{what}: entry offsets differ");
+        ensure!(fast.losses == plain.losses, "{what}: loss vectors differ");
+        ensure!(
+            fast.actions == plain.actions,
+            "{what}: actions differ (a tie broken otherwise)"
+        );
+        ensure!(fast.next == plain.next, "{what}: next-indices differ");
+        ensure!(fast == plain, "{what}: solutions differ");
+        bump(&compared, true);
+        Ok(())
+    };
+    for robots in 2..=4 {
+        let max_cells = if robots == 4 { 14 } else { MAX_CELLS };
+        run_cases(60, 0x726f_6164_0100 + robots as u64, |s| {
+            let mut rng = Rng::new(s);
+            let (spec, _) = random_spec_within(&mut rng, robots, max_cells);
+            let Ok(case) = Case::new(&spec.json()) else {
+                return Ok(());
+            };
+            let loss = scenario::parse("roadmap-prop", &case.json)
+                .map_err(|e| e.to_string())?
+                .loss;
+            case.run(|c| same(c.space(), loss, "random scenario"))
+        });
+    }
+    run_cases(40, 0x726f_6164_0105, |s| {
+        let mut rng = Rng::new(s);
+        let (w, h) = (rng.int(4, 5), rng.int(4, 5));
+        let agents = rng.int(2, 4);
+        let (grid, starts, goals) = random_mapf(&mut rng, w, h, agents);
+        let json = grid.scenario_json(&starts, &goals);
+        let case = Case::new(&json).map_err(|e| format!("grid scenario rejected: {e}\nscenario: {json}"))?;
+        case.run(|c| same(c.space(), scenario::LossConvention::Arrival, "MAPF grid"))
+    });
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    for file in [
+        "scenarios/h-map.json",
+        "scenarios/three-roadmaps.json",
+        "scenarios/warehouse-four.json",
+        "scenarios/two-rooms.json",
+        "benches/data/open-8x8-three.json",
+        "tests/data/fleet/bay-swap.json",
+        "tests/data/fleet/step-aside.json",
+        "tests/data/fleet/free-rooms.json",
+    ] {
+        let scen = scenario::load(&root.join(file)).unwrap_or_else(|e| panic!("{e}"));
+        let built =
+            build(&scen, BuildOptions { threads: 0 }, &Silent).unwrap_or_else(|e| panic!("{file}: {e}"));
+        let space = built
+            .roadmap_space()
+            .unwrap_or_else(|| panic!("{file}: not a roadmap or free-motion scenario"));
+        same(space, scen.loss, file).unwrap_or_else(|e| panic!("{e}"));
+    }
+    assert!(
+        compared.get() >= 150,
+        "only {} solutions compared",
+        compared.get()
+    );
+}
+
+/// The same on four robots on an 8×8 grid with 12 shelf cells (7.3 M joint
+/// states; about two minutes, most of it the label-setting alone).
+#[test]
+#[ignore = "about two minutes: run with --ignored"]
+fn settling_interaction_free_states_first_leaves_the_four_robot_room_table_as_it_was() {
+    use paracord::solver::roadmap::{solve, solve_plain};
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let scen =
+        scenario::load(&root.join("benches/data/room-8x8-four.json")).unwrap_or_else(|e| panic!("{e}"));
+    let space = paracord::cspace::roadmap::build(&scen, 0, &Silent);
+    let fast = solve(&space, scen.loss, &Silent).unwrap_or_else(|e| panic!("{e}"));
+    let plain = solve_plain(&space, scen.loss, &Silent).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(fast.offsets, plain.offsets, "entry offsets differ");
+    assert!(fast == plain, "solutions differ");
+}

@@ -1,20 +1,27 @@
-//! Joint transitions into a state of the roadmap coordination space: the
-//! backward step both roadmap solvers take (the label-setting DP in
-//! [`super::roadmap`] and the navigation function in [`super::navigation`]).
+//! Joint transitions into (or out of) a state of the roadmap coordination
+//! space: the backward step both roadmap solvers take (the label-setting DP
+//! in [`super::roadmap`] and the navigation function in
+//! [`super::navigation`]), and the forward step with which the DP collects
+//! the labels of the interaction-free states next to the others.
 //!
 //! Robot i gets into cell c by halting there (action 0, motion c) or by the
-//! k-th step out of a neighbouring cell p that ends at c (action k + 1). A
-//! joint way in is one way per robot whose motions are pairwise valid in the
-//! space's motion tables. Robots whose cells are farther apart than their
+//! k-th step out of a neighbouring cell p that ends at c (action k + 1); it
+//! gets out of cell c by halting or by the k-th step out of c. A joint way is
+//! one way per robot whose motions are pairwise valid in the space's motion
+//! tables. Robots whose cells are farther apart than their
 //! bodies can reach in one stage cannot meet, whatever they do: their pair
 //! is not looked up (the tables say the same, they are built that way).
 
 use crate::cspace::roadmap::RoadmapSpace;
 use crate::model::math::{Real, TOUCH_TOLERANCE};
 
-/// A way into a cell: from cell `from` by action `action` (0 = halt), as motion `motion`.
+/// A way into a cell (from cell `from`) or out of it (to cell `from`), by
+/// action `action` (0 = halt, taken at `from` for a way in, at the cell
+/// itself for a way out), as motion `motion`.
 #[derive(Clone, Copy)]
 pub(super) struct Into {
+    /// The other end of the stage: where it begins for a way in, where it
+    /// ends for a way out.
     pub from: u32,
     pub action: u8,
     pub motion: u32,
@@ -35,6 +42,16 @@ pub(super) struct WaysIn<'s, const N: usize> {
 impl<'s, const N: usize> WaysIn<'s, N> {
     /// Lists the ways in of every robot of `space` (which has N robots).
     pub(super) fn new(space: &'s RoadmapSpace) -> Self {
+        Self::listed(space, false)
+    }
+
+    /// Lists the ways out instead: [`WaysIn::each`] then calls `f` for every
+    /// joint way out of the state, `from` holding where each robot ends.
+    pub(super) fn out_of(space: &'s RoadmapSpace) -> Self {
+        Self::listed(space, true)
+    }
+
+    fn listed(space: &'s RoadmapSpace, out: bool) -> Self {
         let mut off: Vec<Vec<u32>> = Vec::with_capacity(N);
         let mut into: Vec<Vec<Into>> = Vec::with_capacity(N);
         for g in &space.robots {
@@ -51,8 +68,9 @@ impl<'s, const N: usize> WaysIn<'s, N> {
             for p in 0..cells as u32 {
                 let base = g.geometry.step_offsets[p as usize];
                 for (k, s) in g.geometry.steps_from(p).iter().enumerate() {
-                    lists[s.to as usize].push(Into {
-                        from: p,
+                    let (at, other) = if out { (p, s.to) } else { (s.to, p) };
+                    lists[at as usize].push(Into {
+                        from: other,
                         action: (k + 1) as u8,
                         motion: cells as u32 + base + k as u32,
                     });

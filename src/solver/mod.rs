@@ -8,6 +8,7 @@
 //! ([`navigation::NavSolution`]).
 
 pub mod fixed_path;
+mod ideal;
 mod joint;
 pub mod navigation;
 pub mod roadmap;

@@ -33,6 +33,16 @@
 //! loss-free stages inside goal sets below, which are settled in the order
 //! they are found, deterministically).
 //!
+//! Most joint states never see robots interact: each robot can take a
+//! shortest path and the state's only minimal loss vector is its ideal point
+//! (every robot's own stages to go). [`super::ideal`] finds those states
+//! first, in one cheap pass; the label-setting then works only on the others
+//! (their labels indexed densely, so memory follows them), collects each
+//! one's candidates from the ideal states next to it once at the start (a
+//! forward step), and never offers a candidate to an ideal state (it would
+//! be dominated). The table is the same, entry for entry, as the
+//! label-setting alone ([`solve_plain`]) gives.
+//!
 //! Goal sets (free motion, docs/reference.md "Free-motion scenarios"): each
 //! robot has a set of goal cells (one on roadmaps) and a designated one of
 //! them. A stage is free for a robot that begins and ends it in its goal
@@ -50,10 +60,13 @@ use crate::model::pareto::no_worse;
 use crate::model::scenario::LossConvention;
 use crate::progress::Progress;
 
+use super::ideal::{IdealStates, IdealSteps};
 use super::joint::{tie_key, States, WaysIn};
 use super::{Solution, SolveError, NO_NEXT};
 
 const NONE: u32 = u32::MAX;
+/// Parent of a label that continues with an ideal state's only entry.
+const IDEAL: u32 = u32::MAX - 1;
 const TENTATIVE: u8 = 0;
 const FINAL: u8 = 1;
 const DEAD: u8 = 2;
@@ -66,15 +79,35 @@ pub fn solve(
     loss: LossConvention,
     progress: &dyn Progress,
 ) -> Result<Solution, SolveError> {
+    dispatch(space, loss, true, progress)
+}
+
+/// The same DP without the pass that takes the interaction-free states out
+/// of the label-setting: every state's labels are set by the search. Slower
+/// and larger; the result is the same, which the tests check.
+pub fn solve_plain(
+    space: &RoadmapSpace,
+    loss: LossConvention,
+    progress: &dyn Progress,
+) -> Result<Solution, SolveError> {
+    dispatch(space, loss, false, progress)
+}
+
+fn dispatch(
+    space: &RoadmapSpace,
+    loss: LossConvention,
+    ideal: bool,
+    progress: &dyn Progress,
+) -> Result<Solution, SolveError> {
     match space.robots.len() {
-        1 => kernel::<1>(space, loss, progress),
-        2 => kernel::<2>(space, loss, progress),
-        3 => kernel::<3>(space, loss, progress),
-        4 => kernel::<4>(space, loss, progress),
-        5 => kernel::<5>(space, loss, progress),
-        6 => kernel::<6>(space, loss, progress),
-        7 => kernel::<7>(space, loss, progress),
-        8 => kernel::<8>(space, loss, progress),
+        1 => kernel::<1>(space, loss, ideal, progress),
+        2 => kernel::<2>(space, loss, ideal, progress),
+        3 => kernel::<3>(space, loss, ideal, progress),
+        4 => kernel::<4>(space, loss, ideal, progress),
+        5 => kernel::<5>(space, loss, ideal, progress),
+        6 => kernel::<6>(space, loss, ideal, progress),
+        7 => kernel::<7>(space, loss, ideal, progress),
+        8 => kernel::<8>(space, loss, ideal, progress),
         n => Err(SolveError::TooManyRobots { robots: n }),
     }
 }
@@ -138,6 +171,7 @@ impl<const N: usize> Labels<N> {
 fn kernel<const N: usize>(
     space: &RoadmapSpace,
     loss: LossConvention,
+    use_ideal: bool,
     progress: &dyn Progress,
 ) -> Result<Solution, SolveError> {
     // Goal sets: one cell on roadmaps, a goal region's cells in free motion.
@@ -150,19 +184,28 @@ fn kernel<const N: usize>(
     // among equal losses robots head for it, and the loss-free moves inside
     // the goal sets take the fewest stages there.
     let togo: Vec<Vec<u32>> = space.robots.iter().map(|g| g.stages_to_goal()).collect();
-    let mut head: Vec<Slot<N>> = vec![Slot::EMPTY; states];
+    // The states that reach their ideal point are settled; the rest (the
+    // DP's states) are indexed densely: `ideal.dense(s)`.
+    let ideal = if use_ideal {
+        IdealStates::find::<N>(space, &st, &togo, progress)
+    } else {
+        IdealStates::none(states)
+    };
+    let others = ideal.others();
+    let mut head: Vec<Slot<N>> = vec![Slot::EMPTY; others];
     // Per state, the losses of its first final label when all are below
     // NO_FIRST (else NO_FIRST in component 0: unknown).
-    let mut first: Vec<[u8; N]> = vec![[NO_FIRST; N]; states];
-    let mut reached = vec![false; states];
+    let mut first: Vec<[u8; N]> = vec![[NO_FIRST; N]; others];
+    let mut reached = vec![false; others];
     let mut labels = Labels::<N> {
-        rec: Vec::with_capacity(states),
-        parent: Vec::with_capacity(states),
-        state: Vec::with_capacity(states),
+        rec: Vec::with_capacity(others),
+        parent: Vec::with_capacity(others),
+        state: Vec::with_capacity(others),
     };
     let mut buckets: Vec<Vec<u32>> = vec![Vec::new()];
-    // M(goal) = {(halt-all, 0, -)}, if the goal state is free.
-    if space.state_free(&goal_cells) {
+    // M(goal) = {(halt-all, 0, -)}, if the goal state is free (and not
+    // already settled as ideal).
+    if space.state_free(&goal_cells) && !ideal.is_ideal(goal) {
         let rec = Rec {
             losses: [0; N],
             link: NONE,
@@ -171,12 +214,113 @@ fn kernel<const N: usize>(
             actions: [0; N],
         };
         let id = labels.push(rec, NONE, goal as u32);
-        head[goal].ids[0] = id;
-        head[goal].len = 1;
+        let d = ideal.dense(goal);
+        head[d].ids[0] = id;
+        head[d].len = 1;
         buckets[0].push(0);
     }
+    // Every candidate an ideal state's entry gives a state of the DP, once:
+    // forward along every valid joint way out of each state of the DP.
+    if ideal.count(states) > 0 {
+        let ways_out = WaysIn::<N>::out_of(space);
+        let (st, ideal, togo) = (&st, &ideal, &togo);
+        // The offers into the DP's states among `range`, in state order.
+        let pull = |range: std::ops::Range<usize>| {
+            let mut out: Vec<Offer<N>> = Vec::new();
+            for s in range {
+                if ideal.is_ideal(s) {
+                    continue;
+                }
+                let d = ideal.dense(s);
+                let c = st.cells(s);
+                ways_out.each(&c, |ways| {
+                    let mut s2 = 0usize;
+                    for (w, stride) in ways.iter().zip(&strides) {
+                        s2 += w.from as usize * stride;
+                    }
+                    if !ideal.is_ideal(s2) {
+                        return;
+                    }
+                    let mut act = [0u8; N];
+                    let mut cand = [0u32; N];
+                    let mut moving = 0u32;
+                    let mut ahead = 0i32;
+                    for i in 0..N {
+                        let (w, to) = (ways[i], ways[i].from as usize);
+                        act[i] = w.action;
+                        if w.action != 0 {
+                            moving += 1;
+                            ahead += togo[i][c[i] as usize] as i32 - togo[i][to] as i32;
+                        }
+                        let l2 = togo[i][to];
+                        let free = in_goal[i][c[i] as usize]
+                            && in_goal[i][to]
+                            && (loss == LossConvention::TimeAway || l2 == 0);
+                        cand[i] = l2 + (!free) as u32;
+                    }
+                    if moving > 0 {
+                        let key = tie_key(ahead, moving);
+                        out.push(Offer { d, s, cand, act, key });
+                    }
+                });
+            }
+            out
+        };
+        progress.start(
+            "candidates from states without interaction (states)",
+            states as u64,
+        );
+        let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
+        let mut at = 0usize;
+        while at < states {
+            // A block of states per core, their offers inserted in state order.
+            let blocks: Vec<std::ops::Range<usize>> = (0..threads)
+                .map(|k| (at + k * PULL_BLOCK).min(states)..(at + (k + 1) * PULL_BLOCK).min(states))
+                .collect();
+            at = blocks.last().map_or(states, |b| b.end);
+            let offers: Vec<Vec<Offer<N>>> = std::thread::scope(|sc| {
+                let workers: Vec<_> = blocks
+                    .iter()
+                    .map(|b| {
+                        let b = b.clone();
+                        sc.spawn(|| pull(b))
+                    })
+                    .collect();
+                workers
+                    .into_iter()
+                    .map(|w| w.join().expect("a DP worker thread panicked"))
+                    .collect()
+            });
+            for o in offers.into_iter().flatten() {
+                insert(
+                    &mut labels,
+                    &mut head,
+                    &mut buckets,
+                    (o.d, o.s),
+                    o.cand,
+                    (o.act, o.key),
+                    IDEAL,
+                );
+            }
+            progress.inc(blocks.iter().map(|b| b.len() as u64).sum());
+        }
+        progress.finish();
+    }
 
-    progress.start("dynamic program (states reached)", states as u64);
+    let pushes = Pushes {
+        ways_in: &ways_in,
+        strides,
+        togo: &togo,
+        in_goal,
+        loss,
+    };
+    // Chunks on every core where every candidate lands in a later bucket.
+    let threads = if use_ideal && space.goal_sets.iter().all(|g| g.len() == 1) {
+        std::thread::available_parallelism().map_or(1, |n| n.get())
+    } else {
+        1
+    };
+    progress.start("dynamic program (states reached)", others as u64);
     let mut reached_count = 0u64;
     let mut reported = 0u64;
     let mut sum = 0usize;
@@ -193,84 +337,109 @@ fn kernel<const N: usize>(
                 // (halt-all, 0, -): it joins where no label of losses 0 is
                 // there yet, and removes the tentative labels it dominates.
                 st.each_goal_state(space, |s| {
-                    insert(&mut labels, &mut head, &mut buckets, s, [0; N], ([0; N], 0), NONE);
+                    if !ideal.is_ideal(s) {
+                        let d = ideal.dense(s);
+                        insert(
+                            &mut labels,
+                            &mut head,
+                            &mut buckets,
+                            (d, s),
+                            [0; N],
+                            ([0; N], 0),
+                            NONE,
+                        );
+                    }
                 });
                 continue;
             }
             sum += 1;
             continue;
         }
-        for &id in &bucket {
-            let id = id as usize;
-            if labels.rec[id].flag == DEAD {
+        // A label taken is final; what it offers its predecessors is found
+        // by `Pushes::offer`. On roadmaps every candidate costs some robot a
+        // stage, so it belongs to a later bucket and the labels of this one
+        // can be taken a chunk at a time and their offers found on every
+        // core; inside free-motion goal sets, loss-free stages feed the
+        // bucket being worked, which is then taken one label at a time.
+        let chunk = if threads > 1 { CHUNK } else { 1 };
+        for part in bucket.chunks(chunk) {
+            let mut taken = Vec::with_capacity(part.len());
+            for &id in part {
+                let id = id as usize;
+                if labels.rec[id].flag == DEAD {
+                    continue;
+                }
+                labels.rec[id].flag = FINAL;
+                // The state's first final label, compactly, for the quick rejection.
+                let s2 = labels.state[id] as usize;
+                let d2 = ideal.dense(s2);
+                if first[d2][0] == NO_FIRST && labels.rec[id].losses.iter().all(|l| *l < NO_FIRST as u32) {
+                    for (f, l) in first[d2].iter_mut().zip(&labels.rec[id].losses) {
+                        *f = *l as u8;
+                    }
+                }
+                if !reached[d2] {
+                    reached[d2] = true;
+                    reached_count += 1;
+                    if reached_count - reported >= 1 << 14 {
+                        progress.inc(reached_count - reported);
+                        reported = reached_count;
+                    }
+                }
+                if labels.len() >= u32::MAX as usize - 1 {
+                    return Err(SolveError::TooManyEntries {
+                        entries: labels.len() as u64,
+                    });
+                }
+                taken.push((id as u32, s2 as u32, labels.rec[id].losses));
+            }
+            if chunk == 1 {
+                for &(id, s2, l2) in &taken {
+                    pushes.offer(&first, &ideal, (s2, l2), |o| {
+                        insert(
+                            &mut labels,
+                            &mut head,
+                            &mut buckets,
+                            (o.d, o.s),
+                            o.cand,
+                            (o.act, o.key),
+                            id,
+                        );
+                    });
+                }
                 continue;
             }
-            labels.rec[id].flag = FINAL;
-            // The state's first final label, compactly, for the quick rejection below.
-            let s_done = labels.state[id] as usize;
-            if first[s_done][0] == NO_FIRST && labels.rec[id].losses.iter().all(|l| *l < NO_FIRST as u32) {
-                for (f, l) in first[s_done].iter_mut().zip(&labels.rec[id].losses) {
-                    *f = *l as u8;
-                }
-            }
-            let s2 = labels.state[id] as usize;
-            if !reached[s2] {
-                reached[s2] = true;
-                reached_count += 1;
-                if reached_count - reported >= 1 << 14 {
-                    progress.inc(reached_count - reported);
-                    reported = reached_count;
-                }
-            }
-            let l2 = labels.rec[id].losses;
-            if labels.len() >= u32::MAX as usize - 1 {
-                return Err(SolveError::TooManyEntries {
-                    entries: labels.len() as u64,
-                });
-            }
-            // The predecessors of s2: every joint way in whose motions are pairwise valid.
-            let c2 = st.cells(s2);
-            ways_in.each(&c2, |ways| {
-                // A complete joint way in.
-                let mut s = 0usize;
-                let mut act = [0u8; N];
-                let mut cand = [0u32; N];
-                let mut moving = 0u32;
-                let mut progress = 0i32;
-                for i in 0..N {
-                    let w = ways[i];
-                    s += w.from as usize * strides[i];
-                    act[i] = w.action;
-                    if w.action != 0 {
-                        moving += 1;
-                        progress += togo[i][w.from as usize] as i32 - togo[i][c2[i] as usize] as i32;
-                    }
-                    // No cost: the stage begins and ends in the goal set
-                    // (on a roadmap: halting at the goal), and, for
-                    // `arrival`, the robot never leaves it again.
-                    let free = in_goal[i][w.from as usize]
-                        && in_goal[i][c2[i] as usize]
-                        && (loss == LossConvention::TimeAway || l2[i] == 0);
-                    cand[i] = l2[i] + (!free) as u32;
-                }
-                // Most candidates are dominated by the first final label of
-                // their state: decide that from a small dense array before
-                // touching the state's slot.
-                let f = &first[s];
-                let dominated = f[0] != NO_FIRST && no_worse(f, &cand);
-                if moving > 0 && !dominated {
-                    let key = tie_key(progress, moving);
-                    insert(
-                        &mut labels,
-                        &mut head,
-                        &mut buckets,
-                        s,
-                        cand,
-                        (act, key),
-                        id as u32,
-                    );
-                }
+            let share = taken.len().div_ceil(threads).max(1);
+            let (first, ideal, pushes) = (&first, &ideal, &pushes);
+            let offers: Vec<Vec<(u32, Offer<N>)>> = std::thread::scope(|sc| {
+                let workers: Vec<_> = taken
+                    .chunks(share)
+                    .map(|mine| {
+                        sc.spawn(move || {
+                            let mut out = Vec::new();
+                            for &(id, s2, l2) in mine {
+                                pushes.offer(first, ideal, (s2, l2), |o| out.push((id, o)));
+                            }
+                            out
+                        })
+                    })
+                    .collect();
+                workers
+                    .into_iter()
+                    .map(|w| w.join().expect("a DP worker thread panicked"))
+                    .collect()
             });
+            for (id, o) in offers.into_iter().flatten() {
+                insert(
+                    &mut labels,
+                    &mut head,
+                    &mut buckets,
+                    (o.d, o.s),
+                    o.cand,
+                    (o.act, o.key),
+                    id,
+                );
+            }
         }
         // Loss-free stages (every robot inside its goal set) add labels to
         // the bucket being worked: take it again until it stays empty.
@@ -278,15 +447,29 @@ fn kernel<const N: usize>(
     progress.inc(reached_count - reported);
     progress.finish();
 
-    // Lay the final labels out as the table's arrays: per state, sorted by loss vector.
+    drop(first);
+    drop(reached);
+    drop(buckets);
+    // Lay the final labels out as the table's arrays: per state, sorted by
+    // loss vector; an ideal state's one entry is its ideal point.
     let total = labels.len();
     let mut rank = vec![0u16; total];
     let mut order: Vec<u32> = Vec::new();
     let mut offsets = Vec::with_capacity(states + 1);
     let mut block: Vec<u32> = Vec::with_capacity(16);
     let mut max_entries = 0usize;
+    let finals = labels.rec.iter().filter(|r| r.flag == FINAL).count();
+    order.reserve_exact(finals);
     offsets.push(0u32);
-    for (s, slot) in head.iter().enumerate() {
+    let mut total_entries = 0u32;
+    for s in 0..states {
+        if ideal.is_ideal(s) {
+            total_entries += 1;
+            max_entries = max_entries.max(1);
+            offsets.push(total_entries);
+            continue;
+        }
+        let slot = &head[ideal.dense(s)];
         block.clear();
         for k in 0..slot.len as usize {
             if labels.rec[slot.ids[k] as usize].flag == FINAL {
@@ -316,19 +499,44 @@ fn kernel<const N: usize>(
         }
         max_entries = max_entries.max(block.len());
         order.extend_from_slice(&block);
-        offsets.push(order.len() as u32);
+        total_entries += block.len() as u32;
+        offsets.push(total_entries);
     }
+    drop(head);
     let valid_states = st.valid(space);
-    let entries = order.len();
+    let entries = total_entries as usize;
     let mut losses = Vec::with_capacity(entries * N);
     let mut actions = Vec::with_capacity(entries * N);
     let mut next = Vec::with_capacity(entries);
-    for &e in &order {
-        let e = e as usize;
-        losses.extend_from_slice(&labels.rec[e].losses);
-        actions.extend_from_slice(&labels.rec[e].actions);
-        let p = labels.parent[e];
-        next.push(if p == NONE { NO_NEXT } else { rank[p as usize] });
+    let steps = IdealSteps::<N>::new(space, &togo);
+    let mut taken = order.iter();
+    for s in 0..states {
+        if ideal.is_ideal(s) {
+            let c = st.cells(s);
+            losses.extend((0..N).map(|i| togo[i][c[i] as usize]));
+            if s == goal {
+                actions.extend_from_slice(&[0; N]);
+                next.push(NO_NEXT);
+            } else {
+                let act = steps
+                    .first(&c, &st, |s2| ideal.is_ideal(s2))
+                    .expect("an ideal state has an ideal step to an ideal state");
+                actions.extend_from_slice(&act);
+                next.push(0);
+            }
+            continue;
+        }
+        let n = (offsets[s + 1] - offsets[s]) as usize;
+        for &e in taken.by_ref().take(n) {
+            let e = e as usize;
+            losses.extend_from_slice(&labels.rec[e].losses);
+            actions.extend_from_slice(&labels.rec[e].actions);
+            next.push(match labels.parent[e] {
+                NONE => NO_NEXT,
+                IDEAL => 0,
+                p => rank[p as usize],
+            });
+        }
     }
     Ok(Solution {
         robots: N,
@@ -342,19 +550,20 @@ fn kernel<const N: usize>(
     })
 }
 
-/// Offers candidate `cand` (joint action `act`, continuing label `parent`) to state `s`.
+/// Offers candidate `cand` (joint action `act`, continuing label `parent`)
+/// to state `s`, the DP's state `d`.
 #[inline]
 fn insert<const N: usize>(
     labels: &mut Labels<N>,
     head: &mut [Slot<N>],
     buckets: &mut Vec<Vec<u32>>,
-    s: usize,
+    (d, s): (usize, usize),
     cand: [u32; N],
     (act, key): ([u8; N], u16),
     parent: u32,
 ) {
     // Inline labels first.
-    let slot = &mut head[s];
+    let slot = &mut head[d];
     let mut k = 0;
     while k < slot.len as usize {
         let el = slot.losses[k];
@@ -437,4 +646,99 @@ fn insert<const N: usize>(
         buckets.resize_with(sum + 1, Vec::new);
     }
     buckets[sum].push(id);
+}
+
+/// Labels taken per chunk when their offers are found on several cores.
+const CHUNK: usize = 4096;
+/// States per core and round when the ideal states' offers are collected.
+const PULL_BLOCK: usize = 1 << 15;
+
+/// A candidate for predecessor state `s` (the DP's state `d`).
+#[derive(Clone, Copy)]
+struct Offer<const N: usize> {
+    d: usize,
+    s: usize,
+    cand: [u32; N],
+    act: [u8; N],
+    key: u16,
+}
+
+/// What a final label offers its predecessors: the backward step of the DP.
+struct Pushes<'a, 's, const N: usize> {
+    ways_in: &'a WaysIn<'s, N>,
+    strides: [usize; N],
+    togo: &'a [Vec<u32>],
+    in_goal: &'a [Vec<bool>],
+    loss: LossConvention,
+}
+
+impl<const N: usize> Pushes<'_, '_, N> {
+    /// Calls `f` with every candidate that a final label (state `s2`,
+    /// losses `l2`) offers along a valid joint way into `s2`, except those a
+    /// state's settled entry dominates: an ideal state's, or the first final
+    /// label's (decided from a small dense array before touching the
+    /// state's slot).
+    #[inline]
+    fn offer(
+        &self,
+        first: &[[u8; N]],
+        ideal: &IdealStates,
+        (s2, l2): (u32, [u32; N]),
+        mut f: impl FnMut(Offer<N>),
+    ) {
+        let (togo, in_goal, strides) = (self.togo, self.in_goal, &self.strides);
+        let c2 = {
+            let mut c = [0u32; N];
+            let mut rest = s2 as usize;
+            for (ci, stride) in c.iter_mut().zip(strides) {
+                *ci = (rest / stride) as u32;
+                rest %= stride;
+            }
+            c
+        };
+        self.ways_in.each(&c2, |ways| {
+            // A complete joint way in: first where it comes from.
+            let mut s = 0usize;
+            for (w, stride) in ways.iter().zip(strides) {
+                s += w.from as usize * stride;
+            }
+            if ideal.is_ideal(s) {
+                return;
+            }
+            let mut act = [0u8; N];
+            let mut cand = [0u32; N];
+            let mut moving = 0u32;
+            let mut progress = 0i32;
+            for i in 0..N {
+                let w = ways[i];
+                act[i] = w.action;
+                if w.action != 0 {
+                    moving += 1;
+                    progress += togo[i][w.from as usize] as i32 - togo[i][c2[i] as usize] as i32;
+                }
+                // No cost: the stage begins and ends in the goal set (on a
+                // roadmap: halting at the goal), and, for `arrival`, the
+                // robot never leaves it again.
+                let free = in_goal[i][w.from as usize]
+                    && in_goal[i][c2[i] as usize]
+                    && (self.loss == LossConvention::TimeAway || l2[i] == 0);
+                cand[i] = l2[i] + (!free) as u32;
+            }
+            if moving == 0 {
+                return;
+            }
+            let d = ideal.dense(s);
+            let fd = &first[d];
+            if fd[0] != NO_FIRST && no_worse(fd, &cand) {
+                return;
+            }
+            f(Offer {
+                d,
+                s,
+                cand,
+                act,
+                key: tie_key(progress, moving),
+            });
+        });
+    }
 }
