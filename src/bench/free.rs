@@ -22,7 +22,7 @@
 use serde::{Deserialize, Serialize};
 
 use super::report::{fmt_bytes, fmt_ns};
-use super::roadmap::peak_rss;
+use super::roadmap::{peak_rss, reset_peak_rss};
 use super::BenchError;
 use crate::build::{self, BuildOptions, Solved};
 use crate::progress::Silent;
@@ -168,12 +168,6 @@ fn scenario_json(kind: FreeKind, side: u32, robots: usize) -> String {
 fn median(mut v: Vec<f64>) -> f64 {
     v.sort_by(f64::total_cmp);
     v[(v.len() - 1) / 2]
-}
-
-/// Resets this process's VmHWM to its current resident size (Linux
-/// `clear_refs` 5), so the next reading is the peak of what follows.
-fn reset_peak_rss() {
-    let _ = std::fs::write("/proc/self/clear_refs", "5");
 }
 
 /// A writer that only counts: the table's length without a copy of it.

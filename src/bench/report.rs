@@ -900,8 +900,12 @@ pub(crate) mod schema {
         pairwise_s: f64,
         /// The DP, seconds (median).
         dp_s: f64,
-        /// Peak resident memory of this process after the build, bytes (Linux VmHWM).
+        /// Peak resident memory of this process during the build (the
+        /// pairwise tables, the DP and the table's bytes), bytes (Linux
+        /// VmHWM, reset before).
         peak_rss_bytes: Option<u64>,
+        /// The label-setting alone on the same space, seconds (one run), where measured.
+        plain_dp_s: Option<f64>,
         /// Start states answered in the comparison.
         queries: usize,
         /// Median seconds of one A* query.
@@ -929,6 +933,7 @@ pub(crate) mod schema {
                 pairwise_s,
                 dp_s,
                 peak_rss_bytes,
+                plain_dp_s,
                 queries,
                 astar_median_s,
                 astar_median_expanded,
@@ -947,6 +952,7 @@ pub(crate) mod schema {
                 pairwise_s: *pairwise_s,
                 dp_s: *dp_s,
                 peak_rss_bytes: *peak_rss_bytes,
+                plain_dp_s: *plain_dp_s,
                 queries: *queries,
                 astar_median_s: *astar_median_s,
                 astar_median_expanded: *astar_median_expanded,

@@ -4,13 +4,19 @@
 //!
 //! Inputs, made with `paracord import movingai` from the files beside them:
 //! `benches/data/open-8x8-three.json` (3 robots on an open 8×8 four-connected
-//! grid, 262,144 joint states) and `benches/data/room-8x8-four.json` (4
-//! robots on an 8×8 grid with 12 shelf cells, 52 free cells, 7.3 M joint
-//! states; skipped with `--quick`, which uses the bundled
-//! `scenarios/warehouse-four.json` instead). Both use `loss: arrival` and the
-//! synchronous model, as the MAPF convention does.
+//! grid, 262,144 joint states), `benches/data/room-8x8-four.json` (4 robots
+//! on an 8×8 grid with 12 shelf cells, 52 free cells, 7.3 M joint states),
+//! `benches/data/open-8x8-four.json` (4 robots on the open grid, 16.8 M) and
+//! `benches/data/wall-8x8-four.json` (4 robots on an 8×8 grid with a wall of
+//! 6 cells, 11.3 M); the 4-robot ones are skipped with `--quick`, which uses
+//! the bundled `scenarios/warehouse-four.json` instead. All use `loss:
+//! arrival` and the synchronous model, as the MAPF convention does.
 //!
-//! Baseline in the same run: [`super::single_query::min_sum`], joint-space A*
+//! DP baseline in the same run, where it takes under two minutes: the
+//! label-setting alone ([`crate::solver::roadmap::solve_plain`], the DP
+//! before the interaction-free states were settled first), once.
+//!
+//! Single-query baseline in the same run: [`super::single_query::min_sum`], joint-space A*
 //! for the equal-weight sum of losses (MAPF sum of costs) from one start state,
 //! over the same coordination space. Query states are drawn with a fixed seed
 //! among the valid joint states; the table answers each with the weighted
@@ -48,8 +54,12 @@ pub(crate) struct RoadmapCase {
     pub pairwise_s: f64,
     /// The DP, seconds (median).
     pub dp_s: f64,
-    /// Peak resident memory of this process after the build, bytes (Linux VmHWM).
+    /// Peak resident memory of this process during the build (the pairwise
+    /// tables, the DP and the table's bytes), bytes (Linux VmHWM, reset before).
     pub peak_rss_bytes: Option<u64>,
+    /// The label-setting alone on the same space, seconds (one run), where measured.
+    #[serde(default)]
+    pub plain_dp_s: Option<f64>,
     /// Start states answered in the comparison.
     pub queries: usize,
     /// Median seconds of one A* query.
@@ -76,6 +86,12 @@ fn median(mut v: Vec<f64>) -> f64 {
     v[(v.len() - 1) / 2]
 }
 
+/// Resets this process's VmHWM to its current resident size (Linux
+/// `clear_refs` 5), so the next reading is the peak of what follows.
+pub(super) fn reset_peak_rss() {
+    let _ = std::fs::write("/proc/self/clear_refs", "5");
+}
+
 pub(super) fn peak_rss() -> Option<u64> {
     let status = std::fs::read_to_string("/proc/self/status").ok()?;
     let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
@@ -86,19 +102,23 @@ pub(super) fn peak_rss() -> Option<u64> {
 /// Runs the suite.
 pub(crate) fn run(quick: bool) -> Result<RoadmapResults, BenchError> {
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
-    let inputs: Vec<(&str, usize, usize)> = if quick {
+    // (file, builds timed, A* queries, the plain DP too)
+    let inputs: Vec<(&str, usize, usize, bool)> = if quick {
         vec![
-            ("scenarios/warehouse-four.json", 1, 20),
-            ("benches/data/open-8x8-three.json", 1, 10),
+            ("scenarios/warehouse-four.json", 1, 20, true),
+            ("benches/data/open-8x8-three.json", 1, 10, true),
         ]
     } else {
         vec![
-            ("benches/data/open-8x8-three.json", 5, 50),
-            ("benches/data/room-8x8-four.json", 1, 10),
+            ("benches/data/open-8x8-three.json", 5, 50, true),
+            ("benches/data/room-8x8-four.json", 1, 10, true),
+            ("benches/data/open-8x8-four.json", 1, 10, false),
+            ("benches/data/wall-8x8-four.json", 1, 10, false),
         ]
     };
     let mut cases = Vec::new();
-    for (file, runs, queries) in inputs {
+    for (file, runs, queries, with_plain) in inputs {
+        reset_peak_rss();
         let scenario =
             crate::model::scenario::load(&root.join(file)).map_err(|e| BenchError::input(file, e))?;
         let (mut pairwise, mut dp) = (Vec::new(), Vec::new());
@@ -111,11 +131,19 @@ pub(crate) fn run(quick: bool) -> Result<RoadmapResults, BenchError> {
             last = Some(built);
         }
         let Some(built) = last else { continue };
-        let peak_rss_bytes = peak_rss();
         let bytes = table::to_bytes(built.parts());
+        let peak_rss_bytes = peak_rss();
         let view = TableView::parse(&bytes).map_err(|e| BenchError::input(file, e))?;
         let Some(space) = built.roadmap_space() else {
             return Err(BenchError::input(file, "not a roadmap scenario"));
+        };
+        let plain_dp_s = if with_plain {
+            let t = Instant::now();
+            crate::solver::roadmap::solve_plain(space, scenario.loss, &Silent)
+                .map_err(|e| BenchError::input(file, e))?;
+            Some(t.elapsed().as_secs_f64())
+        } else {
+            None
         };
         // Query states: valid joint states with a plan, drawn with a fixed seed.
         let mut rng = 0x9E37_79B9_7F4A_7C15u64;
@@ -164,6 +192,7 @@ pub(crate) fn run(quick: bool) -> Result<RoadmapResults, BenchError> {
             pairwise_s: median(pairwise),
             dp_s: median(dp),
             peak_rss_bytes,
+            plain_dp_s,
             queries: picks.len(),
             astar_median_s: astar_m,
             astar_median_expanded: median(expanded) as u64,
@@ -188,24 +217,35 @@ impl RoadmapResults {
     pub(crate) fn to_markdown(&self) -> String {
         let mut s = String::from("## Roadmaps: whole table against single-query A*\n\n");
         s.push_str(
-            "Build = pairwise motion tables (all cores) + DP (one thread), median of the runs; \
-             peak = this process's resident high-water mark after the build. A* = joint-space A* for \
+            "Build = pairwise motion tables + DP (both on all cores), median of the runs; \
+             label-setting alone = the same DP without settling the interaction-free states first \
+             (the previous solver; same table), one run in the same process; peak = this process's \
+             resident high-water mark during the build (reset before it) and per joint state. A* = joint-space A* for \
              the equal-weight sum from one start state (median over the query states); table answer = \
              weighted selection + walk to the goal.\n\n",
         );
-        s.push_str("| input | robots | joint states | entries | pairwise | DP | peak memory | table | A* per query | table answer | break-even queries | 1,000 queries: table vs A* | A* = table |\n");
-        s.push_str("|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+        s.push_str("| input | robots | joint states | entries | pairwise | DP | label-setting alone | peak memory (per state) | table | A* per query | table answer | break-even queries | 1,000 queries: table vs A* | A* = table |\n");
+        s.push_str("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
         for c in &self.cases {
             let build = c.pairwise_s + c.dp_s;
             s.push_str(&format!(
-                "| {} | {} | {} | {} | {} | {} | {} | {} | {} ({} nodes) | {} | {} | {} vs {} | {} |\n",
+                "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} ({} nodes) | {} | {} | {} vs {} | {} |\n",
                 c.file,
                 c.robots,
                 c.states,
                 c.entries,
                 fmt_ns(c.pairwise_s * 1e9),
                 fmt_ns(c.dp_s * 1e9),
-                c.peak_rss_bytes.map_or("-".into(), fmt_bytes),
+                c.plain_dp_s.map_or("-".into(), |p| format!(
+                    "{} ({:.1}x)",
+                    fmt_ns(p * 1e9),
+                    p / c.dp_s.max(1e-9)
+                )),
+                c.peak_rss_bytes.map_or("-".into(), |b| format!(
+                    "{} ({:.0} B)",
+                    fmt_bytes(b),
+                    b as f64 / c.states.max(1) as f64
+                )),
                 fmt_bytes(c.table_bytes),
                 fmt_ns(c.astar_median_s * 1e9),
                 c.astar_median_expanded,
