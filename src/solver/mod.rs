@@ -2,7 +2,8 @@
 //! joint state, laid out as the table's arrays.
 //!
 //! `fixed_path` is the paper's §III dynamic program, `roadmap` the §IV one
-//! (label-setting over cycles). Both produce the same [`Solution`] shape.
+//! (label-setting over cycles, after `ideal` has settled the states where
+//! no robot hinders another). Both produce the same [`Solution`] shape.
 //! `navigation` is the §V weighted navigation function over the roadmap
 //! coordination space: one cost and one joint action per joint state
 //! ([`navigation::NavSolution`]).
