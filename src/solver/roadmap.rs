@@ -225,8 +225,12 @@ fn kernel<const N: usize>(
         let ways_out = WaysIn::<N>::out_of(space);
         let (st, ideal, togo) = (&st, &ideal, &togo);
         // The offers into the DP's states among `range`, in state order.
+        // Each state's offers are reduced to its minimal ones first (what
+        // inserting them all into its empty slot would leave), so the dominated
+        // ones never take room in the label store.
         let pull = |range: std::ops::Range<usize>| {
             let mut out: Vec<Offer<N>> = Vec::new();
+            let mut mine: Vec<Offer<N>> = Vec::new();
             for s in range {
                 if ideal.is_ideal(s) {
                     continue;
@@ -260,9 +264,10 @@ fn kernel<const N: usize>(
                     }
                     if moving > 0 {
                         let key = tie_key(ahead, moving);
-                        out.push(Offer { d, s, cand, act, key });
+                        keep_minimal(&mut mine, Offer { d, s, cand, act, key });
                     }
                 });
+                out.append(&mut mine);
             }
             out
         };
@@ -329,7 +334,12 @@ fn kernel<const N: usize>(
     // designated goal, so strategies end there whenever they can at no cost.
     let mut other_roots_added = false;
     while sum < buckets.len() {
-        let bucket = std::mem::take(&mut buckets[sum]);
+        let mut bucket = std::mem::take(&mut buckets[sum]);
+        if threads > 1 {
+            // In state order: neighbouring labels share predecessors, so
+            // their offers touch the same slots and first labels.
+            bucket.sort_unstable_by_key(|&id| labels.state[id as usize]);
+        }
         if bucket.is_empty() {
             if sum == 0 && !other_roots_added {
                 other_roots_added = true;
@@ -661,6 +671,29 @@ struct Offer<const N: usize> {
     cand: [u32; N],
     act: [u8; N],
     key: u16,
+}
+
+/// Adds `o` to the minimal offers `kept` of one state as [`insert`] would
+/// to a slot of tentative labels: unless one there is no worse (an equal one
+/// gives way to `o` if `o`'s action wins the tie rule), removing those `o`
+/// dominates.
+fn keep_minimal<const N: usize>(kept: &mut Vec<Offer<N>>, o: Offer<N>) {
+    let mut k = 0;
+    while k < kept.len() {
+        let el = kept[k];
+        if no_worse(&el.cand, &o.cand) {
+            if el.cand == o.cand && (o.key, std::cmp::Reverse(o.act)) > (el.key, std::cmp::Reverse(el.act)) {
+                kept[k] = o;
+            }
+            return;
+        }
+        if no_worse(&o.cand, &el.cand) {
+            kept.swap_remove(k);
+        } else {
+            k += 1;
+        }
+    }
+    kept.push(o);
 }
 
 /// What a final label offers its predecessors: the backward step of the DP.
