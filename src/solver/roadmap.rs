@@ -283,29 +283,8 @@ fn kernel<const N: usize>(
                 .map(|k| (at + k * PULL_BLOCK).min(states)..(at + (k + 1) * PULL_BLOCK).min(states))
                 .collect();
             at = blocks.last().map_or(states, |b| b.end);
-            let offers: Vec<Vec<Offer<N>>> = std::thread::scope(|sc| {
-                let workers: Vec<_> = blocks
-                    .iter()
-                    .map(|b| {
-                        let b = b.clone();
-                        sc.spawn(|| pull(b))
-                    })
-                    .collect();
-                workers
-                    .into_iter()
-                    .map(|w| w.join().expect("a DP worker thread panicked"))
-                    .collect()
-            });
-            for o in offers.into_iter().flatten() {
-                insert(
-                    &mut labels,
-                    &mut head,
-                    &mut buckets,
-                    (o.d, o.s),
-                    o.cand,
-                    (o.act, o.key),
-                    IDEAL,
-                );
+            for o in on_cores(&blocks, |b| pull(b.clone())).into_iter().flatten() {
+                insert(&mut labels, &mut head, &mut buckets, o, IDEAL);
             }
             progress.inc(blocks.iter().map(|b| b.len() as u64).sum());
         }
@@ -348,16 +327,14 @@ fn kernel<const N: usize>(
                 // there yet, and removes the tentative labels it dominates.
                 st.each_goal_state(space, |s| {
                     if !ideal.is_ideal(s) {
-                        let d = ideal.dense(s);
-                        insert(
-                            &mut labels,
-                            &mut head,
-                            &mut buckets,
-                            (d, s),
-                            [0; N],
-                            ([0; N], 0),
-                            NONE,
-                        );
+                        let root = Offer {
+                            d: ideal.dense(s),
+                            s,
+                            cand: [0; N],
+                            act: [0; N],
+                            key: 0,
+                        };
+                        insert(&mut labels, &mut head, &mut buckets, root, NONE);
                     }
                 });
                 continue;
@@ -406,49 +383,23 @@ fn kernel<const N: usize>(
             if chunk == 1 {
                 for &(id, s2, l2) in &taken {
                     pushes.offer(&first, &ideal, (s2, l2), |o| {
-                        insert(
-                            &mut labels,
-                            &mut head,
-                            &mut buckets,
-                            (o.d, o.s),
-                            o.cand,
-                            (o.act, o.key),
-                            id,
-                        );
+                        insert(&mut labels, &mut head, &mut buckets, o, id);
                     });
                 }
                 continue;
             }
             let share = taken.len().div_ceil(threads).max(1);
             let (first, ideal, pushes) = (&first, &ideal, &pushes);
-            let offers: Vec<Vec<(u32, Offer<N>)>> = std::thread::scope(|sc| {
-                let workers: Vec<_> = taken
-                    .chunks(share)
-                    .map(|mine| {
-                        sc.spawn(move || {
-                            let mut out = Vec::new();
-                            for &(id, s2, l2) in mine {
-                                pushes.offer(first, ideal, (s2, l2), |o| out.push((id, o)));
-                            }
-                            out
-                        })
-                    })
-                    .collect();
-                workers
-                    .into_iter()
-                    .map(|w| w.join().expect("a DP worker thread panicked"))
-                    .collect()
+            let shares: Vec<&[(u32, u32, [u32; N])]> = taken.chunks(share).collect();
+            let offers = on_cores(&shares, |mine| {
+                let mut out = Vec::new();
+                for &(id, s2, l2) in *mine {
+                    pushes.offer(first, ideal, (s2, l2), |o| out.push((id, o)));
+                }
+                out
             });
             for (id, o) in offers.into_iter().flatten() {
-                insert(
-                    &mut labels,
-                    &mut head,
-                    &mut buckets,
-                    (o.d, o.s),
-                    o.cand,
-                    (o.act, o.key),
-                    id,
-                );
+                insert(&mut labels, &mut head, &mut buckets, o, id);
             }
         }
         // Loss-free stages (every robot inside its goal set) add labels to
@@ -560,16 +511,13 @@ fn kernel<const N: usize>(
     })
 }
 
-/// Offers candidate `cand` (joint action `act`, continuing label `parent`)
-/// to state `s`, the DP's state `d`.
+/// Offers candidate `o` (continuing label `parent`) to its state.
 #[inline]
 fn insert<const N: usize>(
     labels: &mut Labels<N>,
     head: &mut [Slot<N>],
     buckets: &mut Vec<Vec<u32>>,
-    (d, s): (usize, usize),
-    cand: [u32; N],
-    (act, key): ([u8; N], u16),
+    Offer { d, s, cand, act, key }: Offer<N>,
     parent: u32,
 ) {
     // Inline labels first.
@@ -656,6 +604,18 @@ fn insert<const N: usize>(
         buckets.resize_with(sum + 1, Vec::new);
     }
     buckets[sum].push(id);
+}
+
+/// `f` of every item of `work`, each on a thread of its own, in order.
+fn on_cores<W: Sync, T: Send>(work: &[W], f: impl Fn(&W) -> T + Sync) -> Vec<T> {
+    std::thread::scope(|sc| {
+        let f = &f;
+        let workers: Vec<_> = work.iter().map(|w| sc.spawn(move || f(w))).collect();
+        workers
+            .into_iter()
+            .map(|w| w.join().expect("a DP worker thread panicked"))
+            .collect()
+    })
 }
 
 /// Labels taken per chunk when their offers are found on several cores.
