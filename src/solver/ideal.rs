@@ -13,7 +13,7 @@
 //! Which joint action the DP keeps for that label: every way to the ideal
 //! point moves the same robots one stage closer each, so the tie key is the
 //! same for all of them and the rule falls to the lexicographically smallest
-//! action bytes (docs/design.md, "The roadmap DP"). [`IdealStates::action`]
+//! action bytes (docs/design.md, "The roadmap DP"). [`IdealSteps::first`]
 //! returns that one; its continuation is the successor's only entry (0).
 //!
 //! States are visited in lexicographic order of their vectors of stages to
@@ -28,7 +28,7 @@
 use crate::cspace::roadmap::RoadmapSpace;
 use crate::progress::Progress;
 
-use super::joint::States;
+use super::joint::{pair_index, States};
 
 /// Which joint states reach their ideal point, and an index of the others.
 pub(super) struct IdealStates {
@@ -191,14 +191,10 @@ impl<'s, const N: usize> IdealSteps<'s, N> {
                     .collect()
             })
             .collect();
-        let mut pair_of = [[usize::MAX; N]; N];
-        for (k, p) in space.pairs.iter().enumerate() {
-            pair_of[p.i][p.j] = k;
-        }
         IdealSteps {
             space,
             options,
-            pair_of,
+            pair_of: pair_index::<N>(space),
         }
     }
 

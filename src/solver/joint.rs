@@ -85,10 +85,7 @@ impl<'s, const N: usize> WaysIn<'s, N> {
             off.push(o);
             into.push(flat);
         }
-        let mut pair_of = [[usize::MAX; N]; N];
-        for (k, p) in space.pairs.iter().enumerate() {
-            pair_of[p.i][p.j] = k;
-        }
+        let pair_of = pair_index::<N>(space);
         let at: Vec<Vec<[Real; 2]>> = space
             .robots
             .iter()
@@ -186,6 +183,15 @@ impl<'s, const N: usize> WaysIn<'s, N> {
             idx[r] += 1;
         }
     }
+}
+
+/// Per robot pair q < r, the index of its motion table in `space.pairs`.
+pub(super) fn pair_index<const N: usize>(space: &RoadmapSpace) -> [[usize; N]; N] {
+    let mut pair_of = [[usize::MAX; N]; N];
+    for (k, p) in space.pairs.iter().enumerate() {
+        pair_of[p.i][p.j] = k;
+    }
+    pair_of
 }
 
 /// Tie-break key of a joint action that makes `progress` stages towards the

@@ -61,7 +61,7 @@ use crate::model::scenario::LossConvention;
 use crate::progress::Progress;
 
 use super::ideal::{IdealStates, IdealSteps};
-use super::joint::{tie_key, States, WaysIn};
+use super::joint::{tie_key, Into, States, WaysIn};
 use super::{Solution, SolveError, NO_NEXT};
 
 const NONE: u32 = u32::MAX;
@@ -177,7 +177,7 @@ fn kernel<const N: usize>(
     // Goal sets: one cell on roadmaps, a goal region's cells in free motion.
     let st = States::<N>::new(space);
     let (dims, strides, states) = (st.dims, st.strides, st.count);
-    let (goal_cells, goal, in_goal) = (st.goal_cells, st.goal, &st.in_goal);
+    let (goal_cells, goal) = (st.goal_cells, st.goal);
     // Ways into every cell, per robot: halting first, then each step that ends there.
     let ways_in = WaysIn::<N>::new(space);
     // Progress is measured towards each robot's designated goal cell, so
@@ -219,11 +219,18 @@ fn kernel<const N: usize>(
         head[d].len = 1;
         buckets[0].push(0);
     }
+    let pushes = Pushes {
+        ways_in: &ways_in,
+        st: &st,
+        togo: &togo,
+        loss,
+    };
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
     // Every candidate an ideal state's entry gives a state of the DP, once:
     // forward along every valid joint way out of each state of the DP.
     if ideal.count(states) > 0 {
         let ways_out = WaysIn::<N>::out_of(space);
-        let (st, ideal, togo) = (&st, &ideal, &togo);
+        let (st, ideal, togo, pushes) = (&st, &ideal, &togo, &pushes);
         // The offers into the DP's states among `range`, in state order.
         // Each state's offers are reduced to its minimal ones first (what
         // inserting them all into its empty slot would leave), so the dominated
@@ -238,32 +245,14 @@ fn kernel<const N: usize>(
                 let d = ideal.dense(s);
                 let c = st.cells(s);
                 ways_out.each(&c, |ways| {
-                    let mut s2 = 0usize;
-                    for (w, stride) in ways.iter().zip(&strides) {
-                        s2 += w.from as usize * stride;
-                    }
+                    let to: [u32; N] = std::array::from_fn(|i| ways[i].from);
+                    let s2: usize = to.iter().zip(&strides).map(|(c, st)| *c as usize * st).sum();
                     if !ideal.is_ideal(s2) {
                         return;
                     }
-                    let mut act = [0u8; N];
-                    let mut cand = [0u32; N];
-                    let mut moving = 0u32;
-                    let mut ahead = 0i32;
-                    for i in 0..N {
-                        let (w, to) = (ways[i], ways[i].from as usize);
-                        act[i] = w.action;
-                        if w.action != 0 {
-                            moving += 1;
-                            ahead += togo[i][c[i] as usize] as i32 - togo[i][to] as i32;
-                        }
-                        let l2 = togo[i][to];
-                        let free = in_goal[i][c[i] as usize]
-                            && in_goal[i][to]
-                            && (loss == LossConvention::TimeAway || l2 == 0);
-                        cand[i] = l2 + (!free) as u32;
-                    }
-                    if moving > 0 {
-                        let key = tie_key(ahead, moving);
+                    // The ideal successor's only entry: its ideal point.
+                    let l2: [u32; N] = std::array::from_fn(|i| togo[i][to[i] as usize]);
+                    if let Some((cand, act, key)) = pushes.stage(&c, &to, ways, &l2) {
                         keep_minimal(&mut mine, Offer { d, s, cand, act, key });
                     }
                 });
@@ -275,11 +264,10 @@ fn kernel<const N: usize>(
             "candidates from states without interaction (states)",
             states as u64,
         );
-        let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
         let mut at = 0usize;
         while at < states {
             // A block of states per core, their offers inserted in state order.
-            let blocks: Vec<std::ops::Range<usize>> = (0..threads)
+            let blocks: Vec<std::ops::Range<usize>> = (0..cores)
                 .map(|k| (at + k * PULL_BLOCK).min(states)..(at + (k + 1) * PULL_BLOCK).min(states))
                 .collect();
             at = blocks.last().map_or(states, |b| b.end);
@@ -291,16 +279,9 @@ fn kernel<const N: usize>(
         progress.finish();
     }
 
-    let pushes = Pushes {
-        ways_in: &ways_in,
-        strides,
-        togo: &togo,
-        in_goal,
-        loss,
-    };
     // Chunks on every core where every candidate lands in a later bucket.
     let threads = if use_ideal && space.goal_sets.iter().all(|g| g.len() == 1) {
-        std::thread::available_parallelism().map_or(1, |n| n.get())
+        cores
     } else {
         1
     };
@@ -656,16 +637,50 @@ fn keep_minimal<const N: usize>(kept: &mut Vec<Offer<N>>, o: Offer<N>) {
     kept.push(o);
 }
 
-/// What a final label offers its predecessors: the backward step of the DP.
+/// What a stage costs and what a final label offers its predecessors: the
+/// backward step of the DP (and, with [`Pushes::stage`] alone, the forward
+/// step that collects the ideal states' entries).
 struct Pushes<'a, 's, const N: usize> {
     ways_in: &'a WaysIn<'s, N>,
-    strides: [usize; N],
+    st: &'a States<N>,
     togo: &'a [Vec<u32>],
-    in_goal: &'a [Vec<bool>],
     loss: LossConvention,
 }
 
 impl<const N: usize> Pushes<'_, '_, N> {
+    /// The candidate (losses, joint action, tie key) that continuing losses
+    /// `l2` at cells `to` give cells `from` along joint way `ways`, or
+    /// `None` when no robot moves.
+    #[inline]
+    fn stage(
+        &self,
+        from: &[u32; N],
+        to: &[u32; N],
+        ways: &[Into; N],
+        l2: &[u32; N],
+    ) -> Option<([u32; N], [u8; N], u16)> {
+        let (togo, in_goal) = (self.togo, &self.st.in_goal);
+        let mut act = [0u8; N];
+        let mut cand = [0u32; N];
+        let mut moving = 0u32;
+        let mut progress = 0i32;
+        for i in 0..N {
+            let (a, b) = (from[i] as usize, to[i] as usize);
+            act[i] = ways[i].action;
+            if ways[i].action != 0 {
+                moving += 1;
+                progress += togo[i][a] as i32 - togo[i][b] as i32;
+            }
+            // No cost: the stage begins and ends in the goal set (on a
+            // roadmap: halting at the goal), and, for `arrival`, the robot
+            // never leaves it again.
+            let free =
+                in_goal[i][a] && in_goal[i][b] && (self.loss == LossConvention::TimeAway || l2[i] == 0);
+            cand[i] = l2[i] + (!free) as u32;
+        }
+        (moving > 0).then(|| (cand, act, tie_key(progress, moving)))
+    }
+
     /// Calls `f` with every candidate that a final label (state `s2`,
     /// losses `l2`) offers along a valid joint way into `s2`, except those a
     /// state's settled entry dominates: an ideal state's, or the first final
@@ -679,59 +694,27 @@ impl<const N: usize> Pushes<'_, '_, N> {
         (s2, l2): (u32, [u32; N]),
         mut f: impl FnMut(Offer<N>),
     ) {
-        let (togo, in_goal, strides) = (self.togo, self.in_goal, &self.strides);
-        let c2 = {
-            let mut c = [0u32; N];
-            let mut rest = s2 as usize;
-            for (ci, stride) in c.iter_mut().zip(strides) {
-                *ci = (rest / stride) as u32;
-                rest %= stride;
-            }
-            c
-        };
+        let c2 = self.st.cells(s2 as usize);
         self.ways_in.each(&c2, |ways| {
             // A complete joint way in: first where it comes from.
-            let mut s = 0usize;
-            for (w, stride) in ways.iter().zip(strides) {
-                s += w.from as usize * stride;
-            }
+            let from: [u32; N] = std::array::from_fn(|i| ways[i].from);
+            let s: usize = from
+                .iter()
+                .zip(&self.st.strides)
+                .map(|(c, st)| *c as usize * st)
+                .sum();
             if ideal.is_ideal(s) {
                 return;
             }
-            let mut act = [0u8; N];
-            let mut cand = [0u32; N];
-            let mut moving = 0u32;
-            let mut progress = 0i32;
-            for i in 0..N {
-                let w = ways[i];
-                act[i] = w.action;
-                if w.action != 0 {
-                    moving += 1;
-                    progress += togo[i][w.from as usize] as i32 - togo[i][c2[i] as usize] as i32;
-                }
-                // No cost: the stage begins and ends in the goal set (on a
-                // roadmap: halting at the goal), and, for `arrival`, the
-                // robot never leaves it again.
-                let free = in_goal[i][w.from as usize]
-                    && in_goal[i][c2[i] as usize]
-                    && (self.loss == LossConvention::TimeAway || l2[i] == 0);
-                cand[i] = l2[i] + (!free) as u32;
-            }
-            if moving == 0 {
+            let Some((cand, act, key)) = self.stage(&from, &c2, ways, &l2) else {
                 return;
-            }
+            };
             let d = ideal.dense(s);
             let fd = &first[d];
             if fd[0] != NO_FIRST && no_worse(fd, &cand) {
                 return;
             }
-            f(Offer {
-                d,
-                s,
-                cand,
-                act,
-                key: tie_key(progress, moving),
-            });
+            f(Offer { d, s, cand, act, key });
         });
     }
 }
