@@ -463,7 +463,7 @@ impl Peer {
     fn publish_table(&mut self, bytes: &[u8], version: u64, hash: u64) {
         if self.table_tx.is_none() {
             // Room for any table of these tests without a second segment.
-            let tx = TablePublisher::new(&self.node, &self.fleet, 1 << 20).expect("table publisher");
+            let tx = TablePublisher::new(&self.node, &self.fleet).expect("table publisher");
             self.table_tx = Some(tx);
         }
         let tx = self.table_tx.as_ref().expect("table publisher");

@@ -192,6 +192,7 @@ fn first_table(
 /// Runs the executor of one robot until STOP or a termination signal.
 pub fn run(opts: &ExecOptions) -> Result<ExecExit, ExecutorError> {
     ipc::check_fleet_name(&opts.fleet)?;
+    ipc::check_room_to_start(&format!("starting the executor of robot {:?}", opts.robot))?;
     let node = ipc::node(&opts.fleet, &format!("exec.{}", opts.robot))?;
     let wake = Wakeup::new(&node, &opts.fleet)?;
     let tables = TableReceiver::new(&node, &opts.fleet)?;

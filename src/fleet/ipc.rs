@@ -6,12 +6,16 @@
 //!
 //! | service | pattern | payload | who writes | who reads |
 //! |---|---|---|---|---|
-//! | `table` | pub/sub, history 1 | `[u8]` + [`TableHeader`] | publisher | executors, trackers, demo |
+//! | `table` | pub/sub, history 1, a port per version | `[u8]` + [`TableHeader`] | publisher | executors, trackers, demo |
 //! | `control` | pub/sub, history 8 | [`Control`] | set-weights, demo | executors, trackers, publisher |
 //! | `robot/R/command` | pub/sub, history 1 | [`Command`] | executor of R | tracker of R, demo |
 //! | `robot/R/progress` | pub/sub, history 1 | [`Progress`] | tracker of R | executors, demo |
 //! | `robot/R/pose` | pub/sub | [`PoseReport`] | tracker of R | demo |
 //! | `events` | event | ids below | everyone | everyone |
+//!
+//! A table version's port holds just its one sample ([`TablePublisher`]);
+//! every process checks `/dev/shm` has room before it writes there
+//! ([`check_shm_room`]), since writing into a full tmpfs is a SIGBUS.
 //!
 //! Every process waits on one listener of the fleet's `events` service;
 //! whoever sends anything notifies it, and every wake-up drains every
@@ -365,7 +369,9 @@ pub fn table_service(node: &Node<Svc>, fleet: &str) -> Result<TableService, IpcE
         .history_size(1)
         .subscriber_max_buffer_size(1)
         .subscriber_max_borrowed_samples(TABLE_BORROWS)
-        .max_publishers(2)
+        // Each version has its own port, and a swap briefly holds two: room
+        // for a publisher daemon and one more (a test's foreign peer).
+        .max_publishers(4)
         .max_subscribers(24)
         .max_nodes(64)
         .open_or_create()
@@ -439,6 +445,12 @@ impl<T: Debug + ZeroCopySend + Copy + 'static> Sender<T> {
         service: publish_subscribe::PortFactory<Svc, T, ()>,
         what: &'static str,
     ) -> Result<Self, IpcError> {
+        // A port's data segment is sparse: iceoryx2 sizes it for a sample
+        // in every place one can be (each of 24 subscribers' buffers), but
+        // only samples in flight touch pages, well under SHM_SMALL for these
+        // messages. Without that room the process would die of SIGBUS at
+        // some later send instead of being told now.
+        check_shm_room(&format!("creating the {what} publisher in {SHM_DIR}"), SHM_SMALL)?;
         let publisher = service
             .publisher_builder()
             .create()
@@ -576,63 +588,103 @@ pub fn node_alive(fleet: &str, role: &str) -> bool {
     live_roles(fleet).iter().any(|r| r == role)
 }
 
-/// Refuses to write `needed` bytes into shared memory that has less room
-/// (a full tmpfs would kill the writer with SIGBUS mid-copy). When the free
-/// space cannot be read, the write goes ahead.
-fn check_shm_room(needed: u64) -> Result<(), IpcError> {
-    let Ok(fs) = rustix::fs::statvfs("/dev/shm") else {
+/// Where POSIX shared memory lives on Linux, and so every iceoryx2 segment.
+pub const SHM_DIR: &str = "/dev/shm";
+
+/// Room the small services of one process may take in `/dev/shm` beside
+/// what it publishes: its node and service files and connection queues.
+const SHM_SMALL: u64 = 256 * 1024;
+
+/// What a table of `len` bytes costs in `/dev/shm` when published: its
+/// sample's pages (the table and iceoryx2's sample header) plus
+/// [`SHM_SMALL`].
+pub fn table_shm_bytes(len: usize) -> u64 {
+    (len as u64 + 4096).div_ceil(4096) * 4096 + SHM_SMALL
+}
+
+/// Refuses to start a daemon (`what`) on a `/dev/shm` without the room its
+/// own ports take ([`SHM_SMALL`]), before it waits for anything.
+pub fn check_room_to_start(what: &str) -> Result<(), IpcError> {
+    check_shm_room(what, SHM_SMALL)
+}
+
+/// Free bytes in `/dev/shm`, or `None` when they cannot be read.
+pub fn shm_free() -> Option<u64> {
+    let fs = rustix::fs::statvfs(SHM_DIR).ok()?;
+    Some(fs.f_bavail.saturating_mul(fs.f_frsize))
+}
+
+/// Refuses `what` when it needs more than the free space of `/dev/shm`
+/// (writing into a full tmpfs kills the writer with SIGBUS mid-copy), naming
+/// both figures and how to give it more. When the free space cannot be
+/// read, it goes ahead.
+pub fn check_shm_room(what: &str, needed: u64) -> Result<(), IpcError> {
+    let Some(available) = shm_free() else {
         return Ok(());
     };
-    let available = fs.f_bavail.saturating_mul(fs.f_frsize);
-    // The sample's pages, plus room for the services' small segments.
-    let want = needed.div_ceil(4096) * 4096 + 256 * 1024;
-    if available < want {
+    if available < needed {
         return Err(IpcError {
-            what: format!("publishing a {needed}-byte table into /dev/shm"),
+            what: what.to_string(),
             detail: format!(
-                "it needs about {want} bytes of shared memory and /dev/shm has {available} free; give it more room \
-                 (in a container: docker run --shm-size=SIZE, or mount a larger tmpfs on /dev/shm)"
+                "it needs about {needed} bytes of shared memory and {SHM_DIR} has {available} free; give it more room \
+                 (in a container: docker run --shm-size=SIZE, or mount a larger tmpfs on {SHM_DIR})"
             ),
         });
     }
     Ok(())
 }
 
-/// Publishes the fleet's table: each version is one shared-memory sample,
-/// kept as the service's history for subscribers that come later. The
-/// publisher daemon uses it, and so can a test that plays a foreign peer.
+/// Publishes the fleet's table. Each version gets its own publisher port
+/// whose shared-memory segment holds exactly that one sample, kept as the
+/// port's history for subscribers that come later; the previous version's
+/// port is dropped once the new version is sent. So a published table costs
+/// one table of `/dev/shm` (two while executors still hold the previous
+/// version during a swap), never the worst case iceoryx2 would preallocate
+/// for every subscriber's buffer (74 samples of the table's size with this
+/// service's settings). Subscribers that still hold the previous version
+/// keep it mapped until they drop it; the pages are freed then.
 pub struct TablePublisher {
-    _service: TableService,
-    publisher: Publisher<Svc, [u8], TableHeader>,
+    service: TableService,
+    node_name: String,
+    current: std::cell::RefCell<Option<Publisher<Svc, [u8], TableHeader>>>,
 }
 
 impl TablePublisher {
-    /// A publisher on the table service of `fleet`, its first samples sized
-    /// for `max_len` bytes (larger tables get a larger segment).
-    pub fn new(node: &Node<Svc>, fleet: &str, max_len: usize) -> Result<TablePublisher, IpcError> {
-        let service = table_service(node, fleet)?;
-        let publisher = service
-            .publisher_builder()
-            .initial_max_slice_len(max_len.max(1))
-            .allocation_strategy(AllocationStrategy::PowerOfTwo)
-            .max_loaned_samples(1)
-            .create()
-            .map_err(iox("creating the table publisher"))?;
+    /// A table publisher for `fleet`. No shared memory is taken until the
+    /// first [`publish`](Self::publish).
+    pub fn new(node: &Node<Svc>, fleet: &str) -> Result<TablePublisher, IpcError> {
         Ok(TablePublisher {
-            _service: service,
-            publisher,
+            service: table_service(node, fleet)?,
+            node_name: node.name().as_str().to_string(),
+            current: std::cell::RefCell::new(None),
         })
     }
 
-    /// Copies `bytes` into one sample and sends it as table `version` of the
-    /// scenario with hash `scenario_hash`. The bytes are sent as given: the
-    /// subscribers check them. The caller wakes the fleet ([`EV_TABLE`]).
+    /// Copies `bytes` into a sample of a new port sized for exactly them and
+    /// sends it as table `version` of the scenario with hash
+    /// `scenario_hash`; the previous version's port is dropped after. The
+    /// bytes are sent as given: the subscribers check them. The caller
+    /// wakes the fleet ([`EV_TABLE`]). Refused, with nothing sent and the
+    /// previous version still served, when `/dev/shm` lacks the room.
     pub fn publish(&self, bytes: &[u8], version: u64, scenario_hash: u64) -> Result<(), IpcError> {
         // Writing a sample into a full tmpfs kills the writer with SIGBUS:
         // say so first, naming the bytes.
-        check_shm_room(bytes.len() as u64)?;
-        let sample = self
-            .publisher
+        check_shm_room(
+            &format!("publishing a {}-byte table into {SHM_DIR}", bytes.len()),
+            table_shm_bytes(bytes.len()),
+        )?;
+        let publisher = self
+            .service
+            .publisher_builder()
+            .initial_max_slice_len(bytes.len().max(1))
+            .allocation_strategy(AllocationStrategy::Static)
+            .max_loaned_samples(1)
+            // One version is one sample: every subscriber's buffer and
+            // borrow refer to it, and the next version comes from a new port.
+            .override_sample_preallocation(|_| 1)
+            .create()
+            .map_err(iox(format!("creating the table publisher of {}", self.node_name)))?;
+        let sample = publisher
             .loan_slice_uninit(bytes.len())
             .map_err(iox("loaning shared memory for the table"))?;
         let mut sample = sample.write_from_slice(bytes);
@@ -642,16 +694,21 @@ impl TablePublisher {
             scenario_hash,
             published_ns: now_ns(),
         };
-        sample.send().map(|_| ()).map_err(iox("sending the table"))
+        sample.send().map_err(iox("sending the table"))?;
+        // The previous version's port goes only now: a subscriber never
+        // finds the service without a table while a publisher runs.
+        *self.current.borrow_mut() = Some(publisher);
+        Ok(())
     }
 
     /// Delivers the history (the newest table) to subscribers that joined
     /// since the last call.
     pub fn update_connections(&self) -> Result<(), IpcError> {
         use iceoryx2::port::update_connections::UpdateConnections;
-        self.publisher
-            .update_connections()
-            .map_err(iox("updating table connections"))
+        match &*self.current.borrow() {
+            Some(p) => p.update_connections().map_err(iox("updating table connections")),
+            None => Ok(()),
+        }
     }
 }
 

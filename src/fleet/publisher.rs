@@ -123,7 +123,7 @@ pub fn run(table: &Path, fleet: &str) -> Result<(), PublishError> {
     }
     let ports = Ports {
         wake: Wakeup::new(&node, fleet)?,
-        publisher: TablePublisher::new(&node, fleet, buf.bytes().len())?,
+        publisher: TablePublisher::new(&node, fleet)?,
         control_rx: Receiver::new(ipc::control_service(&node, fleet)?, "control")?,
         control_tx: Sender::new(ipc::control_service(&node, fleet)?, "control")?,
         node,
@@ -335,8 +335,18 @@ fn serve(
                         );
                         continue;
                     }
-                    state.version = state.version.saturating_add(1);
-                    publish(new.bytes(), state.version, m.scenario_hash)?;
+                    let version = state.version.saturating_add(1);
+                    // Refused here (no room in /dev/shm), the running
+                    // version stays served: the fleet must not lose its
+                    // table because a replacement did not fit.
+                    if let Err(e) = publish(new.bytes(), version, m.scenario_hash) {
+                        eprintln!(
+                            "paracord publish: fleet {fleet:?}: replacement {path} refused, version {} still served: {e}",
+                            state.version
+                        );
+                        continue;
+                    }
+                    state.version = version;
                     state.header_crc = crc32fast::hash(&new.bytes()[..HEADER_LEN]);
                     state.table_path = path.clone();
                     journal.save(state)?;
@@ -405,6 +415,16 @@ pub fn replace(table: &Path, fleet: &str) -> Result<u64, PublishError> {
     }
     let old = running.version();
     drop(running);
+    // The publisher would refuse it too, but here the user hears why at
+    // once instead of waiting for the version that never comes.
+    ipc::check_shm_room(
+        &format!(
+            "replacing the table of fleet {fleet:?} with {} ({} bytes)",
+            text,
+            buf.bytes().len()
+        ),
+        ipc::table_shm_bytes(buf.bytes().len()),
+    )?;
     let mut msg = Control {
         seq: ipc::now_ns(),
         kind: control_kind::REPLACE_TABLE,

@@ -67,6 +67,7 @@ fn say(robot: &str, msg: std::fmt::Arguments<'_>) {
 /// Runs the simulated tracker until STOP or a termination signal.
 pub fn run(opts: &TrackOptions) -> Result<(), TrackerError> {
     ipc::check_fleet_name(&opts.fleet)?;
+    ipc::check_room_to_start(&format!("starting the tracker of robot {:?}", opts.robot))?;
     let node = ipc::node(&opts.fleet, &format!("track.{}", opts.robot))?;
     let wake = Wakeup::new(&node, &opts.fleet)?;
     let tables = TableReceiver::new(&node, &opts.fleet)?;
