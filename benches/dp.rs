@@ -63,7 +63,7 @@ fn dp(c: &mut Criterion) {
         for &cells in cells_list {
             let scenario = scenario(robots, cells);
             let cs = cspace::build(&scenario, 0, &Silent).expect("fixed paths");
-            let solve = |cs: &cspace::CSpace| match fixed_path::solve(cs, &Silent) {
+            let solve = |cs: &cspace::CSpace| match fixed_path::solve(cs, 1, &Silent) {
                 Ok(solution) => solution,
                 Err(e) => panic!("{}: the DP failed: {e}", scenario.name),
             };

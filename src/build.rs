@@ -200,7 +200,7 @@ pub fn build(
         let cs = cspace::build(scenario, options.threads, progress)
             .map_err(|e| SolveError::Unsupported(e.to_string()))?;
         let t1 = Instant::now();
-        let solution = Solved::Strategies(solver::fixed_path::solve(&cs, progress)?);
+        let solution = Solved::Strategies(solver::fixed_path::solve(&cs, options.threads, progress)?);
         (Space::FixedPaths(cs), t1, solution)
     };
     let t2 = Instant::now();

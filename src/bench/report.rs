@@ -779,11 +779,18 @@ pub(crate) mod schema {
         cspace_1_thread_s: f64,
         /// Pairwise tables on all cores, seconds.
         cspace_all_cores_s: f64,
-        /// The DP, seconds.
+        /// The DP on one thread, seconds.
         dp_s: f64,
-        /// Joint states per second of the DP.
+        /// Joint states per second of the DP on one thread.
         dp_states_per_s: f64,
-        /// Joint states per second of pairwise tables (all cores) + DP.
+        /// The DP on all cores (the wavefront), seconds.
+        dp_all_cores_s: f64,
+        /// Writing the table file (checksums, write, fsync), seconds.
+        write_s: f64,
+        /// Pairwise tables and DP on all cores plus the write: `paracord build`
+        /// without its start-up and scenario parsing, seconds.
+        end_to_end_s: f64,
+        /// Joint states per second of pairwise tables + DP, both on all cores.
         build_states_per_s: f64,
     }
 
@@ -800,6 +807,9 @@ pub(crate) mod schema {
                 cspace_all_cores_s,
                 dp_s,
                 dp_states_per_s,
+                dp_all_cores_s,
+                write_s,
+                end_to_end_s,
                 build_states_per_s,
             } = c;
             SolverCase {
@@ -813,6 +823,9 @@ pub(crate) mod schema {
                 cspace_all_cores_s: *cspace_all_cores_s,
                 dp_s: *dp_s,
                 dp_states_per_s: *dp_states_per_s,
+                dp_all_cores_s: *dp_all_cores_s,
+                write_s: *write_s,
+                end_to_end_s: *end_to_end_s,
                 build_states_per_s: *build_states_per_s,
             }
         }

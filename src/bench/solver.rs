@@ -18,6 +18,7 @@ use crate::build::{self, BuildOptions};
 use crate::cspace::fixed_path as cspace;
 use crate::model::scenario::CollisionModel;
 use crate::progress::Silent;
+use crate::solver::fixed_path;
 
 /// One size.
 #[derive(Clone, Debug, Serialize, Deserialize)]
@@ -38,11 +39,18 @@ pub(crate) struct SolverCase {
     pub cspace_1_thread_s: f64,
     /// Pairwise tables on all cores, seconds.
     pub cspace_all_cores_s: f64,
-    /// The DP, seconds.
+    /// The DP on one thread, seconds.
     pub dp_s: f64,
-    /// Joint states per second of the DP.
+    /// Joint states per second of the DP on one thread.
     pub dp_states_per_s: f64,
-    /// Joint states per second of pairwise tables (all cores) + DP.
+    /// The DP on all cores (the wavefront), seconds.
+    pub dp_all_cores_s: f64,
+    /// Writing the table file (checksums, write, fsync), seconds.
+    pub write_s: f64,
+    /// Pairwise tables and DP on all cores plus the write: `paracord build`
+    /// without its start-up and scenario parsing, seconds.
+    pub end_to_end_s: f64,
+    /// Joint states per second of pairwise tables + DP, both on all cores.
     pub build_states_per_s: f64,
 }
 
@@ -84,7 +92,16 @@ pub(crate) fn run(quick: bool) -> Result<SolverResults, BenchError> {
             let file = crate::model::synthetic::crossing_star(robots, cells, 1, CollisionModel::Synchronous);
             let scenario =
                 crate::model::synthetic::validated(&file).map_err(|e| BenchError::input(&file.name, e))?;
-            let (mut one, mut all, mut dp) = (Vec::new(), Vec::new(), Vec::new());
+            let (mut one, mut all, mut dp, mut dp_all, mut write, mut end_to_end) = (
+                Vec::new(),
+                Vec::new(),
+                Vec::new(),
+                Vec::new(),
+                Vec::new(),
+                Vec::new(),
+            );
+            let table_file =
+                std::env::temp_dir().join(format!("paracord-bench-solver-{}.table", std::process::id()));
             let mut last = None;
             for _ in 0..runs {
                 let t = Instant::now();
@@ -93,7 +110,18 @@ pub(crate) fn run(quick: bool) -> Result<SolverResults, BenchError> {
                 let built = build::build(&scenario, BuildOptions { threads: 0 }, &Silent)
                     .map_err(|e| BenchError::input(&file.name, e))?;
                 all.push(built.cspace_seconds);
-                dp.push(built.solve_seconds);
+                dp_all.push(built.solve_seconds);
+                let t = Instant::now();
+                let written = crate::table::write_file(&table_file, built.parts());
+                write.push(t.elapsed().as_secs_f64());
+                let _ = std::fs::remove_file(&table_file);
+                written.map_err(BenchError::io(format!("writing {}", table_file.display())))?;
+                end_to_end.push(built.cspace_seconds + built.solve_seconds + write[write.len() - 1]);
+                if let build::Space::FixedPaths(cs) = &built.space {
+                    let t = Instant::now();
+                    drop(fixed_path::solve(cs, 1, &Silent).map_err(|e| BenchError::input(&file.name, e))?);
+                    dp.push(t.elapsed().as_secs_f64());
+                }
                 last = Some(built);
             }
             let Some(built) = last else {
@@ -103,6 +131,7 @@ pub(crate) fn run(quick: bool) -> Result<SolverResults, BenchError> {
             let table_bytes = crate::table::to_bytes(built.parts()).len() as u64;
             // Clamped so a rate stays finite however coarse the clock.
             let (one, all, dp) = (median(one), median(all), median(dp).max(1e-9));
+            let (dp_all, write, end_to_end) = (median(dp_all), median(write), median(end_to_end));
             let case = SolverCase {
                 robots,
                 cells_per_robot: cells,
@@ -114,12 +143,17 @@ pub(crate) fn run(quick: bool) -> Result<SolverResults, BenchError> {
                 cspace_all_cores_s: all,
                 dp_s: dp,
                 dp_states_per_s: states as f64 / dp,
-                build_states_per_s: states as f64 / (all + dp),
+                dp_all_cores_s: dp_all,
+                write_s: write,
+                end_to_end_s: end_to_end,
+                build_states_per_s: states as f64 / (all + dp_all),
             };
             eprintln!(
-                "paracord bench solver: {robots}x{cells}: {states} states, DP {:.3} s ({:.1} M states/s), {}",
+                "paracord bench solver: {robots}x{cells}: {states} states, DP {:.3} s on one thread ({:.1} M states/s), {:.3} s on all cores, end to end {:.3} s, {}",
                 dp,
                 case.dp_states_per_s / 1e6,
+                dp_all,
+                end_to_end,
                 fmt_bytes(table_bytes)
             );
             cases.push(case);
@@ -137,20 +171,23 @@ impl SolverResults {
     pub(crate) fn to_markdown(&self) -> String {
         let mut s = String::from("## Solver: pairwise tables + DP (synthetic star crossing, seed 1)\n\n");
         s.push_str(&format!(
-            "Median of {} run(s); all cores = {} threads; the DP runs on one thread.\n\n",
+            "Median of {} run(s); all cores = {} threads; DP states/s is the one-thread DP's; end to end = pairwise tables and DP on all cores + writing the table file.\n\n",
             self.runs, self.cores
         ));
-        s.push_str("| robots × cells | joint states | pairwise, 1 thread | pairwise, all cores | DP | DP states/s | build states/s | table | bytes/state |\n");
-        s.push_str("|---|---|---|---|---|---|---|---|---|\n");
+        s.push_str("| robots × cells | joint states | pairwise, 1 thread | pairwise, all cores | DP, 1 thread | DP, all cores | write | end to end | DP states/s | build states/s | table | bytes/state |\n");
+        s.push_str("|---|---|---|---|---|---|---|---|---|---|---|---|\n");
         for c in &self.cases {
             s.push_str(&format!(
-                "| {} × {} | {} | {} | {} | {} | {:.1} M | {:.1} M | {} | {:.1} |\n",
+                "| {} × {} | {} | {} | {} | {} | {} | {} | {} | {:.1} M | {:.1} M | {} | {:.1} |\n",
                 c.robots,
                 c.cells_per_robot,
                 c.states,
                 fmt_ns(c.cspace_1_thread_s * 1e9),
                 fmt_ns(c.cspace_all_cores_s * 1e9),
                 fmt_ns(c.dp_s * 1e9),
+                fmt_ns(c.dp_all_cores_s * 1e9),
+                fmt_ns(c.write_s * 1e9),
+                fmt_ns(c.end_to_end_s * 1e9),
                 c.dp_states_per_s / 1e6,
                 c.build_states_per_s / 1e6,
                 fmt_bytes(c.table_bytes),

@@ -75,7 +75,7 @@ pub(crate) enum Command {
         /// Where to write the table.
         #[arg(short, long)]
         output: PathBuf,
-        /// Threads for the pairwise tables (0 = all cores).
+        /// Threads for the pairwise tables and the fixed-path DP (0 = all cores).
         #[arg(long, default_value_t = 0)]
         threads: usize,
         /// Print a JSON summary on stdout instead of text; no progress bar.
@@ -99,7 +99,7 @@ pub(crate) enum Command {
         /// Priorities for the selected strategy: `1,2,1` (default: the scenario's).
         #[arg(long, value_name = "BETAS")]
         weights: Option<String>,
-        /// Threads for the pairwise tables (0 = all cores).
+        /// Threads for the pairwise tables and the fixed-path DP (0 = all cores).
         #[arg(long, default_value_t = 0)]
         threads: usize,
     },
