@@ -49,13 +49,14 @@ pub fn solve(cs: &CSpace, threads: usize, progress: &dyn Progress) -> Result<Sol
 }
 
 /// Whether the wavefront is faster than one thread: with three robots or
-/// more and slabs (robot 0's cells) of at least 4096 joint states. Smaller
-/// slabs, and every two-robot space, cut into units too small to be worth a
-/// hand-over (`paracord bench solver` measured 2 × 1000 cells and 3 × 50
-/// slower on two threads, 3 × 100 and 4 × 20 faster).
+/// more and slabs (robot 0's cells) of at least 16,384 joint states.
+/// Smaller slabs, and every two-robot space, cut into units too small to be
+/// worth a hand-over (`paracord bench solver` on two threads: 2 × 1000
+/// cells and 3 × 50 slower, 3 × 100 either way from run to run, 3 × 200,
+/// 4 × 30 and 4 × 50 faster in every run).
 pub fn wavefront_pays(cs: &CSpace) -> bool {
     let first = cs.robots.first().map_or(1, |r| r.len() as u64).max(1);
-    cs.robots.len() >= 3 && cs.states() / first >= 4096
+    cs.robots.len() >= 3 && cs.states() / first >= 16_384
 }
 
 /// [`solve`] on exactly `threads` threads (1: the one-thread sweep).
@@ -768,14 +769,15 @@ mod tests {
     }
 
     #[test]
-    fn the_wavefront_runs_on_three_robots_with_slabs_of_4096_states() {
+    fn the_wavefront_runs_on_three_robots_with_slabs_of_16_ki_states() {
         let of = |robots, cells| space(&crossing_star(robots, cells, 1, CollisionModel::Synchronous));
         assert!(!wavefront_pays(&of(2, 1000)));
-        assert!(!wavefront_pays(&of(3, 50)));
-        assert!(wavefront_pays(&of(3, 100)));
-        assert!(wavefront_pays(&of(4, 20)));
+        assert!(!wavefront_pays(&of(3, 100)));
+        assert!(wavefront_pays(&of(3, 130)));
+        assert!(!wavefront_pays(&of(4, 20)));
+        assert!(wavefront_pays(&of(4, 30)));
         // And where it runs, `solve` gives the one-thread arrays.
-        let cs = of(3, 100);
+        let cs = of(3, 130);
         assert!(solve(&cs, 0, &Silent).expect("wavefront") == solve_on(&cs, 1, &Silent).expect("one thread"));
     }
 
