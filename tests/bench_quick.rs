@@ -133,10 +133,10 @@ fn quick_bench_runs_every_suite_and_writes_ordered_percentiles() {
         }
     }
 
-    // IPC: every message path, rate and wait mode, over both transports.
+    // IPC: every message path, rate and wait mode, over the three transports.
     let ipc = cases(&results, "ipc");
-    assert_eq!(ipc.len(), 2 * 3 * 2 * 2, "ipc cases: {ipc:?}");
-    for transport in ["iceoryx2", "unix-socket"] {
+    assert_eq!(ipc.len(), 2 * 3 * 2 * 3, "ipc cases: {ipc:?}");
+    for transport in ["iceoryx2", "unix-socket", "iceoryx2-raw"] {
         for path in ["command", "progress"] {
             for rate in ["100Hz", "1kHz", "flat-out"] {
                 for wait in ["busy-poll", "event"] {
@@ -156,6 +156,17 @@ fn quick_bench_runs_every_suite_and_writes_ordered_percentiles() {
     assert!(comparisons
         .iter()
         .all(|c| c["p99_speedup"].as_f64().is_some_and(|r| r > 0.0)));
+    // Each comparison holds the raw reference's own figures and the ratios to them.
+    for c in comparisons {
+        let (p50, p99) = (u(c, "raw_p50_ns", "ipc"), u(c, "raw_p99_ns", "ipc"));
+        assert!(0 < p50 && p50 <= p99, "raw iceoryx2 p50 {p50} p99 {p99}: {c}");
+        let ratio = c["vs_raw_p99"].as_f64().expect("vs_raw_p99");
+        let expected = u(c, "iceoryx2_p99_ns", "ipc") as f64 / p99 as f64;
+        assert!(
+            (ratio - expected).abs() <= 1e-9 * expected,
+            "vs_raw_p99 {ratio}, from the figures {expected}"
+        );
+    }
 
     // Lookup: a small and a large table.
     let lookup = cases(&results, "lookup");

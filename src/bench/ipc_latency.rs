@@ -16,6 +16,11 @@
 //!   [`Wakeup::wait`] on the receiving side, exactly as the executive
 //!   waits: one events service per fleet, so a sender's own notification
 //!   wakes it too), on a fleet named `bench-PID-CASE`;
+//! - iceoryx2 raw: the crate's own benchmark pattern, the reference the
+//!   command path is held to: a publish-subscribe service per direction
+//!   with default settings, `send_copy` and `receive`, and with event
+//!   wake-ups an event service per direction (the sender notifies its
+//!   peer's, waits on its own), so nothing wakes the sender but the echo;
 //! - Unix socket: `std::os::unix::net`, a socket file in the temporary
 //!   directory; event wake-ups are a blocking `read`, busy-polling a
 //!   non-blocking one.
@@ -45,6 +50,11 @@ pub(crate) enum Transport {
     Iceoryx2,
     /// A Unix domain stream socket.
     UnixSocket,
+    /// iceoryx2 used as its own ping-pong benchmark uses it: plain
+    /// publish-subscribe of the same message, and with event wake-ups one
+    /// event service per direction, so a notification wakes only the peer
+    /// (the physical reference for paracord's services).
+    Iceoryx2Raw,
 }
 
 /// Which message is sent.
@@ -167,6 +177,21 @@ pub(crate) struct Comparison {
     pub unix_socket_p50_ns: u64,
     /// Whether iceoryx2's p99 is at most a fifth of the socket's.
     pub target_met: bool,
+    /// The socket p99 / iceoryx2 p99 that the performance issue asks for:
+    /// 1 with event wake-ups, 20 busy-polling.
+    pub p99_target: f64,
+    /// Whether `p99_speedup` reaches `p99_target`.
+    pub p99_target_met: bool,
+    /// iceoryx2 raw (its own ping-pong pattern) one-way p50.
+    pub raw_p50_ns: u64,
+    /// iceoryx2 raw one-way p99.
+    pub raw_p99_ns: u64,
+    /// paracord's services p50 / raw p50.
+    pub vs_raw_p50: f64,
+    /// paracord's services p99 / raw p99.
+    pub vs_raw_p99: f64,
+    /// Whether paracord's services are within 1.5× of raw at p50 and p99.
+    pub within_1_5x_of_raw: bool,
 }
 
 /// The IPC suite's figures.
@@ -184,6 +209,9 @@ pub(crate) struct IpcResults {
     /// iceoryx2 against the socket, case by case.
     pub comparisons: Vec<Comparison>,
 }
+
+/// The transports of every case, in the order their rounds rotate.
+const TRANSPORTS: [Transport; 3] = [Transport::Iceoryx2, Transport::UnixSocket, Transport::Iceoryx2Raw];
 
 /// Rounds per case in a full run.
 const ROUNDS: u64 = 4;
@@ -400,14 +428,14 @@ pub(crate) fn run(quick: bool, pin: &Pinning) -> Result<IpcResults, BenchError> 
             for rate in [Rate::Hz100, Rate::Khz1, Rate::FlatOut] {
                 for wait in [WaitMode::BusyPoll, WaitMode::Event] {
                     let (n, warmup) = samples(rate, quick);
-                    let mut hist = [report::histogram(), report::histogram()];
+                    let mut hist = [report::histogram(), report::histogram(), report::histogram()];
                     let mut bytes = 0;
                     // Rounds alternate the transports (and which goes first),
                     // so both see the same machine over the same minutes.
                     for round in 0..rounds {
-                        for t in 0..2 {
-                            let which = ((t + round) % 2) as usize;
-                            let transport = [Transport::Iceoryx2, Transport::UnixSocket][which];
+                        for t in 0..3 {
+                            let which = ((t + round) % 3) as usize;
+                            let transport = TRANSPORTS[which];
                             k += 1;
                             let spec = CaseSpec {
                                 transport,
@@ -430,10 +458,7 @@ pub(crate) fn run(quick: bool, pin: &Pinning) -> Result<IpcResults, BenchError> 
                         }
                     }
                     let mut pair = Vec::new();
-                    for (which, transport) in [Transport::Iceoryx2, Transport::UnixSocket]
-                        .into_iter()
-                        .enumerate()
-                    {
+                    for (which, transport) in TRANSPORTS.into_iter().enumerate() {
                         let one_way = Latency::from_histogram(&hist[which])
                             .ok_or_else(|| BenchError::peer("bench peer ipc-ping", "no samples"))?;
                         eprintln!(
@@ -453,8 +478,14 @@ pub(crate) fn run(quick: bool, pin: &Pinning) -> Result<IpcResults, BenchError> 
                             one_way,
                         });
                     }
-                    let (iox, uds) = (&pair[0], &pair[1]);
+                    let (iox, uds, raw) = (&pair[0], &pair[1], &pair[2]);
                     let speedup = uds.p99_ns as f64 / iox.p99_ns.max(1) as f64;
+                    let p99_target = match wait {
+                        WaitMode::Event => 1.0,
+                        WaitMode::BusyPoll => 20.0,
+                    };
+                    let vs_raw_p50 = iox.p50_ns as f64 / raw.p50_ns.max(1) as f64;
+                    let vs_raw_p99 = iox.p99_ns as f64 / raw.p99_ns.max(1) as f64;
                     comparisons.push(Comparison {
                         path,
                         rate,
@@ -465,6 +496,13 @@ pub(crate) fn run(quick: bool, pin: &Pinning) -> Result<IpcResults, BenchError> 
                         iceoryx2_p50_ns: iox.p50_ns,
                         unix_socket_p50_ns: uds.p50_ns,
                         target_met: speedup >= 5.0,
+                        p99_target,
+                        p99_target_met: speedup >= p99_target,
+                        raw_p50_ns: raw.p50_ns,
+                        raw_p99_ns: raw.p99_ns,
+                        vs_raw_p50,
+                        vs_raw_p99,
+                        within_1_5x_of_raw: vs_raw_p50 <= 1.5 && vs_raw_p99 <= 1.5,
                     });
                 }
             }
@@ -475,7 +513,7 @@ pub(crate) fn run(quick: bool, pin: &Pinning) -> Result<IpcResults, BenchError> 
     result?;
     Ok(IpcResults {
         pinning: pin.describe(),
-        target: "iceoryx2 one-way p99 at most 1/5 of the Unix socket's, same case, same run".into(),
+        target: "iceoryx2 one-way p99 at most the Unix socket's with event wake-ups and at most 1/20 of it busy-polling, and within 1.5x of raw iceoryx2 at p50 and p99; same case, same run (target_met keeps the first round's 1/5)".into(),
         rounds,
         cases,
         comparisons,
@@ -506,10 +544,12 @@ pub(crate) fn ping_main(spec: &str) -> Result<String, BenchError> {
     let spec: CaseSpec = parse_spec("ipc-ping", spec)?;
     let mut h = report::histogram();
     let bytes = match (spec.transport, spec.path) {
-        (Transport::Iceoryx2, MsgPath::Command) => iox_ping::<Command>(&spec, &mut h)?,
-        (Transport::Iceoryx2, MsgPath::Progress) => iox_ping::<Progress>(&spec, &mut h)?,
+        (Transport::Iceoryx2, MsgPath::Command) => ping::<IoxEnd<Command>>(&spec, &mut h)?,
+        (Transport::Iceoryx2, MsgPath::Progress) => ping::<IoxEnd<Progress>>(&spec, &mut h)?,
         (Transport::UnixSocket, MsgPath::Command) => uds_ping::<Command>(&spec, &mut h)?,
         (Transport::UnixSocket, MsgPath::Progress) => uds_ping::<Progress>(&spec, &mut h)?,
+        (Transport::Iceoryx2Raw, MsgPath::Command) => ping::<RawEnd<Command>>(&spec, &mut h)?,
+        (Transport::Iceoryx2Raw, MsgPath::Progress) => ping::<RawEnd<Progress>>(&spec, &mut h)?,
     };
     peer_output(&PingOutput {
         message_bytes: bytes,
@@ -524,10 +564,12 @@ pub(crate) fn ping_main(spec: &str) -> Result<String, BenchError> {
 pub(crate) fn pong_main(spec: &str) -> Result<String, BenchError> {
     let spec: CaseSpec = parse_spec("ipc-pong", spec)?;
     match (spec.transport, spec.path) {
-        (Transport::Iceoryx2, MsgPath::Command) => iox_pong::<Command>(&spec)?,
-        (Transport::Iceoryx2, MsgPath::Progress) => iox_pong::<Progress>(&spec)?,
+        (Transport::Iceoryx2, MsgPath::Command) => pong::<IoxEnd<Command>>(&spec)?,
+        (Transport::Iceoryx2, MsgPath::Progress) => pong::<IoxEnd<Progress>>(&spec)?,
         (Transport::UnixSocket, MsgPath::Command) => uds_pong::<Command>(&spec)?,
         (Transport::UnixSocket, MsgPath::Progress) => uds_pong::<Progress>(&spec)?,
+        (Transport::Iceoryx2Raw, MsgPath::Command) => pong::<RawEnd<Command>>(&spec)?,
+        (Transport::Iceoryx2Raw, MsgPath::Progress) => pong::<RawEnd<Progress>>(&spec)?,
     }
     Ok("{}".into())
 }
@@ -564,7 +606,19 @@ struct IoxEnd<M: Wire> {
     event: bool,
 }
 
-impl<M: Wire> IoxEnd<M> {
+/// One side of an iceoryx2 ping-pong: paracord's services or raw iceoryx2.
+trait End: Sized {
+    type Msg: Wire;
+    fn open(spec: &CaseSpec, me: &str, peer: &str) -> Result<Self, BenchError>;
+    fn send(&self, m: Self::Msg) -> Result<(), BenchError>;
+    /// The newest message that arrived (after waiting for a wake-up when
+    /// there is none, with event wake-ups), or None.
+    fn poll(&self, wait_for: Duration) -> Result<Option<Self::Msg>, BenchError>;
+}
+
+impl<M: Wire> End for IoxEnd<M> {
+    type Msg = M;
+
     fn open(spec: &CaseSpec, me: &str, peer: &str) -> Result<IoxEnd<M>, BenchError> {
         let node = ipc::node(&spec.fleet, &format!("bench-{me}"))?;
         let tx = Sender::new(M::service(&node, &spec.fleet, me)?, "bench message")?;
@@ -587,8 +641,6 @@ impl<M: Wire> IoxEnd<M> {
         Ok(())
     }
 
-    /// The newest message that arrived (after waiting for a wake-up when
-    /// there is none and `event`), or None.
     fn poll(&self, wait_for: Duration) -> Result<Option<M>, BenchError> {
         let mut got = None;
         self.rx.drain(|m| got = Some(m))?;
@@ -602,12 +654,12 @@ impl<M: Wire> IoxEnd<M> {
     }
 }
 
-fn iox_ping<M: Wire>(spec: &CaseSpec, h: &mut hdrhistogram::Histogram<u64>) -> Result<usize, BenchError> {
-    let end = IoxEnd::<M>::open(spec, "ping", "pong")?;
+fn ping<E: End>(spec: &CaseSpec, h: &mut hdrhistogram::Histogram<u64>) -> Result<usize, BenchError> {
+    let end = E::open(spec, "ping", "pong")?;
     // Handshake: say hello until the echo answers.
     let t = Instant::now();
     'hello: loop {
-        end.send(M::with_seq(HELLO))?;
+        end.send(E::Msg::with_seq(HELLO))?;
         let sent = Instant::now();
         while sent.elapsed() < Duration::from_millis(5) {
             if end
@@ -628,7 +680,7 @@ fn iox_ping<M: Wire>(spec: &CaseSpec, h: &mut hdrhistogram::Histogram<u64>) -> R
     for i in 1..=spec.warmup + spec.samples {
         pace(spec, start, i);
         let t0 = Instant::now();
-        end.send(M::with_seq(i))?;
+        end.send(E::Msg::with_seq(i))?;
         loop {
             if end
                 .poll(Duration::from_millis(100))?
@@ -647,14 +699,14 @@ fn iox_ping<M: Wire>(spec: &CaseSpec, h: &mut hdrhistogram::Histogram<u64>) -> R
             record(h, t0.elapsed());
         }
     }
-    end.send(M::with_seq(STOP))?;
+    end.send(E::Msg::with_seq(STOP))?;
     // Let the echo see the stop before this node (and its publisher) goes away.
     std::thread::sleep(Duration::from_millis(20));
-    Ok(M::BYTES)
+    Ok(E::Msg::BYTES)
 }
 
-fn iox_pong<M: Wire>(spec: &CaseSpec) -> Result<(), BenchError> {
-    let end = IoxEnd::<M>::open(spec, "pong", "ping")?;
+fn pong<E: End>(spec: &CaseSpec) -> Result<(), BenchError> {
+    let end = E::open(spec, "pong", "ping")?;
     let mut heard = Instant::now();
     loop {
         match end.poll(Duration::from_millis(100))? {
@@ -668,6 +720,122 @@ fn iox_pong<M: Wire>(spec: &CaseSpec) -> Result<(), BenchError> {
             }
             None => {}
         }
+    }
+}
+
+/// Raw iceoryx2, as its own ping-pong benchmark: a publish-subscribe
+/// service per direction with default settings and, with event wake-ups,
+/// an event service per direction.
+struct RawEnd<M: Wire> {
+    _node: Node<Svc>,
+    _services: (
+        publish_subscribe::PortFactory<Svc, M, ()>,
+        publish_subscribe::PortFactory<Svc, M, ()>,
+    ),
+    publisher: iceoryx2::port::publisher::Publisher<Svc, M, ()>,
+    subscriber: iceoryx2::port::subscriber::Subscriber<Svc, M, ()>,
+    /// With event wake-ups: the peer's event service's notifier and this
+    /// side's own listener (and the services they belong to).
+    events: Option<RawEvents>,
+}
+
+struct RawEvents {
+    _services: (
+        iceoryx2::service::port_factory::event::PortFactory<Svc>,
+        iceoryx2::service::port_factory::event::PortFactory<Svc>,
+    ),
+    notifier: iceoryx2::port::notifier::Notifier<Svc>,
+    listener: iceoryx2::port::listener::Listener<Svc>,
+}
+
+fn raw_err<E: std::fmt::Debug>(what: &'static str) -> impl FnOnce(E) -> BenchError {
+    move |e| BenchError::peer("bench peer (iceoryx2 raw)", format!("{what}: {e:?}"))
+}
+
+fn raw_name(spec: &CaseSpec, rest: &str) -> Result<ServiceName, BenchError> {
+    ServiceName::new(&format!("paracord/{}/raw/{rest}", spec.fleet)).map_err(raw_err("service name"))
+}
+
+impl<M: Wire> End for RawEnd<M> {
+    type Msg = M;
+
+    fn open(spec: &CaseSpec, me: &str, peer: &str) -> Result<Self, BenchError> {
+        let node = ipc::node(&spec.fleet, &format!("bench-raw-{me}"))?;
+        let pubsub = |side: &str| -> Result<publish_subscribe::PortFactory<Svc, M, ()>, BenchError> {
+            node.service_builder(&raw_name(spec, side)?)
+                .publish_subscribe::<M>()
+                .open_or_create()
+                .map_err(raw_err("opening a publish-subscribe service"))
+        };
+        let (mine, theirs) = (pubsub(me)?, pubsub(peer)?);
+        let publisher = mine
+            .publisher_builder()
+            .create()
+            .map_err(raw_err("creating the publisher"))?;
+        let subscriber = theirs
+            .subscriber_builder()
+            .create()
+            .map_err(raw_err("creating the subscriber"))?;
+        let events = if spec.wait == WaitMode::Event {
+            let event = |side: &str| {
+                node.service_builder(&raw_name(spec, &format!("{side}/event"))?)
+                    .event()
+                    .open_or_create()
+                    .map_err(raw_err("opening an event service"))
+            };
+            let (my_event, their_event) = (event(me)?, event(peer)?);
+            let listener = my_event
+                .listener_builder()
+                .create()
+                .map_err(raw_err("creating the listener"))?;
+            let notifier = their_event
+                .notifier_builder()
+                .create()
+                .map_err(raw_err("creating the notifier"))?;
+            Some(RawEvents {
+                _services: (my_event, their_event),
+                notifier,
+                listener,
+            })
+        } else {
+            None
+        };
+        Ok(RawEnd {
+            _node: node,
+            _services: (mine, theirs),
+            publisher,
+            subscriber,
+            events,
+        })
+    }
+
+    fn send(&self, m: M) -> Result<(), BenchError> {
+        self.publisher.send_copy(m).map_err(raw_err("sending"))?;
+        if let Some(ev) = &self.events {
+            ev.notifier.notify().map_err(raw_err("notifying"))?;
+        }
+        Ok(())
+    }
+
+    fn poll(&self, wait_for: Duration) -> Result<Option<M>, BenchError> {
+        let mut got = None;
+        while let Some(sample) = self.subscriber.receive().map_err(raw_err("receiving"))? {
+            got = Some(*sample.payload());
+        }
+        if got.is_none() {
+            if let Some(ev) = &self.events {
+                ev.listener
+                    .timed_wait(|_| {}, wait_for)
+                    .map_err(raw_err("waiting"))?;
+                if iceoryx2_bb_posix::signal::SignalHandler::termination_requested() {
+                    return Err(BenchError::peer("bench peer", "termination signal"));
+                }
+                while let Some(sample) = self.subscriber.receive().map_err(raw_err("receiving"))? {
+                    got = Some(*sample.payload());
+                }
+            }
+        }
+        Ok(got)
     }
 }
 
@@ -798,8 +966,8 @@ impl IpcResults {
             "{}; {} alternating rounds per case. Target: {}.\n\n",
             self.pinning, self.rounds, self.target
         ));
-        s.push_str("| message | rate | wait | iceoryx2 p50 | p99 | p99.9 | max | Unix socket p50 | p99 | p99.9 | max | socket p99 / iceoryx2 p99 | target |\n");
-        s.push_str("|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+        s.push_str("| message | rate | wait | iceoryx2 p50 | p99 | p99.9 | max | Unix socket p50 | p99 | p99.9 | max | iceoryx2 raw p50 | p99 | socket p99 / iceoryx2 p99 | target | iceoryx2 / raw, p50 and p99 (target ≤ 1.5) |\n");
+        s.push_str("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
         for c in &self.comparisons {
             let find = |t: Transport| {
                 self.cases
@@ -819,7 +987,7 @@ impl IpcResults {
                 )
             };
             s.push_str(&format!(
-                "| {} ({} B) | {} | {} | {} | {} | {} | {} |\n",
+                "| {} ({} B) | {} | {} | {} | {} | {} | {} | {} | ≥ {}: {} | {}, {} |\n",
                 match c.path {
                     MsgPath::Command => "command",
                     MsgPath::Progress => "progress",
@@ -829,8 +997,13 @@ impl IpcResults {
                 c.wait.label(),
                 f(&i.one_way),
                 f(&u.one_way),
+                fmt_ns(c.raw_p50_ns as f64),
+                fmt_ns(c.raw_p99_ns as f64),
                 fmt_ratio(c.p99_speedup),
-                if c.target_met { "met" } else { "missed" }
+                c.p99_target,
+                if c.p99_target_met { "met" } else { "missed" },
+                fmt_ratio(c.vs_raw_p50),
+                fmt_ratio(c.vs_raw_p99),
             ));
         }
         s.push('\n');
@@ -858,12 +1031,14 @@ impl IpcResults {
                         ("iceoryx2 p99".to_string(), c.iceoryx2_p99_ns as f64),
                         ("Unix socket p50".to_string(), c.unix_socket_p50_ns as f64),
                         ("Unix socket p99".to_string(), c.unix_socket_p99_ns as f64),
+                        ("iceoryx2 raw p50".to_string(), c.raw_p50_ns as f64),
+                        ("iceoryx2 raw p99".to_string(), c.raw_p99_ns as f64),
                     ],
                 )
             })
             .collect();
         report::bars_svg(
-            "One-way latency, iceoryx2 vs Unix socket (same run)",
+            "One-way latency: paracord's iceoryx2 services, a Unix socket, raw iceoryx2 (same run)",
             "one-way latency",
             &groups,
         )

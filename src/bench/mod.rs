@@ -45,7 +45,7 @@ pub const SPEC_ENV: &str = "PARACORD_BENCH_SPEC";
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub(crate) enum Suite {
-    /// Command and progress latency, iceoryx2 against a Unix socket.
+    /// Command and progress latency: paracord's iceoryx2 services against a Unix socket and raw iceoryx2.
     Ipc,
     /// The executor's decision on small and large tables.
     Lookup,

@@ -378,6 +378,9 @@ pub(crate) mod schema {
         Iceoryx2,
         /// A Unix domain stream socket.
         UnixSocket,
+        /// iceoryx2 used as its own ping-pong benchmark uses it (plain
+        /// publish-subscribe, an event service per direction): the reference.
+        Iceoryx2Raw,
     }
 
     impl From<&ipc_latency::Transport> for Transport {
@@ -385,6 +388,7 @@ pub(crate) mod schema {
             match t {
                 ipc_latency::Transport::Iceoryx2 => Transport::Iceoryx2,
                 ipc_latency::Transport::UnixSocket => Transport::UnixSocket,
+                ipc_latency::Transport::Iceoryx2Raw => Transport::Iceoryx2Raw,
             }
         }
     }
@@ -510,6 +514,21 @@ pub(crate) mod schema {
         unix_socket_p50_ns: u64,
         /// Whether iceoryx2's p99 is at most a fifth of the socket's.
         target_met: bool,
+        /// The socket p99 / iceoryx2 p99 that the performance issue asks for:
+        /// 1 with event wake-ups, 20 busy-polling.
+        p99_target: f64,
+        /// Whether `p99_speedup` reaches `p99_target`.
+        p99_target_met: bool,
+        /// iceoryx2 raw (its own ping-pong pattern) one-way p50.
+        raw_p50_ns: u64,
+        /// iceoryx2 raw one-way p99.
+        raw_p99_ns: u64,
+        /// paracord's services p50 / raw p50.
+        vs_raw_p50: f64,
+        /// paracord's services p99 / raw p99.
+        vs_raw_p99: f64,
+        /// Whether paracord's services are within 1.5× of raw at p50 and p99.
+        within_1_5x_of_raw: bool,
     }
 
     impl From<&ipc_latency::Comparison> for Comparison {
@@ -524,6 +543,13 @@ pub(crate) mod schema {
                 iceoryx2_p50_ns,
                 unix_socket_p50_ns,
                 target_met,
+                p99_target,
+                p99_target_met,
+                raw_p50_ns,
+                raw_p99_ns,
+                vs_raw_p50,
+                vs_raw_p99,
+                within_1_5x_of_raw,
             } = c;
             Comparison {
                 path: path.into(),
@@ -535,6 +561,13 @@ pub(crate) mod schema {
                 iceoryx2_p50_ns: *iceoryx2_p50_ns,
                 unix_socket_p50_ns: *unix_socket_p50_ns,
                 target_met: *target_met,
+                p99_target: *p99_target,
+                p99_target_met: *p99_target_met,
+                raw_p50_ns: *raw_p50_ns,
+                raw_p99_ns: *raw_p99_ns,
+                vs_raw_p50: *vs_raw_p50,
+                vs_raw_p99: *vs_raw_p99,
+                within_1_5x_of_raw: *within_1_5x_of_raw,
             }
         }
     }
