@@ -674,16 +674,27 @@ fn a_pose_topic_can_stand_for_odometry() {
     let value = json!({"header": {"stamp": {"sec": 1, "nanosec": 0}, "frame_id": "map"},
                        "pose": {"position": {"x": -1.0, "y": 0.02, "z": 0.0},
                                 "orientation": {"x": 0.0, "y": 0.0, "z": 0.0, "w": 1.0}}});
+    // A pose stream, as a localiser writes it (ten samples, 0.2 s apart):
+    // the tracker reads odometry best-effort, and a lone sample written the
+    // moment the writer has matched can reach the reader before the reader
+    // has matched the writer, and be dropped (seen once in a full CI run).
+    let value = value.to_string();
+    let mut args = vec!["--topic", "/r1/amcl_pose_stamped", "--type", "PoseStamped"];
+    for _ in 0..10 {
+        args.extend(["--value", &value]);
+    }
     let out = peer("publish.py")
+        .args(args)
         .args([
-            "--topic",
-            "/r1/amcl_pose_stamped",
-            "--type",
-            "PoseStamped",
-            "--value",
-            &value.to_string(),
+            "--interval",
+            "0.2",
+            "--timeout",
+            "30",
+            "--linger",
+            "1",
+            "--domain",
+            &d,
         ])
-        .args(["--timeout", "30", "--linger", "1", "--domain", &d])
         .deadline(Duration::from_secs(60))
         .run();
     out.assert_success();
