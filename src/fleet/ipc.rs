@@ -609,7 +609,7 @@ pub fn check_room_to_start(what: &str) -> Result<(), IpcError> {
 }
 
 /// Free bytes in `/dev/shm`, or `None` when they cannot be read.
-pub fn shm_free() -> Option<u64> {
+fn shm_free() -> Option<u64> {
     let fs = rustix::fs::statvfs(SHM_DIR).ok()?;
     Some(fs.f_bavail.saturating_mul(fs.f_frsize))
 }

@@ -172,6 +172,18 @@ impl<'c, const N: usize, const W: usize> Setup<'c, N, W> {
         }
     }
 
+    /// Odometer: steps the coordinates `c` of state s down to those of
+    /// state s - 1 (from state 0, robot 0's cell wraps; nothing reads it).
+    #[inline]
+    fn step_down(&self, c: &mut [usize; N]) {
+        let mut i = N - 1;
+        while i > 0 && c[i] == 0 {
+            c[i] = self.last[i];
+            i -= 1;
+        }
+        c[i] = c[i].wrapping_sub(1);
+    }
+
     /// At the joint state with coordinates `c`: `None` when two robots
     /// collide there, else the robots not yet at their goal (a bitmask) and
     /// the joint actions allowed.
@@ -380,16 +392,7 @@ fn one_thread<const N: usize, const W: usize>(
             break;
         }
         s -= 1;
-        // Odometer: step the coordinates down to state s.
-        let mut i = N - 1;
-        loop {
-            if c[i] > 0 {
-                c[i] -= 1;
-                break;
-            }
-            c[i] = setup.last[i];
-            i -= 1;
-        }
+        setup.step_down(&mut c);
     }
 
     finish_sweep(&mut offsets, &mut out);
@@ -488,6 +491,12 @@ impl<'w, const N: usize, const W: usize> Wave<'w, N, W> {
         }
     }
 
+    /// Unit `u`'s slot, locked (a thread that panicked while holding it
+    /// left nothing half-written: a slot is only ever replaced whole).
+    fn slot(&self, u: usize) -> std::sync::MutexGuard<'_, Option<Arc<Unit>>> {
+        self.slots[u].lock().unwrap_or_else(|p| p.into_inner())
+    }
+
     /// The unit holding state `s`.
     fn unit_of(&self, s: usize) -> usize {
         (s / self.slab) * self.per_slab + (s % self.slab) / self.size
@@ -498,7 +507,7 @@ impl<'w, const N: usize, const W: usize> Wave<'w, N, W> {
     fn wait_unit(&self, u: usize) -> Result<Arc<Unit>, Stop> {
         let mut spins = 0u32;
         loop {
-            if let Some(unit) = self.slots[u].lock().unwrap_or_else(|p| p.into_inner()).as_ref() {
+            if let Some(unit) = self.slot(u).as_ref() {
                 return Ok(unit.clone());
             }
             if self.abort.load(Ordering::Relaxed) {
@@ -589,13 +598,7 @@ impl<'w, const N: usize, const W: usize> Wave<'w, N, W> {
                             unit.entries.push_block(&kept, nongoal);
                         }
                     }
-                    // Odometer: step the coordinates down to state s - 1.
-                    let mut i = N - 1;
-                    while i > 0 && c[i] == 0 {
-                        c[i] = setup.last[i];
-                        i -= 1;
-                    }
-                    c[i] = c[i].wrapping_sub(1);
+                    setup.step_down(&mut c);
                 }
                 unit.starts.push(unit.entries.len() as u32);
                 let n = unit.entries.len() as u64;
@@ -603,9 +606,7 @@ impl<'w, const N: usize, const W: usize> Wave<'w, N, W> {
                 if now >= u32::MAX as u64 {
                     return Err(Stop::Failed(SolveError::TooManyEntries { entries: now }));
                 }
-                *self.slots[k * self.per_slab + j]
-                    .lock()
-                    .unwrap_or_else(|p| p.into_inner()) = Some(Arc::new(unit));
+                *self.slot(k * self.per_slab + j) = Some(Arc::new(unit));
                 unreported += hi - lo;
                 if unreported >= PROGRESS_CHUNK {
                     progress.inc(unreported as u64);
@@ -633,10 +634,7 @@ impl<'w, const N: usize, const W: usize> Wave<'w, N, W> {
                 std::thread::sleep(std::time::Duration::from_micros(200));
             }
             for j in (0..self.per_slab).rev() {
-                let taken = self.slots[k * self.per_slab + j]
-                    .lock()
-                    .unwrap_or_else(|p| p.into_inner())
-                    .take();
+                let taken = self.slot(k * self.per_slab + j).take();
                 let unit = taken.expect("a unit of a swept slab is there until collected");
                 let base = out.len() as u32;
                 for (at, start) in offsets[unit.lo..unit.hi]
