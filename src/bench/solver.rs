@@ -103,6 +103,7 @@ pub(crate) fn run(quick: bool) -> Result<SolverResults, BenchError> {
             let table_file =
                 std::env::temp_dir().join(format!("paracord-bench-solver-{}.table", std::process::id()));
             let mut last = None;
+            let mut table_bytes = 0;
             for _ in 0..runs {
                 let t = Instant::now();
                 drop(cspace::build(&scenario, 1, &Silent));
@@ -115,7 +116,7 @@ pub(crate) fn run(quick: bool) -> Result<SolverResults, BenchError> {
                 let written = crate::table::write_file(&table_file, built.parts());
                 write.push(t.elapsed().as_secs_f64());
                 let _ = std::fs::remove_file(&table_file);
-                written.map_err(BenchError::io(format!("writing {}", table_file.display())))?;
+                table_bytes = written.map_err(BenchError::io(format!("writing {}", table_file.display())))?;
                 end_to_end.push(built.cspace_seconds + built.solve_seconds + write[write.len() - 1]);
                 if let build::Space::FixedPaths(cs) = &built.space {
                     let t = Instant::now();
@@ -128,7 +129,6 @@ pub(crate) fn run(quick: bool) -> Result<SolverResults, BenchError> {
                 continue;
             };
             let states = built.meta.states;
-            let table_bytes = crate::table::to_bytes(built.parts()).len() as u64;
             // Clamped so a rate stays finite however coarse the clock.
             let (one, all, dp) = (median(one), median(all), median(dp).max(1e-9));
             let (dp_all, write, end_to_end) = (median(dp_all), median(write), median(end_to_end));
