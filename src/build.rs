@@ -2,9 +2,11 @@
 
 use std::time::Instant;
 
+pub mod groups;
+
 use crate::cspace::fixed_path::{self as cspace, CSpace, CspaceStats};
 use crate::cspace::roadmap::RoadmapSpace;
-use crate::model::scenario::{LossConvention, Scenario};
+use crate::model::scenario::{LossConvention, Scenario, MAX_STATES};
 use crate::progress::Progress;
 use crate::solver::navigation::NavSolution;
 use crate::solver::{self, Solution, SolveError};
@@ -26,6 +28,32 @@ pub enum Space {
     FixedPaths(CSpace),
     /// Roadmaps: each robot's cell graph, pairwise motion tables.
     Roadmaps(RoadmapSpace),
+}
+
+impl Space {
+    /// Joint states: the product of the robots' cell counts.
+    pub fn states(&self) -> u64 {
+        match self {
+            Space::FixedPaths(cs) => cs.states(),
+            Space::Roadmaps(rs) => rs.states(),
+        }
+    }
+
+    /// Cells of robot `robot`.
+    pub fn cells(&self, robot: usize) -> usize {
+        match self {
+            Space::FixedPaths(cs) => cs.robots[robot].len(),
+            Space::Roadmaps(rs) => rs.robots[robot].cells() as usize,
+        }
+    }
+
+    /// Robots.
+    pub fn robots(&self) -> usize {
+        match self {
+            Space::FixedPaths(cs) => cs.robots.len(),
+            Space::Roadmaps(rs) => rs.robots.len(),
+        }
+    }
 }
 
 /// What the DP produced: the complete sets of minimal strategies, or (for
@@ -174,34 +202,77 @@ impl Built {
     }
 }
 
-/// Builds the complete table of minimal strategies for a validated scenario.
+/// Builds the complete table of minimal strategies for a validated scenario:
+/// one table for the whole fleet. A fleet whose joint space is too large
+/// for one table is refused, naming its independent groups when it splits
+/// into several ([`groups::build_groups`] solves those group by group).
 pub fn build(
     scenario: &Scenario,
     options: BuildOptions,
     progress: &dyn Progress,
 ) -> Result<Built, SolveError> {
     let t0 = Instant::now();
-    let (space, t1, solution) = if scenario.is_roadmap() {
-        let rs = crate::cspace::roadmap::build(scenario, options.threads, progress);
-        let t1 = Instant::now();
-        let solution = match &scenario.objective {
-            None => Solved::Strategies(solver::roadmap::solve(&rs, scenario.loss, progress)?),
-            Some(weights) => {
-                Solved::Navigation(solver::navigation::solve(&rs, scenario.loss, weights, progress)?)
+    let space = space_of(scenario, options, progress)?;
+    let states = space.states();
+    if states > MAX_STATES {
+        let groups = groups::components(&space);
+        return Err(if groups.len() > 1 {
+            SolveError::SplitsIntoGroups {
+                groups: groups::names(scenario, &groups),
+                states,
             }
-        };
-        (Space::Roadmaps(rs), t1, solution)
+        } else {
+            SolveError::TooManyStates { states }
+        });
+    }
+    solve_in(scenario, space, options, progress, t0)
+}
+
+/// The coordination space of a validated scenario: every robot's cells and
+/// every pair's table.
+pub(crate) fn space_of(
+    scenario: &Scenario,
+    options: BuildOptions,
+    progress: &dyn Progress,
+) -> Result<Space, SolveError> {
+    if scenario.is_roadmap() {
+        Ok(Space::Roadmaps(crate::cspace::roadmap::build(
+            scenario,
+            options.threads,
+            progress,
+        )))
     } else if scenario.objective.is_some() {
-        return Err(SolveError::Unsupported(
+        Err(SolveError::Unsupported(
             "a navigation function needs robots on roadmaps or in free motion; these are on fixed paths"
                 .into(),
-        ));
+        ))
     } else {
         let cs = cspace::build(scenario, options.threads, progress)
             .map_err(|e| SolveError::Unsupported(e.to_string()))?;
-        let t1 = Instant::now();
-        let solution = Solved::Strategies(solver::fixed_path::solve(&cs, options.threads, progress)?);
-        (Space::FixedPaths(cs), t1, solution)
+        Ok(Space::FixedPaths(cs))
+    }
+}
+
+/// The DP over `space`, the coordination space of `scenario`, and the
+/// table's self-description; `t0` is when the build began.
+pub(crate) fn solve_in(
+    scenario: &Scenario,
+    space: Space,
+    options: BuildOptions,
+    progress: &dyn Progress,
+    t0: Instant,
+) -> Result<Built, SolveError> {
+    let t1 = Instant::now();
+    let solution = match &space {
+        Space::Roadmaps(rs) => match &scenario.objective {
+            None => Solved::Strategies(solver::roadmap::solve(rs, scenario.loss, progress)?),
+            Some(weights) => {
+                Solved::Navigation(solver::navigation::solve(rs, scenario.loss, weights, progress)?)
+            }
+        },
+        Space::FixedPaths(cs) => {
+            Solved::Strategies(solver::fixed_path::solve(cs, options.threads, progress)?)
+        }
     };
     let t2 = Instant::now();
     let (problem, cells): (ProblemKind, Vec<u32>) = match &space {
@@ -214,10 +285,7 @@ pub fn build(
             rs.robots.iter().map(|c| c.cells()).collect(),
         ),
     };
-    let states = match &space {
-        Space::FixedPaths(cs) => cs.states(),
-        Space::Roadmaps(rs) => rs.states(),
-    };
+    let states = space.states();
     let stats = match &space {
         Space::FixedPaths(cs) => cs.stats,
         Space::Roadmaps(rs) => rs.stats,

@@ -8,8 +8,8 @@
 pub mod output;
 mod ros;
 pub mod schema;
+mod solve;
 
-use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context, Result};
@@ -19,9 +19,9 @@ use serde::Serialize;
 use crate::build::{self, BuildOptions, Built};
 use crate::model::scenario::{self, CollisionModel, Scenario};
 use crate::progress::{Bar, Progress, Silent};
-use crate::table::select::{self, Walk};
-use crate::table::{self, TableBuf, TableView};
-use output::{InspectOutput, InspectRobot, SolveOutput, StrategyOutput};
+use crate::table::select;
+use crate::table::{self, TableBuf};
+use output::{InspectOutput, InspectRobot};
 
 /// Exit code for errors (bad input, I/O). Usage errors exit with 2 (clap).
 pub(crate) const EXIT_ERROR: i32 = 1;
@@ -335,7 +335,7 @@ pub(crate) fn run(cli: Cli) -> Result<i32> {
             from,
             weights,
             threads,
-        } => cmd_solve(&input, json, from.as_deref(), weights.as_deref(), threads),
+        } => solve::cmd_solve(&input, json, from.as_deref(), weights.as_deref(), threads),
         Command::Inspect { table, json } => cmd_inspect(&table, json),
         Command::Schema { output } => {
             match output {
@@ -688,7 +688,8 @@ fn cmd_build(
             (None, None) => anyhow::bail!("--weights {text}: not whole weights"),
         }
     }
-    let built = build_scenario(&scenario, threads, json)?;
+    let built =
+        build_scenario(&scenario, threads, json).with_context(|| scenario_file.display().to_string())?;
     let t = std::time::Instant::now();
     let bytes = table::write_file(output, built.parts())
         .with_context(|| format!("{}: cannot write the table", output.display()))?;
@@ -738,152 +739,6 @@ fn cmd_build(
         );
     }
     Ok(0)
-}
-
-fn parse_cells(text: &str) -> Result<Vec<u32>> {
-    text.split(',')
-        .map(|t| {
-            t.trim()
-                .parse::<u32>()
-                .map_err(|_| anyhow::anyhow!("--from: not a cell index: {:?} (expected e.g. 3,0,5)", t))
-        })
-        .collect()
-}
-
-fn cmd_solve(
-    input: &Path,
-    json: bool,
-    from: Option<&str>,
-    weights: Option<&str>,
-    threads: usize,
-) -> Result<i32> {
-    let progress = progress_for(json);
-    let loaded = crate::plot::load_input(input, threads, progress.as_ref())?;
-    let view = loaded.table.view();
-    let meta = view.meta();
-
-    let weights = match weights {
-        Some(t) => {
-            let w = select::parse_weights(t).map_err(|e| anyhow::anyhow!("--weights {t}: {e}"))?;
-            select::check_weights(&w, view.robots()).map_err(|e| anyhow::anyhow!("--weights {t}: {e}"))?;
-            if let Some(built) = view.navigation() {
-                if w != meta.weights {
-                    bail!(
-                        "--weights {t}: {} is a navigation function built for weights {built:?}; rebuild it with `paracord build --weights {t}`, or build the Pareto table to choose by any weights",
-                        input.display()
-                    );
-                }
-            }
-            w
-        }
-        None => meta.weights.clone(),
-    };
-    let from_cells = match from {
-        Some(t) => parse_cells(t)?,
-        None => view.cells(view.start_state()),
-    };
-    let state = view.state_index(&from_cells).context("--from")?;
-    let walks = select::all_from(&view, state)?;
-    if walks.is_empty() {
-        if let Some((a, b)) = colliding_pair(&view, &from_cells) {
-            bail!(
-                "--from {}: robots {} and {} overlap in that joint state",
-                from.unwrap_or("start"),
-                meta.robots[a].name,
-                meta.robots[b].name
-            );
-        }
-    }
-    let selected = select::select(&view, state, &weights)?.map(|e| e as usize);
-    let out = SolveOutput {
-        scenario: meta.scenario.clone(),
-        robots: meta.robots.iter().map(|r| r.name.clone()).collect(),
-        dt: meta.dt,
-        collision_model: meta.collision_model,
-        from: from_cells.clone(),
-        weights: weights.clone(),
-        selected,
-        strategies: walks.iter().map(|w| strategy_output(&view, w)).collect(),
-    };
-    if out.strategies.is_empty() {
-        eprintln!(
-            "{}: no collision-free plan takes every robot to its goal from joint state {:?}",
-            input.display(),
-            from_cells
-        );
-    }
-    let stdout = std::io::stdout();
-    let mut lock = stdout.lock();
-    if json {
-        serde_json::to_writer_pretty(&mut lock, &out)?;
-        writeln!(lock)?;
-    } else {
-        writeln!(
-            lock,
-            "{}: {} robots ({}), dt {} s, {}; {} minimal strategies from {:?}",
-            out.scenario,
-            out.robots.len(),
-            out.robots.join(", "),
-            out.dt,
-            out.collision_model,
-            out.strategies.len(),
-            out.from
-        )?;
-        for (k, s) in out.strategies.iter().enumerate() {
-            let mark = if Some(k) == selected {
-                format!("  <- selected by weights {weights:?}")
-            } else {
-                String::new()
-            };
-            writeln!(
-                lock,
-                "  {k:>3}  losses {:?}  weighted {}  stages {}{mark}",
-                s.losses,
-                crate::model::pareto::weighted(&s.losses, &weights),
-                s.cells.len().saturating_sub(1)
-            )?;
-        }
-    }
-    Ok(0)
-}
-
-/// The first pair of robots whose bodies overlap at these cells, from the
-/// shapes and poses the table records.
-fn colliding_pair(view: &TableView<'_>, cells: &[u32]) -> Option<(usize, usize)> {
-    let robots = &view.meta().robots;
-    let shapes: Vec<_> = robots.iter().map(|r| r.shape.shape().ok()).collect();
-    let pose = |i: usize| {
-        let [x, y, theta] = view.pose(i, cells[i]);
-        crate::model::geometry::Pose { x, y, theta }
-    };
-    for a in 0..robots.len() {
-        for b in a + 1..robots.len() {
-            if let (Some(sa), Some(sb)) = (&shapes[a], &shapes[b]) {
-                if !crate::model::geometry::static_clear(sa, &pose(a), sb, &pose(b)) {
-                    return Some((a, b));
-                }
-            }
-        }
-    }
-    None
-}
-
-fn strategy_output(view: &TableView<'_>, w: &Walk) -> StrategyOutput {
-    let cells: Vec<Vec<u32>> = w.states.iter().map(|s| view.cells(*s)).collect();
-    let poses = cells
-        .iter()
-        .map(|c| {
-            c.iter()
-                .enumerate()
-                .map(|(i, &cell)| view.pose(i, cell))
-                .collect()
-        })
-        .collect();
-    StrategyOutput {
-        losses: w.losses.clone(),
-        cells,
-        poses,
-    }
 }
 
 fn cmd_inspect(file: &Path, json: bool) -> Result<i32> {

@@ -32,7 +32,31 @@ pub(crate) struct SolveOutput {
     #[schemars(with = "usize")]
     pub selected: Option<usize>,
     /// The minimal strategies, ascending by losses (empty when no
-    /// collision-free plan takes every robot to its goal).
+    /// collision-free plan takes every robot to its goal). For a fleet of
+    /// several groups: the one joint plan the groups' selected strategies
+    /// make.
+    pub strategies: Vec<StrategyOutput>,
+    /// For a fleet that splits into several groups: each group's robots and
+    /// minimal strategies (absent for a fleet that is one group).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub groups: Option<Vec<GroupOutput>>,
+}
+
+/// One group of a fleet of several groups, as `solve --json` prints it.
+#[derive(Debug, Serialize, JsonSchema)]
+pub(crate) struct GroupOutput {
+    /// The group's robots, by name, in scenario order.
+    pub robots: Vec<String>,
+    /// Whether the group is an independent component of the fleet (its
+    /// strategies are exactly those it has alone).
+    pub exact: bool,
+    /// Index into `strategies` of the one the group's weights select (absent when there are none).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    #[schemars(with = "usize")]
+    pub selected: Option<usize>,
+    /// The group's minimal strategies from its robots' cells, ascending by
+    /// losses; `losses`, `cells` and `poses` list the group's robots in the
+    /// order of `robots`.
     pub strategies: Vec<StrategyOutput>,
 }
 

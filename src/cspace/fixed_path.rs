@@ -106,9 +106,12 @@ pub struct CSpace {
 }
 
 impl CSpace {
-    /// Joint states: the product of the robots' cell counts.
+    /// Joint states: the product of the robots' cell counts (saturating:
+    /// a fleet of many robots may have more than a `u64` counts).
     pub fn states(&self) -> u64 {
-        self.robots.iter().map(|r| r.len() as u64).product()
+        self.robots
+            .iter()
+            .fold(1u64, |s, r| s.saturating_mul(r.len() as u64))
     }
 
     /// The table of pair (i, j), i < j.

@@ -473,6 +473,25 @@ pub struct Scenario {
 }
 
 impl Scenario {
+    /// The scenario cut down to `robots` (indices, ascending): their robots,
+    /// weights and objective, everything else as it is (name and hash
+    /// included, so a group's table names the fleet's scenario).
+    pub fn subset(&self, robots: &[usize]) -> Scenario {
+        Scenario {
+            name: self.name.clone(),
+            dt: self.dt,
+            collision_model: self.collision_model,
+            robots: robots.iter().map(|&r| self.robots[r].clone()).collect(),
+            loss: self.loss,
+            weights: robots.iter().map(|&r| self.weights[r]).collect(),
+            objective: self
+                .objective
+                .as_ref()
+                .map(|w| robots.iter().map(|&r| w[r]).collect()),
+            hash: self.hash,
+        }
+    }
+
     /// Whether this is a roadmap scenario (some robot moves on a roadmap;
     /// fixed-path robots then take part as one-edge roadmaps).
     pub(crate) fn is_roadmap(&self) -> bool {
@@ -830,6 +849,7 @@ pub(crate) fn validate(label: &str, raw: &ScenarioFile) -> Result<Scenario, Scen
     if problems.is_empty() && !any_free {
         // Size of the coordination space, before any geometry is computed.
         let mut states: u64 = 1;
+        let mut counts: Vec<u64> = Vec::with_capacity(robots.len());
         for (i, r) in robots.iter().enumerate() {
             let (cells, field) = match &r.route {
                 Route::Path(p) => (
@@ -859,8 +879,15 @@ pub(crate) fn validate(label: &str, raw: &ScenarioFile) -> Result<Scenario, Scen
                 );
             }
             states = states.saturating_mul(cells.saturating_add(1));
+            counts.push(cells.saturating_add(1));
         }
-        if states > MAX_STATES {
+        // A fleet larger than one table may still split into independent
+        // groups, which only its pairwise tables tell (the build decides,
+        // build::groups); a pair larger than a table is refused here, since
+        // its pairwise table alone would be that large.
+        let pair_too_large = (0..counts.len())
+            .any(|a| (a + 1..counts.len()).any(|b| counts[a].saturating_mul(counts[b]) > MAX_STATES));
+        if states > MAX_STATES && (pair_too_large || robots.len() < 2) {
             bad(&mut problems,
                 "robots".into(),
                 format!(

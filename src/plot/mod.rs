@@ -235,8 +235,13 @@ pub enum InputError {
     #[error(transparent)]
     Scenario(#[from] ScenarioError),
     /// The scenario could not be solved.
-    #[error(transparent)]
-    Solve(#[from] SolveError),
+    #[error("{file}: {error}")]
+    Solve {
+        /// File name.
+        file: String,
+        /// Why.
+        error: SolveError,
+    },
     /// The input is a bad table file (or the freshly built table is).
     #[error(transparent)]
     TableFile(#[from] TableFileError),
@@ -247,7 +252,7 @@ impl From<InputError> for PlotError {
         match e {
             InputError::Read { file, error } => PlotError::Read { file, error },
             InputError::Scenario(e) => PlotError::Scenario(e),
-            InputError::Solve(e) => PlotError::Solve(e),
+            InputError::Solve { error, .. } => PlotError::Solve(error),
             InputError::TableFile(e) => PlotError::TableFile(e),
         }
     }
@@ -303,7 +308,12 @@ impl InputKind {
             }),
             InputKind::Scenario => {
                 let sc = scenario::load(input)?;
-                let built = build::build(&sc, BuildOptions { threads }, progress)?;
+                let built = build::build(&sc, BuildOptions { threads }, progress).map_err(|error| {
+                    InputError::Solve {
+                        file: input.display().to_string(),
+                        error,
+                    }
+                })?;
                 let table = TableBuf::from_bytes(table::to_bytes(built.parts())).map_err(|error| {
                     TableFileError::Invalid {
                         file: input.display().to_string(),

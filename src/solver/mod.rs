@@ -65,6 +65,42 @@ pub enum SolveError {
         /// Robots in the scenario.
         robots: usize,
     },
+    /// The joint space is larger than one table holds.
+    #[error(
+        "robots: the coordination space has {states} joint states; at most {limit} are supported (raise dt or shorten paths)",
+        limit = crate::model::scenario::MAX_STATES
+    )]
+    TooManyStates {
+        /// Joint states.
+        states: u64,
+    },
+    /// Robots that meet form one group, and its joint space is larger than
+    /// one table holds.
+    #[error(
+        "robots: {} meet, so they form one group, and its coordination space has {states} joint states; at most {limit} are supported (raise dt, shorten their paths, or keep them apart)",
+        .robots.join(", "),
+        limit = crate::model::scenario::MAX_STATES
+    )]
+    GroupTooLarge {
+        /// The group's robots, by name.
+        robots: Vec<String>,
+        /// Its joint states.
+        states: u64,
+    },
+    /// The fleet splits into independent groups, but one table for the
+    /// whole fleet would be larger than a table holds.
+    #[error(
+        "robots: the fleet splits into {} independent groups ({}), but one table for the whole fleet would have {states} joint states, more than the {limit} a table holds; solve it group by group (`paracord solve`)",
+        .groups.len(),
+        list_groups(.groups),
+        limit = crate::model::scenario::MAX_STATES
+    )]
+    SplitsIntoGroups {
+        /// Each group's robots, by name.
+        groups: Vec<Vec<String>>,
+        /// Joint states of the whole fleet.
+        states: u64,
+    },
     /// More entries than a table can index.
     #[error("the table would hold more than {entries} entries, more than a table can index")]
     TooManyEntries {
@@ -79,4 +115,13 @@ pub enum SolveError {
         /// Its strategy count.
         count: usize,
     },
+}
+
+/// Groups of robots as a message names them: `[r0, r1], [r2]`.
+fn list_groups(groups: &[Vec<String>]) -> String {
+    groups
+        .iter()
+        .map(|g| format!("[{}]", g.join(", ")))
+        .collect::<Vec<_>>()
+        .join(", ")
 }

@@ -1,0 +1,200 @@
+//! Independent groups (docs/design.md, "Groups"): robots whose motions never
+//! collide are separate problems. The interaction graph joins robots i and
+//! j when any pair of their motions collides, as their pairwise table
+//! records it; each connected component is solved on its own, exactly as if
+//! it were alone, and the fleet's Pareto set is the product of the groups'
+//! sets (every loss belongs to one group, so no group's choice constrains
+//! another's).
+
+use std::time::Instant;
+
+use super::{solve_in, space_of, BuildOptions, Built, Space};
+use crate::cspace::fixed_path::{CSpace, BOTH_MOVE, I_MOVES, J_MOVES, STATE_FREE};
+use crate::cspace::roadmap::RoadmapSpace;
+use crate::model::scenario::{Scenario, MAX_STATES};
+use crate::progress::Progress;
+use crate::solver::SolveError;
+
+/// One independent group of a fleet, solved alone.
+#[derive(Debug)]
+pub struct Group {
+    /// The group's robots: indices into the scenario's robots, ascending.
+    pub robots: Vec<usize>,
+    /// The group's table, built from the scenario cut down to these robots
+    /// ([`Scenario::subset`]): its robot k is the scenario's `robots[k]`.
+    pub built: Built,
+}
+
+/// Whether robots `i` and `j` (i < j) of `space` interact: some joint state
+/// of the two has their bodies overlapping, or some pair of their motions
+/// collides.
+pub fn interacts(space: &Space, i: usize, j: usize) -> bool {
+    match space {
+        Space::FixedPaths(cs) => fixed_paths_interact(cs, i, j),
+        // Motion-pair bits start set and are cleared where a pair collides
+        // (the padding past the last pair stays set).
+        Space::Roadmaps(rs) => rs.pair(i, j).bits.iter().any(|w| *w != u64::MAX),
+    }
+}
+
+fn fixed_paths_interact(cs: &CSpace, i: usize, j: usize) -> bool {
+    let pair = cs.pair(i, j);
+    let (last_i, last_j) = (cs.robots[i].last as usize, cs.robots[j].last as usize);
+    pair.bits.chunks(pair.cols).enumerate().any(|(ci, row)| {
+        row.iter().enumerate().any(|(cj, &bits)| {
+            // What the table holds for two robots that never meet: the state
+            // free, and every move that exists free.
+            let mut clear = STATE_FREE;
+            if ci < last_i {
+                clear |= I_MOVES;
+            }
+            if cj < last_j {
+                clear |= J_MOVES;
+            }
+            if ci < last_i && cj < last_j {
+                clear |= BOTH_MOVE;
+            }
+            bits != clear
+        })
+    })
+}
+
+/// The connected components of the interaction graph: each a list of robot
+/// indices, ascending; the components ordered by their first robot.
+pub fn components(space: &Space) -> Vec<Vec<usize>> {
+    let n = space.robots();
+    // Each robot's component label: the smallest robot it is joined to so far.
+    let mut label: Vec<usize> = (0..n).collect();
+    fn root(label: &mut [usize], mut r: usize) -> usize {
+        while label[r] != r {
+            label[r] = label[label[r]];
+            r = label[r];
+        }
+        r
+    }
+    for i in 0..n {
+        for j in i + 1..n {
+            if interacts(space, i, j) {
+                let (a, b) = (root(&mut label, i), root(&mut label, j));
+                let (low, high) = (a.min(b), a.max(b));
+                label[high] = low;
+            }
+        }
+    }
+    let mut groups: Vec<Vec<usize>> = Vec::new();
+    let mut group_of_root = vec![usize::MAX; n];
+    for r in 0..n {
+        let top = root(&mut label, r);
+        if group_of_root[top] == usize::MAX {
+            group_of_root[top] = groups.len();
+            groups.push(Vec::new());
+        }
+        groups[group_of_root[top]].push(r);
+    }
+    groups
+}
+
+/// The groups' robots by name.
+pub(crate) fn names(scenario: &Scenario, groups: &[Vec<usize>]) -> Vec<Vec<String>> {
+    groups
+        .iter()
+        .map(|g| g.iter().map(|&r| scenario.robots[r].name.clone()).collect())
+        .collect()
+}
+
+/// Builds a fleet group by group: the coordination space once, its
+/// independent groups ([`components`]), then one table per group. A fleet
+/// that is one group gets the same table as [`super::build`]. A scenario
+/// with an `objective` (one weighted navigation function for the whole
+/// fleet) is not split.
+///
+/// A group whose own joint space is larger than a table holds is refused,
+/// naming its robots.
+pub fn build_groups(
+    scenario: &Scenario,
+    options: BuildOptions,
+    progress: &dyn Progress,
+) -> Result<Vec<Group>, SolveError> {
+    let t0 = Instant::now();
+    let space = space_of(scenario, options, progress)?;
+    let groups = match scenario.objective {
+        Some(_) => vec![(0..space.robots()).collect()],
+        None => components(&space),
+    };
+    if groups.len() == 1 {
+        let states = space.states();
+        if states > MAX_STATES {
+            return Err(SolveError::TooManyStates { states });
+        }
+        let robots = groups.into_iter().next().unwrap_or_default();
+        let built = solve_in(scenario, space, options, progress, t0)?;
+        return Ok(vec![Group { robots, built }]);
+    }
+    for g in &groups {
+        let states = g
+            .iter()
+            .fold(1u64, |s, &r| s.saturating_mul(space.cells(r) as u64));
+        if states > MAX_STATES {
+            return Err(SolveError::GroupTooLarge {
+                robots: g.iter().map(|&r| scenario.robots[r].name.clone()).collect(),
+                states,
+            });
+        }
+    }
+    let mut built = Vec::with_capacity(groups.len());
+    for robots in groups {
+        let t0 = Instant::now();
+        let sub = space.restrict(&robots);
+        let group = solve_in(&scenario.subset(&robots), sub, options, progress, t0)?;
+        built.push(Group { robots, built: group });
+    }
+    Ok(built)
+}
+
+impl Space {
+    /// The coordination space of `robots` alone (indices ascending): their
+    /// cells and the tables of their pairs, as a build of the scenario cut
+    /// down to them would compute. The counts of collision checks are not
+    /// split by pair, so the restriction reports none.
+    pub(crate) fn restrict(&self, robots: &[usize]) -> Space {
+        let pairs_of = |n: usize| {
+            let mut pairs = Vec::new();
+            for a in 0..n {
+                for b in a + 1..n {
+                    pairs.push((a, b));
+                }
+            }
+            pairs
+        };
+        match self {
+            Space::FixedPaths(cs) => Space::FixedPaths(CSpace {
+                model: cs.model,
+                robots: robots.iter().map(|&r| cs.robots[r].clone()).collect(),
+                pairs: pairs_of(robots.len())
+                    .into_iter()
+                    .map(|(a, b)| {
+                        let mut t = cs.pair(robots[a], robots[b]).clone();
+                        (t.i, t.j) = (a, b);
+                        t
+                    })
+                    .collect(),
+                stats: Default::default(),
+            }),
+            Space::Roadmaps(rs) => Space::Roadmaps(RoadmapSpace {
+                model: rs.model,
+                robots: robots.iter().map(|&r| rs.robots[r].clone()).collect(),
+                goal_sets: robots.iter().map(|&r| rs.goal_sets[r].clone()).collect(),
+                pairs: pairs_of(robots.len())
+                    .into_iter()
+                    .map(|(a, b)| {
+                        let mut t = rs.pair(robots[a], robots[b]).clone();
+                        (t.i, t.j) = (a, b);
+                        t
+                    })
+                    .collect(),
+                reach: robots.iter().map(|&r| rs.reach[r]).collect(),
+                stats: Default::default(),
+            }),
+        }
+    }
+}

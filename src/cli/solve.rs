@@ -1,0 +1,381 @@
+//! `paracord solve`: the minimal strategies from one joint state, of one
+//! table, or of each independent group of a fleet (docs/reference.md,
+//! "Fleets of several groups").
+
+use std::io::Write;
+use std::path::Path;
+
+use anyhow::{bail, Context, Result};
+
+use super::output::{GroupOutput, SolveOutput, StrategyOutput};
+use super::progress_for;
+use crate::build::groups::{build_groups, Group};
+use crate::build::{BuildOptions, Built};
+use crate::model::scenario::{self, Scenario};
+use crate::plot::InputKind;
+use crate::table::select::{self, Walk};
+use crate::table::{self, TableBuf, TableFileError, TableView};
+
+pub(super) fn parse_cells(text: &str) -> Result<Vec<u32>> {
+    text.split(',')
+        .map(|t| {
+            t.trim()
+                .parse::<u32>()
+                .map_err(|_| anyhow::anyhow!("--from: not a cell index: {:?} (expected e.g. 3,0,5)", t))
+        })
+        .collect()
+}
+
+/// `paracord solve`: a scenario is built here, group by group when it
+/// splits into independent groups; a table file is read as it is (one
+/// table, one group).
+pub(super) fn cmd_solve(
+    input: &Path,
+    json: bool,
+    from: Option<&str>,
+    weights: Option<&str>,
+    threads: usize,
+) -> Result<i32> {
+    let progress = progress_for(json);
+    let table = match InputKind::of(input)? {
+        InputKind::Table => TableBuf::load(input)?,
+        InputKind::Scenario => {
+            let sc = scenario::load(input)?;
+            let mut groups = build_groups(&sc, BuildOptions { threads }, progress.as_ref())
+                .map_err(|e| anyhow::anyhow!("{}: {e}", input.display()))?;
+            if groups.len() > 1 {
+                return solve_groups(&sc, &groups, json, from, weights);
+            }
+            let built = groups.remove(0).built;
+            table_of(input, &built)?
+        }
+    };
+    solve_table(input, &table, json, from, weights)
+}
+
+/// A freshly built table, verified as a file's would be.
+fn table_of(input: &Path, built: &Built) -> Result<TableBuf> {
+    TableBuf::from_bytes(table::to_bytes(built.parts())).map_err(|error| {
+        TableFileError::Invalid {
+            file: input.display().to_string(),
+            error,
+        }
+        .into()
+    })
+}
+
+/// The minimal strategies of one table.
+fn solve_table(
+    input: &Path,
+    table: &TableBuf,
+    json: bool,
+    from: Option<&str>,
+    weights: Option<&str>,
+) -> Result<i32> {
+    let view = table.view();
+    let meta = view.meta();
+
+    let weights = match weights {
+        Some(t) => {
+            let w = select::parse_weights(t).map_err(|e| anyhow::anyhow!("--weights {t}: {e}"))?;
+            select::check_weights(&w, view.robots()).map_err(|e| anyhow::anyhow!("--weights {t}: {e}"))?;
+            if let Some(built) = view.navigation() {
+                if w != meta.weights {
+                    bail!(
+                        "--weights {t}: {} is a navigation function built for weights {built:?}; rebuild it with `paracord build --weights {t}`, or build the Pareto table to choose by any weights",
+                        input.display()
+                    );
+                }
+            }
+            w
+        }
+        None => meta.weights.clone(),
+    };
+    let from_cells = match from {
+        Some(t) => parse_cells(t)?,
+        None => view.cells(view.start_state()),
+    };
+    let state = view.state_index(&from_cells).context("--from")?;
+    let walks = select::all_from(&view, state)?;
+    if walks.is_empty() {
+        if let Some((a, b)) = colliding_pair(&view, &from_cells) {
+            bail!(
+                "--from {}: robots {} and {} overlap in that joint state",
+                from.unwrap_or("start"),
+                meta.robots[a].name,
+                meta.robots[b].name
+            );
+        }
+    }
+    let selected = select::select(&view, state, &weights)?.map(|e| e as usize);
+    let out = SolveOutput {
+        scenario: meta.scenario.clone(),
+        robots: meta.robots.iter().map(|r| r.name.clone()).collect(),
+        dt: meta.dt,
+        collision_model: meta.collision_model,
+        from: from_cells.clone(),
+        weights: weights.clone(),
+        selected,
+        strategies: walks.iter().map(|w| strategy_output(&view, w)).collect(),
+        groups: None,
+    };
+    if out.strategies.is_empty() {
+        eprintln!(
+            "{}: no collision-free plan takes every robot to its goal from joint state {:?}",
+            input.display(),
+            from_cells
+        );
+    }
+    let stdout = std::io::stdout();
+    let mut lock = stdout.lock();
+    if json {
+        serde_json::to_writer_pretty(&mut lock, &out)?;
+        writeln!(lock)?;
+    } else {
+        writeln!(
+            lock,
+            "{}: {} robots ({}), dt {} s, {}; {} minimal strategies from {:?}",
+            out.scenario,
+            out.robots.len(),
+            out.robots.join(", "),
+            out.dt,
+            out.collision_model,
+            out.strategies.len(),
+            out.from
+        )?;
+        for (k, s) in out.strategies.iter().enumerate() {
+            let mark = if Some(k) == selected {
+                format!("  <- selected by weights {weights:?}")
+            } else {
+                String::new()
+            };
+            writeln!(
+                lock,
+                "  {k:>3}  losses {:?}  weighted {}  stages {}{mark}",
+                s.losses,
+                crate::model::pareto::weighted(&s.losses, &weights),
+                s.cells.len().saturating_sub(1)
+            )?;
+        }
+    }
+    Ok(0)
+}
+
+/// The first pair of robots whose bodies overlap at these cells, from the
+/// shapes and poses the table records.
+fn colliding_pair(view: &TableView<'_>, cells: &[u32]) -> Option<(usize, usize)> {
+    let robots = &view.meta().robots;
+    let shapes: Vec<_> = robots.iter().map(|r| r.shape.shape().ok()).collect();
+    let pose = |i: usize| {
+        let [x, y, theta] = view.pose(i, cells[i]);
+        crate::model::geometry::Pose { x, y, theta }
+    };
+    for a in 0..robots.len() {
+        for b in a + 1..robots.len() {
+            if let (Some(sa), Some(sb)) = (&shapes[a], &shapes[b]) {
+                if !crate::model::geometry::static_clear(sa, &pose(a), sb, &pose(b)) {
+                    return Some((a, b));
+                }
+            }
+        }
+    }
+    None
+}
+
+fn strategy_output(view: &TableView<'_>, w: &Walk) -> StrategyOutput {
+    let cells: Vec<Vec<u32>> = w.states.iter().map(|s| view.cells(*s)).collect();
+    let poses = cells
+        .iter()
+        .map(|c| {
+            c.iter()
+                .enumerate()
+                .map(|(i, &cell)| view.pose(i, cell))
+                .collect()
+        })
+        .collect();
+    StrategyOutput {
+        losses: w.losses.clone(),
+        cells,
+        poses,
+    }
+}
+
+/// One group's answer: its strategies from its part of the joint state, and
+/// the one its robots' weights select.
+struct GroupAnswer {
+    out: GroupOutput,
+    /// The selected strategy's cells, per stage boundary, one per robot of the group.
+    cells: Option<Vec<Vec<u32>>>,
+}
+
+/// The minimal strategies of a fleet of several independent groups, group by
+/// group, and the joint plan their selected strategies make.
+fn solve_groups(
+    sc: &Scenario,
+    groups: &[Group],
+    json: bool,
+    from: Option<&str>,
+    weights: Option<&str>,
+) -> Result<i32> {
+    let n = sc.robots.len();
+    let weights = match weights {
+        Some(t) => {
+            let w = select::parse_weights(t).map_err(|e| anyhow::anyhow!("--weights {t}: {e}"))?;
+            select::check_weights(&w, n).map_err(|e| anyhow::anyhow!("--weights {t}: {e}"))?;
+            w
+        }
+        None => sc.weights.clone(),
+    };
+    let from_cells = match from {
+        Some(t) => {
+            let cells = parse_cells(t)?;
+            if cells.len() != n {
+                bail!(
+                    "--from {t}: gives {} cells, the fleet has {n} robots (one cell per robot)",
+                    cells.len()
+                );
+            }
+            Some(cells)
+        }
+        None => None,
+    };
+    let mut answers = Vec::with_capacity(groups.len());
+    // The fleet's joint state: each robot's cell, from its group.
+    let mut start = vec![0u32; n];
+    for g in groups {
+        let table = TableBuf::from_bytes(table::to_bytes(g.built.parts()))?;
+        let view = table.view();
+        let cells: Vec<u32> = match &from_cells {
+            Some(all) => g.robots.iter().map(|&r| all[r]).collect(),
+            None => view.cells(view.start_state()),
+        };
+        for (&r, &c) in g.robots.iter().zip(&cells) {
+            start[r] = c;
+        }
+        let state = view.state_index(&cells).context("--from")?;
+        let walks = select::all_from(&view, state)?;
+        if walks.is_empty() {
+            if let Some((a, b)) = colliding_pair(&view, &cells) {
+                bail!(
+                    "--from {}: robots {} and {} overlap in that joint state",
+                    from.unwrap_or("start"),
+                    sc.robots[g.robots[a]].name,
+                    sc.robots[g.robots[b]].name
+                );
+            }
+        }
+        let group_weights: Vec<f64> = g.robots.iter().map(|&r| weights[r]).collect();
+        let selected = select::select(&view, state, &group_weights)?.map(|e| e as usize);
+        let strategies: Vec<StrategyOutput> = walks.iter().map(|w| strategy_output(&view, w)).collect();
+        answers.push(GroupAnswer {
+            cells: selected.map(|k| strategies[k].cells.clone()),
+            out: GroupOutput {
+                robots: g.robots.iter().map(|&r| sc.robots[r].name.clone()).collect(),
+                exact: true,
+                selected,
+                strategies,
+            },
+        });
+    }
+    let joint = joint_plan(groups, &answers, n);
+    let out = SolveOutput {
+        scenario: sc.name.clone(),
+        robots: sc.robots.iter().map(|r| r.name.clone()).collect(),
+        dt: sc.dt,
+        collision_model: sc.collision_model,
+        from: start.clone(),
+        weights: weights.clone(),
+        selected: joint.as_ref().map(|_| 0),
+        strategies: joint.into_iter().collect(),
+        groups: Some(answers.into_iter().map(|a| a.out).collect()),
+    };
+    let groups_out = out.groups.as_deref().unwrap_or_default();
+    for g in groups_out.iter().filter(|g| g.strategies.is_empty()) {
+        eprintln!(
+            "{}: no collision-free plan takes robots {} to their goals from their cells in joint state {:?}",
+            sc.name,
+            g.robots.join(", "),
+            start
+        );
+    }
+    let stdout = std::io::stdout();
+    let mut lock = stdout.lock();
+    if json {
+        serde_json::to_writer_pretty(&mut lock, &out)?;
+        writeln!(lock)?;
+        return Ok(0);
+    }
+    writeln!(
+        lock,
+        "{}: {} robots in {} independent groups, dt {} s, {}; from {:?}",
+        out.scenario,
+        out.robots.len(),
+        groups_out.len(),
+        out.dt,
+        out.collision_model,
+        out.from
+    )?;
+    for g in groups_out {
+        writeln!(
+            lock,
+            "  group {}: {} minimal strategies",
+            g.robots.join(", "),
+            g.strategies.len()
+        )?;
+        let w: Vec<f64> = g
+            .robots
+            .iter()
+            .map(|name| weights[out.robots.iter().position(|r| r == name).unwrap_or(0)])
+            .collect();
+        for (k, s) in g.strategies.iter().enumerate() {
+            let mark = if Some(k) == g.selected {
+                format!("  <- selected by weights {w:?}")
+            } else {
+                String::new()
+            };
+            writeln!(
+                lock,
+                "    {k:>3}  losses {:?}  weighted {}  stages {}{mark}",
+                s.losses,
+                crate::model::pareto::weighted(&s.losses, &w),
+                s.cells.len().saturating_sub(1)
+            )?;
+        }
+    }
+    if let Some(s) = out.strategies.first() {
+        writeln!(
+            lock,
+            "  the selected joint plan: losses {:?}  stages {}",
+            s.losses,
+            s.cells.len().saturating_sub(1)
+        )?;
+    }
+    Ok(0)
+}
+
+/// The fleet's joint plan from each group's selected strategy: each robot's
+/// losses from its group, and at stage boundary k each robot's cell in its
+/// group's plan (its last cell once that plan has ended). None when some
+/// group has no plan.
+fn joint_plan(groups: &[Group], answers: &[GroupAnswer], n: usize) -> Option<StrategyOutput> {
+    let plans: Vec<(&GroupAnswer, &Vec<Vec<u32>>, usize)> = answers
+        .iter()
+        .map(|a| a.cells.as_ref().map(|c| (a, c, a.out.selected.unwrap_or(0))))
+        .collect::<Option<_>>()?;
+    let stages = plans.iter().map(|(_, c, _)| c.len()).max().unwrap_or(1);
+    let mut losses = vec![0u32; n];
+    let mut cells = vec![vec![0u32; n]; stages];
+    let mut poses = vec![vec![[0.0f64; 3]; n]; stages];
+    for (g, (a, group_cells, k)) in groups.iter().zip(&plans) {
+        let s = &a.out.strategies[*k];
+        for (i, &r) in g.robots.iter().enumerate() {
+            losses[r] = s.losses[i];
+            for stage in 0..stages {
+                let at = stage.min(group_cells.len() - 1);
+                cells[stage][r] = group_cells[at][i];
+                poses[stage][r] = s.poses[at][i];
+            }
+        }
+    }
+    Some(StrategyOutput { losses, cells, poses })
+}
