@@ -230,7 +230,7 @@ pub fn build(
 
 /// The coordination space of a validated scenario: every robot's cells and
 /// every pair's table.
-pub(crate) fn space_of(
+pub fn space_of(
     scenario: &Scenario,
     options: BuildOptions,
     progress: &dyn Progress,

@@ -327,6 +327,21 @@ fn too_many_joint_states_are_rejected_with_the_count_and_the_limit() {
     );
 }
 
+#[test]
+fn a_group_with_too_many_joint_states_is_rejected_naming_its_robots() {
+    // r0, r1 and r2 meet (2001 cells each); `far` meets nobody and is a group
+    // of its own, so the refusal names the group of three.
+    solve_fixture_is_rejected(
+        "group-too-many-states.json",
+        &[
+            "robots: ",
+            "r0, r1, r2 meet, so they form one group",
+            "8012006001 joint states",
+            "at most 2147483648 are supported",
+        ],
+    );
+}
+
 // ---------------------------------------------------------------- structure
 
 #[test]

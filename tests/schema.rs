@@ -329,6 +329,28 @@ fn schema_command_prints_every_schema() {
 }
 
 #[test]
+fn solve_json_of_a_fleet_of_several_groups_validates_against_the_solve_schema() {
+    let validator = output_validator(Output::Solve);
+    let path = root()
+        .join("tests/data/groups/clusters.json")
+        .display()
+        .to_string();
+    for extra in [&[][..], &["--weights", "1,2,3,1,2,3"][..]] {
+        let mut args = vec!["solve", path.as_str(), "--json"];
+        args.extend_from_slice(extra);
+        let out = paracord(&args);
+        let json = out.assert_success().stdout_json();
+        assert_valid(&validator, Output::Solve, &json, &out.command);
+        assert_eq!(
+            json["groups"].as_array().map(Vec::len),
+            Some(3),
+            "{}",
+            out.describe()
+        );
+    }
+}
+
+#[test]
 fn solve_json_of_every_bundled_scenario_validates_against_the_solve_schema() {
     let validator = output_validator(Output::Solve);
     let files = json_files(&root().join("scenarios"));

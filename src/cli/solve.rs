@@ -44,7 +44,7 @@ pub(super) fn cmd_solve(
             let mut groups = build_groups(&sc, BuildOptions { threads }, progress.as_ref())
                 .map_err(|e| anyhow::anyhow!("{}: {e}", input.display()))?;
             if groups.len() > 1 {
-                return solve_groups(&sc, &groups, json, from, weights);
+                return solve_groups(input, &sc, &groups, json, from, weights);
             }
             let built = groups.remove(0).built;
             table_of(input, &built)?
@@ -211,6 +211,7 @@ struct GroupAnswer {
 /// The minimal strategies of a fleet of several independent groups, group by
 /// group, and the joint plan their selected strategies make.
 fn solve_groups(
+    input: &Path,
     sc: &Scenario,
     groups: &[Group],
     json: bool,
@@ -293,7 +294,7 @@ fn solve_groups(
     for g in groups_out.iter().filter(|g| g.strategies.is_empty()) {
         eprintln!(
             "{}: no collision-free plan takes robots {} to their goals from their cells in joint state {:?}",
-            sc.name,
+            input.display(),
             g.robots.join(", "),
             start
         );

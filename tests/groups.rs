@@ -1,0 +1,470 @@
+//! Fleets that split into independent groups (docs/reference.md, "Fleets of
+//! several groups"): robots whose motions never collide are solved group by
+//! group, each group exactly as if it were alone.
+//!
+//! - The library: a fleet made of a bundled scenario and a far-away copy of
+//!   it (fixed paths on both collision models, roadmaps) splits into the two
+//!   copies; each group's DP arrays (every joint state, not only the start)
+//!   equal those of the scenario built alone; and where one table for the
+//!   whole fleet is affordable, its minimal loss vectors from the start are
+//!   exactly the product of the groups' sets.
+//! - The interaction graph is transitive: a robot joins a group through any
+//!   robot it meets, and a robot far from all is a group of its own.
+//! - The command line: `solve --json` on a fleet of clusters lists each
+//!   cluster's strategies as `solve` gives them for the cluster alone, selects
+//!   in each group by its robots' weights, and its joint plan is the groups'
+//!   selected plans side by side, clear of collisions at every stage
+//!   boundary; `--from` is split by group; `build` of a fleet too large for
+//!   one table names its groups.
+
+#[path = "support/harness.rs"]
+mod harness;
+
+use std::time::Duration;
+
+use harness::json::{num, u32s};
+use harness::{root, Output, TestCommand, TestDir};
+use paracord::build::groups::{build_groups, components};
+use paracord::build::{build, BuildOptions, Solved};
+use paracord::model::scenario::{self, Scenario};
+use paracord::progress::Silent;
+use paracord::solver::Solution;
+use paracord::table::{self, select, TableView};
+use serde_json::{json, Value};
+
+const WATCHDOG: Duration = Duration::from_secs(300);
+
+fn run(args: &[&str]) -> Output {
+    TestCommand::paracord()
+        .args(args)
+        .current_dir(root())
+        .deadline(WATCHDOG)
+        .run()
+}
+
+fn solve_json(file: &str, extra: &[&str]) -> Value {
+    let mut args = vec!["solve", file, "--json"];
+    args.extend_from_slice(extra);
+    let out = run(&args);
+    out.assert_success();
+    out.stdout_json()
+}
+
+fn bundled(name: &str) -> Value {
+    let text = std::fs::read_to_string(root().join("scenarios").join(name)).expect("bundled scenario");
+    serde_json::from_str(&text).expect("bundled scenario is JSON")
+}
+
+/// Adds `dx` to the x of every point of a point list `[[x, y, ..], ..]`.
+fn shift_points(points: &mut Value, dx: f64) {
+    for p in points.as_array_mut().expect("a point list") {
+        p[0] = json!(p[0].as_f64().expect("x") + dx);
+    }
+}
+
+/// The robots of `scenario` moved `dx` metres along x, renamed `NAME+suffix`.
+fn shifted_robots(scenario: &Value, dx: f64, suffix: &str) -> Vec<Value> {
+    let robots = scenario["robots"].as_array().expect("robots");
+    robots
+        .iter()
+        .map(|r| {
+            let mut r = r.clone();
+            r["name"] = json!(format!("{}{suffix}", r["name"].as_str().expect("name")));
+            if r.get("path").is_some() {
+                shift_points(&mut r["path"], dx);
+            }
+            match r.get_mut("roadmap") {
+                // A shared roadmap: the copy's, shifted under the same name + suffix.
+                Some(Value::String(name)) => *name = format!("{name}{suffix}"),
+                Some(map) => shift_roadmap(map, dx),
+                None => {}
+            }
+            r
+        })
+        .collect()
+}
+
+/// Moves a roadmap `{ "nodes": {..}, "edges": [..] }` `dx` metres along x.
+fn shift_roadmap(map: &mut Value, dx: f64) {
+    for node in map["nodes"].as_object_mut().expect("nodes").values_mut() {
+        node[0] = json!(node[0].as_f64().expect("x") + dx);
+    }
+    for edge in map["edges"].as_array_mut().expect("edges") {
+        if let Some(via) = edge.get_mut(2) {
+            shift_points(via, dx);
+        }
+    }
+}
+
+/// `scenario` with its robots and a copy of them `dx` metres away.
+fn with_far_copy(scenario: &Value, dx: f64) -> Value {
+    let mut fleet = scenario.clone();
+    fleet["name"] = json!(format!("{}-twice", scenario["name"].as_str().expect("name")));
+    let mut robots = scenario["robots"].as_array().expect("robots").clone();
+    robots.extend(shifted_robots(scenario, dx, "b"));
+    fleet["robots"] = json!(robots);
+    if let Some(maps) = scenario["roadmaps"].as_object() {
+        for (name, map) in maps {
+            let mut copy = map.clone();
+            shift_roadmap(&mut copy, dx);
+            fleet["roadmaps"][format!("{name}b")] = copy;
+        }
+    }
+    fleet
+}
+
+fn parse(v: &Value) -> Scenario {
+    let label = format!("{}.json", v["name"].as_str().expect("name"));
+    scenario::parse(&label, &v.to_string()).unwrap_or_else(|e| panic!("{e}"))
+}
+
+fn strategies(built: &paracord::build::Built) -> &Solution {
+    match &built.solution {
+        Solved::Strategies(s) => s,
+        Solved::Navigation(_) => panic!("a Pareto table was expected"),
+    }
+}
+
+/// Minimal loss vectors from the start of a freshly built table.
+fn start_losses(built: &paracord::build::Built) -> Vec<Vec<u32>> {
+    let bytes = table::to_bytes(built.parts());
+    let view = TableView::parse(&bytes).expect("a valid table");
+    select::all_from(&view, view.start_state())
+        .expect("walks")
+        .into_iter()
+        .map(|w| w.losses)
+        .collect()
+}
+
+#[test]
+fn a_fleet_of_two_far_apart_copies_is_two_groups_each_solved_exactly_as_alone() {
+    let mut cases: Vec<Value> = Vec::new();
+    for name in [
+        "crossing.json",
+        "fig5-three-crossing.json",
+        "three-roadmaps.json",
+        "h-map.json",
+    ] {
+        cases.push(bundled(name));
+    }
+    // Fixed paths under the delay-robust model too.
+    let mut robust = bundled("crossing.json");
+    robust["collision_model"] = json!("delay_robust");
+    robust["name"] = json!("crossing-robust");
+    cases.push(robust);
+
+    for base in &cases {
+        let alone = parse(base);
+        let n = alone.robots.len();
+        let fleet = parse(&with_far_copy(base, 1000.0));
+        let groups = build_groups(&fleet, BuildOptions::default(), &Silent).expect("the fleet builds");
+        let want: Vec<Vec<usize>> = vec![(0..n).collect(), (n..2 * n).collect()];
+        let got: Vec<Vec<usize>> = groups.iter().map(|g| g.robots.clone()).collect();
+        assert_eq!(got, want, "{}: groups", alone.name);
+
+        let reference = build(&alone, BuildOptions::default(), &Silent).expect("the scenario builds");
+        for g in &groups {
+            // Every joint state's minimal strategies, their actions and
+            // continuations: the whole table, not only the start.
+            assert_eq!(
+                strategies(&g.built),
+                strategies(&reference),
+                "{}: group {:?} differs from the scenario solved alone",
+                alone.name,
+                g.robots
+            );
+            assert_eq!(g.built.meta.robots.len(), n);
+        }
+
+        // One table for the whole fleet (affordable for two copies of two
+        // robots): its minimal loss vectors from the start are the product
+        // of the groups' sets.
+        if n > 2 {
+            continue;
+        }
+        let whole = build(&fleet, BuildOptions::default(), &Silent).expect("the whole fleet builds");
+        let own = start_losses(&reference);
+        let mut product: Vec<Vec<u32>> = Vec::new();
+        for a in &own {
+            for b in &own {
+                product.push(a.iter().chain(b).copied().collect());
+            }
+        }
+        product.sort();
+        assert_eq!(
+            start_losses(&whole),
+            product,
+            "{}: the fleet's Pareto set from the start is not the product of its groups' sets",
+            alone.name
+        );
+    }
+}
+
+fn disc(name: &str, path: Value) -> Value {
+    json!({"name": name, "shape": {"disc": {"radius": 0.3}}, "speed": 1.0, "path": path})
+}
+
+#[test]
+fn robots_join_a_group_through_any_robot_they_meet_and_a_lone_robot_is_its_own_group() {
+    // r0 and r2 run parallel 4 m apart and never meet; r1 crosses both; r3 is
+    // far from everyone; r4 crosses r3 only.
+    let fleet = json!({
+        "name": "chain",
+        "dt": 0.5,
+        "robots": [
+            disc("r0", json!([[0.0, 0.0], [10.0, 0.0]])),
+            disc("r3", json!([[100.0, 0.0], [110.0, 0.0]])),
+            disc("r1", json!([[5.0, -5.0], [5.0, 9.0]])),
+            disc("r2", json!([[0.0, 4.0], [10.0, 4.0]])),
+            disc("r4", json!([[105.0, -5.0], [105.0, 5.0]])),
+            disc("r5", json!([[200.0, 0.0], [201.0, 0.0]])),
+        ]
+    });
+    let sc = parse(&fleet);
+    let space = paracord::build::space_of(&sc, BuildOptions::default(), &Silent).expect("space");
+    assert_eq!(components(&space), vec![vec![0, 2, 3], vec![1, 4], vec![5]]);
+}
+
+/// A fleet of disc robots: two crossings far apart and one robot alone.
+fn clusters() -> (Value, Vec<Value>) {
+    let a = json!({
+        "name": "cluster-a",
+        "dt": 0.5,
+        "robots": [
+            disc("a0", json!([[0.0, 0.0], [6.0, 0.0]])),
+            disc("a1", json!([[3.0, -3.0], [3.0, 3.0]])),
+        ]
+    });
+    let b = json!({
+        "name": "cluster-b",
+        "dt": 0.5,
+        "robots": [
+            disc("b0", json!([[50.0, 0.0], [56.0, 0.0]])),
+            disc("b1", json!([[52.0, 0.4], [58.0, 0.4]])),
+            disc("b2", json!([[53.0, -4.0], [53.0, 3.0]])),
+        ]
+    });
+    let c = json!({
+        "name": "cluster-c",
+        "dt": 0.5,
+        "robots": [disc("c0", json!([[0.0, 50.0], [4.0, 50.0]]))]
+    });
+    let mut robots: Vec<Value> = Vec::new();
+    // Interleaved, so that groups are not runs of the file's robots.
+    for (i, r) in [("a", 0), ("b", 0), ("c", 0), ("a", 1), ("b", 1), ("b", 2)] {
+        let cluster = match i {
+            "a" => &a,
+            "b" => &b,
+            _ => &c,
+        };
+        robots.push(cluster["robots"][r].clone());
+    }
+    let fleet = json!({"name": "clusters", "dt": 0.5, "robots": robots});
+    (fleet, vec![a, b, c])
+}
+
+fn write(dir: &TestDir, name: &str, v: &Value) -> String {
+    let path = dir.arg(name);
+    std::fs::write(&path, serde_json::to_string_pretty(v).expect("json")).expect("write");
+    path
+}
+
+fn names(v: &Value) -> Vec<String> {
+    v.as_array()
+        .expect("names")
+        .iter()
+        .map(|s| s.as_str().expect("a name").to_string())
+        .collect()
+}
+
+fn weighted(losses: &[u32], weights: &[f64]) -> f64 {
+    losses.iter().zip(weights).map(|(l, w)| *l as f64 * w).sum()
+}
+
+#[test]
+fn solve_lists_each_cluster_as_alone_selects_per_group_and_joins_the_selected_plans() {
+    let dir = TestDir::new("groups-solve");
+    let (fleet, clusters) = clusters();
+    let fleet_file = write(&dir, "clusters.json", &fleet);
+    let robots = names(&json!(fleet["robots"]
+        .as_array()
+        .expect("robots")
+        .iter()
+        .map(|r| r["name"].clone())
+        .collect::<Vec<_>>()));
+
+    for weights in ["1,1,1,1,1,1", "1,3,1,2,1,1", "3,1,1,1,2,1"] {
+        let w: Vec<f64> = weights.split(',').map(|x| x.parse().expect("weight")).collect();
+        let out = solve_json(&fleet_file, &["--weights", weights]);
+        let groups = out["groups"].as_array().expect("groups for a fleet of clusters");
+        assert_eq!(groups.len(), 3, "{out:#}");
+        assert_eq!(names(&out["robots"]), robots);
+
+        let mut joint_losses = vec![0u32; robots.len()];
+        let mut plans: Vec<(Vec<usize>, Vec<Vec<u32>>)> = Vec::new();
+        for (g, cluster) in groups.iter().zip(&clusters) {
+            assert_eq!(g["exact"], json!(true));
+            let members = names(&g["robots"]);
+            let alone_names = names(&json!(cluster["robots"]
+                .as_array()
+                .expect("robots")
+                .iter()
+                .map(|r| r["name"].clone())
+                .collect::<Vec<_>>()));
+            assert_eq!(members, alone_names, "groups in the order of their first robot");
+            let alone_file = write(
+                &dir,
+                &format!("{}.json", cluster["name"].as_str().expect("name")),
+                cluster,
+            );
+            let index: Vec<usize> = members
+                .iter()
+                .map(|m| robots.iter().position(|r| r == m).expect("a fleet robot"))
+                .collect();
+            let group_weights: Vec<String> = index.iter().map(|&i| w[i].to_string()).collect();
+            let alone = solve_json(&alone_file, &["--weights", &group_weights.join(",")]);
+            assert_eq!(
+                g["strategies"], alone["strategies"],
+                "group {members:?}: not the cluster's strategies alone"
+            );
+            assert_eq!(g["selected"], alone["selected"], "group {members:?}: selected");
+            // The selection minimises the group's weighted sum.
+            let k = g["selected"].as_u64().expect("selected") as usize;
+            let gw: Vec<f64> = index.iter().map(|&i| w[i]).collect();
+            let best = g["strategies"]
+                .as_array()
+                .expect("strategies")
+                .iter()
+                .map(|s| weighted(&u32s(&s["losses"]), &gw))
+                .fold(f64::INFINITY, f64::min);
+            assert_eq!(weighted(&u32s(&g["strategies"][k]["losses"]), &gw), best);
+            let chosen = &g["strategies"][k];
+            for (slot, &i) in index.iter().enumerate() {
+                joint_losses[i] = u32s(&chosen["losses"])[slot];
+            }
+            let cells: Vec<Vec<u32>> = chosen["cells"]
+                .as_array()
+                .expect("cells")
+                .iter()
+                .map(u32s)
+                .collect();
+            plans.push((index, cells));
+        }
+
+        // The top level: one joint plan, selected.
+        let strategies = out["strategies"].as_array().expect("strategies");
+        assert_eq!(strategies.len(), 1, "{out:#}");
+        assert_eq!(out["selected"], json!(0));
+        let joint = &strategies[0];
+        assert_eq!(u32s(&joint["losses"]), joint_losses);
+        let cells: Vec<Vec<u32>> = joint["cells"]
+            .as_array()
+            .expect("cells")
+            .iter()
+            .map(u32s)
+            .collect();
+        let longest = plans.iter().map(|(_, c)| c.len()).max().expect("plans");
+        assert_eq!(cells.len(), longest);
+        for (k, joint_cells) in cells.iter().enumerate() {
+            for (index, plan) in &plans {
+                for (slot, &i) in index.iter().enumerate() {
+                    assert_eq!(
+                        joint_cells[i],
+                        plan[k.min(plan.len() - 1)][slot],
+                        "stage {k} robot {i}"
+                    );
+                }
+            }
+        }
+        // Clear at every stage boundary: discs of radius 0.3 at least 0.6 apart.
+        for (k, poses) in joint["poses"].as_array().expect("poses").iter().enumerate() {
+            let p: Vec<(f64, f64)> = poses
+                .as_array()
+                .expect("poses at a boundary")
+                .iter()
+                .map(|q| (num(&q[0]), num(&q[1])))
+                .collect();
+            for a in 0..p.len() {
+                for b in a + 1..p.len() {
+                    let d = ((p[a].0 - p[b].0).powi(2) + (p[a].1 - p[b].1).powi(2)).sqrt();
+                    assert!(
+                        d >= 0.6 - 1e-9,
+                        "stage {k}: {} and {} {d} m apart",
+                        robots[a],
+                        robots[b]
+                    );
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn solve_from_a_fleet_state_splits_it_by_group_and_refuses_a_wrong_cell_count() {
+    let dir = TestDir::new("groups-from");
+    let (fleet, clusters) = clusters();
+    let fleet_file = write(&dir, "clusters.json", &fleet);
+    // a0 at cell 2, b0 at 1, c0 at 3, a1 at 0, b1 at 2, b2 at 0.
+    let out = solve_json(&fleet_file, &["--from", "2,1,3,0,2,0"]);
+    assert_eq!(u32s(&out["from"]), vec![2, 1, 3, 0, 2, 0]);
+    let a = write(&dir, "a.json", &clusters[0]);
+    let alone = solve_json(&a, &["--from", "2,0"]);
+    assert_eq!(out["groups"][0]["strategies"], alone["strategies"]);
+    let b = write(&dir, "b.json", &clusters[1]);
+    let alone = solve_json(&b, &["--from", "1,2,0"]);
+    assert_eq!(out["groups"][1]["strategies"], alone["strategies"]);
+
+    let bad = run(&["solve", &fleet_file, "--json", "--from", "1,2"]);
+    bad.assert_failure();
+    assert!(
+        bad.stderr.contains("--from 1,2") && bad.stderr.contains("the fleet has 6 robots"),
+        "{}",
+        bad.describe()
+    );
+}
+
+#[test]
+fn a_fleet_too_large_for_one_table_solves_by_groups_and_build_names_the_groups() {
+    // Three lanes 2 m apart, 200 m long at dt 0.1: 2001 cells each, 8e9 joint
+    // states for one table, three groups of 2001 states.
+    let dir = TestDir::new("groups-lanes");
+    let lanes = json!({
+        "name": "three-lanes",
+        "dt": 0.1,
+        "robots": [
+            disc("r0", json!([[0.0, 0.0], [200.0, 0.0]])),
+            disc("r1", json!([[0.0, 2.0], [200.0, 2.0]])),
+            disc("r2", json!([[0.0, 4.0], [200.0, 4.0]])),
+        ]
+    });
+    let file = write(&dir, "three-lanes.json", &lanes);
+    let out = solve_json(&file, &[]);
+    let groups = out["groups"].as_array().expect("groups");
+    assert_eq!(groups.len(), 3);
+    for g in groups {
+        let s = g["strategies"].as_array().expect("strategies");
+        assert_eq!(s.len(), 1);
+        assert_eq!(u32s(&s[0]["losses"]), vec![2000]);
+    }
+    assert_eq!(u32s(&out["strategies"][0]["losses"]), vec![2000, 2000, 2000]);
+
+    let table = dir.arg("t.table");
+    let built = run(&["build", &file, "-o", &table]);
+    built.assert_failure();
+    for needle in [
+        "three-lanes.json: robots: ",
+        "3 independent groups ([r0], [r1], [r2])",
+        "8012006001 joint states",
+        "paracord solve",
+    ] {
+        assert!(
+            built.stderr.contains(needle),
+            "{needle:?} missing:\n{}",
+            built.describe()
+        );
+    }
+    assert!(
+        !std::path::Path::new(&table).exists(),
+        "a refused build wrote {table}"
+    );
+}
