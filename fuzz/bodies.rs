@@ -732,8 +732,12 @@ pub fn scenario(data: &[u8]) {
     assert!(sc.weights.iter().all(|w| w.is_finite() && *w > 0.0));
     assert!(sc.dt.is_finite() && sc.dt > 0.0);
     let (states, transitions) = scenario_size(&sc);
+    // More joint states than a table holds pass validation only as a fleet
+    // that may split into groups (the build decides): every pair of robots
+    // within the limit.
+    let fits = |sub: &Scenario| scenario_size(sub).0 <= scenario::MAX_STATES;
     assert!(
-        states <= scenario::MAX_STATES,
+        states <= scenario::MAX_STATES || (0..n).all(|a| (a + 1..n).all(|b| fits(&sc.subset(&[a, b])))),
         "validation let {states} states through"
     );
     if states <= BUILD_STATES && n <= BUILD_ROBOTS && transitions <= BUILD_TRANSITIONS {

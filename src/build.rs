@@ -6,7 +6,7 @@ pub mod groups;
 
 use crate::cspace::fixed_path::{self as cspace, CSpace, CspaceStats};
 use crate::cspace::roadmap::RoadmapSpace;
-use crate::model::scenario::{LossConvention, Scenario, MAX_STATES};
+use crate::model::scenario::{LossConvention, Scenario, MAX_STATES, MAX_TABLE_ROBOTS};
 use crate::progress::Progress;
 use crate::solver::navigation::NavSolution;
 use crate::solver::{self, Solution, SolveError};
@@ -214,15 +214,19 @@ pub fn build(
     let t0 = Instant::now();
     let space = space_of(scenario, options, progress)?;
     let states = space.states();
-    if states > MAX_STATES {
+    if states > MAX_STATES || space.robots() > MAX_TABLE_ROBOTS {
         let groups = groups::components(&space);
         return Err(if groups.len() > 1 {
             SolveError::SplitsIntoGroups {
                 groups: groups::names(scenario, &groups),
                 states,
             }
-        } else {
+        } else if states > MAX_STATES {
             SolveError::TooManyStates { states }
+        } else {
+            SolveError::TooManyRobots {
+                robots: space.robots(),
+            }
         });
     }
     solve_in(scenario, space, options, progress, t0)

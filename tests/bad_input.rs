@@ -306,10 +306,23 @@ fn empty_robot_list_is_rejected_naming_robots() {
 }
 
 #[test]
-fn nine_robots_are_rejected_naming_the_limit_and_the_count() {
+fn sixty_five_robots_are_rejected_naming_the_limit_and_the_count() {
     solve_fixture_is_rejected(
-        "nine-robots.json",
-        &["robots: ", "at most 8 robots are supported, got 9"],
+        "sixty-five-robots.json",
+        &["robots: ", "at most 64 robots are supported, got 65"],
+    );
+}
+
+#[test]
+fn nine_robots_that_meet_are_rejected_naming_the_group_and_the_table_limit() {
+    // Eight lanes and one robot crossing them all: one group of nine.
+    solve_fixture_is_rejected(
+        "nine-robots-meet.json",
+        &[
+            "robots: ",
+            "r0, r1, r2, r3, r4, r5, r6, r7, r8 meet, so they form one group of 9 robots",
+            "one table holds at most 8",
+        ],
     );
 }
 

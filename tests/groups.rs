@@ -468,3 +468,44 @@ fn a_fleet_too_large_for_one_table_solves_by_groups_and_build_names_the_groups()
         "a refused build wrote {table}"
     );
 }
+
+#[test]
+fn a_fleet_of_twenty_four_robots_in_twelve_crossings_solves_each_crossing_as_alone() {
+    // More robots than one table holds (8): twelve copies of the bundled
+    // crossing, 100 m apart.
+    let dir = TestDir::new("groups-24");
+    let base = bundled("crossing.json");
+    let mut robots: Vec<Value> = Vec::new();
+    for k in 0..12 {
+        robots.extend(shifted_robots(&base, 100.0 * k as f64, &format!("-{k}")));
+    }
+    let mut fleet = base.clone();
+    fleet["name"] = json!("twelve-crossings");
+    fleet["robots"] = json!(robots);
+    let file = write(&dir, "twelve-crossings.json", &fleet);
+    let out = solve_json(&file, &[]);
+    let alone = solve_json("scenarios/crossing.json", &[]);
+    let groups = out["groups"].as_array().expect("groups");
+    assert_eq!(groups.len(), 12);
+    let mut losses: Vec<u32> = Vec::new();
+    for (k, g) in groups.iter().enumerate() {
+        assert_eq!(names(&g["robots"]), vec![format!("r0-{k}"), format!("r1-{k}")]);
+        let got: Vec<(Value, Value)> = g["strategies"]
+            .as_array()
+            .expect("strategies")
+            .iter()
+            .map(|s| (s["losses"].clone(), s["cells"].clone()))
+            .collect();
+        let want: Vec<(Value, Value)> = alone["strategies"]
+            .as_array()
+            .expect("strategies")
+            .iter()
+            .map(|s| (s["losses"].clone(), s["cells"].clone()))
+            .collect();
+        assert_eq!(got, want, "group {k}");
+        assert_eq!(g["selected"], alone["selected"]);
+        let k = alone["selected"].as_u64().expect("selected") as usize;
+        losses.extend(u32s(&alone["strategies"][k]["losses"]));
+    }
+    assert_eq!(u32s(&out["strategies"][0]["losses"]), losses);
+}

@@ -11,7 +11,7 @@ use std::time::Instant;
 use super::{solve_in, space_of, BuildOptions, Built, Space};
 use crate::cspace::fixed_path::{CSpace, BOTH_MOVE, I_MOVES, J_MOVES, STATE_FREE};
 use crate::cspace::roadmap::RoadmapSpace;
-use crate::model::scenario::{Scenario, MAX_STATES};
+use crate::model::scenario::{Scenario, MAX_STATES, MAX_TABLE_ROBOTS};
 use crate::progress::Progress;
 use crate::solver::SolveError;
 
@@ -126,11 +126,26 @@ pub fn build_groups(
         if states > MAX_STATES {
             return Err(SolveError::TooManyStates { states });
         }
+        if space.robots() > MAX_TABLE_ROBOTS {
+            return Err(match scenario.objective {
+                Some(_) => SolveError::TooManyRobots {
+                    robots: space.robots(),
+                },
+                None => SolveError::GroupTooManyRobots {
+                    robots: scenario.robots.iter().map(|r| r.name.clone()).collect(),
+                },
+            });
+        }
         let robots = groups.into_iter().next().unwrap_or_default();
         let built = solve_in(scenario, space, options, progress, t0)?;
         return Ok(vec![Group { robots, built }]);
     }
     for g in &groups {
+        if g.len() > MAX_TABLE_ROBOTS {
+            return Err(SolveError::GroupTooManyRobots {
+                robots: g.iter().map(|&r| scenario.robots[r].name.clone()).collect(),
+            });
+        }
         let states = g
             .iter()
             .fold(1u64, |s, &r| s.saturating_mul(space.cells(r) as u64));

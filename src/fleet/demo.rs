@@ -49,8 +49,13 @@ pub enum DemoError {
     #[error(transparent)]
     Scenario(#[from] ScenarioError),
     /// The build failed.
-    #[error(transparent)]
-    Solve(#[from] crate::solver::SolveError),
+    #[error("{file}: {error}")]
+    Solve {
+        /// The scenario file.
+        file: String,
+        /// Why.
+        error: crate::solver::SolveError,
+    },
     /// Shared-memory failure.
     #[error(transparent)]
     Ipc(#[from] IpcError),
@@ -270,7 +275,11 @@ pub fn run(opts: &DemoOptions) -> Result<RunReport, DemoError> {
     let dir = std::env::temp_dir().join(format!("paracord-{fleet_name}"));
     std::fs::create_dir_all(&dir).map_err(io(format!("creating {}", dir.display())))?;
     let table_path = dir.join("table.paracord");
-    let built = build::build(&scenario, BuildOptions::default(), &Silent)?;
+    let built =
+        build::build(&scenario, BuildOptions::default(), &Silent).map_err(|error| DemoError::Solve {
+            file: label.clone(),
+            error,
+        })?;
     // Serialised once: the same bytes go to the file the publisher loads and
     // to the view the planned losses are read from.
     let bytes = table::to_bytes(built.parts());

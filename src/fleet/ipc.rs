@@ -35,7 +35,7 @@ use iceoryx2::service::port_factory::{event, publish_subscribe};
 pub type Svc = ipc::Service;
 
 /// Most robots a fleet may have (fixed-size messages carry one weight per robot).
-pub(crate) const MAX_FLEET_ROBOTS: usize = crate::model::scenario::MAX_ROBOTS;
+pub(crate) const MAX_FLEET_ROBOTS: usize = crate::model::scenario::MAX_TABLE_ROBOTS;
 
 /// A new table version was published.
 pub const EV_TABLE: EventId = EventId::new(1);

@@ -26,7 +26,7 @@ use std::collections::{BTreeMap, VecDeque};
 
 use crate::model::scenario::{
     CollisionModel, DiscFile, EdgeFile, GoalFile, GoalRegionFile, LatticeKind, LossConvention, RoadmapFile,
-    RoadmapRef, RobotFile, ScenarioFile, ShapeFile, StartFile, WorkspaceFile, MAX_ROBOTS, MAX_STATES,
+    RoadmapRef, RobotFile, ScenarioFile, ShapeFile, StartFile, WorkspaceFile, MAX_STATES, MAX_TABLE_ROBOTS,
 };
 
 /// Terrain characters treated as passable.
@@ -400,13 +400,13 @@ fn chosen_agents<'a>(
     if agents == 0 {
         return Err(whole("the number of agents must be at least 1, got 0".into()));
     }
-    if agents > MAX_ROBOTS {
-        let message = format!("at most {MAX_ROBOTS} agents are supported, asked for {agents}");
-        return Err(match scen.get(MAX_ROBOTS) {
+    if agents > MAX_TABLE_ROBOTS {
+        let message = format!("at most {MAX_TABLE_ROBOTS} agents are supported, asked for {agents}");
+        return Err(match scen.get(MAX_TABLE_ROBOTS) {
             Some(e) => ImportError::Line {
                 file: e.file.clone(),
                 line: e.line,
-                message: format!("agent a{MAX_ROBOTS}: {message}"),
+                message: format!("agent a{MAX_TABLE_ROBOTS}: {message}"),
             },
             None => whole(message),
         });

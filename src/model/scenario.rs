@@ -17,9 +17,14 @@ use crate::model::geometry::{Path, Pose, Shape};
 use crate::model::math::Real;
 use crate::model::roadmap::{Roadmap, RobotRoadmap};
 
-/// The most robots one scenario may hold (the coordination space grows as the
-/// product of the robots' cell counts, and joint actions as 2^N).
-pub const MAX_ROBOTS: usize = 8;
+/// The most robots one scenario may hold: a fleet of several independent
+/// groups ([`crate::build::groups`]) may be larger than one table.
+pub const MAX_ROBOTS: usize = 64;
+
+/// The most robots one table (one group of robots that meet) may hold: its
+/// coordination space grows as the product of the robots' cell counts, and
+/// joint actions as 2^N.
+pub const MAX_TABLE_ROBOTS: usize = 8;
 
 /// The most joint states a table may have.
 pub const MAX_STATES: u64 = 1 << 31;

@@ -111,6 +111,14 @@ pub enum PlotError {
     /// The scenario could not be solved.
     #[error(transparent)]
     Solve(#[from] SolveError),
+    /// The scenario in this file could not be solved.
+    #[error("{file}: {error}")]
+    SolveFile {
+        /// File name.
+        file: String,
+        /// Why.
+        error: SolveError,
+    },
     /// The input is a bad table file.
     #[error(transparent)]
     TableFile(#[from] TableFileError),
@@ -252,7 +260,7 @@ impl From<InputError> for PlotError {
         match e {
             InputError::Read { file, error } => PlotError::Read { file, error },
             InputError::Scenario(e) => PlotError::Scenario(e),
-            InputError::Solve { error, .. } => PlotError::Solve(error),
+            InputError::Solve { file, error } => PlotError::SolveFile { file, error },
             InputError::TableFile(e) => PlotError::TableFile(e),
         }
     }

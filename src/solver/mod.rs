@@ -60,14 +60,18 @@ pub enum SolveError {
     #[error("{0}")]
     Unsupported(String),
     /// More robots than the solver handles.
-    #[error("the solvers handle 1 to 8 robots, got {robots}")]
+    #[error(
+        "the solvers handle 1 to {} robots, got {robots}",
+        crate::model::scenario::MAX_TABLE_ROBOTS
+    )]
     TooManyRobots {
         /// Robots in the scenario.
         robots: usize,
     },
     /// The joint space is larger than one table holds.
     #[error(
-        "robots: the coordination space has {states} joint states; at most {limit} are supported (raise dt or shorten paths)",
+        "robots: the coordination space has {} joint states; at most {limit} are supported (raise dt or shorten paths)",
+        count(*.states),
         limit = crate::model::scenario::MAX_STATES
     )]
     TooManyStates {
@@ -77,8 +81,9 @@ pub enum SolveError {
     /// Robots that meet form one group, and its joint space is larger than
     /// one table holds.
     #[error(
-        "robots: {} meet, so they form one group, and its coordination space has {states} joint states; at most {limit} are supported (raise dt, shorten their paths, or keep them apart)",
+        "robots: {} meet, so they form one group, and its coordination space has {} joint states; at most {limit} are supported (raise dt, shorten their paths, or keep them apart)",
         .robots.join(", "),
+        count(*.states),
         limit = crate::model::scenario::MAX_STATES
     )]
     GroupTooLarge {
@@ -87,12 +92,26 @@ pub enum SolveError {
         /// Its joint states.
         states: u64,
     },
+    /// Robots that meet form one group with more robots than one table holds.
+    #[error(
+        "robots: {} meet, so they form one group of {} robots; one table holds at most {limit}",
+        .robots.join(", "),
+        .robots.len(),
+        limit = crate::model::scenario::MAX_TABLE_ROBOTS
+    )]
+    GroupTooManyRobots {
+        /// The group's robots, by name.
+        robots: Vec<String>,
+    },
     /// The fleet splits into independent groups, but one table for the
     /// whole fleet would be larger than a table holds.
     #[error(
-        "robots: the fleet splits into {} independent groups ({}), but one table for the whole fleet would have {states} joint states, more than the {limit} a table holds; solve it group by group (`paracord solve`)",
+        "robots: the fleet splits into {} independent groups ({}), but one table for the whole fleet would hold {} robots and {} joint states, more than a table holds (at most {max_robots} robots and {limit} joint states); solve it group by group (`paracord solve`)",
         .groups.len(),
         list_groups(.groups),
+        .groups.iter().map(Vec::len).sum::<usize>(),
+        count(*.states),
+        max_robots = crate::model::scenario::MAX_TABLE_ROBOTS,
         limit = crate::model::scenario::MAX_STATES
     )]
     SplitsIntoGroups {
@@ -115,6 +134,15 @@ pub enum SolveError {
         /// Its strategy count.
         count: usize,
     },
+}
+
+/// A joint-state count as a message gives it: "more than 18446744073709551615"
+/// when the product saturated.
+fn count(states: u64) -> String {
+    match states {
+        u64::MAX => format!("more than {}", u64::MAX),
+        n => n.to_string(),
+    }
 }
 
 /// Groups of robots as a message names them: `[r0, r1], [r2]`.

@@ -310,7 +310,7 @@ fn layout_from_parts(
 ) -> Result<TableLayout, TableLoadError> {
     let bad = |s: String| Err(TableLoadError::Inconsistent(s));
     let n = meta.robots.len();
-    if n == 0 || n > crate::model::scenario::MAX_ROBOTS {
+    if n == 0 || n > crate::model::scenario::MAX_TABLE_ROBOTS {
         return bad(format!("{n} robots"));
     }
     if meta.weights.len() != n {
