@@ -143,20 +143,7 @@ fn solve_table(
             out.strategies.len(),
             out.from
         )?;
-        for (k, s) in out.strategies.iter().enumerate() {
-            let mark = if Some(k) == selected {
-                format!("  <- selected by weights {weights:?}")
-            } else {
-                String::new()
-            };
-            writeln!(
-                lock,
-                "  {k:>3}  losses {:?}  weighted {}  stages {}{mark}",
-                s.losses,
-                crate::model::pareto::weighted(&s.losses, &weights),
-                s.cells.len().saturating_sub(1)
-            )?;
-        }
+        list_strategies(&mut lock, "  ", &out.strategies, selected, &weights)?;
     }
     Ok(0)
 }
@@ -198,6 +185,31 @@ fn strategy_output(view: &TableView<'_>, w: &Walk) -> StrategyOutput {
         cells,
         poses,
     }
+}
+
+/// The text listing of strategies, one line each, marking the selected one.
+fn list_strategies(
+    out: &mut impl Write,
+    indent: &str,
+    strategies: &[StrategyOutput],
+    selected: Option<usize>,
+    weights: &[f64],
+) -> std::io::Result<()> {
+    for (k, s) in strategies.iter().enumerate() {
+        let mark = if Some(k) == selected {
+            format!("  <- selected by weights {weights:?}")
+        } else {
+            String::new()
+        };
+        writeln!(
+            out,
+            "{indent}{k:>3}  losses {:?}  weighted {}  stages {}{mark}",
+            s.losses,
+            crate::model::pareto::weighted(&s.losses, weights),
+            s.cells.len().saturating_sub(1)
+        )?;
+    }
+    Ok(())
 }
 
 /// One group's answer: its strategies from its part of the joint state, and
@@ -328,20 +340,7 @@ fn solve_groups(
             .iter()
             .map(|name| weights[out.robots.iter().position(|r| r == name).unwrap_or(0)])
             .collect();
-        for (k, s) in g.strategies.iter().enumerate() {
-            let mark = if Some(k) == g.selected {
-                format!("  <- selected by weights {w:?}")
-            } else {
-                String::new()
-            };
-            writeln!(
-                lock,
-                "    {k:>3}  losses {:?}  weighted {}  stages {}{mark}",
-                s.losses,
-                crate::model::pareto::weighted(&s.losses, &w),
-                s.cells.len().saturating_sub(1)
-            )?;
-        }
+        list_strategies(&mut lock, "    ", &g.strategies, g.selected, &w)?;
     }
     if let Some(s) = out.strategies.first() {
         writeln!(
