@@ -1424,3 +1424,26 @@ fn a_table_too_big_for_dev_shm_is_refused_naming_the_bytes_not_a_bus_error() {
         "--shm-size",
     ]);
 }
+
+// ---------------------------------------------------------------- iceoryx2 root
+
+#[test]
+fn a_bad_ipc_root_is_rejected_naming_the_flag_or_the_variable_and_the_value() {
+    run(&["stop", "--fleet", "x", "--ipc-root", "relative/root"])
+        .assert_rejected(&["--ipc-root \"relative/root\"", "must be an absolute path"]);
+    let long = format!("/dev/shm/{}", "r".repeat(130));
+    run(&["stop", "--fleet", "x", "--ipc-root", &long]).assert_rejected(&[
+        "--ipc-root",
+        "is 140 bytes long",
+        "at most 128",
+    ]);
+    TestCommand::paracord()
+        .args(["stop", "--fleet", "x"])
+        .env("PARACORD_IPC_ROOT", "rel")
+        .current_dir(data_dir())
+        .deadline(WATCHDOG)
+        .run()
+        .assert_rejected(&["PARACORD_IPC_ROOT \"rel\"", "must be an absolute path"]);
+    // Refused before anything is created.
+    assert!(!data_dir().join("relative").exists() && !data_dir().join("rel").exists());
+}

@@ -33,6 +33,11 @@ pub(crate) struct Cli {
     /// What to do.
     #[command(subcommand)]
     pub command: Command,
+    /// This host's iceoryx2 root: where the fleet's node and service files
+    /// live (default /dev/shm/paracord-iceoryx2/; also PARACORD_IPC_ROOT).
+    /// Processes under different roots never meet, whatever their fleet names.
+    #[arg(long, global = true, value_name = "DIR")]
+    pub ipc_root: Option<PathBuf>,
 }
 
 /// The formats `paracord import` reads.
@@ -302,6 +307,10 @@ pub(crate) enum SoakModel {
 /// Runs the program on the process's arguments; returns the exit code.
 pub fn main() -> i32 {
     let cli = Cli::parse();
+    if let Err(e) = use_ipc_root(cli.ipc_root.as_deref()) {
+        eprintln!("{e}");
+        return EXIT_ERROR;
+    }
     match run(cli) {
         Ok(code) => code,
         Err(e) => {
@@ -317,6 +326,23 @@ pub fn main() -> i32 {
             EXIT_ERROR
         }
     }
+}
+
+/// Checks the iceoryx2 root given by `--ipc-root` or `PARACORD_IPC_ROOT`
+/// (the flag wins) and hands it to this process and the ones it starts
+/// through the environment.
+fn use_ipc_root(flag: Option<&Path>) -> Result<(), crate::fleet::ipc::IpcRootError> {
+    use crate::fleet::ipc::{prepare_ipc_root, IPC_ROOT_ENV};
+    let given = match (flag, std::env::var_os(IPC_ROOT_ENV)) {
+        (Some(dir), _) => Some(("--ipc-root", PathBuf::from(dir))),
+        (None, Some(v)) if !v.is_empty() => Some((IPC_ROOT_ENV, PathBuf::from(v))),
+        _ => None,
+    };
+    if let Some((given, dir)) = given {
+        let root = prepare_ipc_root(given, &dir)?;
+        std::env::set_var(IPC_ROOT_ENV, root);
+    }
+    Ok(())
 }
 
 /// Runs one parsed command; returns the exit code.

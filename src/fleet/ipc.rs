@@ -309,13 +309,78 @@ pub enum FleetNameError {
 /// service there costs several fsyncs.
 pub const ROOT_PATH: &[u8] = b"/dev/shm/paracord-iceoryx2/";
 
+/// The environment variable that gives a process another iceoryx2 root
+/// (`--ipc-root DIR` sets it, so the processes a command starts inherit it).
+pub const IPC_ROOT_ENV: &str = "PARACORD_IPC_ROOT";
+
+/// The longest iceoryx2 root accepted: iceoryx2 appends its own directories
+/// and file names to it, within its 255-byte paths.
+const MAX_IPC_ROOT: usize = 128;
+
+/// An iceoryx2 root that cannot be used, named as it was given.
+#[derive(Debug, thiserror::Error)]
+#[error("{given} {dir:?}: {why}")]
+pub struct IpcRootError {
+    /// `--ipc-root` or `PARACORD_IPC_ROOT`.
+    pub given: String,
+    /// The directory given.
+    pub dir: String,
+    /// What is wrong with it.
+    pub why: String,
+}
+
+/// Checks an iceoryx2 root given as `given` (`--ipc-root` or
+/// [`IPC_ROOT_ENV`]) and creates the directory when it is missing; returns
+/// it as [`config`] reads it (absolute, ending in `/`).
+pub fn prepare_ipc_root(given: &str, dir: &std::path::Path) -> Result<String, IpcRootError> {
+    let fail = |why: String| IpcRootError {
+        given: given.to_string(),
+        dir: dir.display().to_string(),
+        why,
+    };
+    let Some(text) = dir.to_str() else {
+        return Err(fail("must be valid UTF-8".into()));
+    };
+    if !dir.is_absolute() {
+        return Err(fail(
+            "must be an absolute path (e.g. /dev/shm/paracord-host-a)".into(),
+        ));
+    }
+    let root = format!("{}/", text.trim_end_matches('/'));
+    if root.len() > MAX_IPC_ROOT {
+        return Err(fail(format!(
+            "is {} bytes long; at most {MAX_IPC_ROOT} are supported",
+            root.len()
+        )));
+    }
+    if iceoryx2::prelude::Path::new(root.as_bytes()).is_err() {
+        return Err(fail(
+            "is not a path iceoryx2 accepts (letters, digits, '/', '.', '-', '_')".into(),
+        ));
+    }
+    std::fs::create_dir_all(dir).map_err(|e| fail(format!("cannot create the directory: {e}")))?;
+    Ok(root)
+}
+
 /// The iceoryx2 configuration every paracord process uses: the defaults with
 /// [`ROOT_PATH`] as root, never a config file looked up from the working
-/// directory.
+/// directory. Under another root ([`IPC_ROOT_ENV`], checked by
+/// [`prepare_ipc_root`] when the command starts) the shared-memory files
+/// get a prefix of their own, derived from the root, so two roots never
+/// share a segment even for services of the same name: each root is a
+/// separate "host".
 pub fn config() -> Config {
     let mut config = Config::default();
-    if let Ok(root) = iceoryx2::prelude::Path::new(ROOT_PATH) {
-        config.global.set_root_path(&root);
+    let own = std::env::var(IPC_ROOT_ENV).ok().filter(|r| !r.is_empty());
+    let root = own.as_deref().map_or(ROOT_PATH, str::as_bytes);
+    if let Ok(path) = iceoryx2::prelude::Path::new(root) {
+        config.global.set_root_path(&path);
+    }
+    if own.is_some() {
+        let prefix = format!("pc{:08x}_", crate::model::scenario::fnv1a64(root) as u32);
+        if let Ok(name) = iceoryx2::prelude::FileName::new(prefix.as_bytes()) {
+            config.global.prefix = name;
+        }
     }
     config
 }
