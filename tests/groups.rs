@@ -15,7 +15,8 @@
 //!   in each group by its robots' weights, and its joint plan is the groups'
 //!   selected plans side by side, clear of collisions at every stage
 //!   boundary; `--from` is split by group; `build` of a fleet too large for
-//!   one table names its groups.
+//!   one table names its groups; a group without a plan empties the joint
+//!   plan and is named.
 
 #[path = "support/harness.rs"]
 mod harness;
@@ -508,4 +509,35 @@ fn a_fleet_of_twenty_four_robots_in_twelve_crossings_solves_each_crossing_as_alo
         losses.extend(u32s(&alone["strategies"][k]["losses"]));
     }
     assert_eq!(u32s(&out["strategies"][0]["losses"]), losses);
+}
+
+#[test]
+fn a_group_without_a_plan_empties_the_joint_plan_and_is_named_on_stderr() {
+    // b0 and b1 meet head-on on one lane: no plan for them; a0 alone has one.
+    let dir = TestDir::new("groups-no-plan");
+    let fleet = json!({
+        "name": "head-on",
+        "dt": 0.5,
+        "robots": [
+            disc("a0", json!([[0.0, 50.0], [4.0, 50.0]])),
+            disc("b0", json!([[0.0, 0.0], [6.0, 0.0]])),
+            disc("b1", json!([[6.0, 0.2], [0.0, 0.2]])),
+        ]
+    });
+    let file = write(&dir, "head-on.json", &fleet);
+    let out = run(&["solve", &file, "--json"]);
+    out.assert_success();
+    let json = out.stdout_json();
+    assert_eq!(json["strategies"], json!([]), "{}", out.describe());
+    assert!(json.get("selected").is_none(), "{}", out.describe());
+    let groups = json["groups"].as_array().expect("groups");
+    assert_eq!(groups.len(), 2);
+    assert_eq!(groups[0]["strategies"].as_array().map(Vec::len), Some(1));
+    assert_eq!(groups[1]["strategies"], json!([]));
+    assert!(
+        out.stderr
+            .contains("head-on.json: no collision-free plan takes robots b0, b1 to their goals"),
+        "{}",
+        out.describe()
+    );
 }
