@@ -541,3 +541,36 @@ fn a_group_without_a_plan_empties_the_joint_plan_and_is_named_on_stderr() {
         out.describe()
     );
 }
+
+#[test]
+fn build_of_a_fleet_that_fits_one_table_names_its_groups() {
+    let dir = TestDir::new("groups-build");
+    let file = write(
+        &dir,
+        "crossing-twice.json",
+        &with_far_copy(&bundled("crossing.json"), 1000.0),
+    );
+    let table = dir.arg("t.table");
+    let out = run(&["build", &file, "-o", &table, "--json"]);
+    out.assert_success();
+    let summary = out.stdout_json();
+    assert_eq!(
+        summary["groups"],
+        json!([["r0", "r1"], ["r0b", "r1b"]]),
+        "{}",
+        out.describe()
+    );
+    // The table holds the product: 2 x 2 minimal strategies from the start.
+    assert_eq!(summary["start_strategies"], json!(4));
+    let text = run(&["build", &file, "-o", &table]);
+    text.assert_success();
+    assert!(
+        text.stdout
+            .contains("the fleet splits into 2 independent groups ([r0, r1], [r0b, r1b])"),
+        "{}",
+        text.describe()
+    );
+    // One group: no `groups`.
+    let one = run(&["build", "scenarios/crossing.json", "-o", &table, "--json"]);
+    assert!(one.assert_success().stdout_json().get("groups").is_none());
+}

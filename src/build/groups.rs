@@ -95,7 +95,7 @@ pub fn components(space: &Space) -> Vec<Vec<usize>> {
 }
 
 /// The groups' robots by name.
-pub(crate) fn names(scenario: &Scenario, groups: &[Vec<usize>]) -> Vec<Vec<String>> {
+pub fn names(scenario: &Scenario, groups: &[Vec<usize>]) -> Vec<Vec<String>> {
     groups
         .iter()
         .map(|g| g.iter().map(|&r| scenario.robots[r].name.clone()).collect())

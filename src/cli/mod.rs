@@ -623,6 +623,10 @@ struct BuildSummary<'a> {
     dp_seconds: f64,
     write_seconds: f64,
     start_strategies: u64,
+    /// For a fleet of several independent groups: each group's robots (the
+    /// table holds the product of their strategies).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    groups: Option<Vec<Vec<String>>>,
 }
 
 /// Runs `paracord import movingai`.
@@ -722,6 +726,7 @@ fn cmd_build(
     let write_seconds = t.elapsed().as_secs_f64();
     let sol = &built.solution;
     let start_strategies = sol.strategies_at(built.start_state() as usize);
+    let groups = build::groups::components(&built.space);
     let summary = BuildSummary {
         scenario: &scenario.name,
         table: output.display().to_string(),
@@ -739,6 +744,7 @@ fn cmd_build(
         dp_seconds: built.solve_seconds,
         write_seconds,
         start_strategies,
+        groups: (groups.len() > 1).then(|| build::groups::names(&scenario, &groups)),
     };
     if json {
         println!("{}", serde_json::to_string_pretty(&summary)?);
@@ -763,6 +769,14 @@ fn cmd_build(
             summary.write_seconds,
             summary.start_strategies
         );
+        if let Some(groups) = &summary.groups {
+            println!(
+                "  the fleet splits into {} independent groups ({}): the table holds the product of their strategies; `paracord solve {}` lists them group by group",
+                groups.len(),
+                crate::solver::list_groups(groups),
+                scenario_file.display()
+            );
+        }
     }
     Ok(0)
 }

@@ -146,7 +146,7 @@ fn count(states: u64) -> String {
 }
 
 /// Groups of robots as a message names them: `[r0, r1], [r2]`.
-fn list_groups(groups: &[Vec<String>]) -> String {
+pub(crate) fn list_groups(groups: &[Vec<String>]) -> String {
     groups
         .iter()
         .map(|g| format!("[{}]", g.join(", ")))
