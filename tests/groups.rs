@@ -16,7 +16,8 @@
 //!   selected plans side by side, clear of collisions at every stage
 //!   boundary; `--from` is split by group; `build` of a fleet too large for
 //!   one table names its groups; a group without a plan empties the joint
-//!   plan and is named.
+//!   plan and is named; `build` of a fleet that fits one table lists its
+//!   groups.
 
 #[path = "support/harness.rs"]
 mod harness;
