@@ -94,12 +94,14 @@ pub fn components(space: &Space) -> Vec<Vec<usize>> {
     groups
 }
 
+/// The robots of one group by name.
+fn names_of(scenario: &Scenario, group: &[usize]) -> Vec<String> {
+    group.iter().map(|&r| scenario.robots[r].name.clone()).collect()
+}
+
 /// The groups' robots by name.
 pub fn names(scenario: &Scenario, groups: &[Vec<usize>]) -> Vec<Vec<String>> {
-    groups
-        .iter()
-        .map(|g| g.iter().map(|&r| scenario.robots[r].name.clone()).collect())
-        .collect()
+    groups.iter().map(|g| names_of(scenario, g)).collect()
 }
 
 /// Builds a fleet group by group: the coordination space once, its
@@ -108,8 +110,8 @@ pub fn names(scenario: &Scenario, groups: &[Vec<usize>]) -> Vec<Vec<String>> {
 /// with an `objective` (one weighted navigation function for the whole
 /// fleet) is not split.
 ///
-/// A group whose own joint space is larger than a table holds is refused,
-/// naming its robots.
+/// A group larger than a table holds is refused, naming its robots (a
+/// fleet that is one group: with the fleet's joint-state count).
 pub fn build_groups(
     scenario: &Scenario,
     options: BuildOptions,
@@ -121,40 +123,14 @@ pub fn build_groups(
         Some(_) => vec![(0..space.robots()).collect()],
         None => components(&space),
     };
-    if groups.len() == 1 {
-        let states = space.states();
-        if states > MAX_STATES {
-            return Err(SolveError::TooManyStates { states });
-        }
-        if space.robots() > MAX_TABLE_ROBOTS {
-            return Err(match scenario.objective {
-                Some(_) => SolveError::TooManyRobots {
-                    robots: space.robots(),
-                },
-                None => SolveError::GroupTooManyRobots {
-                    robots: scenario.robots.iter().map(|r| r.name.clone()).collect(),
-                },
-            });
-        }
+    let whole = groups.len() == 1;
+    for g in &groups {
+        check_fits(scenario, &space, g, whole)?;
+    }
+    if whole {
         let robots = groups.into_iter().next().unwrap_or_default();
         let built = solve_in(scenario, space, options, progress, t0)?;
         return Ok(vec![Group { robots, built }]);
-    }
-    for g in &groups {
-        if g.len() > MAX_TABLE_ROBOTS {
-            return Err(SolveError::GroupTooManyRobots {
-                robots: g.iter().map(|&r| scenario.robots[r].name.clone()).collect(),
-            });
-        }
-        let states = g
-            .iter()
-            .fold(1u64, |s, &r| s.saturating_mul(space.cells(r) as u64));
-        if states > MAX_STATES {
-            return Err(SolveError::GroupTooLarge {
-                robots: g.iter().map(|&r| scenario.robots[r].name.clone()).collect(),
-                states,
-            });
-        }
     }
     let mut built = Vec::with_capacity(groups.len());
     for robots in groups {
@@ -164,6 +140,34 @@ pub fn build_groups(
         built.push(Group { robots, built: group });
     }
     Ok(built)
+}
+
+/// Refuses a group (the whole fleet when `whole`) with more robots or joint
+/// states than one table holds; the whole fleet is judged by its joint
+/// states first, a group of several by its robots first.
+fn check_fits(scenario: &Scenario, space: &Space, group: &[usize], whole: bool) -> Result<(), SolveError> {
+    let too_many_robots = (group.len() > MAX_TABLE_ROBOTS).then(|| match scenario.objective {
+        // One navigation function for the whole fleet: not a group.
+        Some(_) => SolveError::TooManyRobots { robots: group.len() },
+        None => SolveError::GroupTooManyRobots {
+            robots: names_of(scenario, group),
+        },
+    });
+    let states = group
+        .iter()
+        .fold(1u64, |s, &r| s.saturating_mul(space.cells(r) as u64));
+    let too_large = (states > MAX_STATES).then(|| match whole {
+        true => SolveError::TooManyStates { states },
+        false => SolveError::GroupTooLarge {
+            robots: names_of(scenario, group),
+            states,
+        },
+    });
+    let first = match whole {
+        true => too_large.or(too_many_robots),
+        false => too_many_robots.or(too_large),
+    };
+    first.map_or(Ok(()), Err)
 }
 
 impl Space {

@@ -596,6 +596,14 @@ fn progress_for(quiet: bool) -> Box<dyn Progress> {
     }
 }
 
+/// `--weights TEXT` for `robots` robots, parsed and checked; an error names
+/// the flag and the value.
+fn weights_flag(text: &str, robots: usize) -> Result<Vec<f64>> {
+    let w = select::parse_weights(text).map_err(|e| anyhow::anyhow!("--weights {text}: {e}"))?;
+    select::check_weights(&w, robots).map_err(|e| anyhow::anyhow!("--weights {text}: {e}"))?;
+    Ok(w)
+}
+
 fn build_scenario(scenario: &Scenario, threads: usize, quiet: bool) -> Result<Built> {
     let progress = progress_for(quiet);
     Ok(build::build(
@@ -692,9 +700,7 @@ fn cmd_build(
 ) -> Result<i32> {
     let mut scenario = scenario::load(scenario_file)?;
     if let Some(text) = weights {
-        let w = select::parse_weights(text).map_err(|e| anyhow::anyhow!("--weights {text}: {e}"))?;
-        select::check_weights(&w, scenario.robots.len())
-            .map_err(|e| anyhow::anyhow!("--weights {text}: {e}"))?;
+        let w = weights_flag(text, scenario.robots.len())?;
         if !scenario.is_roadmap() {
             bail!(
                 "--weights {text}: {}: a navigation function needs robots on roadmaps or in free motion; these are on fixed paths (build without --weights)",

@@ -8,7 +8,7 @@ use std::path::Path;
 use anyhow::{bail, Context, Result};
 
 use super::output::{GroupOutput, SolveOutput, StrategyOutput};
-use super::progress_for;
+use super::{progress_for, weights_flag};
 use crate::build::groups::{build_groups, Group};
 use crate::build::{BuildOptions, Built};
 use crate::model::scenario::{self, Scenario};
@@ -77,8 +77,7 @@ fn solve_table(
 
     let weights = match weights {
         Some(t) => {
-            let w = select::parse_weights(t).map_err(|e| anyhow::anyhow!("--weights {t}: {e}"))?;
-            select::check_weights(&w, view.robots()).map_err(|e| anyhow::anyhow!("--weights {t}: {e}"))?;
+            let w = weights_flag(t, view.robots())?;
             if let Some(built) = view.navigation() {
                 if w != meta.weights {
                     bail!(
@@ -212,14 +211,6 @@ fn list_strategies(
     Ok(())
 }
 
-/// One group's answer: its strategies from its part of the joint state, and
-/// the one its robots' weights select.
-struct GroupAnswer {
-    out: GroupOutput,
-    /// The selected strategy's cells, per stage boundary, one per robot of the group.
-    cells: Option<Vec<Vec<u32>>>,
-}
-
 /// The minimal strategies of a fleet of several independent groups, group by
 /// group, and the joint plan their selected strategies make.
 fn solve_groups(
@@ -232,11 +223,7 @@ fn solve_groups(
 ) -> Result<i32> {
     let n = sc.robots.len();
     let weights = match weights {
-        Some(t) => {
-            let w = select::parse_weights(t).map_err(|e| anyhow::anyhow!("--weights {t}: {e}"))?;
-            select::check_weights(&w, n).map_err(|e| anyhow::anyhow!("--weights {t}: {e}"))?;
-            w
-        }
+        Some(t) => weights_flag(t, n)?,
         None => sc.weights.clone(),
     };
     let from_cells = match from {
@@ -256,7 +243,7 @@ fn solve_groups(
     // The fleet's joint state: each robot's cell, from its group.
     let mut start = vec![0u32; n];
     for g in groups {
-        let table = TableBuf::from_bytes(table::to_bytes(g.built.parts()))?;
+        let table = table_of(input, &g.built)?;
         let view = table.view();
         let cells: Vec<u32> = match &from_cells {
             Some(all) => g.robots.iter().map(|&r| all[r]).collect(),
@@ -280,14 +267,11 @@ fn solve_groups(
         let group_weights: Vec<f64> = g.robots.iter().map(|&r| weights[r]).collect();
         let selected = select::select(&view, state, &group_weights)?.map(|e| e as usize);
         let strategies: Vec<StrategyOutput> = walks.iter().map(|w| strategy_output(&view, w)).collect();
-        answers.push(GroupAnswer {
-            cells: selected.map(|k| strategies[k].cells.clone()),
-            out: GroupOutput {
-                robots: g.robots.iter().map(|&r| sc.robots[r].name.clone()).collect(),
-                exact: true,
-                selected,
-                strategies,
-            },
+        answers.push(GroupOutput {
+            robots: g.robots.iter().map(|&r| sc.robots[r].name.clone()).collect(),
+            exact: true,
+            selected,
+            strategies,
         });
     }
     let joint = joint_plan(groups, &answers, n);
@@ -300,7 +284,7 @@ fn solve_groups(
         weights: weights.clone(),
         selected: joint.as_ref().map(|_| 0),
         strategies: joint.into_iter().collect(),
-        groups: Some(answers.into_iter().map(|a| a.out).collect()),
+        groups: Some(answers),
     };
     let groups_out = out.groups.as_deref().unwrap_or_default();
     for g in groups_out.iter().filter(|g| g.strategies.is_empty()) {
@@ -328,18 +312,14 @@ fn solve_groups(
         out.collision_model,
         out.from
     )?;
-    for g in groups_out {
+    for (group, g) in groups.iter().zip(groups_out) {
         writeln!(
             lock,
             "  group {}: {} minimal strategies",
             g.robots.join(", "),
             g.strategies.len()
         )?;
-        let w: Vec<f64> = g
-            .robots
-            .iter()
-            .map(|name| weights[out.robots.iter().position(|r| r == name).unwrap_or(0)])
-            .collect();
+        let w: Vec<f64> = group.robots.iter().map(|&r| weights[r]).collect();
         list_strategies(&mut lock, "    ", &g.strategies, g.selected, &w)?;
     }
     if let Some(s) = out.strategies.first() {
@@ -354,25 +334,24 @@ fn solve_groups(
 }
 
 /// The fleet's joint plan from each group's selected strategy: each robot's
-/// losses from its group, and at stage boundary k each robot's cell in its
-/// group's plan (its last cell once that plan has ended). None when some
+/// losses from its group, and at stage boundary k each robot's cell and pose
+/// in its group's plan (its last once that plan has ended). None when some
 /// group has no plan.
-fn joint_plan(groups: &[Group], answers: &[GroupAnswer], n: usize) -> Option<StrategyOutput> {
-    let plans: Vec<(&GroupAnswer, &Vec<Vec<u32>>, usize)> = answers
+fn joint_plan(groups: &[Group], answers: &[GroupOutput], n: usize) -> Option<StrategyOutput> {
+    let plans: Vec<&StrategyOutput> = answers
         .iter()
-        .map(|a| a.cells.as_ref().map(|c| (a, c, a.out.selected.unwrap_or(0))))
+        .map(|a| a.selected.map(|k| &a.strategies[k]))
         .collect::<Option<_>>()?;
-    let stages = plans.iter().map(|(_, c, _)| c.len()).max().unwrap_or(1);
+    let stages = plans.iter().map(|s| s.cells.len()).max().unwrap_or(1);
     let mut losses = vec![0u32; n];
     let mut cells = vec![vec![0u32; n]; stages];
     let mut poses = vec![vec![[0.0f64; 3]; n]; stages];
-    for (g, (a, group_cells, k)) in groups.iter().zip(&plans) {
-        let s = &a.out.strategies[*k];
+    for (g, s) in groups.iter().zip(&plans) {
         for (i, &r) in g.robots.iter().enumerate() {
             losses[r] = s.losses[i];
             for stage in 0..stages {
-                let at = stage.min(group_cells.len() - 1);
-                cells[stage][r] = group_cells[at][i];
+                let at = stage.min(s.cells.len() - 1);
+                cells[stage][r] = s.cells[at][i];
                 poses[stage][r] = s.poses[at][i];
             }
         }

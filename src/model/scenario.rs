@@ -853,7 +853,6 @@ pub(crate) fn validate(label: &str, raw: &ScenarioFile) -> Result<Scenario, Scen
 
     if problems.is_empty() && !any_free {
         // Size of the coordination space, before any geometry is computed.
-        let mut states: u64 = 1;
         let mut counts: Vec<u64> = Vec::with_capacity(robots.len());
         for (i, r) in robots.iter().enumerate() {
             let (cells, field) = match &r.route {
@@ -883,13 +882,13 @@ pub(crate) fn validate(label: &str, raw: &ScenarioFile) -> Result<Scenario, Scen
                     ),
                 );
             }
-            states = states.saturating_mul(cells.saturating_add(1));
             counts.push(cells.saturating_add(1));
         }
         // A fleet larger than one table may still split into independent
         // groups, which only its pairwise tables tell (the build decides,
         // build::groups); a pair larger than a table is refused here, since
         // its pairwise table alone would be that large.
+        let states = counts.iter().fold(1u64, |s, c| s.saturating_mul(*c));
         let pair_too_large = (0..counts.len())
             .any(|a| (a + 1..counts.len()).any(|b| counts[a].saturating_mul(counts[b]) > MAX_STATES));
         if states > MAX_STATES && (pair_too_large || robots.len() < 2) {

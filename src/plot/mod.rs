@@ -108,12 +108,9 @@ pub enum PlotError {
     /// The input is a bad scenario.
     #[error(transparent)]
     Scenario(#[from] ScenarioError),
-    /// The scenario could not be solved.
-    #[error(transparent)]
-    Solve(#[from] SolveError),
     /// The scenario in this file could not be solved.
     #[error("{file}: {error}")]
-    SolveFile {
+    Solve {
         /// File name.
         file: String,
         /// Why.
@@ -260,7 +257,7 @@ impl From<InputError> for PlotError {
         match e {
             InputError::Read { file, error } => PlotError::Read { file, error },
             InputError::Scenario(e) => PlotError::Scenario(e),
-            InputError::Solve { file, error } => PlotError::SolveFile { file, error },
+            InputError::Solve { file, error } => PlotError::Solve { file, error },
             InputError::TableFile(e) => PlotError::TableFile(e),
         }
     }
