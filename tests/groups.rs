@@ -159,7 +159,9 @@ fn a_fleet_of_two_far_apart_copies_is_two_groups_each_solved_exactly_as_alone() 
         let alone = parse(base);
         let n = alone.robots.len();
         let fleet = parse(&with_far_copy(base, 1000.0));
-        let groups = build_groups(&fleet, BuildOptions::default(), &Silent).expect("the fleet builds");
+        let groups = build_groups(&fleet, BuildOptions::default(), &Silent)
+            .expect("the fleet builds")
+            .groups;
         let want: Vec<Vec<usize>> = vec![(0..n).collect(), (n..2 * n).collect()];
         let got: Vec<Vec<usize>> = groups.iter().map(|g| g.robots.clone()).collect();
         assert_eq!(got, want, "{}: groups", alone.name);

@@ -9,7 +9,7 @@
 use std::time::Instant;
 
 use super::{solve_in, space_of, BuildOptions, Built, Space};
-use crate::cspace::fixed_path::{CSpace, BOTH_MOVE, I_MOVES, J_MOVES, STATE_FREE};
+use crate::cspace::fixed_path::{CSpace, CspaceStats, BOTH_MOVE, I_MOVES, J_MOVES, STATE_FREE};
 use crate::cspace::roadmap::RoadmapSpace;
 use crate::model::scenario::{Scenario, MAX_STATES, MAX_TABLE_ROBOTS};
 use crate::progress::Progress;
@@ -23,6 +23,18 @@ pub struct Group {
     /// The group's table, built from the scenario cut down to these robots
     /// ([`Scenario::subset`]): its robot k is the scenario's `robots[k]`.
     pub built: Built,
+}
+
+/// A fleet built group by group.
+#[derive(Debug)]
+pub struct Groups {
+    /// The groups, ordered by their first robot.
+    pub groups: Vec<Group>,
+    /// Seconds spent on the whole fleet's pairwise tables (a group's own
+    /// build reports none: its tables were cut from the fleet's).
+    pub cspace_seconds: f64,
+    /// What computing the whole fleet's pairwise tables took.
+    pub cspace_stats: CspaceStats,
 }
 
 /// Whether robots `i` and `j` (i < j) of `space` interact: some joint state
@@ -116,9 +128,14 @@ pub fn build_groups(
     scenario: &Scenario,
     options: BuildOptions,
     progress: &dyn Progress,
-) -> Result<Vec<Group>, SolveError> {
+) -> Result<Groups, SolveError> {
     let t0 = Instant::now();
     let space = space_of(scenario, options, progress)?;
+    let cspace_seconds = t0.elapsed().as_secs_f64();
+    let cspace_stats = match &space {
+        Space::FixedPaths(cs) => cs.stats,
+        Space::Roadmaps(rs) => rs.stats,
+    };
     let groups = match scenario.objective {
         Some(_) => vec![(0..space.robots()).collect()],
         None => components(&space),
@@ -130,7 +147,11 @@ pub fn build_groups(
     if whole {
         let robots = groups.into_iter().next().unwrap_or_default();
         let built = solve_in(scenario, space, options, progress, t0)?;
-        return Ok(vec![Group { robots, built }]);
+        return Ok(Groups {
+            groups: vec![Group { robots, built }],
+            cspace_seconds,
+            cspace_stats,
+        });
     }
     let mut built = Vec::with_capacity(groups.len());
     for robots in groups {
@@ -139,7 +160,22 @@ pub fn build_groups(
         let group = solve_in(&scenario.subset(&robots), sub, options, progress, t0)?;
         built.push(Group { robots, built: group });
     }
-    Ok(built)
+    Ok(Groups {
+        groups: built,
+        cspace_seconds,
+        cspace_stats,
+    })
+}
+
+/// The table set of a fleet built group by group: each group's table (as
+/// [`crate::table::to_bytes`] writes it) under the scenario's robot names.
+pub fn table_set(scenario: &Scenario, groups: &[Group]) -> Vec<u8> {
+    let names: Vec<String> = scenario.robots.iter().map(|r| r.name.clone()).collect();
+    let tables: Vec<(Vec<usize>, Vec<u8>)> = groups
+        .iter()
+        .map(|g| (g.robots.clone(), crate::table::to_bytes(g.built.parts())))
+        .collect();
+    crate::table::set_to_bytes(&scenario.name, scenario.hash, &names, &tables)
 }
 
 /// Refuses a group (the whole fleet when `whole`) with more robots or joint

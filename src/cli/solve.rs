@@ -42,7 +42,8 @@ pub(super) fn cmd_solve(
         InputKind::Scenario => {
             let sc = scenario::load(input)?;
             let mut groups = build_groups(&sc, BuildOptions { threads }, progress.as_ref())
-                .map_err(|e| anyhow::anyhow!("{}: {e}", input.display()))?;
+                .map_err(|e| anyhow::anyhow!("{}: {e}", input.display()))?
+                .groups;
             if groups.len() > 1 {
                 return solve_groups(input, &sc, &groups, json, from, weights);
             }

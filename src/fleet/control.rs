@@ -78,12 +78,12 @@ pub fn set_weights(
             weights: w.to_vec(),
         });
     }
+    // Every robot of the fleet (of every group, for a table set).
     let names: Vec<String> = table
-        .layout()
-        .meta()
-        .robots
+        .fleet()
+        .robot_names()
         .iter()
-        .map(|r| r.name.clone())
+        .map(|r| r.to_string())
         .collect();
     drop(table);
     check_weights(weights, names.len())?;

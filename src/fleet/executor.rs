@@ -33,10 +33,11 @@ use std::time::{Duration, Instant};
 
 use crate::fleet::ipc::{
     self, control_kind, progress_status, AttachedTable, BodyCheck, Command, Control, IpcError, Progress,
-    Receiver, Sender, TableReceiver, Wakeup, MAX_FLEET_ROBOTS,
+    Receiver, Sender, TableReceiver, Wakeup, MAX_FLEET_ROBOTS, MAX_WEIGHTS,
 };
+pub use crate::fleet::stage::UnknownRobot;
 pub use crate::fleet::stage::{decide, Decision, ExecExit};
-use crate::fleet::stage::{Clock, ExecOutput, ExecutorMachine, UnknownRobot};
+use crate::fleet::stage::{Clock, ExecOutput, ExecutorMachine};
 use crate::table::select::check_weights;
 use crate::table::TableMeta;
 
@@ -145,6 +146,13 @@ fn first_table(
                 ExecExit::Signal
             }));
         };
+        if table.fleet().group_of(&opts.robot).is_none() {
+            return Err(UnknownRobot {
+                robot: opts.robot.clone(),
+                known: table.fleet().robot_names().join(", "),
+            }
+            .into());
+        }
         let machine = ExecutorMachine::new(table.layout().meta(), &opts.robot, opts.silence, clock.now())?;
         let meta = table.layout().meta();
         say(
@@ -195,7 +203,7 @@ pub fn run(opts: &ExecOptions) -> Result<ExecExit, ExecutorError> {
     ipc::check_room_to_start(&format!("starting the executor of robot {:?}", opts.robot))?;
     let node = ipc::node(&opts.fleet, &format!("exec.{}", opts.robot))?;
     let wake = Wakeup::new(&node, &opts.fleet)?;
-    let tables = TableReceiver::new(&node, &opts.fleet)?;
+    let tables = TableReceiver::for_robot(&node, &opts.fleet, &opts.robot)?;
     let control = Receiver::new(ipc::control_service(&node, &opts.fleet)?, "control")?;
     // 1. A table whose every checksum matched.
     let clock = SystemClock::start();
@@ -218,7 +226,13 @@ pub fn run(opts: &ExecOptions) -> Result<ExecExit, ExecutorError> {
             "progress",
         )?);
     }
-    let mut gate = Gate::new(meta, &opts.robot);
+    let fleet = table.fleet();
+    let mut gate = Gate::of_group(
+        meta,
+        &opts.robot,
+        fleet.robot_names().len(),
+        &fleet.groups()[table.group()].robots,
+    );
     wake.notify(ipc::EV_HELLO)?;
 
     // 3. The loop: drain everything into the machine, step it, send what it says.
@@ -230,7 +244,7 @@ pub fn run(opts: &ExecOptions) -> Result<ExecExit, ExecutorError> {
         failed: None,
     };
     for c in heard.drain(..) {
-        if gate.control(&c) {
+        if let Some(c) = gate.control(&c) {
             machine.control(&c, clock.now(), &mut |o| outbox.put(o));
         }
     }
@@ -246,7 +260,7 @@ pub fn run(opts: &ExecOptions) -> Result<ExecExit, ExecutorError> {
             commands.update_connections()?;
         }
         control.drain(|c| {
-            if gate.control(&c) {
+            if let Some(c) = gate.control(&c) {
                 machine.control(&c, clock.now(), &mut |o| outbox.put(o));
             }
         })?;
@@ -473,6 +487,12 @@ enum Verdict {
 struct Gate {
     robot: String,
     names: Vec<String>,
+    /// Robots in the fleet: more than in the table when it is one group's
+    /// table of a table set.
+    fleet_robots: usize,
+    /// Per robot of the table, its index in the fleet (weight changes list
+    /// every robot of the fleet).
+    in_fleet: Vec<usize>,
     cells: [u32; MAX_FLEET_ROBOTS],
     robots: usize,
     /// Per robot, the newest stage handed to the machine.
@@ -485,6 +505,16 @@ struct Gate {
 }
 
 impl Gate {
+    /// The gate of `robot` deciding from `meta`, one group's table in a
+    /// fleet of `fleet_robots` whose robot i is the fleet's `in_fleet[i]`.
+    fn of_group(meta: &TableMeta, robot: &str, fleet_robots: usize, in_fleet: &[usize]) -> Gate {
+        Gate {
+            fleet_robots,
+            in_fleet: in_fleet.to_vec(),
+            ..Gate::new(meta, robot)
+        }
+    }
+
     fn new(meta: &TableMeta, robot: &str) -> Gate {
         let robots = meta.robots.len().min(MAX_FLEET_ROBOTS);
         let mut cells = [0; MAX_FLEET_ROBOTS];
@@ -494,6 +524,8 @@ impl Gate {
         Gate {
             robot: robot.to_string(),
             names: meta.robots.iter().map(|r| r.name.clone()).collect(),
+            fleet_robots: robots,
+            in_fleet: (0..robots).collect(),
             cells,
             robots,
             accepted: [None; MAX_FLEET_ROBOTS],
@@ -527,16 +559,26 @@ impl Gate {
         }
     }
 
-    /// Whether the machine should see control message `c`.
-    fn control(&mut self, c: &Control) -> bool {
+    /// What the machine should see of control message `c`, if anything: a
+    /// weight change names every robot of the fleet and is cut down to the
+    /// robots of the table (in a table set, the group's).
+    fn control(&mut self, c: &Control) -> Option<Control> {
         match c.kind {
-            control_kind::STOP => true,
+            control_kind::STOP => Some(*c),
             control_kind::WEIGHTS => {
                 let count = (c.count as usize).min(c.weights.len());
-                match check_weights(&c.weights[..count], self.robots) {
-                    Ok(()) => true,
+                match check_weights(&c.weights[..count], self.fleet_robots) {
+                    Ok(()) => {
+                        let mut local = *c;
+                        local.count = self.in_fleet.len() as u32;
+                        local.weights = [0.0; MAX_WEIGHTS];
+                        for (w, &r) in local.weights.iter_mut().zip(&self.in_fleet) {
+                            *w = c.weights[r];
+                        }
+                        Some(local)
+                    }
                     Err(e) => {
-                        let robots = self.robots;
+                        let robots = self.fleet_robots;
                         self.complain(
                             Complaint::Weights,
                             format_args!(
@@ -544,18 +586,18 @@ impl Gate {
                                 c.seq, c.count, c.apply_at_stage
                             ),
                         );
-                        false
+                        None
                     }
                 }
             }
             // For the publisher.
-            control_kind::REPLACE_TABLE => false,
+            control_kind::REPLACE_TABLE => None,
             kind => {
                 self.complain(
                     Complaint::UnknownControl,
                     format_args!("ignored a control message of unknown kind {kind} (seq {})", c.seq),
                 );
-                false
+                None
             }
         }
     }
@@ -819,16 +861,38 @@ mod tests {
             ..Control::default()
         };
         c.weights[..3].copy_from_slice(&[1.0, 2.0, 1.0]);
-        assert!(!g.control(&c));
+        assert!(g.control(&c).is_none());
         c.count = 2;
-        assert!(g.control(&c));
+        assert_eq!(
+            g.control(&c).map(|l| (l.count, l.weights[..2].to_vec())),
+            Some((2, vec![1.0, 2.0]))
+        );
         c.weights[1] = f64::NAN;
-        assert!(!g.control(&c));
+        assert!(g.control(&c).is_none());
         c.count = u32::MAX;
-        assert!(!g.control(&c));
+        assert!(g.control(&c).is_none());
         c.kind = 77;
-        assert!(!g.control(&c));
+        assert!(g.control(&c).is_none());
         c.kind = control_kind::STOP;
-        assert!(g.control(&c));
+        assert!(g.control(&c).is_some());
+    }
+
+    #[test]
+    fn a_groups_gate_takes_its_robots_weights_from_a_fleet_wide_change() {
+        let bytes = table_bytes("scenarios/crossing.json");
+        let view = TableView::parse(&bytes).expect("table");
+        // The table's robots r0, r1 are robots 3 and 1 of a fleet of 5.
+        let mut g = Gate::of_group(view.meta(), "r0", 5, &[3, 1]);
+        let mut c = Control {
+            kind: control_kind::WEIGHTS,
+            count: 2,
+            ..Control::default()
+        };
+        c.weights[..5].copy_from_slice(&[1.0, 2.0, 3.0, 4.0, 5.0]);
+        assert!(g.control(&c).is_none(), "two weights for a fleet of five");
+        c.count = 5;
+        let local = g.control(&c).expect("five weights");
+        assert_eq!(local.count, 2);
+        assert_eq!(local.weights[..3], [4.0, 2.0, 0.0]);
     }
 }

@@ -34,8 +34,12 @@ use iceoryx2::service::port_factory::{event, publish_subscribe};
 /// The iceoryx2 service flavour used by every paracord process.
 pub type Svc = ipc::Service;
 
-/// Most robots a fleet may have (fixed-size messages carry one weight per robot).
+/// Most robots one table decides for (the executor's fixed-size arrays hold one entry per robot).
 pub(crate) const MAX_FLEET_ROBOTS: usize = crate::model::scenario::MAX_TABLE_ROBOTS;
+
+/// Most weights a control message carries: one per robot of the largest
+/// fleet (a table set spans groups of up to [`MAX_FLEET_ROBOTS`] each).
+pub(crate) const MAX_WEIGHTS: usize = crate::model::scenario::MAX_ROBOTS;
 
 /// A new table version was published.
 pub const EV_TABLE: EventId = EventId::new(1);
@@ -233,8 +237,8 @@ pub struct Control {
     pub kind: u32,
     /// Number of weights used.
     pub count: u32,
-    /// The weights, one per robot.
-    pub weights: [f64; MAX_FLEET_ROBOTS],
+    /// The weights, one per robot of the fleet, in scenario order.
+    pub weights: [f64; MAX_WEIGHTS],
     /// Bytes of `path` used.
     pub path_len: u32,
     /// Padding, always 0.
@@ -250,7 +254,7 @@ impl Default for Control {
             apply_at_stage: 0,
             kind: 0,
             count: 0,
-            weights: [0.0; MAX_FLEET_ROBOTS],
+            weights: [0.0; MAX_WEIGHTS],
             path_len: 0,
             reserved: 0,
             path: [0; MAX_PATH],
@@ -778,12 +782,15 @@ impl TablePublisher {
 }
 
 /// A table received over shared memory and held in place: the sample keeps
-/// the bytes mapped, the layout describes them. Its header and metadata
-/// checksums were verified when it was received; its body checksum is
-/// verified by [`AttachedTable::check_body`].
+/// the bytes mapped, the layout describes them. The sample holds one table
+/// or a table set; the attached table is the one of the group of the robot
+/// the receiver was made for (the first group for any other receiver). Its
+/// header and metadata checksums (every group's) were verified when it was
+/// received; its body checksum is verified by [`AttachedTable::check_body`].
 pub(crate) struct AttachedTable {
     sample: iceoryx2::sample::Sample<Svc, [u8], TableHeader>,
-    layout: crate::table::TableLayout,
+    fleet: crate::table::FleetLayout,
+    group: usize,
 }
 
 impl AttachedTable {
@@ -792,40 +799,43 @@ impl AttachedTable {
         self.sample.user_header().version
     }
 
-    /// The parsed header and metadata.
+    /// The parsed header and metadata of the group's table.
     pub(crate) fn layout(&self) -> &crate::table::TableLayout {
-        &self.layout
+        &self.fleet.groups()[self.group].layout
     }
 
-    /// A lookup view of the bytes in shared memory. Allocates nothing.
+    /// The whole sample's layout: one table or a table set.
+    pub(crate) fn fleet(&self) -> &crate::table::FleetLayout {
+        &self.fleet
+    }
+
+    /// Which of the fleet's groups this table is.
+    pub(crate) fn group(&self) -> usize {
+        self.group
+    }
+
+    /// A lookup view of the group's table in shared memory. Allocates nothing.
     pub(crate) fn view(&self) -> Result<crate::table::TableView<'_>, crate::table::TableLoadError> {
-        self.layout.view(self.sample.payload())
+        self.fleet.view(self.sample.payload(), self.group)
     }
 
-    /// The raw bytes in shared memory.
+    /// The raw bytes in shared memory (the whole sample).
     pub(crate) fn bytes(&self) -> &[u8] {
         self.sample.payload()
     }
 
-    /// Starts verifying the body checksum, to be advanced by [`check_body`](Self::check_body).
+    /// Starts verifying the group's body checksum, to be advanced by
+    /// [`check_body`](Self::check_body).
     pub(crate) fn body_check(&self) -> BodyCheck {
-        // The header decoded (its own checksum included) when the sample was
-        // parsed, and its body offset and length were checked to cover the
-        // sample exactly; they are read again here.
-        let len = self.bytes().len();
-        let range = crate::table::Header::decode(self.bytes()).map(|h| {
-            let start = usize::try_from(h.body_offset).unwrap_or(len).min(len);
-            (start, h.body_crc)
-        });
-        let (next, stored, failed) = match range {
-            Ok((start, crc)) => (start, crc, None),
-            Err(e) => (len, 0, Some(e)),
-        };
+        // Where the group's table lies and its body starts were checked
+        // when the sample was parsed.
+        let range = self.fleet.groups()[self.group].range.clone();
+        let (body, stored) = self.layout().body();
         BodyCheck {
             hasher: crc32fast::Hasher::new(),
-            next,
+            next: range.start + body,
+            end: range.end,
             stored,
-            failed,
             started: std::time::Instant::now(),
         }
     }
@@ -839,14 +849,11 @@ impl AttachedTable {
         budget: usize,
     ) -> Option<Result<Duration, RefusedTable>> {
         let version = self.version();
-        if let Some(source) = check.failed.take() {
-            return Some(Err(RefusedTable { version, source }));
-        }
         let bytes = self.bytes();
-        let end = check.next.saturating_add(budget.max(1)).min(bytes.len());
-        check.hasher.update(&bytes[check.next..end]);
+        let end = check.next.saturating_add(budget.max(1)).min(check.end);
+        check.hasher.update(&bytes[check.next.min(end)..end]);
         check.next = end;
-        if end < bytes.len() {
+        if end < check.end {
             return None;
         }
         let computed = std::mem::take(&mut check.hasher).finalize();
@@ -872,10 +879,10 @@ pub(crate) struct BodyCheck {
     hasher: crc32fast::Hasher,
     /// Next byte of the sample to hash.
     next: usize,
-    /// The body checksum stored in the header.
+    /// End of the group's table in the sample.
+    end: usize,
+    /// The body checksum stored in the group's table header.
     stored: u32,
-    /// The header did not decode (never, for a parsed sample).
-    failed: Option<crate::table::TableLoadError>,
     started: std::time::Instant,
 }
 
@@ -893,9 +900,19 @@ pub(crate) struct RefusedTable {
 pub(crate) struct TableReceiver {
     _service: TableService,
     subscriber: Subscriber<Svc, [u8], TableHeader>,
+    /// The robot whose group's table is attached from a table set.
+    robot: Option<String>,
 }
 
 impl TableReceiver {
+    /// Subscribes to the table of `fleet`, for robot `robot`: from a table
+    /// set, the table of its group is attached.
+    pub(crate) fn for_robot(node: &Node<Svc>, fleet: &str, robot: &str) -> Result<TableReceiver, IpcError> {
+        let mut r = TableReceiver::new(node, fleet)?;
+        r.robot = Some(robot.to_string());
+        Ok(r)
+    }
+
     /// Subscribes to the table of `fleet`.
     pub(crate) fn new(node: &Node<Svc>, fleet: &str) -> Result<TableReceiver, IpcError> {
         let service = table_service(node, fleet)?;
@@ -907,6 +924,7 @@ impl TableReceiver {
         Ok(TableReceiver {
             _service: service,
             subscriber,
+            robot: None,
         })
     }
 
@@ -966,7 +984,7 @@ impl TableReceiver {
                 version: header.version,
                 source,
             };
-            let layout = crate::table::TableLayout::parse(sample.payload()).map_err(refuse)?;
+            let fleet = crate::table::FleetLayout::parse(sample.payload()).map_err(refuse)?;
             let inconsistent = |what: String| refuse(crate::table::TableLoadError::Inconsistent(what));
             if header.len != sample.payload().len() as u64 {
                 return Err(inconsistent(format!(
@@ -975,14 +993,17 @@ impl TableReceiver {
                     sample.payload().len()
                 )));
             }
-            if header.scenario_hash != layout.meta().scenario_hash {
+            if header.scenario_hash != fleet.scenario_hash() {
                 return Err(inconsistent(format!(
                     "the sample header names scenario hash {:016x}, the table's is {:016x}",
                     header.scenario_hash,
-                    layout.meta().scenario_hash
+                    fleet.scenario_hash()
                 )));
             }
-            Ok(AttachedTable { sample, layout })
+            // A robot in no group is told so by the executor, which names
+            // the robots of the table it has.
+            let group = self.robot.as_deref().and_then(|r| fleet.group_of(r)).unwrap_or(0);
+            Ok(AttachedTable { sample, fleet, group })
         }))
     }
 }

@@ -23,7 +23,7 @@ use std::path::{Path, PathBuf};
 use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
 
-use crate::fleet::ipc::{control_kind, Control, MAX_FLEET_ROBOTS};
+use crate::fleet::ipc::{control_kind, Control, MAX_WEIGHTS};
 
 /// Where publisher journals live.
 pub const STATE_DIR: &str = "/dev/shm/paracord-state";
@@ -42,7 +42,7 @@ pub struct RelayedWeights {
 impl RelayedWeights {
     /// The weight change a relayed control message carries.
     pub(crate) fn of(c: &Control) -> RelayedWeights {
-        let count = (c.count as usize).min(MAX_FLEET_ROBOTS);
+        let count = (c.count as usize).min(MAX_WEIGHTS);
         RelayedWeights {
             seq: c.seq,
             apply_at_stage: c.apply_at_stage,
@@ -56,7 +56,7 @@ impl RelayedWeights {
             seq: self.seq,
             apply_at_stage: self.apply_at_stage,
             kind: control_kind::WEIGHTS,
-            count: self.weights.len().min(MAX_FLEET_ROBOTS) as u32,
+            count: self.weights.len().min(MAX_WEIGHTS) as u32,
             ..Control::default()
         };
         for (slot, w) in c.weights.iter_mut().zip(&self.weights) {

@@ -14,8 +14,8 @@ use crate::fleet::ipc::{
 };
 use crate::fleet::journal::{Journal, JournalError, PublisherState, RelayedWeights};
 use crate::table::select::check_weights;
-use crate::table::TableMeta;
-use crate::table::{TableBuf, TableFileError, HEADER_LEN};
+use crate::table::FleetLayout;
+use crate::table::{FleetBuf, TableFileError, HEADER_LEN};
 
 /// Why publishing failed.
 #[derive(Debug, thiserror::Error)]
@@ -115,7 +115,7 @@ pub fn run(table: &Path, fleet: &str) -> Result<(), PublishError> {
     }
     // The node first, so `paracord stop` sees this publisher while it loads.
     let node = ipc::node(fleet, ROLE)?;
-    let buf = TableBuf::load(table)?;
+    let buf = FleetBuf::load(table)?;
     // A predecessor killed with SIGKILL leaves its node and ports behind.
     let cleaned = ipc::clean_dead_nodes(&node);
     if cleaned > 0 {
@@ -128,7 +128,7 @@ pub fn run(table: &Path, fleet: &str) -> Result<(), PublishError> {
         control_tx: Sender::new(ipc::control_service(&node, fleet)?, "control")?,
         node,
     };
-    let running_meta = buf.layout().meta().clone();
+    let running = buf.layout().clone();
     let journal = Journal::of_fleet(fleet);
     let header_crc = crc32fast::hash(&buf.bytes()[..HEADER_LEN]);
     let abs = |p: &Path| {
@@ -139,20 +139,15 @@ pub fn run(table: &Path, fleet: &str) -> Result<(), PublishError> {
     };
     let mut state = PublisherState {
         fleet: fleet.into(),
-        scenario: running_meta.scenario.clone(),
-        scenario_hash: running_meta.scenario_hash,
+        scenario: running.scenario().to_string(),
+        scenario_hash: running.scenario_hash(),
         version: 1,
         header_crc,
         table_path: abs(table),
         pid: std::process::id(),
         weights: Vec::new(),
     };
-    if let Some(prior) = take_over(
-        &journal,
-        fleet,
-        &running_meta.scenario,
-        running_meta.scenario_hash,
-    )? {
+    if let Some(prior) = take_over(&journal, fleet, running.scenario(), running.scenario_hash())? {
         state.version = if prior.header_crc == header_crc {
             prior.version
         } else {
@@ -168,11 +163,11 @@ pub fn run(table: &Path, fleet: &str) -> Result<(), PublishError> {
         );
     }
     journal.save(&state)?;
-    ports.publish(buf.bytes(), state.version, running_meta.scenario_hash)?;
+    ports.publish(buf.bytes(), state.version, running.scenario_hash())?;
     eprintln!(
         "paracord publish: fleet {fleet:?}: table version {} of scenario {:?} ({} bytes) from {}",
         state.version,
-        running_meta.scenario,
+        running.scenario(),
         buf.bytes().len(),
         table.display()
     );
@@ -183,7 +178,7 @@ pub fn run(table: &Path, fleet: &str) -> Result<(), PublishError> {
     if !state.weights.is_empty() {
         ports.wake.notify(ipc::EV_CONTROL)?;
     }
-    let result = serve(fleet, &ports, &running_meta, &journal, &mut state);
+    let result = serve(fleet, &ports, &running, &journal, &mut state);
     // A clean exit (STOP, a signal, or an error we report): the fleet's
     // history ends with this process, and so does its journal.
     if let Err(e) = journal.remove() {
@@ -252,7 +247,7 @@ impl Ports {
 fn serve(
     fleet: &str,
     ports: &Ports,
-    running_meta: &TableMeta,
+    running: &FleetLayout,
     journal: &Journal,
     state: &mut PublisherState,
 ) -> Result<(), PublishError> {
@@ -264,7 +259,7 @@ fn serve(
         node,
     } = ports;
     let publish = |bytes: &[u8], version: u64, hash: u64| ports.publish(bytes, version, hash);
-    let robots = running_meta.robots.len();
+    let robots = running.robot_names().len();
     let mut relayed: Vec<u64> = state.weights.iter().map(|w| w.seq).collect();
     let mut unknown_said: Option<Instant> = None;
     let mut last_tick = Instant::now();
@@ -324,14 +319,14 @@ fn serve(
             }
             let path =
                 String::from_utf8_lossy(&c.path[..(c.path_len as usize).min(ipc::MAX_PATH)]).to_string();
-            match TableBuf::load(Path::new(&path)) {
+            match FleetBuf::load(Path::new(&path)) {
                 Err(e) => eprintln!("paracord publish: fleet {fleet:?}: replacement refused: {e}"),
                 Ok(new) => {
-                    let m = new.layout().meta();
-                    if m.scenario_hash != running_meta.scenario_hash {
+                    let m = new.layout();
+                    if m.scenario_hash() != running.scenario_hash() {
                         eprintln!(
                             "paracord publish: fleet {fleet:?}: replacement {path} refused: scenario {:?} (hash {:016x}) is not the fleet's {:?} (hash {:016x})",
-                            m.scenario, m.scenario_hash, running_meta.scenario, running_meta.scenario_hash
+                            m.scenario(), m.scenario_hash(), running.scenario(), running.scenario_hash()
                         );
                         continue;
                     }
@@ -339,7 +334,7 @@ fn serve(
                     // Refused here (no room in /dev/shm), the running
                     // version stays served: the fleet must not lose its
                     // table because a replacement did not fit.
-                    if let Err(e) = publish(new.bytes(), version, m.scenario_hash) {
+                    if let Err(e) = publish(new.bytes(), version, m.scenario_hash()) {
                         eprintln!(
                             "paracord publish: fleet {fleet:?}: replacement {path} refused, version {} still served: {e}",
                             state.version
@@ -383,7 +378,7 @@ pub fn replace(table: &Path, fleet: &str) -> Result<u64, PublishError> {
     if !ipc::node_alive(fleet, ROLE) {
         return Err(PublishError::NothingToReplace { fleet: fleet.into() });
     }
-    let buf = TableBuf::load(table)?;
+    let buf = FleetBuf::load(table)?;
     let abs: PathBuf = std::fs::canonicalize(table).unwrap_or_else(|_| table.to_path_buf());
     let text = abs.display().to_string();
     if text.len() > ipc::MAX_PATH {
@@ -402,15 +397,15 @@ pub fn replace(table: &Path, fleet: &str) -> Result<u64, PublishError> {
             Ok::<_, IpcError>(waited > Duration::from_secs(5))
         })?
         .ok_or_else(|| PublishError::NothingToReplace { fleet: fleet.into() })?;
-    let (rm, nm) = (running.layout().meta(), buf.layout().meta());
-    if rm.scenario_hash != nm.scenario_hash {
+    let (rm, nm) = (running.fleet(), buf.layout());
+    if rm.scenario_hash() != nm.scenario_hash() {
         return Err(PublishError::ForeignTable {
             file: table.display().to_string(),
             fleet: fleet.into(),
-            found: nm.scenario.clone(),
-            found_hash: nm.scenario_hash,
-            running: rm.scenario.clone(),
-            running_hash: rm.scenario_hash,
+            found: nm.scenario().to_string(),
+            found_hash: nm.scenario_hash(),
+            running: rm.scenario().to_string(),
+            running_hash: rm.scenario_hash(),
         });
     }
     let old = running.version();

@@ -37,7 +37,7 @@ use serde::Serialize;
 
 use crate::build::{self, BuildOptions};
 use crate::fleet::ipc::{
-    command_kind, control_kind, progress_status, Command, Control, Progress, MAX_FLEET_ROBOTS,
+    command_kind, control_kind, progress_status, Command, Control, Progress, MAX_FLEET_ROBOTS, MAX_WEIGHTS,
 };
 use crate::fleet::motion::{Faults, Resume, TrackOutput, TrackerMachine};
 use crate::fleet::report::COLLISION_DEPTH;
@@ -505,8 +505,8 @@ fn losses_of(path: &[Vec<u32>], goal: &[u32], loss: LossConvention) -> Vec<u32> 
 }
 
 /// Per robot, the weights sent in a weight change (1 to 5, whole numbers).
-fn draw_weights(rng: &mut SplitMix64, n: usize) -> [f64; MAX_FLEET_ROBOTS] {
-    let mut w = [1.0; MAX_FLEET_ROBOTS];
+fn draw_weights(rng: &mut SplitMix64, n: usize) -> [f64; MAX_WEIGHTS] {
+    let mut w = [1.0; MAX_WEIGHTS];
     for x in w.iter_mut().take(n) {
         *x = 1.0 + rng.below(5) as f64;
     }

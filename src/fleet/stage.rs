@@ -247,10 +247,12 @@ impl FleetView {
         if c.count as usize != self.robots || self.weights.iter().flatten().any(|w| w.seq == c.seq) {
             return false;
         }
+        let mut weights = [0.0; MAX_FLEET_ROBOTS];
+        weights.copy_from_slice(&c.weights[..MAX_FLEET_ROBOTS]);
         let slot = WeightsSlot {
             apply_at: c.apply_at_stage,
             seq: c.seq,
-            weights: c.weights,
+            weights,
         };
         // Replace an empty slot, else the oldest.
         let idx = self.weights.iter().position(|w| w.is_none()).unwrap_or_else(|| {

@@ -70,7 +70,7 @@ pub fn run(opts: &TrackOptions) -> Result<(), TrackerError> {
     ipc::check_room_to_start(&format!("starting the tracker of robot {:?}", opts.robot))?;
     let node = ipc::node(&opts.fleet, &format!("track.{}", opts.robot))?;
     let wake = Wakeup::new(&node, &opts.fleet)?;
-    let tables = TableReceiver::new(&node, &opts.fleet)?;
+    let tables = TableReceiver::for_robot(&node, &opts.fleet, &opts.robot)?;
     let control = Receiver::new(ipc::control_service(&node, &opts.fleet)?, "control")?;
     // The robot's geometry, from the table.
     let mut told = Duration::from_secs(2);

@@ -163,7 +163,7 @@ mod imp {
         ipc::check_fleet_name(&opts.fleet)?;
         let node = ipc::node(&opts.fleet, &format!("track.{robot}"))?;
         let wake = Wakeup::new(&node, &opts.fleet)?;
-        let tables = ipc::TableReceiver::new(&node, &opts.fleet)?;
+        let tables = ipc::TableReceiver::for_robot(&node, &opts.fleet, robot)?;
         let control = Receiver::new(ipc::control_service(&node, &opts.fleet)?, "control")?;
 
         // The robot side first, so the robot holds from the start.

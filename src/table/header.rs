@@ -18,6 +18,9 @@ use super::view::TableLoadError;
 
 /// First eight bytes of every table.
 pub const MAGIC: [u8; 8] = *b"PARACORD";
+/// The magic bytes of a table set ([`crate::table::set`]), which frames its
+/// groups' tables with the same header layout.
+pub const SET_MAGIC: [u8; 8] = *b"PARACSET";
 /// The format version this build reads and writes.
 pub const FORMAT_VERSION: u32 = 1;
 /// Bytes of the fixed header.
@@ -79,8 +82,13 @@ impl Header {
 
     /// The 64 header bytes, with magic, version and the header checksum.
     pub(crate) fn encode(&self) -> [u8; HEADER_LEN] {
+        self.encode_as(MAGIC)
+    }
+
+    /// Encodes the header under `magic` (a table's or a table set's).
+    pub(crate) fn encode_as(&self, magic: [u8; 8]) -> [u8; HEADER_LEN] {
         let mut h = [0u8; HEADER_LEN];
-        h[..8].copy_from_slice(&MAGIC);
+        h[..8].copy_from_slice(&magic);
         h[8..12].copy_from_slice(&FORMAT_VERSION.to_le_bytes());
         h[12..16].copy_from_slice(&self.header_len.to_le_bytes());
         h[16..24].copy_from_slice(&self.meta_len.to_le_bytes());
@@ -96,8 +104,13 @@ impl Header {
     /// Reads the header at the start of `bytes`: checks the magic, that 64
     /// bytes are there, the format version and the header checksum. The
     /// fields themselves are checked against each other by the caller.
-    pub(crate) fn decode(bytes: &[u8]) -> Result<Header, TableLoadError> {
-        if bytes.len() < 8 || bytes[..8] != MAGIC {
+    /// Decodes a header framed under `magic`. A table set where a table is
+    /// expected is refused as such, not as foreign bytes.
+    pub(crate) fn decode_as(bytes: &[u8], magic: [u8; 8]) -> Result<Header, TableLoadError> {
+        if magic == MAGIC && bytes.len() >= 8 && bytes[..8] == SET_MAGIC {
+            return Err(TableLoadError::IsTableSet);
+        }
+        if bytes.len() < 8 || bytes[..8] != magic {
             return Err(TableLoadError::BadMagic {
                 found: bytes[..bytes.len().min(8)].to_vec(),
             });
@@ -135,6 +148,72 @@ impl Header {
     }
 }
 
+/// Checks the frame every table and table set shares, in time independent
+/// of its size: the header (under `magic`), the metadata's bounds and
+/// checksum, and that the body ends exactly where the bytes do. Returns the
+/// header and the metadata bytes.
+pub(crate) fn frame(bytes: &[u8], magic: [u8; 8]) -> Result<(Header, &[u8]), TableLoadError> {
+    let len = bytes.len() as u64;
+    let header = Header::decode_as(bytes, magic)?;
+    let Header {
+        header_len,
+        meta_len,
+        body_offset,
+        body_len,
+        meta_crc,
+        ..
+    } = header;
+    if header_len as usize != HEADER_LEN {
+        return Err(TableLoadError::Inconsistent(format!(
+            "header length {header_len}, expected {HEADER_LEN}"
+        )));
+    }
+    if meta_len > MAX_META {
+        return Err(TableLoadError::Inconsistent(format!(
+            "metadata of {meta_len} bytes is implausibly large"
+        )));
+    }
+    if body_offset != pad8(HEADER_LEN as u64 + meta_len) {
+        return Err(TableLoadError::Inconsistent(format!(
+            "body offset {body_offset} does not follow {meta_len} bytes of metadata"
+        )));
+    }
+    let need = body_offset
+        .checked_add(body_len)
+        .ok_or_else(|| TableLoadError::Inconsistent(format!("body length {body_len} overflows")))?;
+    if len < need {
+        return Err(TableLoadError::Truncated { len, need });
+    }
+    if len > need {
+        return Err(TableLoadError::TrailingBytes { extra: len - need });
+    }
+    let meta_bytes = &bytes[HEADER_LEN..HEADER_LEN + meta_len as usize];
+    let computed = crc32fast::hash(meta_bytes);
+    if computed != meta_crc {
+        return Err(TableLoadError::Checksum {
+            part: "metadata",
+            stored: meta_crc,
+            computed,
+        });
+    }
+    Ok((header, meta_bytes))
+}
+
+/// Decodes metadata bytes (bincode, standard configuration) that must be
+/// used up exactly.
+pub(crate) fn decode_meta<T: serde::de::DeserializeOwned>(meta_bytes: &[u8]) -> Result<T, TableLoadError> {
+    let config = bincode::config::standard().with_limit::<{ 16 << 20 }>();
+    let (meta, used): (T, usize) = bincode::serde::decode_from_slice(meta_bytes, config)
+        .map_err(|e| TableLoadError::Inconsistent(format!("metadata does not decode: {e}")))?;
+    if used != meta_bytes.len() {
+        return Err(TableLoadError::Inconsistent(format!(
+            "metadata decodes from {used} of its {} bytes",
+            meta_bytes.len()
+        )));
+    }
+    Ok(meta)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -143,6 +222,6 @@ mod tests {
     fn a_header_decodes_to_what_was_encoded() {
         let h = Header::new(123, 4567, 0xdead_beef, 0x0bad_f00d);
         assert_eq!(h.body_offset, 192);
-        assert_eq!(Header::decode(&h.encode()).expect("decodes"), h);
+        assert_eq!(Header::decode_as(&h.encode(), MAGIC).expect("decodes"), h);
     }
 }

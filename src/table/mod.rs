@@ -46,6 +46,9 @@
 //! robot. The section is small (it grows with cells, not joint states) and is
 //! decoded and checked once when the layout is parsed.
 //!
+//! A fleet of independent groups is stored as a *table set*, one such table
+//! per group ([`set`]).
+//!
 //! [`TableView::parse`] checks the header, the metadata and every section's
 //! bounds in time independent of the table's size; every offset and
 //! next-index is checked again when a lookup follows it. The body checksum is
@@ -54,11 +57,11 @@
 mod header;
 mod meta;
 pub mod select;
+pub mod set;
 mod view;
 mod write;
 
-pub(crate) use header::Header;
-pub use header::{FORMAT_VERSION, HEADER_LEN, MAGIC};
+pub use header::{FORMAT_VERSION, HEADER_LEN, MAGIC, SET_MAGIC};
 
 /// The next-index of an entry with no continuation: the goal's halt-all.
 pub const NO_NEXT: u16 = u16::MAX;
@@ -66,6 +69,7 @@ pub const NO_NEXT: u16 = u16::MAX;
 /// A navigation-function table's cost at a joint state with no strategy.
 pub const NAV_UNREACHABLE: u32 = u32::MAX;
 pub use meta::{ProblemKind, RobotMeta, Section, ShapeMeta, ShapeMetaError, TableMeta};
+pub use set::{set_to_bytes, FleetBuf, FleetLayout, GroupLayout, SetGroup, SetMeta};
 pub use view::{
     BadAction, TableBuf, TableFileError, TableLayout, TableLoadError, TableLookupError, TableView,
 };

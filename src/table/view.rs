@@ -5,7 +5,7 @@ use std::borrow::Cow;
 use std::ops::Range;
 use std::path::Path as FsPath;
 
-use super::header::{pad8, u16_at, u32_at, u64_at, Header, HEADER_LEN, MAX_META};
+use super::header::{decode_meta, frame, u16_at, u32_at, u64_at, MAGIC, MAX_META};
 use super::meta::{ProblemKind, TableMeta};
 use super::NAV_UNREACHABLE;
 use crate::model::cells::RoadmapGeometry;
@@ -56,6 +56,10 @@ pub enum TableLoadError {
     /// The header or metadata contradicts itself.
     #[error("inconsistent table: {0}")]
     Inconsistent(String),
+    /// A table set (one table per independent group of robots) where one
+    /// table is expected.
+    #[error("a table set (one table per independent group of robots), not a single table: `paracord inspect` describes it, `paracord publish` serves it to a fleet")]
+    IsTableSet,
 }
 
 /// Why a table file could not be loaded.
@@ -235,6 +239,11 @@ impl TableLayout {
         &self.meta
     }
 
+    /// Where the body begins in the table's bytes, and its stored checksum.
+    pub(crate) fn body(&self) -> (usize, u32) {
+        (self.body_offset, self.body_crc)
+    }
+
     /// Each robot's cell graph, for roadmap tables.
     pub(crate) fn roadmaps(&self) -> Option<&[RoadmapGeometry]> {
         self.roadmaps.as_deref()
@@ -247,59 +256,10 @@ impl TableLayout {
 }
 
 fn parse_layout(bytes: &[u8]) -> Result<TableLayout, TableLoadError> {
-    let len = bytes.len() as u64;
-    let Header {
-        header_len,
-        meta_len,
-        body_offset,
-        body_len,
-        meta_crc,
-        body_crc,
-    } = Header::decode(bytes)?;
-    let header_len = header_len as u64;
-    if header_len != HEADER_LEN as u64 {
-        return Err(TableLoadError::Inconsistent(format!(
-            "header length {header_len}, expected {HEADER_LEN}"
-        )));
-    }
-    if meta_len > MAX_META {
-        return Err(TableLoadError::Inconsistent(format!(
-            "metadata of {meta_len} bytes is implausibly large"
-        )));
-    }
-    if body_offset != pad8(HEADER_LEN as u64 + meta_len) {
-        return Err(TableLoadError::Inconsistent(format!(
-            "body offset {body_offset} does not follow {meta_len} bytes of metadata"
-        )));
-    }
-    let need = body_offset
-        .checked_add(body_len)
-        .ok_or_else(|| TableLoadError::Inconsistent(format!("body length {body_len} overflows")))?;
-    if len < need {
-        return Err(TableLoadError::Truncated { len, need });
-    }
-    if len > need {
-        return Err(TableLoadError::TrailingBytes { extra: len - need });
-    }
-    let meta_bytes = &bytes[HEADER_LEN..HEADER_LEN + meta_len as usize];
-    let computed = crc32fast::hash(meta_bytes);
-    if computed != meta_crc {
-        return Err(TableLoadError::Checksum {
-            part: "metadata",
-            stored: meta_crc,
-            computed,
-        });
-    }
-    let config = bincode::config::standard().with_limit::<{ 16 << 20 }>();
-    let (meta, used): (TableMeta, usize) = bincode::serde::decode_from_slice(meta_bytes, config)
-        .map_err(|e| TableLoadError::Inconsistent(format!("metadata does not decode: {e}")))?;
-    if used as u64 != meta_len {
-        return Err(TableLoadError::Inconsistent(format!(
-            "metadata decodes from {used} of its {meta_len} bytes"
-        )));
-    }
-    let body = &bytes[body_offset as usize..];
-    layout_from_parts(meta, body, body_offset as usize, body_crc)
+    let (header, meta_bytes) = frame(bytes, MAGIC)?;
+    let meta: TableMeta = decode_meta(meta_bytes)?;
+    let body_offset = header.body_offset as usize;
+    layout_from_parts(meta, &bytes[body_offset..], body_offset, header.body_crc)
 }
 
 fn layout_from_parts(

@@ -296,13 +296,23 @@ pub fn to_bytes(parts: TableParts<'_>) -> Vec<u8> {
 /// Writes a table file atomically (a temporary file renamed into place), so a
 /// failed or interrupted build never leaves a partial table behind.
 pub fn write_file(path: &FsPath, parts: TableParts<'_>) -> std::io::Result<u64> {
+    write_atomically(path, |out| write(out, parts))
+}
+
+/// Writes a file through `write` into a temporary file renamed into place
+/// once synced, so a failure or an interruption never leaves a partial file
+/// behind. Returns what `write` returned (the bytes written).
+pub(crate) fn write_atomically(
+    path: &FsPath,
+    write: impl FnOnce(&mut std::io::BufWriter<std::fs::File>) -> std::io::Result<u64>,
+) -> std::io::Result<u64> {
     let mut tmp = path.as_os_str().to_owned();
     tmp.push(".partial");
     let tmp = std::path::PathBuf::from(tmp);
     let result = (|| {
         let file = std::fs::File::create(&tmp)?;
         let mut bw = std::io::BufWriter::with_capacity(1 << 20, file);
-        let len = write(&mut bw, parts)?;
+        let len = write(&mut bw)?;
         let file = bw.into_inner().map_err(|e| e.into_error())?;
         file.sync_all()?;
         std::fs::rename(&tmp, path)?;
