@@ -452,14 +452,30 @@ fn a_fleet_too_large_for_one_table_solves_by_groups_and_build_names_the_groups()
     }
     assert_eq!(u32s(&out["strategies"][0]["losses"]), vec![2000, 2000, 2000]);
 
+    // `build` writes a table set: one table of 2001 states per lane.
     let table = dir.arg("t.table");
-    let built = run(&["build", &file, "-o", &table]);
+    run(&["build", &file, "-o", &table]).assert_success();
+    let inspected = run(&["inspect", &table, "--json"]);
+    let groups = inspected.assert_success().stdout_json()["groups"].clone();
+    assert_eq!(
+        groups.as_array().map(|g| g.len()),
+        Some(3),
+        "{}",
+        inspected.describe()
+    );
+    for (g, name) in groups.as_array().into_iter().flatten().zip(["r0", "r1", "r2"]) {
+        assert_eq!(g["robots"], json!([name]));
+        assert_eq!(g["states"], json!(2001));
+    }
+    // One table for the whole fleet is refused, naming the groups.
+    let joint = dir.arg("joint.table");
+    let built = run(&["build", &file, "-o", &joint, "--joint"]);
     built.assert_failure();
     for needle in [
         "three-lanes.json: robots: ",
         "3 independent groups ([r0], [r1], [r2])",
         "8012006001 joint states",
-        "paracord solve",
+        "`paracord build` without --joint writes a table set",
     ] {
         assert!(
             built.stderr.contains(needle),
@@ -468,8 +484,8 @@ fn a_fleet_too_large_for_one_table_solves_by_groups_and_build_names_the_groups()
         );
     }
     assert!(
-        !std::path::Path::new(&table).exists(),
-        "a refused build wrote {table}"
+        !std::path::Path::new(&joint).exists(),
+        "a refused build wrote {joint}"
     );
 }
 
@@ -546,34 +562,77 @@ fn a_group_without_a_plan_empties_the_joint_plan_and_is_named_on_stderr() {
 }
 
 #[test]
-fn build_of_a_fleet_that_fits_one_table_names_its_groups() {
+fn build_of_a_fleet_of_groups_writes_a_table_set_or_with_joint_one_table() {
     let dir = TestDir::new("groups-build");
     let file = write(
         &dir,
         "crossing-twice.json",
         &with_far_copy(&bundled("crossing.json"), 1000.0),
     );
-    let table = dir.arg("t.table");
-    let out = run(&["build", &file, "-o", &table, "--json"]);
+    let set = dir.arg("t.set");
+    let out = run(&["build", &file, "-o", &set, "--json"]);
     out.assert_success();
     let summary = out.stdout_json();
-    assert_eq!(
-        summary["groups"],
-        json!([["r0", "r1"], ["r0b", "r1b"]]),
-        "{}",
-        out.describe()
-    );
-    // The table holds the product: 2 x 2 minimal strategies from the start.
+    let groups = json!([["r0", "r1"], ["r0b", "r1b"]]);
+    assert_eq!(summary["groups"], groups, "{}", out.describe());
+    assert_eq!(summary["table_set"], json!(true));
+    // Each group's table is the crossing's: 121 states, 2 strategies from
+    // the start; the fleet has their product.
+    let tables = summary["group_tables"].as_array().expect("group_tables");
+    assert_eq!(tables.len(), 2);
+    for t in tables {
+        assert_eq!(
+            (t["states"].clone(), t["start_strategies"].clone()),
+            (json!(121), json!(2))
+        );
+    }
     assert_eq!(summary["start_strategies"], json!(4));
-    let text = run(&["build", &file, "-o", &table]);
-    text.assert_success();
+    assert_eq!(summary["states"], json!(242));
+    let inspected = run(&["inspect", &set, "--json"]).assert_success().stdout_json();
+    assert_eq!(inspected["groups"].as_array().map(|g| g.len()), Some(2));
+    assert_eq!(inspected["start_strategies"], json!(4));
+    let names: Vec<&str> = inspected["robots"]
+        .as_array()
+        .into_iter()
+        .flatten()
+        .filter_map(|r| r["name"].as_str())
+        .collect();
+    assert_eq!(names, ["r0", "r1", "r0b", "r1b"]);
+    // `solve` of the set answers as `solve` of the scenario does.
+    assert_eq!(solve_json(&set, &[]), solve_json(&file, &[]));
+    let text = run(&["build", &file, "-o", &set]);
     assert!(
-        text.stdout
-            .contains("the fleet splits into 2 independent groups ([r0, r1], [r0b, r1b])"),
+        text.assert_success()
+            .stdout
+            .contains("a table set of 2 independent groups"),
         "{}",
         text.describe()
     );
-    // One group: no `groups`.
-    let one = run(&["build", "scenarios/crossing.json", "-o", &table, "--json"]);
-    assert!(one.assert_success().stdout_json().get("groups").is_none());
+
+    // --joint: one table holding the product.
+    let joint = dir.arg("t.table");
+    let out = run(&["build", &file, "-o", &joint, "--json", "--joint"]);
+    let summary = out.assert_success().stdout_json();
+    assert_eq!(summary["groups"], groups, "{}", out.describe());
+    assert_eq!(summary["table_set"], json!(false));
+    assert_eq!(summary["start_strategies"], json!(4));
+    assert_eq!(summary["states"], json!(121 * 121));
+    let text = run(&["build", &file, "-o", &joint, "--joint"]);
+    assert!(
+        text.assert_success().stdout.contains(
+            "the fleet splits into 2 independent groups ([r0, r1], [r0b, r1b]): this one table (--joint)"
+        ),
+        "{}",
+        text.describe()
+    );
+    assert!(run(&["inspect", &joint, "--json"])
+        .assert_success()
+        .stdout_json()
+        .get("groups")
+        .is_none());
+    // One group: no `groups`, one table.
+    let one = run(&["build", "scenarios/crossing.json", "-o", &joint, "--json"]);
+    let one = one.assert_success().stdout_json();
+    assert!(one.get("groups").is_none());
+    assert_eq!(one["table_set"], json!(false));
 }

@@ -19,8 +19,8 @@ use clap::{Parser, Subcommand};
 use crate::model::scenario::{self, CollisionModel};
 use crate::progress::{Bar, Progress, Silent};
 use crate::table::select;
-use crate::table::{self, TableBuf};
-use output::{InspectOutput, InspectRobot};
+use crate::table::{self, FleetBuf};
+use output::{InspectGroup, InspectOutput, InspectRobot};
 
 /// Exit code for errors (bad input, I/O). Usage errors exit with 2 (clap).
 pub(crate) const EXIT_ERROR: i32 = 1;
@@ -89,6 +89,11 @@ pub(crate) enum Command {
         /// (`1,2`) instead of the Pareto table (overrides the scenario's `objective`).
         #[arg(long, value_name = "BETAS")]
         weights: Option<String>,
+        /// For a fleet of several independent groups: write one table for
+        /// the whole fleet (the product of the groups' strategies) instead
+        /// of a table set with one table per group.
+        #[arg(long)]
+        joint: bool,
     },
     /// Print the minimal strategies from the start (or another) joint state.
     Solve {
@@ -353,7 +358,8 @@ pub(crate) fn run(cli: Cli) -> Result<i32> {
             threads,
             json,
             weights,
-        } => build::cmd_build(&scenario, &output, threads, json, weights.as_deref()),
+            joint,
+        } => build::cmd_build(&scenario, &output, threads, json, weights.as_deref(), joint),
         Command::Solve {
             input,
             json,
@@ -658,9 +664,34 @@ fn cmd_import_movingai(
 }
 
 fn cmd_inspect(file: &Path, json: bool) -> Result<i32> {
-    let buf = TableBuf::load(file)?;
-    let view = buf.view();
-    let m = view.meta();
+    let buf = FleetBuf::load(file)?;
+    let fleet = buf.layout();
+    let views: Vec<table::TableView<'_>> = (0..fleet.groups().len())
+        .map(|k| fleet.view(buf.bytes(), k))
+        .collect::<Result<_, _>>()?;
+    let m = fleet.fleet_meta();
+    // Each robot's group and its index there.
+    let mut at = vec![(0, 0); m.robots.len()];
+    for (k, g) in fleet.groups().iter().enumerate() {
+        for (local, &r) in g.robots.iter().enumerate() {
+            at[r] = (k, local);
+        }
+    }
+    let mut start_strategies = 1u64;
+    let mut groups = Vec::with_capacity(views.len());
+    for (g, view) in fleet.groups().iter().zip(&views) {
+        let count = view.entry_count(view.start_state())?;
+        start_strategies = start_strategies.saturating_mul(count);
+        let gm = view.meta();
+        groups.push(InspectGroup {
+            robots: gm.robots.iter().map(|r| r.name.clone()).collect(),
+            states: gm.states,
+            valid_states: gm.valid_states,
+            entries: gm.entries,
+            bytes: g.range.len() as u64,
+            start_strategies: count,
+        });
+    }
     let out = InspectOutput {
         file: file.display().to_string(),
         format_version: table::FORMAT_VERSION,
@@ -673,16 +704,19 @@ fn cmd_inspect(file: &Path, json: bool) -> Result<i32> {
         robots: m
             .robots
             .iter()
-            .enumerate()
-            .map(|(i, r)| InspectRobot {
-                name: r.name.clone(),
-                cells: r.cells,
-                speed: r.speed,
-                start_cell: view.cell_of(view.start_state(), i),
-                goal_cell: view.goal_cell(i),
-                roadmap_nodes: view.roadmaps().map(|g| g[i].nodes.len()),
-                roadmap_edges: view.roadmaps().map(|g| g[i].edges.len()),
-                goal_set: view.goal_sets().map(|g| g[i].clone()),
+            .zip(&at)
+            .map(|(r, &(k, i))| {
+                let view = &views[k];
+                InspectRobot {
+                    name: r.name.clone(),
+                    cells: r.cells,
+                    speed: r.speed,
+                    start_cell: view.cell_of(view.start_state(), i),
+                    goal_cell: view.goal_cell(i),
+                    roadmap_nodes: view.roadmaps().map(|g| g[i].nodes.len()),
+                    roadmap_edges: view.roadmaps().map(|g| g[i].edges.len()),
+                    goal_set: view.goal_sets().map(|g| g[i].clone()),
+                }
             })
             .collect(),
         weights: m.weights.clone(),
@@ -694,16 +728,25 @@ fn cmd_inspect(file: &Path, json: bool) -> Result<i32> {
         collision_checks: m.collision_checks,
         build_seconds: m.build_seconds,
         built_by: m.built_by.clone(),
-        start_strategies: view.entry_count(view.start_state())?,
-        navigation_weights: view.navigation().map(|w| w.to_vec()),
+        start_strategies,
+        navigation_weights: views[0].navigation().map(|w| w.to_vec()),
+        groups: fleet.is_set().then_some(groups),
     };
     if json {
         println!("{}", serde_json::to_string_pretty(&out)?);
     } else {
-        println!(
-            "{}: paracord table, format version {}",
-            out.file, out.format_version
-        );
+        match &out.groups {
+            Some(g) => println!(
+                "{}: paracord table set of {} independent groups, format version {}",
+                out.file,
+                g.len(),
+                out.format_version
+            ),
+            None => println!(
+                "{}: paracord table, format version {}",
+                out.file, out.format_version
+            ),
+        }
         println!(
             "  scenario    {} (hash {}), {}, {}, loss {}, dt {} s",
             out.scenario, out.scenario_hash, out.problem, out.collision_model, out.loss, out.dt
@@ -738,6 +781,17 @@ fn cmd_inspect(file: &Path, json: bool) -> Result<i32> {
             out.build_seconds, out.built_by, out.collision_checks
         );
         println!("  from start  {} minimal strategies", out.start_strategies);
+        for g in out.groups.iter().flatten() {
+            println!(
+                "  group       {}: {} states ({} valid), {} entries, {} bytes, {} minimal strategies from the start",
+                g.robots.join(", "),
+                g.states,
+                g.valid_states,
+                g.entries,
+                g.bytes,
+                g.start_strategies
+            );
+        }
     }
     Ok(0)
 }

@@ -152,6 +152,28 @@ pub(crate) struct InspectOutput {
     /// (one strategy per state, chosen by them; `set-weights` is refused).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub navigation_weights: Option<Vec<u32>>,
+    /// For a table set: each group's table, in group order (the counts above
+    /// are then summed over the groups, and `start_strategies` is the
+    /// product of theirs).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub groups: Option<Vec<InspectGroup>>,
+}
+
+/// One group's table of a table set, in an `inspect --json` report.
+#[derive(Debug, Serialize, JsonSchema)]
+pub(crate) struct InspectGroup {
+    /// Its robots, by name, in scenario order.
+    pub robots: Vec<String>,
+    /// Joint states of its table.
+    pub states: u64,
+    /// Joint states whose robots are clear of each other.
+    pub valid_states: u64,
+    /// Entries (minimal strategies summed over states).
+    pub entries: u64,
+    /// Bytes of its table.
+    pub bytes: u64,
+    /// Minimal strategies from its start state.
+    pub start_strategies: u64,
 }
 
 /// One robot of an `inspect --json` report.

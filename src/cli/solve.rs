@@ -9,12 +9,12 @@ use anyhow::{bail, Context, Result};
 
 use super::output::{GroupOutput, SolveOutput, StrategyOutput};
 use super::{progress_for, weights_flag};
-use crate::build::groups::{build_groups, Group};
+use crate::build::groups::{build_groups, table_set};
 use crate::build::{BuildOptions, Built};
-use crate::model::scenario::{self, Scenario};
+use crate::model::scenario;
 use crate::plot::InputKind;
 use crate::table::select::{self, Walk};
-use crate::table::{self, TableBuf, TableFileError, TableView};
+use crate::table::{self, FleetBuf, GroupLayout, TableBuf, TableFileError, TableView};
 
 pub(super) fn parse_cells(text: &str) -> Result<Vec<u32>> {
     text.split(',')
@@ -38,14 +38,27 @@ pub(super) fn cmd_solve(
 ) -> Result<i32> {
     let progress = progress_for(json);
     let table = match InputKind::of(input)? {
-        InputKind::Table => TableBuf::load(input)?,
+        InputKind::Table => match FleetBuf::load(input)? {
+            set if set.layout().is_set() => return solve_groups(input, &set, json, from, weights),
+            one => TableBuf::from_bytes(one.bytes().to_vec()).map_err(|error| TableFileError::Invalid {
+                file: input.display().to_string(),
+                error,
+            })?,
+        },
         InputKind::Scenario => {
             let sc = scenario::load(input)?;
             let mut groups = build_groups(&sc, BuildOptions { threads }, progress.as_ref())
                 .map_err(|e| anyhow::anyhow!("{}: {e}", input.display()))?
                 .groups;
             if groups.len() > 1 {
-                return solve_groups(input, &sc, &groups, json, from, weights);
+                // The table set `build` would write, verified as its file would be.
+                let set = FleetBuf::from_bytes(table_set(&sc, &groups)).map_err(|error| {
+                    TableFileError::Invalid {
+                        file: input.display().to_string(),
+                        error,
+                    }
+                })?;
+                return solve_groups(input, &set, json, from, weights);
             }
             let built = groups.remove(0).built;
             table_of(input, &built)?
@@ -216,16 +229,18 @@ fn list_strategies(
 /// group, and the joint plan their selected strategies make.
 fn solve_groups(
     input: &Path,
-    sc: &Scenario,
-    groups: &[Group],
+    set: &FleetBuf,
     json: bool,
     from: Option<&str>,
     weights: Option<&str>,
 ) -> Result<i32> {
-    let n = sc.robots.len();
+    let fleet = set.layout();
+    let meta = fleet.fleet_meta();
+    let names: Vec<String> = meta.robots.iter().map(|r| r.name.clone()).collect();
+    let n = names.len();
     let weights = match weights {
         Some(t) => weights_flag(t, n)?,
-        None => sc.weights.clone(),
+        None => meta.weights.clone(),
     };
     let from_cells = match from {
         Some(t) => {
@@ -240,12 +255,12 @@ fn solve_groups(
         }
         None => None,
     };
+    let groups = fleet.groups();
     let mut answers = Vec::with_capacity(groups.len());
     // The fleet's joint state: each robot's cell, from its group.
     let mut start = vec![0u32; n];
-    for g in groups {
-        let table = table_of(input, &g.built)?;
-        let view = table.view();
+    for (k, g) in groups.iter().enumerate() {
+        let view = fleet.view(set.bytes(), k)?;
         let cells: Vec<u32> = match &from_cells {
             Some(all) => g.robots.iter().map(|&r| all[r]).collect(),
             None => view.cells(view.start_state()),
@@ -260,8 +275,8 @@ fn solve_groups(
                 bail!(
                     "--from {}: robots {} and {} overlap in that joint state",
                     from.unwrap_or("start"),
-                    sc.robots[g.robots[a]].name,
-                    sc.robots[g.robots[b]].name
+                    names[g.robots[a]],
+                    names[g.robots[b]]
                 );
             }
         }
@@ -269,7 +284,7 @@ fn solve_groups(
         let selected = select::select(&view, state, &group_weights)?.map(|e| e as usize);
         let strategies: Vec<StrategyOutput> = walks.iter().map(|w| strategy_output(&view, w)).collect();
         answers.push(GroupOutput {
-            robots: g.robots.iter().map(|&r| sc.robots[r].name.clone()).collect(),
+            robots: g.robots.iter().map(|&r| names[r].clone()).collect(),
             exact: true,
             selected,
             strategies,
@@ -277,10 +292,10 @@ fn solve_groups(
     }
     let joint = joint_plan(groups, &answers, n);
     let out = SolveOutput {
-        scenario: sc.name.clone(),
-        robots: sc.robots.iter().map(|r| r.name.clone()).collect(),
-        dt: sc.dt,
-        collision_model: sc.collision_model,
+        scenario: meta.scenario.clone(),
+        robots: names.clone(),
+        dt: meta.dt,
+        collision_model: meta.collision_model,
         from: start.clone(),
         weights: weights.clone(),
         selected: joint.as_ref().map(|_| 0),
@@ -338,7 +353,7 @@ fn solve_groups(
 /// losses from its group, and at stage boundary k each robot's cell and pose
 /// in its group's plan (its last once that plan has ended). None when some
 /// group has no plan.
-fn joint_plan(groups: &[Group], answers: &[GroupOutput], n: usize) -> Option<StrategyOutput> {
+fn joint_plan(groups: &[GroupLayout], answers: &[GroupOutput], n: usize) -> Option<StrategyOutput> {
     let plans: Vec<&StrategyOutput> = answers
         .iter()
         .map(|a| a.selected.map(|k| &a.strategies[k]))

@@ -12,8 +12,8 @@ use crate::fleet::ipc::{self, control_kind, Control, IpcError, Receiver, Sender,
 use crate::fleet::report::{self, Recording, RunReport};
 use crate::model::scenario::{self, ScenarioError};
 use crate::progress::Silent;
+use crate::table;
 use crate::table::select;
-use crate::table::{self, TableView};
 
 /// The scenario `paracord demo` runs when given none.
 pub(crate) const DEFAULT_SCENARIO: &str = include_str!("../../scenarios/demo-three-crossing.json");
@@ -275,30 +275,54 @@ pub fn run(opts: &DemoOptions) -> Result<RunReport, DemoError> {
     let dir = std::env::temp_dir().join(format!("paracord-{fleet_name}"));
     std::fs::create_dir_all(&dir).map_err(io(format!("creating {}", dir.display())))?;
     let table_path = dir.join("table.paracord");
-    let built =
-        build::build(&scenario, BuildOptions::default(), &Silent).map_err(|error| DemoError::Solve {
+    // A fleet of independent groups runs on a table set: each robot's
+    // executor decides from its own group's table, and a group's robots wait
+    // only for each other at stage boundaries.
+    let groups = build::groups::build_groups(&scenario, BuildOptions::default(), &Silent)
+        .map_err(|error| DemoError::Solve {
             file: label.clone(),
             error,
-        })?;
+        })?
+        .groups;
     // Serialised once: the same bytes go to the file the publisher loads and
-    // to the view the planned losses are read from.
-    let bytes = table::to_bytes(built.parts());
+    // to the views the planned losses are read from.
+    let bytes = match groups.as_slice() {
+        [one] => table::to_bytes(one.built.parts()),
+        _ => build::groups::table_set(&scenario, &groups),
+    };
     std::fs::write(&table_path, &bytes).map_err(io(format!("writing {}", table_path.display())))?;
-    drop(built);
-    let view = TableView::parse(&bytes)?;
-    let start = view.start_state();
-    let planned: Vec<u32> = match select::select(&view, start, &scenario.weights) {
-        Ok(Some(e)) => view.entry_index(start, e).map(|g| view.losses(g))?,
-        _ => return Err(DemoError::NoPlan(scenario.name.clone())),
-    };
-    let meta = view.meta().clone();
-    let goal: Vec<u32> = (0..meta.robots.len()).map(|i| view.goal_cell(i)).collect();
-    // A robot is home anywhere in its goal set (free motion), else at its goal cell.
-    let goal_sets: Vec<Vec<u32>> = match view.goal_sets() {
-        Some(sets) => sets.to_vec(),
-        None => goal.iter().map(|&g| vec![g]).collect(),
-    };
-    drop(view);
+    drop(groups);
+    let fleet_layout = table::FleetLayout::parse(&bytes)?;
+    let n = names.len();
+    let (mut planned, mut goal, mut goal_sets) = (vec![0u32; n], vec![0u32; n], vec![Vec::new(); n]);
+    for (k, g) in fleet_layout.groups().iter().enumerate() {
+        let view = fleet_layout.view(&bytes, k)?;
+        let start = view.start_state();
+        let weights: Vec<f64> = g.robots.iter().map(|&r| scenario.weights[r]).collect();
+        let losses = match select::select(&view, start, &weights) {
+            Ok(Some(e)) => view.entry_index(start, e).map(|g| view.losses(g))?,
+            _ => return Err(DemoError::NoPlan(scenario.name.clone())),
+        };
+        for (i, &r) in g.robots.iter().enumerate() {
+            planned[r] = losses[i];
+            goal[r] = view.goal_cell(i);
+            // A robot is home anywhere in its goal set (free motion), else at its goal cell.
+            goal_sets[r] = match view.goal_sets() {
+                Some(sets) => sets[i].clone(),
+                None => vec![goal[r]],
+            };
+        }
+    }
+    let meta = fleet_layout.fleet_meta();
+    // Messages number robots within their table (their group's, for a
+    // table set); the recording numbers them in the fleet.
+    let mut in_fleet = vec![0u32; n];
+    for g in fleet_layout.groups() {
+        for (i, &r) in g.robots.iter().enumerate() {
+            in_fleet[r] = i as u32;
+        }
+    }
+    drop(fleet_layout);
 
     let exe = std::env::current_exe().map_err(io("finding the paracord executable"))?;
     let mut fleet = Fleet { children: Vec::new() };
@@ -420,16 +444,30 @@ pub fn run(opts: &DemoOptions) -> Result<RunReport, DemoError> {
             break;
         }
         for (i, rx) in progress.iter().enumerate() {
-            rx.drain(|p| {
+            rx.drain(|mut p| {
+                if p.robot != in_fleet[i] {
+                    return; // not this robot's (a foreign or buggy peer)
+                }
+                p.robot = i as u32;
                 latest_cells[i] = Some((p.cell, p.status));
                 rec.progress.push(p);
             })?;
         }
-        for rx in &poses {
-            rx.drain(|p| rec.poses.push(p))?;
+        for (i, rx) in poses.iter().enumerate() {
+            rx.drain(|mut p| {
+                if p.robot == in_fleet[i] {
+                    p.robot = i as u32;
+                    rec.poses.push(p);
+                }
+            })?;
         }
-        for rx in &commands {
-            rx.drain(|c| rec.commands.push(c))?;
+        for (i, rx) in commands.iter().enumerate() {
+            rx.drain(|mut c| {
+                if c.robot == in_fleet[i] {
+                    c.robot = i as u32;
+                    rec.commands.push(c);
+                }
+            })?;
         }
         let arrived = latest_cells
             .iter()
@@ -468,8 +506,13 @@ pub fn run(opts: &DemoOptions) -> Result<RunReport, DemoError> {
         );
         ipc::clean_dead_nodes(&node);
     }
-    for rx in &poses {
-        rx.drain(|p| rec.poses.push(p))?;
+    for (i, rx) in poses.iter().enumerate() {
+        rx.drain(|mut p| {
+            if p.robot == in_fleet[i] {
+                p.robot = i as u32;
+                rec.poses.push(p);
+            }
+        })?;
     }
     if interrupted {
         eprintln!("paracord demo: interrupted; every robot was halted");

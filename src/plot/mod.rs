@@ -291,7 +291,8 @@ impl InputKind {
                 file: input.display().to_string(),
                 error,
             })?;
-        Ok(if head == table::MAGIC {
+        // A table set reads as a table: whatever reads one table names it.
+        Ok(if head == table::MAGIC || head == table::SET_MAGIC {
             InputKind::Table
         } else {
             InputKind::Scenario

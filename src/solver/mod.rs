@@ -106,7 +106,7 @@ pub enum SolveError {
     /// The fleet splits into independent groups, but one table for the
     /// whole fleet would be larger than a table holds.
     #[error(
-        "robots: the fleet splits into {} independent groups ({}), but one table for the whole fleet would hold {} robots and {} joint states, more than a table holds (at most {max_robots} robots and {limit} joint states); solve it group by group (`paracord solve`)",
+        "robots: the fleet splits into {} independent groups ({}), but one table for the whole fleet would hold {} robots and {} joint states, more than a table holds (at most {max_robots} robots and {limit} joint states); build it group by group (`paracord build` without --joint writes a table set, `paracord solve` lists each group's strategies)",
         .groups.len(),
         list_groups(.groups),
         .groups.iter().map(Vec::len).sum::<usize>(),

@@ -73,4 +73,6 @@ pub use set::{set_to_bytes, FleetBuf, FleetLayout, GroupLayout, SetGroup, SetMet
 pub use view::{
     BadAction, TableBuf, TableFileError, TableLayout, TableLoadError, TableLookupError, TableView,
 };
-pub use write::{to_bytes, write, write_file, NavArrays, TableArrays, TableBody, TableParts};
+pub use write::{
+    to_bytes, write, write_bytes_file, write_file, NavArrays, TableArrays, TableBody, TableParts,
+};

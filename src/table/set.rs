@@ -384,8 +384,11 @@ mod tests {
         crate::model::scenario::load(FsPath::new(&file)).expect("clusters.json")
     }
 
+    /// Per group, its robots and its table's bytes.
+    type Tables = Vec<(Vec<usize>, Vec<u8>)>;
+
     /// The set of clusters.json and each group's table bytes built alone.
-    fn set_and_tables() -> (Vec<u8>, Vec<(Vec<usize>, Vec<u8>)>) {
+    fn set_and_tables() -> (Vec<u8>, Tables) {
         let sc = clusters();
         let groups = build_groups(&sc, Default::default(), &crate::progress::Silent)
             .expect("builds")
@@ -451,7 +454,7 @@ mod tests {
         let (_, tables) = set_and_tables();
         let n = names();
         let hash = TableLayout::parse(&tables[0].1).expect("t").meta().scenario_hash;
-        let cases: Vec<(Vec<(Vec<usize>, Vec<u8>)>, &str)> = vec![
+        let cases: Vec<(Tables, &str)> = vec![
             // Group 0's table is a0, a1; the set says a0 and b0.
             (
                 vec![

@@ -299,10 +299,18 @@ pub fn write_file(path: &FsPath, parts: TableParts<'_>) -> std::io::Result<u64> 
     write_atomically(path, |out| write(out, parts))
 }
 
+/// Writes `bytes` (a table set) to a file atomically, as [`write_file`] does.
+pub fn write_bytes_file(path: &FsPath, bytes: &[u8]) -> std::io::Result<u64> {
+    write_atomically(path, |out| {
+        out.write_all(bytes)?;
+        Ok(bytes.len() as u64)
+    })
+}
+
 /// Writes a file through `write` into a temporary file renamed into place
 /// once synced, so a failure or an interruption never leaves a partial file
 /// behind. Returns what `write` returned (the bytes written).
-pub(crate) fn write_atomically(
+fn write_atomically(
     path: &FsPath,
     write: impl FnOnce(&mut std::io::BufWriter<std::fs::File>) -> std::io::Result<u64>,
 ) -> std::io::Result<u64> {
