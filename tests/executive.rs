@@ -845,3 +845,42 @@ fn roadmap_robot_that_starts_at_its_goal_steps_aside_and_achieves_its_planned_lo
         ));
     }
 }
+
+// ---------------------------------------------------------------------------
+// A fleet of independent groups: one table per group
+// ---------------------------------------------------------------------------
+
+#[test]
+fn a_late_robot_holds_only_the_robots_of_its_own_group() {
+    // clusters: groups a0, a1 | b0, b1, b2 | c0, far apart, run on a table
+    // set. b1's tracker is 1.8 s late on stage 2 (less than the 2 s its
+    // executor lets it be silent): b0 and b2 wait for it at the boundary,
+    // the robots of the other groups do not (with one table for the whole
+    // fleet every robot would wait the 1.8 s).
+    let one = harness::one_fleet_at_a_time();
+    let mut fleet = Fleet::new(&one, "groups");
+    let (status, report) = fleet.demo("../groups/clusters.json", &["--delay", "b1:2:1800"]);
+    assert_arrived_as_planned(&fleet, status, &report);
+    assert_eq!(names_of(&report), ["a0", "b0", "c0", "a1", "b1", "b2"]);
+    let waited = |name: &str| {
+        robots_of(&report)
+            .iter()
+            .find(|r| r["name"] == name)
+            .and_then(|r| r["barrier_wait_seconds"].as_f64())
+            .unwrap_or_else(|| fleet.fail(&format!("no barrier wait for {name}:\n{report:#}")))
+    };
+    for name in ["b0", "b2"] {
+        if waited(name) < 1.2 {
+            fleet.fail(&format!(
+                "{name} shares b1's group and should have waited about 1.8 s for it:\n{report:#}"
+            ));
+        }
+    }
+    for name in ["a0", "a1", "c0"] {
+        if waited(name) > 0.9 {
+            fleet.fail(&format!(
+                "{name} is not in b1's group and should not have waited for it:\n{report:#}"
+            ));
+        }
+    }
+}
