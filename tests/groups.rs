@@ -609,6 +609,26 @@ fn build_of_a_fleet_of_groups_writes_a_table_set_or_with_joint_one_table() {
         text.describe()
     );
 
+    // A damaged set is refused naming why; a command that reads one table
+    // names a set as such.
+    let bytes = std::fs::read(&set).expect("the set");
+    let cut = dir.arg("cut.set");
+    std::fs::write(&cut, &bytes[..bytes.len() - 8]).expect("write");
+    let out = run(&["inspect", &cut]);
+    assert!(
+        out.assert_failure().stderr.contains("truncated"),
+        "{}",
+        out.describe()
+    );
+    let out = run(&["plot", &set, "--kind", "cspace", "-o", &dir.arg("c.svg")]);
+    assert!(
+        out.assert_failure()
+            .stderr
+            .contains("a table set (one table per independent group of robots), not a single table"),
+        "{}",
+        out.describe()
+    );
+
     // --joint: one table holding the product.
     let joint = dir.arg("t.table");
     let out = run(&["build", &file, "-o", &joint, "--json", "--joint"]);

@@ -460,6 +460,25 @@ fn inspect_json_and_solve_json_of_built_tables_validate() {
             &out.command,
         );
     }
+    // A table set: `inspect` adds its groups.
+    let set = dir.arg("clusters.set");
+    paracord(&["build", "tests/data/groups/clusters.json", "-o", &set]).assert_success();
+    let out = paracord(&["inspect", &set, "--json"]);
+    let json = out.assert_success().stdout_json();
+    assert_eq!(
+        json["groups"].as_array().map(|g| g.len()),
+        Some(3),
+        "{}",
+        out.describe()
+    );
+    assert_valid(&inspect, Output::Inspect, &json, &out.command);
+    assert_rejects_mutations(&inspect, Output::Inspect, &json, 400);
+    let mut bad = json.clone();
+    bad["groups"][0]["robots"] = serde_json::json!("a0");
+    assert!(
+        !inspect.is_valid(&bad),
+        "a group whose robots are not a list passes"
+    );
 }
 
 #[test]
