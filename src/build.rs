@@ -2,6 +2,7 @@
 
 use std::time::Instant;
 
+pub mod coordinate;
 pub mod groups;
 
 use crate::cspace::fixed_path::{self as cspace, CSpace, CspaceStats};

@@ -656,3 +656,168 @@ fn build_of_a_fleet_of_groups_writes_a_table_set_or_with_joint_one_table() {
     assert!(one.get("groups").is_none());
     assert_eq!(one["table_set"], json!(false));
 }
+
+// ---------------------------------------------------------------------------
+// Coordinated groups: one component too large for one table
+// ---------------------------------------------------------------------------
+
+/// Twelve discs (r 0.3, 1 m/s, dt 0.5) on a grid of lanes 2 m apart: six run
+/// east (h0..h5) and six north (v0..v5), each 14 m (29 cells), so every east
+/// lane crosses every north lane and the twelve robots form one component;
+/// starts and goals lie clear of every other lane.
+fn crossing_grid() -> Value {
+    let mut robots = Vec::new();
+    for k in 0..6 {
+        let y = 2.0 * k as f64;
+        robots.push(disc(&format!("h{k}"), json!([[-2.0, y], [12.0, y]])));
+    }
+    for k in 0..6 {
+        let x = 2.0 * k as f64;
+        robots.push(disc(&format!("v{k}"), json!([[x, -2.0], [x, 12.0]])));
+    }
+    json!({"name": "crossing-grid", "dt": 0.5, "robots": robots})
+}
+
+/// The smallest distance between the centres of two robots over a joint
+/// plan on straight lanes, moving each stage from one cell to the next at
+/// the scenario's speed (a shorter last cell is reached early) and halting
+/// otherwise; sampled 40 times per stage.
+fn min_centre_distance(v: &Value, plan: &Value) -> f64 {
+    let robots = v["robots"].as_array().expect("robots");
+    let per_stage = 0.5;
+    let lane: Vec<([f64; 2], [f64; 2], f64)> = robots
+        .iter()
+        .map(|r| {
+            let p = &r["path"];
+            let (a, b) = ([num(&p[0][0]), num(&p[0][1])], [num(&p[1][0]), num(&p[1][1])]);
+            let len = ((b[0] - a[0]).powi(2) + (b[1] - a[1]).powi(2)).sqrt();
+            (a, [(b[0] - a[0]) / len, (b[1] - a[1]) / len], len)
+        })
+        .collect();
+    let cells: Vec<Vec<u32>> = plan["cells"]
+        .as_array()
+        .expect("cells")
+        .iter()
+        .map(u32s)
+        .collect();
+    let arc = |r: usize, c: u32| (c as f64 * per_stage).min(lane[r].2);
+    let mut best = f64::INFINITY;
+    for k in 0..cells.len().saturating_sub(1) {
+        for s in 0..=40 {
+            let t = s as f64 / 40.0;
+            let at: Vec<[f64; 2]> = (0..robots.len())
+                .map(|r| {
+                    let (c0, c1) = (cells[k][r], cells[k + 1][r]);
+                    assert!(c1 == c0 || c1 == c0 + 1, "robot {r} jumps from cell {c0} to {c1}");
+                    let (s0, s1) = (arc(r, c0), arc(r, c1));
+                    let d = s0 + (t * per_stage).min(s1 - s0);
+                    let (o, u, _) = lane[r];
+                    [o[0] + u[0] * d, o[1] + u[1] * d]
+                })
+                .collect();
+            for a in 0..at.len() {
+                for b in a + 1..at.len() {
+                    best = best.min(((at[a][0] - at[b][0]).powi(2) + (at[a][1] - at[b][1]).powi(2)).sqrt());
+                }
+            }
+        }
+    }
+    best
+}
+
+#[test]
+fn twelve_robots_whose_lanes_all_cross_solve_as_coordinated_groups_without_a_collision() {
+    let dir = TestDir::new("groups-grid");
+    let grid = crossing_grid();
+    let file = write(&dir, "grid.json", &grid);
+    // The bundled copy other tests use is this scenario.
+    let bundled: Value = serde_json::from_str(
+        &std::fs::read_to_string(root().join("tests/data/groups/crossing-grid.json")).expect("fixture"),
+    )
+    .expect("json");
+    assert_eq!(
+        bundled, grid,
+        "tests/data/groups/crossing-grid.json differs from crossing_grid()"
+    );
+    let out = solve_json(&file, &[]);
+    let names: Vec<String> = names(&out["robots"]);
+    // One component of twelve: cut into groups of at most 3, none exact.
+    let groups = out["groups"].as_array().expect("groups");
+    let mut seen: Vec<String> = Vec::new();
+    for g in groups {
+        let robots: Vec<String> = g["robots"]
+            .as_array()
+            .expect("robots")
+            .iter()
+            .map(|r| r.as_str().expect("name").to_string())
+            .collect();
+        assert!((1..=3).contains(&robots.len()), "group {robots:?}");
+        assert_eq!(g["exact"], json!(false), "{g}");
+        assert!(g["selected"].is_u64(), "every group has a plan alone: {g}");
+        seen.extend(robots);
+    }
+    seen.sort();
+    let mut all = names.clone();
+    all.sort();
+    assert_eq!(seen, all, "the groups partition the robots");
+    let c = &out["coordinations"][0];
+    assert_eq!(c["groups"].as_array().map(|g| g.len()), Some(groups.len()));
+    assert!(!c["losses"].as_array().expect("schedules").is_empty());
+
+    // The joint plan: every robot from its start to its goal, one cell per
+    // stage at most, its loss the stage it arrives for good, and no two
+    // discs closer than 0.6 m at any time (checked here from the lanes
+    // alone, not from paracord's tables).
+    let plan = &out["strategies"][0];
+    let cells: Vec<Vec<u32>> = plan["cells"]
+        .as_array()
+        .expect("cells")
+        .iter()
+        .map(u32s)
+        .collect();
+    let first = &cells[0];
+    let last = cells.last().expect("a plan");
+    assert!(first.iter().all(|&c| c == 0), "from the start: {first:?}");
+    assert!(last.iter().all(|&c| c == 28), "every lane has 29 cells: {last:?}");
+    let losses = u32s(&plan["losses"]);
+    for (r, &l) in losses.iter().enumerate() {
+        let arrives = cells.iter().position(|b| b[r] == 28).expect("arrives") as u32;
+        assert_eq!(l, arrives, "robot {}'s loss", names[r]);
+        assert!(l >= 28, "robot {} cannot arrive before 28 stages", names[r]);
+    }
+    let d = min_centre_distance(&grid, plan);
+    assert!(d >= 0.6 - 1e-9, "two discs come {d} m apart (radii 0.3)");
+
+    // In groups of 4 (three super-robots) the plan is collision-free too.
+    let fours = solve_json(&file, &["--group-size", "4"]);
+    assert_eq!(fours["groups"].as_array().map(|g| g.len()), Some(3), "{fours}");
+    let d = min_centre_distance(&grid, &fours["strategies"][0]);
+    assert!(d >= 0.6 - 1e-9, "--group-size 4: two discs come {d} m apart");
+    // Groups of 1: twelve super-robots are more than one table holds;
+    // refused naming the component (recursive coordination is not built).
+    let out = run(&["solve", &file, "--group-size", "1"]);
+    assert!(
+        out.assert_failure().stderr.contains("12 groups"),
+        "{}",
+        out.describe()
+    );
+
+    // A group size out of range, and a table, are refused.
+    let out = run(&["solve", &file, "--group-size", "5"]);
+    assert!(
+        out.assert_failure()
+            .stderr
+            .contains("--group-size 5: must be 1 to 4"),
+        "{}",
+        out.describe()
+    );
+    // `build` cannot write coordinated groups: refused, saying so.
+    let out = run(&["build", &file, "-o", &dir.arg("grid.table")]);
+    assert!(
+        out.assert_failure()
+            .stderr
+            .contains("`paracord solve` answers such robots as coordinated groups"),
+        "{}",
+        out.describe()
+    );
+}

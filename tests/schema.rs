@@ -348,6 +348,22 @@ fn solve_json_of_a_fleet_of_several_groups_validates_against_the_solve_schema() 
             out.describe()
         );
     }
+    // Coordinated groups: `coordinations` and `exact: false`.
+    let grid = root()
+        .join("tests/data/groups/crossing-grid.json")
+        .display()
+        .to_string();
+    let out = paracord(&["solve", &grid, "--json"]);
+    let json = out.assert_success().stdout_json();
+    assert_valid(&validator, Output::Solve, &json, &out.command);
+    assert!(
+        json["coordinations"][0]["losses"].is_array(),
+        "{}",
+        out.describe()
+    );
+    let mut bad = json.clone();
+    bad["coordinations"][0]["selected"] = serde_json::json!(-1);
+    assert!(!validator.is_valid(&bad), "a negative selected schedule passes");
 }
 
 #[test]

@@ -8,6 +8,7 @@
 
 use std::time::Instant;
 
+use super::coordinate::{coordinate, Coordinated, DEFAULT_GROUP_SIZE};
 use super::{solve_in, space_of, BuildOptions, Built, Space};
 use crate::cspace::fixed_path::{CSpace, CspaceStats, BOTH_MOVE, I_MOVES, J_MOVES, STATE_FREE};
 use crate::cspace::roadmap::RoadmapSpace;
@@ -129,6 +130,31 @@ pub fn build_groups(
     options: BuildOptions,
     progress: &dyn Progress,
 ) -> Result<Groups, SolveError> {
+    build_fleet(scenario, options, None, progress).map(|(groups, _)| groups)
+}
+
+/// How [`build_fleet`] treats a component of robots that meet.
+#[derive(Clone, Copy, Debug)]
+pub struct Coordination<'w> {
+    /// Cut every component of more robots than this into coordinated
+    /// groups; `None`: only components one table cannot hold, into groups
+    /// of [`DEFAULT_GROUP_SIZE`].
+    pub group_size: Option<usize>,
+    /// One weight per scenario robot: they select each coordinated group's
+    /// strategy and the super-robots' schedule.
+    pub weights: &'w [f64],
+}
+
+/// [`build_groups`], and with `coordination` the components that one table
+/// cannot hold (or larger than the group size asked for) solved as
+/// coordinated groups ([`super::coordinate`]) instead of refused. Returns
+/// the independent groups solved exactly and the coordinated components.
+pub fn build_fleet(
+    scenario: &Scenario,
+    options: BuildOptions,
+    coordination: Option<Coordination<'_>>,
+    progress: &dyn Progress,
+) -> Result<(Groups, Vec<Coordinated>), SolveError> {
     let t0 = Instant::now();
     let space = space_of(scenario, options, progress)?;
     let cspace_seconds = t0.elapsed().as_secs_f64();
@@ -141,38 +167,67 @@ pub fn build_groups(
         None => components(&space),
     };
     let whole = groups.len() == 1;
+    // Per component: the group size to cut it into, when it is coordinated.
+    let mut cut = Vec::with_capacity(groups.len());
     for g in &groups {
-        check_fits(scenario, &space, g, whole)?;
+        let fits = check_fits(scenario, &space, g, whole);
+        let size = match coordination {
+            Some(c) if scenario.objective.is_none() && matches!(space, Space::FixedPaths(_)) => {
+                match c.group_size {
+                    Some(size) if g.len() > size => Some(size),
+                    _ if fits.is_err() => Some(c.group_size.unwrap_or(DEFAULT_GROUP_SIZE)),
+                    _ => None,
+                }
+            }
+            _ => None,
+        };
+        if size.is_none() {
+            fits?;
+        }
+        cut.push(size);
     }
-    if whole {
+    if whole && cut[0].is_none() {
         let robots = groups.into_iter().next().unwrap_or_default();
         let built = solve_in(scenario, space, options, progress, t0)?;
-        return Ok(Groups {
-            groups: vec![Group { robots, built }],
-            cspace_seconds,
-            cspace_stats,
-        });
+        return Ok((
+            Groups {
+                groups: vec![Group { robots, built }],
+                cspace_seconds,
+                cspace_stats,
+            },
+            Vec::new(),
+        ));
     }
     let mut built = Vec::with_capacity(groups.len());
-    for robots in groups {
+    let mut coordinated = Vec::new();
+    for (robots, size) in groups.into_iter().zip(cut) {
+        if let (Some(size), Some(c)) = (size, coordination) {
+            coordinated.push(coordinate(
+                scenario, &space, &robots, size, c.weights, options, progress,
+            )?);
+            continue;
+        }
         let t0 = Instant::now();
         let sub = space.restrict(&robots);
         let group = solve_in(&scenario.subset(&robots), sub, options, progress, t0)?;
         built.push(Group { robots, built: group });
     }
-    Ok(Groups {
-        groups: built,
-        cspace_seconds,
-        cspace_stats,
-    })
+    Ok((
+        Groups {
+            groups: built,
+            cspace_seconds,
+            cspace_stats,
+        },
+        coordinated,
+    ))
 }
 
 /// The table set of a fleet built group by group: each group's table (as
 /// [`crate::table::to_bytes`] writes it) under the scenario's robot names.
-pub fn table_set(scenario: &Scenario, groups: &[Group]) -> Vec<u8> {
+pub fn table_set<'a>(scenario: &Scenario, groups: impl IntoIterator<Item = &'a Group>) -> Vec<u8> {
     let names: Vec<String> = scenario.robots.iter().map(|r| r.name.clone()).collect();
     let tables: Vec<(Vec<usize>, Vec<u8>)> = groups
-        .iter()
+        .into_iter()
         .map(|g| (g.robots.clone(), crate::table::to_bytes(g.built.parts())))
         .collect();
     crate::table::set_to_bytes(&scenario.name, scenario.hash, &names, &tables)

@@ -10,6 +10,7 @@ use serde::Serialize;
 use super::{progress_for, weights_flag};
 use crate::build::{self, BuildOptions, Built};
 use crate::model::scenario::{self, Scenario};
+use crate::solver::SolveError;
 use crate::table;
 
 fn build_scenario(scenario: &Scenario, threads: usize, quiet: bool) -> Result<Built> {
@@ -100,7 +101,20 @@ pub(super) fn cmd_build(
     if !joint && scenario.objective.is_none() {
         let progress = progress_for(json);
         let groups = build::groups::build_groups(&scenario, BuildOptions { threads }, progress.as_ref())
-            .with_context(|| scenario_file.display().to_string())?;
+            .map_err(|e| {
+                // Robots that meet but that one table cannot hold: `solve`
+                // can answer as coordinated groups; no table holds them yet.
+                let large = matches!(
+                    e,
+                    SolveError::TooManyStates { .. } | SolveError::GroupTooLarge { .. } | SolveError::GroupTooManyRobots { .. }
+                );
+                let hint = if large && !scenario.is_roadmap() {
+                    "; `paracord solve` answers such robots as coordinated groups (docs/reference.md, \"Coordinated groups\"), but no table holds coordinated groups yet"
+                } else {
+                    ""
+                };
+                anyhow::anyhow!("{}: {e}{hint}", scenario_file.display())
+            })?;
         drop(progress);
         if groups.groups.len() > 1 {
             return write_set(&scenario, &groups, output, json);

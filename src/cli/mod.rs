@@ -111,6 +111,11 @@ pub(crate) enum Command {
         /// Threads for the pairwise tables and the fixed-path DP (0 = all cores).
         #[arg(long, default_value_t = 0)]
         threads: usize,
+        /// Cut every component of more robots than G into coordinated groups
+        /// of at most G (1 to 4; fixed paths). Default: only a component one
+        /// table cannot hold, into groups of 3.
+        #[arg(long, value_name = "G")]
+        group_size: Option<usize>,
     },
     /// Describe what a table holds.
     Inspect {
@@ -366,7 +371,15 @@ pub(crate) fn run(cli: Cli) -> Result<i32> {
             from,
             weights,
             threads,
-        } => solve::cmd_solve(&input, json, from.as_deref(), weights.as_deref(), threads),
+            group_size,
+        } => solve::cmd_solve(
+            &input,
+            json,
+            from.as_deref(),
+            weights.as_deref(),
+            threads,
+            group_size,
+        ),
         Command::Inspect { table, json } => cmd_inspect(&table, json),
         Command::Schema { output } => {
             match output {

@@ -40,6 +40,26 @@ pub(crate) struct SolveOutput {
     /// minimal strategies (absent for a fleet that is one group).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub groups: Option<Vec<GroupOutput>>,
+    /// For a fleet with a component solved as coordinated groups: per such
+    /// component, its groups and the super-robots' minimal schedules.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub coordinations: Option<Vec<CoordinationOutput>>,
+}
+
+/// A component of robots solved as coordinated groups (docs/reference.md,
+/// "Coordinated groups").
+#[derive(Debug, Serialize, JsonSchema)]
+pub(crate) struct CoordinationOutput {
+    /// Its groups' robots, by name, in group order (each also in `groups`,
+    /// with `exact: false`).
+    pub groups: Vec<Vec<String>>,
+    /// The super-robots' minimal schedules from the start, ascending by
+    /// losses: per schedule, per group, the stages before its selected
+    /// strategy is done.
+    pub losses: Vec<Vec<u32>>,
+    /// Index into `losses` of the schedule the weights select (each group
+    /// weighs the sum of its robots' weights); the top-level joint plan follows it.
+    pub selected: usize,
 }
 
 /// One group of a fleet of several groups, as `solve --json` prints it.
@@ -48,7 +68,9 @@ pub(crate) struct GroupOutput {
     /// The group's robots, by name, in scenario order.
     pub robots: Vec<String>,
     /// Whether the group is an independent component of the fleet (its
-    /// strategies are exactly those it has alone).
+    /// strategies are exactly those it has alone), else one of a component's
+    /// coordinated groups (its strategies are those it has alone, and the
+    /// selected one is coordinated with the other groups').
     pub exact: bool,
     /// Index into `strategies` of the one the group's weights select (absent when there are none).
     #[serde(skip_serializing_if = "Option::is_none")]

@@ -7,14 +7,15 @@ use std::path::Path;
 
 use anyhow::{bail, Context, Result};
 
-use super::output::{GroupOutput, SolveOutput, StrategyOutput};
+use super::output::{CoordinationOutput, GroupOutput, SolveOutput, StrategyOutput};
 use super::{progress_for, weights_flag};
-use crate::build::groups::{build_groups, table_set};
+use crate::build::coordinate::{Coordinated, MAX_GROUP_SIZE};
+use crate::build::groups::{build_fleet, table_set, Coordination, Group};
 use crate::build::{BuildOptions, Built};
 use crate::model::scenario;
 use crate::plot::InputKind;
 use crate::table::select::{self, Walk};
-use crate::table::{self, FleetBuf, GroupLayout, TableBuf, TableFileError, TableView};
+use crate::table::{self, FleetBuf, TableBuf, TableFileError, TableView};
 
 pub(super) fn parse_cells(text: &str) -> Result<Vec<u32>> {
     text.split(',')
@@ -35,11 +36,21 @@ pub(super) fn cmd_solve(
     from: Option<&str>,
     weights: Option<&str>,
     threads: usize,
+    group_size: Option<usize>,
 ) -> Result<i32> {
+    if let Some(g) = group_size {
+        if !(1..=MAX_GROUP_SIZE).contains(&g) {
+            bail!("--group-size {g}: must be 1 to {MAX_GROUP_SIZE}");
+        }
+    }
     let progress = progress_for(json);
     let table = match InputKind::of(input)? {
+        InputKind::Table if group_size.is_some() => bail!(
+            "--group-size: {} is a table; groups are cut when a scenario is solved (give the scenario file)",
+            input.display()
+        ),
         InputKind::Table => match FleetBuf::load(input)? {
-            set if set.layout().is_set() => return solve_groups(input, &set, json, from, weights),
+            set if set.layout().is_set() => return solve_groups(input, &set, json, from, weights, &[]),
             one => TableBuf::from_bytes(one.bytes().to_vec()).map_err(|error| TableFileError::Invalid {
                 file: input.display().to_string(),
                 error,
@@ -47,18 +58,41 @@ pub(super) fn cmd_solve(
         },
         InputKind::Scenario => {
             let sc = scenario::load(input)?;
-            let mut groups = build_groups(&sc, BuildOptions { threads }, progress.as_ref())
-                .map_err(|e| anyhow::anyhow!("{}: {e}", input.display()))?
-                .groups;
-            if groups.len() > 1 {
-                // The table set `build` would write, verified as its file would be.
-                let set = FleetBuf::from_bytes(table_set(&sc, &groups)).map_err(|error| {
-                    TableFileError::Invalid {
+            let chosen = match weights {
+                Some(t) => weights_flag(t, sc.robots.len())?,
+                None => sc.weights.clone(),
+            };
+            let coordination = Coordination {
+                group_size,
+                weights: &chosen,
+            };
+            let (groups, coordinated) = build_fleet(
+                &sc,
+                BuildOptions { threads },
+                Some(coordination),
+                progress.as_ref(),
+            )
+            .map_err(|e| anyhow::anyhow!("{}: {e}", input.display()))?;
+            let mut groups = groups.groups;
+            if groups.len() > 1 || !coordinated.is_empty() {
+                // Every group's table, exact or coordinated, as one table set
+                // (the one `build` writes when there is no coordination),
+                // verified as its file would be.
+                let mut all: Vec<&Group> = groups
+                    .iter()
+                    .chain(
+                        coordinated
+                            .iter()
+                            .flat_map(|c| c.members.iter().map(|m| &m.group)),
+                    )
+                    .collect();
+                all.sort_by_key(|g| g.robots[0]);
+                let set =
+                    FleetBuf::from_bytes(table_set(&sc, all)).map_err(|error| TableFileError::Invalid {
                         file: input.display().to_string(),
                         error,
-                    }
-                })?;
-                return solve_groups(input, &set, json, from, weights);
+                    })?;
+                return solve_groups(input, &set, json, from, weights, &coordinated);
             }
             let built = groups.remove(0).built;
             table_of(input, &built)?
@@ -131,6 +165,7 @@ fn solve_table(
         selected,
         strategies: walks.iter().map(|w| strategy_output(&view, w)).collect(),
         groups: None,
+        coordinations: None,
     };
     if out.strategies.is_empty() {
         eprintln!(
@@ -233,6 +268,7 @@ fn solve_groups(
     json: bool,
     from: Option<&str>,
     weights: Option<&str>,
+    coordinated: &[Coordinated],
 ) -> Result<i32> {
     let fleet = set.layout();
     let meta = fleet.fleet_meta();
@@ -255,6 +291,26 @@ fn solve_groups(
         }
         None => None,
     };
+    // Which coordination and member each group of the set is, if any.
+    let member_of = |robots: &[usize]| {
+        coordinated.iter().enumerate().find_map(|(c, co)| {
+            co.members
+                .iter()
+                .position(|m| m.group.robots == robots)
+                .map(|m| (c, m))
+        })
+    };
+    if let (Some(t), Some(c)) = (from, coordinated.first()) {
+        let robots: Vec<String> = c
+            .members
+            .iter()
+            .flat_map(|m| m.group.robots.iter().map(|&r| names[r].clone()))
+            .collect();
+        bail!(
+            "--from {t}: robots {} are solved as coordinated groups, which are planned from the start only",
+            robots.join(", ")
+        );
+    }
     let groups = fleet.groups();
     let mut answers = Vec::with_capacity(groups.len());
     // The fleet's joint state: each robot's cell, from its group.
@@ -285,12 +341,26 @@ fn solve_groups(
         let strategies: Vec<StrategyOutput> = walks.iter().map(|w| strategy_output(&view, w)).collect();
         answers.push(GroupOutput {
             robots: g.robots.iter().map(|&r| names[r].clone()).collect(),
-            exact: true,
+            exact: member_of(&g.robots).is_none(),
             selected,
             strategies,
         });
     }
-    let joint = joint_plan(groups, &answers, n);
+    let joint = joint_plan(set, &answers, coordinated, n)?;
+    let coordinations = (!coordinated.is_empty()).then(|| {
+        coordinated
+            .iter()
+            .map(|c| CoordinationOutput {
+                groups: c
+                    .members
+                    .iter()
+                    .map(|m| m.group.robots.iter().map(|&r| names[r].clone()).collect())
+                    .collect(),
+                losses: c.schedules.iter().map(|s| s.losses.clone()).collect(),
+                selected: c.selected,
+            })
+            .collect()
+    });
     let out = SolveOutput {
         scenario: meta.scenario.clone(),
         robots: names.clone(),
@@ -301,6 +371,7 @@ fn solve_groups(
         selected: joint.as_ref().map(|_| 0),
         strategies: joint.into_iter().collect(),
         groups: Some(answers),
+        coordinations,
     };
     let groups_out = out.groups.as_deref().unwrap_or_default();
     for g in groups_out.iter().filter(|g| g.strategies.is_empty()) {
@@ -320,10 +391,15 @@ fn solve_groups(
     }
     writeln!(
         lock,
-        "{}: {} robots in {} independent groups, dt {} s, {}; from {:?}",
+        "{}: {} robots in {} {}groups, dt {} s, {}; from {:?}",
         out.scenario,
         out.robots.len(),
         groups_out.len(),
+        if coordinated.is_empty() {
+            "independent "
+        } else {
+            ""
+        },
         out.dt,
         out.collision_model,
         out.from
@@ -331,12 +407,26 @@ fn solve_groups(
     for (group, g) in groups.iter().zip(groups_out) {
         writeln!(
             lock,
-            "  group {}: {} minimal strategies",
+            "  group {}: {} minimal strategies{}",
             g.robots.join(", "),
-            g.strategies.len()
+            g.strategies.len(),
+            if g.exact { "" } else { " (coordinated)" }
         )?;
         let w: Vec<f64> = group.robots.iter().map(|&r| weights[r]).collect();
         list_strategies(&mut lock, "    ", &g.strategies, g.selected, &w)?;
+    }
+    for c in out.coordinations.iter().flatten() {
+        let listed: Vec<String> = c.groups.iter().map(|g| g.join(", ")).collect();
+        writeln!(
+            lock,
+            "  coordinated groups {}: {} minimal schedules of their selected strategies",
+            listed.join(" | "),
+            c.losses.len()
+        )?;
+        for (k, l) in c.losses.iter().enumerate() {
+            let mark = if k == c.selected { "  <- selected" } else { "" };
+            writeln!(lock, "    {k:>3}  group losses {l:?}{mark}")?;
+        }
     }
     if let Some(s) = out.strategies.first() {
         writeln!(
@@ -351,26 +441,60 @@ fn solve_groups(
 
 /// The fleet's joint plan from each group's selected strategy: each robot's
 /// losses from its group, and at stage boundary k each robot's cell and pose
-/// in its group's plan (its last once that plan has ended). None when some
-/// group has no plan.
-fn joint_plan(groups: &[GroupLayout], answers: &[GroupOutput], n: usize) -> Option<StrategyOutput> {
-    let plans: Vec<&StrategyOutput> = answers
-        .iter()
-        .map(|a| a.selected.map(|k| &a.strategies[k]))
-        .collect::<Option<_>>()?;
-    let stages = plans.iter().map(|s| s.cells.len()).max().unwrap_or(1);
+/// in its group's plan (its last once that plan has ended); the robots of
+/// coordinated groups follow their component's selected schedule instead.
+/// None when some group has no plan.
+fn joint_plan(
+    set: &FleetBuf,
+    answers: &[GroupOutput],
+    coordinated: &[Coordinated],
+    n: usize,
+) -> Result<Option<StrategyOutput>> {
+    let fleet = set.layout();
+    // Per robot: its loss, and its cell and pose at every boundary of its plan.
     let mut losses = vec![0u32; n];
-    let mut cells = vec![vec![0u32; n]; stages];
-    let mut poses = vec![vec![[0.0f64; 3]; n]; stages];
-    for (g, s) in groups.iter().zip(&plans) {
+    let mut track: Vec<Vec<(u32, [f64; 3])>> = vec![Vec::new(); n];
+    for (g, a) in fleet.groups().iter().zip(answers) {
+        if !a.exact {
+            continue;
+        }
+        let Some(s) = a.selected.map(|k| &a.strategies[k]) else {
+            return Ok(None);
+        };
         for (i, &r) in g.robots.iter().enumerate() {
             losses[r] = s.losses[i];
-            for stage in 0..stages {
-                let at = stage.min(s.cells.len() - 1);
-                cells[stage][r] = s.cells[at][i];
-                poses[stage][r] = s.poses[at][i];
+            track[r] = s.cells.iter().zip(&s.poses).map(|(c, p)| (c[i], p[i])).collect();
+        }
+    }
+    for c in coordinated {
+        let cells = c.joint_cells(n);
+        for m in &c.members {
+            let k = fleet
+                .groups()
+                .iter()
+                .position(|g| g.robots == m.group.robots)
+                .context("a coordinated group is missing from the table set")?;
+            let view = fleet.view(set.bytes(), k)?;
+            for (i, &r) in m.group.robots.iter().enumerate() {
+                let goal = view.goal_cell(i);
+                track[r] = cells.iter().map(|b| (b[r], view.pose(i, b[r]))).collect();
+                // Stages before it is at its goal for good.
+                losses[r] = cells
+                    .iter()
+                    .rposition(|b| b[r] != goal)
+                    .map_or(0, |k| k as u32 + 1);
             }
         }
     }
-    Some(StrategyOutput { losses, cells, poses })
+    let stages = track.iter().map(Vec::len).max().unwrap_or(1);
+    let at = |r: usize, k: usize| track[r][k.min(track[r].len() - 1)];
+    Ok(Some(StrategyOutput {
+        losses,
+        cells: (0..stages)
+            .map(|k| (0..n).map(|r| at(r, k).0).collect())
+            .collect(),
+        poses: (0..stages)
+            .map(|k| (0..n).map(|r| at(r, k).1).collect())
+            .collect(),
+    }))
 }

@@ -103,6 +103,15 @@ pub enum SolveError {
         /// The group's robots, by name.
         robots: Vec<String>,
     },
+    /// A component too large for one table could not be solved as
+    /// coordinated groups.
+    #[error("robots: {}: {why}", .robots.join(", "))]
+    CannotCoordinate {
+        /// The robots concerned, by name.
+        robots: Vec<String>,
+        /// Why, naming the groups.
+        why: String,
+    },
     /// The fleet splits into independent groups, but one table for the
     /// whole fleet would be larger than a table holds.
     #[error(
@@ -138,7 +147,7 @@ pub enum SolveError {
 
 /// A joint-state count as a message gives it: "more than 18446744073709551615"
 /// when the product saturated.
-fn count(states: u64) -> String {
+pub(crate) fn count(states: u64) -> String {
     match states {
         u64::MAX => format!("more than {}", u64::MAX),
         n => n.to_string(),

@@ -1,0 +1,409 @@
+//! Groups within one component too large for a table, coordinated as the
+//! paper suggests (docs/design.md, "Coordinated groups"): the component is
+//! cut into groups of at most G robots, each group is solved exactly alone,
+//! its selected strategy becomes the fixed path of a *super-robot* (its
+//! cells are the strategy's joint states; advancing one cell runs one stage
+//! of the strategy, halting halts all its robots), and the super-robots are
+//! coordinated by the fixed-path DP over pairwise tables composed from the
+//! robots' own pairwise tables.
+//!
+//! What holds: every joint motion of the plan is valid in the scenario's
+//! collision model, pair by pair of robots (within a group by the group's
+//! own table, across groups by the composed tables, which require every
+//! robot pair across the two groups to be free in the state and in the
+//! motion the stage makes); each group's strategy is Pareto-optimal for the
+//! group alone, and the super-level strategies are Pareto-optimal for the
+//! super-robots' losses (stages until each group's plan is done) given
+//! those strategies. Not globally optimal: robots of two groups never
+//! interleave finer than whole stages of their groups' plans.
+//!
+//! Fixed paths only (roadmap components are refused when they need this).
+
+use super::groups::Group;
+use super::{solve_in, BuildOptions, Built, Space};
+use crate::cspace::fixed_path::{CSpace, PairTable, RobotCells, BOTH_MOVE, I_MOVES, J_MOVES, STATE_FREE};
+use crate::model::pareto::weighted;
+use crate::model::scenario::{Scenario, MAX_STATES, MAX_TABLE_ROBOTS};
+use crate::progress::Progress;
+use crate::solver::{fixed_path, Solution, SolveError, NO_NEXT};
+
+/// Most robots in one coordinated group (`--group-size`).
+pub const MAX_GROUP_SIZE: usize = 4;
+
+/// Default robots per coordinated group.
+pub const DEFAULT_GROUP_SIZE: usize = 3;
+
+/// One group of a coordinated component, solved alone.
+#[derive(Debug)]
+pub struct Member {
+    /// Its robots (scenario indices, ascending) and its table, as for an
+    /// independent group.
+    pub group: Group,
+    /// Its selected strategy from the start: the group's cells (in the
+    /// order of `robots`) at every stage boundary, to its goal.
+    pub plan: Vec<Vec<u32>>,
+}
+
+/// One minimal strategy of the super-robots from the start.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Schedule {
+    /// Per group: stages before its plan is done.
+    pub losses: Vec<u32>,
+    /// At every stage boundary, per group: how many stages of its plan it has run.
+    pub at: Vec<Vec<u32>>,
+}
+
+/// A component solved as coordinated groups.
+#[derive(Debug)]
+pub struct Coordinated {
+    /// The groups, ordered by their first robot.
+    pub members: Vec<Member>,
+    /// The super-robots' minimal strategies from the start, by ascending
+    /// loss vector.
+    pub schedules: Vec<Schedule>,
+    /// Index of the schedule the weights select (the group's weights summed).
+    pub selected: usize,
+}
+
+impl Coordinated {
+    /// The selected joint plan: at every stage boundary, each robot's cell,
+    /// for the robots of every group (indexed by scenario robot; robots of
+    /// other components are left 0).
+    pub fn joint_cells(&self, robots: usize) -> Vec<Vec<u32>> {
+        let s = &self.schedules[self.selected];
+        s.at.iter()
+            .map(|at| {
+                let mut cells = vec![0u32; robots];
+                for (m, &k) in self.members.iter().zip(at) {
+                    for (local, &r) in m.group.robots.iter().enumerate() {
+                        cells[r] = m.plan[k as usize][local];
+                    }
+                }
+                cells
+            })
+            .collect()
+    }
+}
+
+/// The pairwise interaction weight of two robots: how many of their cell
+/// pairs are blocked or have a blocked move.
+fn weight(cs: &CSpace, i: usize, j: usize) -> u64 {
+    let p = cs.pair(i.min(j), i.max(j));
+    let (li, lj) = (cs.robots[p.i].last as usize, cs.robots[p.j].last as usize);
+    let mut w = 0;
+    for (ci, row) in p.bits.chunks(p.cols).enumerate() {
+        for (cj, &bits) in row.iter().enumerate() {
+            let mut clear = STATE_FREE;
+            if ci < li {
+                clear |= I_MOVES;
+            }
+            if cj < lj {
+                clear |= J_MOVES;
+            }
+            if ci < li && cj < lj {
+                clear |= BOTH_MOVE;
+            }
+            if bits != clear {
+                w += 1;
+            }
+        }
+    }
+    w
+}
+
+/// Cuts `component` into groups of at most `size` robots, cutting as little
+/// interaction as a greedy merge finds: pairs are joined heaviest first
+/// (ties by robot index) while the joined group stays within `size`; then
+/// the smallest groups are joined while they fit. Groups are ordered by
+/// their first robot.
+pub fn partition(cs: &CSpace, component: &[usize], size: usize) -> Vec<Vec<usize>> {
+    let mut edges = Vec::new();
+    for (a, &i) in component.iter().enumerate() {
+        for &j in &component[a + 1..] {
+            let w = weight(cs, i, j);
+            if w > 0 {
+                edges.push((w, i, j));
+            }
+        }
+    }
+    edges.sort_by(|x, y| y.0.cmp(&x.0).then((x.1, x.2).cmp(&(y.1, y.2))));
+    let mut group_of: std::collections::BTreeMap<usize, usize> =
+        component.iter().enumerate().map(|(k, &r)| (r, k)).collect();
+    let mut groups: Vec<Vec<usize>> = component.iter().map(|&r| vec![r]).collect();
+    for (_, i, j) in edges {
+        let (gi, gj) = (group_of[&i], group_of[&j]);
+        if gi == gj || groups[gi].len() + groups[gj].len() > size {
+            continue;
+        }
+        let moved = std::mem::take(&mut groups[gj]);
+        for &r in &moved {
+            group_of.insert(r, gi);
+        }
+        groups[gi].extend(moved);
+        groups[gi].sort_unstable();
+    }
+    let mut groups: Vec<Vec<usize>> = groups.into_iter().filter(|g| !g.is_empty()).collect();
+    // Fewer super-robots make a smaller coordination space: the smallest
+    // groups are joined while they fit, interacting or not (a group of
+    // robots that never meet costs its own table little).
+    loop {
+        groups.sort_by_key(|g| (g.len(), g[0]));
+        let Some((a, b)) = (1..groups.len())
+            .find(|&b| groups[0].len() + groups[b].len() <= size)
+            .map(|b| (0, b))
+        else {
+            break;
+        };
+        let moved = groups.remove(b);
+        groups[a].extend(moved);
+        groups[a].sort_unstable();
+    }
+    groups.sort();
+    groups
+}
+
+/// The pairwise table of two super-robots: for super cells (a, b), every
+/// robot pair across the two groups must be free in the state, and in each
+/// move the two plans make from it (one group running a stage while the
+/// other holds, or both).
+fn super_pair(cs: &CSpace, a: &Member, b: &Member, ia: usize, ib: usize) -> PairTable {
+    let (ta, tb) = (a.plan.len(), b.plan.len());
+    let mut bits = vec![0u8; ta * tb];
+    // The bits robot r (at cell cr, moving or not) and robot q (at cq,
+    // moving or not) need, from their own pair table.
+    let ok = |r: usize, cr: u32, mr: bool, q: usize, cq: u32, mq: bool| -> bool {
+        let (lo, hi, clo, chi, mlo, mhi) = if r < q {
+            (r, q, cr, cq, mr, mq)
+        } else {
+            (q, r, cq, cr, mq, mr)
+        };
+        let need = match (mlo, mhi) {
+            (false, false) => STATE_FREE,
+            (true, false) => I_MOVES,
+            (false, true) => J_MOVES,
+            (true, true) => BOTH_MOVE,
+        };
+        cs.pair(lo, hi).get(clo as usize, chi as usize) & need != 0
+    };
+    for x in 0..ta {
+        for y in 0..tb {
+            let mut cell = 0u8;
+            for (bit, adv_a, adv_b) in [
+                (STATE_FREE, false, false),
+                (I_MOVES, true, false),
+                (J_MOVES, false, true),
+                (BOTH_MOVE, true, true),
+            ] {
+                if (adv_a && x + 1 >= ta) || (adv_b && y + 1 >= tb) {
+                    continue;
+                }
+                let all = a.group.robots.iter().enumerate().all(|(ka, &r)| {
+                    let cr = a.plan[x][ka];
+                    let mr = adv_a && a.plan[x + 1][ka] != cr;
+                    b.group.robots.iter().enumerate().all(|(kb, &q)| {
+                        let cq = b.plan[y][kb];
+                        let mq = adv_b && b.plan[y + 1][kb] != cq;
+                        ok(r, cr, mr, q, cq, mq)
+                    })
+                });
+                if all {
+                    cell |= bit;
+                }
+            }
+            bits[x * tb + y] = cell;
+        }
+    }
+    PairTable {
+        i: ia,
+        j: ib,
+        cols: tb,
+        bits,
+    }
+}
+
+/// The coordination space of the super-robots `members` (in order).
+fn super_space(cs: &CSpace, members: &[&Member]) -> CSpace {
+    let mut pairs = Vec::new();
+    for a in 0..members.len() {
+        for b in a + 1..members.len() {
+            pairs.push(super_pair(cs, members[a], members[b], a, b));
+        }
+    }
+    CSpace {
+        model: cs.model,
+        robots: members
+            .iter()
+            .map(|m| RobotCells {
+                last: (m.plan.len() - 1) as u32,
+                arc: Vec::new(),
+                poses: Vec::new(),
+                steps: Vec::new(),
+            })
+            .collect(),
+        pairs,
+        stats: Default::default(),
+    }
+}
+
+/// The strategy `entry` of `sol` from state 0 walked to the goal: the cells
+/// at every boundary.
+fn walk(sol: &Solution, entry: usize) -> Vec<Vec<u32>> {
+    let n = sol.robots;
+    let mut strides = vec![1usize; n];
+    for i in (0..n.saturating_sub(1)).rev() {
+        strides[i] = strides[i + 1] * sol.cells[i + 1] as usize;
+    }
+    let cells_of = |s: usize| -> Vec<u32> {
+        (0..n)
+            .map(|i| ((s / strides[i]) % sol.cells[i] as usize) as u32)
+            .collect()
+    };
+    let (mut s, mut e) = (0usize, entry);
+    let mut out = vec![cells_of(0)];
+    // A walk never visits a state twice (every stage advances some robot);
+    // the bound only guards against a corrupted solution.
+    for _ in 0..=sol.offsets.len() {
+        if sol.next[e] == NO_NEXT {
+            break;
+        }
+        let step: usize = (0..n).map(|i| sol.actions[e * n + i] as usize * strides[i]).sum();
+        s += step;
+        e = sol.offsets[s] as usize + sol.next[e] as usize;
+        out.push(cells_of(s));
+    }
+    out
+}
+
+/// The entry at state 0 minimising Σ wᵢ·Lᵢ (the first of equal sums, i.e.
+/// the smallest loss vector: the rule of [`crate::table::select`]).
+fn select(sol: &Solution, weights: &[f64]) -> Option<usize> {
+    let n = sol.robots;
+    let (lo, hi) = (sol.offsets[0] as usize, sol.offsets[1] as usize);
+    let mut best: Option<(usize, f64)> = None;
+    for e in lo..hi {
+        let h = weighted(&sol.losses[e * n..(e + 1) * n], weights);
+        if best.is_none_or(|(_, b)| h < b - 1e-9 * b.abs().max(1.0)) {
+            best = Some((e, h));
+        }
+    }
+    best.map(|(e, _)| e)
+}
+
+/// Solves `component` (robots of `space`, a fixed-path space) as groups of
+/// at most `size` robots coordinated by super-robots; `weights` (one per
+/// scenario robot) select each group's strategy and the schedule.
+pub fn coordinate(
+    scenario: &Scenario,
+    space: &Space,
+    component: &[usize],
+    size: usize,
+    weights: &[f64],
+    options: BuildOptions,
+    progress: &dyn Progress,
+) -> Result<Coordinated, SolveError> {
+    let names = |g: &[usize]| {
+        g.iter()
+            .map(|&r| scenario.robots[r].name.clone())
+            .collect::<Vec<_>>()
+    };
+    let Space::FixedPaths(cs) = space else {
+        return Err(SolveError::CannotCoordinate {
+            robots: names(component),
+            why: "coordinating groups needs robots on fixed paths; these move on roadmaps".into(),
+        });
+    };
+    let mut members = Vec::new();
+    for robots in partition(cs, component, size) {
+        let t0 = std::time::Instant::now();
+        let built = solve_in(
+            &scenario.subset(&robots),
+            space.restrict(&robots),
+            options,
+            progress,
+            t0,
+        )?;
+        let sol = strategies(&built)?;
+        let w: Vec<f64> = robots.iter().map(|&r| weights[r]).collect();
+        let Some(entry) = select(sol, &w) else {
+            return Err(SolveError::CannotCoordinate {
+                robots: names(&robots),
+                why: "this group has no collision-free plan even alone".into(),
+            });
+        };
+        let plan = walk(sol, entry);
+        members.push(Member {
+            group: Group { robots, built },
+            plan,
+        });
+    }
+    let states = members
+        .iter()
+        .fold(1u64, |s, m| s.saturating_mul(m.plan.len() as u64));
+    if members.len() > MAX_TABLE_ROBOTS || states > MAX_STATES {
+        return Err(SolveError::CannotCoordinate {
+            robots: names(component),
+            why: format!(
+                "{} groups of at most {size} robots, whose coordination space has {} joint states; one level coordinates at most {MAX_TABLE_ROBOTS} groups and {MAX_STATES} states (coordination over several levels is not built; try a larger --group-size)",
+                members.len(),
+                crate::solver::count(states)
+            ),
+        });
+    }
+    let all: Vec<&Member> = members.iter().collect();
+    let sup = super_space(cs, &all);
+    let sol = fixed_path::solve(&sup, options.threads, progress)?;
+    let start = sol.offsets[0] as usize..sol.offsets[1] as usize;
+    if start.is_empty() {
+        // Name the first two groups that cannot pass each other alone.
+        for a in 0..members.len() {
+            for b in a + 1..members.len() {
+                let two = super_space(cs, &[&members[a], &members[b]]);
+                let s = fixed_path::solve(&two, 1, &crate::progress::Silent)?;
+                if s.offsets[0] == s.offsets[1] {
+                    let mut robots = members[a].group.robots.clone();
+                    robots.extend(&members[b].group.robots);
+                    return Err(SolveError::CannotCoordinate {
+                        robots: names(&robots),
+                        why: format!(
+                            "groups {} and {} cannot pass each other with their selected strategies (e.g. one parks at its goal on the other's path)",
+                            names(&members[a].group.robots).join(", "),
+                            names(&members[b].group.robots).join(", ")
+                        ),
+                    });
+                }
+            }
+        }
+        return Err(SolveError::CannotCoordinate {
+            robots: names(component),
+            why: "the groups' selected strategies cannot all be coordinated".into(),
+        });
+    }
+    let k = members.len();
+    let schedules: Vec<Schedule> = start
+        .clone()
+        .map(|e| Schedule {
+            losses: sol.losses[e * k..(e + 1) * k].to_vec(),
+            at: walk(&sol, e),
+        })
+        .collect();
+    let group_weights: Vec<f64> = members
+        .iter()
+        .map(|m| m.group.robots.iter().map(|&r| weights[r]).sum())
+        .collect();
+    let selected = select(&sol, &group_weights).map_or(0, |e| e - start.start);
+    Ok(Coordinated {
+        members,
+        schedules,
+        selected,
+    })
+}
+
+/// A group's Pareto solution (a fixed-path group always has one).
+fn strategies(built: &Built) -> Result<&Solution, SolveError> {
+    match &built.solution {
+        super::Solved::Strategies(s) => Ok(s),
+        super::Solved::Navigation(_) => Err(SolveError::Unsupported(
+            "a navigation function is one plan for the whole fleet; it is not coordinated by groups".into(),
+        )),
+    }
+}
