@@ -21,7 +21,9 @@
 
 use super::groups::Group;
 use super::{solve_in, BuildOptions, Built, Space};
-use crate::cspace::fixed_path::{CSpace, PairTable, RobotCells, BOTH_MOVE, I_MOVES, J_MOVES, STATE_FREE};
+use crate::cspace::fixed_path::{
+    clear_bits, CSpace, PairTable, RobotCells, BOTH_MOVE, I_MOVES, J_MOVES, STATE_FREE,
+};
 use crate::model::pareto::weighted;
 use crate::model::scenario::{Scenario, MAX_STATES, MAX_TABLE_ROBOTS};
 use crate::progress::Progress;
@@ -93,17 +95,7 @@ fn weight(cs: &CSpace, i: usize, j: usize) -> u64 {
     let mut w = 0;
     for (ci, row) in p.bits.chunks(p.cols).enumerate() {
         for (cj, &bits) in row.iter().enumerate() {
-            let mut clear = STATE_FREE;
-            if ci < li {
-                clear |= I_MOVES;
-            }
-            if cj < lj {
-                clear |= J_MOVES;
-            }
-            if ci < li && cj < lj {
-                clear |= BOTH_MOVE;
-            }
-            if bits != clear {
+            if bits != clear_bits(ci, cj, li, lj) {
                 w += 1;
             }
         }

@@ -10,7 +10,7 @@ use std::time::Instant;
 
 use super::coordinate::{coordinate, Coordinated, DEFAULT_GROUP_SIZE};
 use super::{solve_in, space_of, BuildOptions, Built, Space};
-use crate::cspace::fixed_path::{CSpace, CspaceStats, BOTH_MOVE, I_MOVES, J_MOVES, STATE_FREE};
+use crate::cspace::fixed_path::{clear_bits, CSpace, CspaceStats};
 use crate::cspace::roadmap::RoadmapSpace;
 use crate::model::scenario::{Scenario, MAX_STATES, MAX_TABLE_ROBOTS};
 use crate::progress::Progress;
@@ -54,21 +54,9 @@ fn fixed_paths_interact(cs: &CSpace, i: usize, j: usize) -> bool {
     let pair = cs.pair(i, j);
     let (last_i, last_j) = (cs.robots[i].last as usize, cs.robots[j].last as usize);
     pair.bits.chunks(pair.cols).enumerate().any(|(ci, row)| {
-        row.iter().enumerate().any(|(cj, &bits)| {
-            // What the table holds for two robots that never meet: the state
-            // free, and every move that exists free.
-            let mut clear = STATE_FREE;
-            if ci < last_i {
-                clear |= I_MOVES;
-            }
-            if cj < last_j {
-                clear |= J_MOVES;
-            }
-            if ci < last_i && cj < last_j {
-                clear |= BOTH_MOVE;
-            }
-            bits != clear
-        })
+        row.iter()
+            .enumerate()
+            .any(|(cj, &bits)| bits != clear_bits(ci, cj, last_i, last_j))
     })
 }
 

@@ -19,6 +19,23 @@ pub const J_MOVES: u8 = 4;
 /// Pair bit: both may advance in the same stage.
 pub const BOTH_MOVE: u8 = 8;
 
+/// The bits a pair table holds at cells (ci, cj) for two robots that never
+/// meet (their goal cells `last_i`, `last_j`): the state free, and every
+/// move that exists free.
+pub(crate) fn clear_bits(ci: usize, cj: usize, last_i: usize, last_j: usize) -> u8 {
+    let mut clear = STATE_FREE;
+    if ci < last_i {
+        clear |= I_MOVES;
+    }
+    if cj < last_j {
+        clear |= J_MOVES;
+    }
+    if ci < last_i && cj < last_j {
+        clear |= BOTH_MOVE;
+    }
+    clear
+}
+
 /// The cells of one robot along its path.
 #[derive(Clone, Debug)]
 pub struct RobotCells {

@@ -444,30 +444,16 @@ pub fn run(opts: &DemoOptions) -> Result<RunReport, DemoError> {
             break;
         }
         for (i, rx) in progress.iter().enumerate() {
-            rx.drain(|mut p| {
-                if p.robot != in_fleet[i] {
-                    return; // not this robot's (a foreign or buggy peer)
-                }
-                p.robot = i as u32;
+            drain_renumbered(rx, in_fleet[i], i, |p| {
                 latest_cells[i] = Some((p.cell, p.status));
                 rec.progress.push(p);
             })?;
         }
         for (i, rx) in poses.iter().enumerate() {
-            rx.drain(|mut p| {
-                if p.robot == in_fleet[i] {
-                    p.robot = i as u32;
-                    rec.poses.push(p);
-                }
-            })?;
+            drain_renumbered(rx, in_fleet[i], i, |p| rec.poses.push(p))?;
         }
         for (i, rx) in commands.iter().enumerate() {
-            rx.drain(|mut c| {
-                if c.robot == in_fleet[i] {
-                    c.robot = i as u32;
-                    rec.commands.push(c);
-                }
-            })?;
+            drain_renumbered(rx, in_fleet[i], i, |c| rec.commands.push(c))?;
         }
         let arrived = latest_cells
             .iter()
@@ -507,12 +493,7 @@ pub fn run(opts: &DemoOptions) -> Result<RunReport, DemoError> {
         ipc::clean_dead_nodes(&node);
     }
     for (i, rx) in poses.iter().enumerate() {
-        rx.drain(|mut p| {
-            if p.robot == in_fleet[i] {
-                p.robot = i as u32;
-                rec.poses.push(p);
-            }
-        })?;
+        drain_renumbered(rx, in_fleet[i], i, |p| rec.poses.push(p))?;
     }
     if interrupted {
         eprintln!("paracord demo: interrupted; every robot was halted");
@@ -528,6 +509,46 @@ pub fn run(opts: &DemoOptions) -> Result<RunReport, DemoError> {
     }
     let _ = std::fs::remove_file(&table_path);
     Ok(report)
+}
+
+/// A message numbering its robot within its table.
+trait Numbered {
+    fn robot(&mut self) -> &mut u32;
+}
+
+impl Numbered for ipc::Progress {
+    fn robot(&mut self) -> &mut u32 {
+        &mut self.robot
+    }
+}
+
+impl Numbered for ipc::PoseReport {
+    fn robot(&mut self) -> &mut u32 {
+        &mut self.robot
+    }
+}
+
+impl Numbered for ipc::Command {
+    fn robot(&mut self) -> &mut u32 {
+        &mut self.robot
+    }
+}
+
+/// Drains robot `i`'s service `rx`, keeping the messages that number it
+/// `local` (its index in its table: its group's, in a table set; others are
+/// a foreign or buggy peer's), renumbered `i`, its index in the fleet.
+fn drain_renumbered<T: Numbered + std::fmt::Debug + iceoryx2::prelude::ZeroCopySend + Copy + 'static>(
+    rx: &Receiver<T>,
+    local: u32,
+    i: usize,
+    mut keep: impl FnMut(T),
+) -> Result<(), ipc::IpcError> {
+    rx.drain(|mut m| {
+        if *m.robot() == local {
+            *m.robot() = i as u32;
+            keep(m);
+        }
+    })
 }
 
 fn whole(flag: &'static str, text: &str, part: &'static str, value: &str) -> Result<u64, FaultFlagError> {
