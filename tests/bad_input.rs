@@ -314,16 +314,18 @@ fn sixty_five_robots_are_rejected_naming_the_limit_and_the_count() {
 }
 
 #[test]
-fn nine_robots_that_meet_are_rejected_naming_the_group_and_the_table_limit() {
-    // Eight lanes and one robot crossing them all: one group of nine.
-    solve_fixture_is_rejected(
-        "nine-robots-meet.json",
-        &[
-            "robots: ",
-            "r0, r1, r2, r3, r4, r5, r6, r7, r8 meet, so they form one group of 9 robots",
-            "one table holds at most 8",
-        ],
-    );
+fn nine_robots_that_meet_are_rejected_by_build_naming_the_group_and_the_table_limit() {
+    // Eight lanes and one robot crossing them all: one group of nine, which
+    // no table holds (`solve` answers it as coordinated groups).
+    let dir = TestDir::new("nine-robots-meet");
+    let table = dir.arg("nine.table");
+    let out = run(&["build", "bad/nine-robots-meet.json", "-o", &table]);
+    out.assert_rejected(&[
+        "bad/nine-robots-meet.json: robots: ",
+        "r0, r1, r2, r3, r4, r5, r6, r7, r8 meet, so they form one group of 9 robots",
+        "one table holds at most 8",
+        "`paracord solve` answers such robots as coordinated groups",
+    ]);
 }
 
 #[test]

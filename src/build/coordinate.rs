@@ -306,6 +306,15 @@ pub fn coordinate(
     };
     let mut members = Vec::new();
     for robots in partition(cs, component, size) {
+        let states = robots
+            .iter()
+            .fold(1u64, |s, &r| s.saturating_mul(cs.robots[r].len() as u64));
+        if states > MAX_STATES {
+            return Err(SolveError::GroupTooLarge {
+                robots: names(&robots),
+                states,
+            });
+        }
         let t0 = std::time::Instant::now();
         let built = solve_in(
             &scenario.subset(&robots),

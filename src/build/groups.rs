@@ -159,13 +159,12 @@ pub fn build_fleet(
     let mut cut = Vec::with_capacity(groups.len());
     for g in &groups {
         let fits = check_fits(scenario, &space, g, whole);
+        // Cut only what cutting makes smaller: a component of more robots
+        // than the group size, asked for or one table cannot hold.
         let size = match coordination {
             Some(c) if scenario.objective.is_none() && matches!(space, Space::FixedPaths(_)) => {
-                match c.group_size {
-                    Some(size) if g.len() > size => Some(size),
-                    _ if fits.is_err() => Some(c.group_size.unwrap_or(DEFAULT_GROUP_SIZE)),
-                    _ => None,
-                }
+                let size = c.group_size.unwrap_or(DEFAULT_GROUP_SIZE);
+                (g.len() > size && (c.group_size.is_some() || fits.is_err())).then_some(size)
             }
             _ => None,
         };
