@@ -884,3 +884,60 @@ fn a_late_robot_holds_only_the_robots_of_its_own_group() {
         }
     }
 }
+
+#[test]
+fn a_weight_change_for_the_whole_fleet_reaches_each_group_as_its_robots_weights() {
+    // clusters on its table set. With weights 1 for every robot, group a0, a1
+    // lets a0 go first ([12, 14]); a weight of 10 for a1 (robot 3 of the
+    // fleet) makes a0 yield ([14, 12]); who yields is decided at stage 5.
+    // Group b0, b1, b2 has one strategy and c0 is alone: they arrive as planned.
+    let one = harness::one_fleet_at_a_time();
+    let mut fleet = Fleet::new(&one, "groupweights");
+    let table = fleet.build("../groups/clusters.json", "clusters.set");
+    assert_eq!(table.robots, ["a0", "b0", "c0", "a1", "b1", "b2"]);
+    assert_eq!(
+        table.planned,
+        [12, 12, 8, 14, 12, 14],
+        "the fixture's joint plan with weights 1"
+    );
+    let mut obs = Observer::new(&fleet.name.clone(), &table);
+    // Every tracker 2 s late on stage 1: the change is made long before stage 5.
+    fleet.start_with(&table, &["--delay", "1:2000"]);
+    fleet.wait_for(&mut obs, "the first commands", RUN_WATCHDOG, |o| {
+        (0..o.goal.len()).all(|r| !o.stage_commands(r).is_empty())
+    });
+    let f = fleet.name.clone();
+    let said = fleet.run_ok("set-weights", &["set-weights", "--fleet", &f, "1,1,1,10,1,1"]);
+    let k: u64 = said
+        .split("from stage ")
+        .nth(1)
+        .and_then(|rest| rest.split_whitespace().next())
+        .and_then(|n| n.parse().ok())
+        .unwrap_or_else(|| fleet.fail(&format!("set-weights said: {said}")));
+    fleet.wait_for(
+        &mut obs,
+        "every robot at its goal",
+        RUN_WATCHDOG,
+        Observer::all_at_goal,
+    );
+    let switched = switch_stages(&fleet, &obs, &table);
+    // c0 may be done before stage K; every robot still commanded then switches at K.
+    if switched.iter().any(|s| s.is_some_and(|s| s != k)) {
+        fleet.fail(&format!(
+            "set-weights asked for stage {k}; first stage decided with the new weights, per robot: {switched:?}"
+        ));
+    }
+    let arrived = obs.arrival_stages();
+    drop(obs);
+    fleet.stop();
+    let want = if k <= 5 {
+        [14, 12, 8, 12, 12, 14]
+    } else {
+        [12, 12, 8, 14, 12, 14]
+    };
+    if arrived != want.map(Some) {
+        fleet.fail(&format!(
+            "weights 1,1,1,10,1,1 from stage {k}: arrivals {arrived:?}, expected {want:?}"
+        ));
+    }
+}

@@ -419,9 +419,12 @@ impl Observer {
     /// Takes in everything that arrived; now and then asks publishers for their history.
     pub fn pump(&mut self) {
         self.wake.drain_all().expect("draining fleet events");
+        // Messages number a robot within its table (its group's, for a
+        // table set); what robot i's services carry is kept as robot i's.
         for (i, rx) in self.progress.iter().enumerate() {
             let (latest, seen) = (&mut self.latest[i], &mut self.progress_seen);
-            rx.drain(|p| {
+            rx.drain(|mut p| {
+                p.robot = i as u32;
                 if latest.is_none_or(|l| p.stage_done >= l.stage_done) {
                     *latest = Some(p);
                 }
@@ -429,9 +432,12 @@ impl Observer {
             })
             .expect("receiving progress");
         }
-        for rx in &self.commands {
-            rx.drain(|c| self.commands_seen.push(c))
-                .expect("receiving commands");
+        for (i, rx) in self.commands.iter().enumerate() {
+            rx.drain(|mut c| {
+                c.robot = i as u32;
+                self.commands_seen.push(c)
+            })
+            .expect("receiving commands");
         }
         if self
             .last_hello
