@@ -821,3 +821,73 @@ fn twelve_robots_whose_lanes_all_cross_solve_as_coordinated_groups_without_a_col
         out.describe()
     );
 }
+
+// ---------------------------------------------------------------------------
+// The prioritised-planning baseline
+// ---------------------------------------------------------------------------
+
+#[test]
+fn prioritised_planning_is_collision_free_and_never_beats_the_pareto_set() {
+    // Twelve robots on crossing lanes: every robot arrives, no two discs
+    // come closer than 0.6 m, the first robot planned keeps its own
+    // shortest time, and the sums are reported beside the coordinated plan's.
+    let grid = crossing_grid();
+    let file = root()
+        .join("tests/data/groups/crossing-grid.json")
+        .display()
+        .to_string();
+    let out = solve_json(&file, &["--prioritised"]);
+    let plan = &out["strategies"][0];
+    let order = names(&out["prioritised"]);
+    assert_eq!(order.len(), 12);
+    assert_eq!(order[0], "h0", "equal weights: scenario order");
+    let losses = u32s(&plan["losses"]);
+    assert_eq!(losses[0], 28, "the first robot is never held");
+    let cells: Vec<Vec<u32>> = plan["cells"]
+        .as_array()
+        .expect("cells")
+        .iter()
+        .map(u32s)
+        .collect();
+    assert!(
+        cells.last().expect("a plan").iter().all(|&c| c == 28),
+        "everyone arrives"
+    );
+    let d = min_centre_distance(&grid, plan);
+    assert!(d >= 0.6 - 1e-9, "prioritised: two discs come {d} m apart");
+    let coordinated = solve_json(&file, &[]);
+    let sum = |v: &Value| u32s(&v["strategies"][0]["losses"]).iter().sum::<u32>();
+    eprintln!(
+        "crossing-grid: sum of losses {} prioritised, {} coordinated groups of 3",
+        sum(&out),
+        sum(&coordinated)
+    );
+
+    // On the bundled crossing (two robots) no prioritised plan beats a
+    // minimal strategy, whichever robot goes first.
+    let pareto = solve_json("scenarios/crossing.json", &[]);
+    let minimal: Vec<Vec<u32>> = pareto["strategies"]
+        .as_array()
+        .expect("strategies")
+        .iter()
+        .map(|s| u32s(&s["losses"]))
+        .collect();
+    for weights in ["1,1", "1,2"] {
+        let p = solve_json(
+            "scenarios/crossing.json",
+            &["--prioritised", "--weights", weights],
+        );
+        let l = u32s(&p["strategies"][0]["losses"]);
+        assert!(
+            minimal.iter().any(|m| m.iter().zip(&l).all(|(a, b)| a <= b)),
+            "weights {weights}: prioritised losses {l:?} are not dominated by a minimal strategy of {minimal:?}"
+        );
+    }
+    // Refused: a table, --from, roadmaps.
+    let out = run(&["solve", "scenarios/h-map.json", "--prioritised"]);
+    assert!(
+        out.assert_failure().stderr.contains("fixed paths"),
+        "{}",
+        out.describe()
+    );
+}

@@ -116,6 +116,11 @@ pub(crate) enum Command {
         /// table cannot hold, into groups of 3.
         #[arg(long, value_name = "G")]
         group_size: Option<usize>,
+        /// Print the prioritised-planning plan instead (a baseline: robots
+        /// planned one at a time by descending weight, each against the
+        /// plans before it; fixed paths).
+        #[arg(long, conflicts_with = "group_size")]
+        prioritised: bool,
     },
     /// Describe what a table holds.
     Inspect {
@@ -372,6 +377,7 @@ pub(crate) fn run(cli: Cli) -> Result<i32> {
             weights,
             threads,
             group_size,
+            prioritised,
         } => solve::cmd_solve(
             &input,
             json,
@@ -379,6 +385,7 @@ pub(crate) fn run(cli: Cli) -> Result<i32> {
             weights.as_deref(),
             threads,
             group_size,
+            prioritised,
         ),
         Command::Inspect { table, json } => cmd_inspect(&table, json),
         Command::Schema { output } => {

@@ -44,6 +44,10 @@ pub(crate) struct SolveOutput {
     /// component, its groups and the super-robots' minimal schedules.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub coordinations: Option<Vec<CoordinationOutput>>,
+    /// With `--prioritised`: the priority order the robots were planned in
+    /// (names); `strategies` then holds the one prioritised plan.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub prioritised: Option<Vec<String>>,
 }
 
 /// A component of robots solved as coordinated groups (docs/reference.md,

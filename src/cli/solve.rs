@@ -11,9 +11,10 @@ use super::output::{CoordinationOutput, GroupOutput, SolveOutput, StrategyOutput
 use super::{progress_for, weights_flag};
 use crate::build::coordinate::{Coordinated, MAX_GROUP_SIZE};
 use crate::build::groups::{build_fleet, table_set, Coordination, Group};
-use crate::build::{BuildOptions, Built};
+use crate::build::{self, BuildOptions, Built};
 use crate::model::scenario;
 use crate::plot::InputKind;
+use crate::solver::prioritised;
 use crate::table::select::{self, Walk};
 use crate::table::{self, FleetBuf, TableBuf, TableFileError, TableView};
 
@@ -37,7 +38,11 @@ pub(super) fn cmd_solve(
     weights: Option<&str>,
     threads: usize,
     group_size: Option<usize>,
+    prioritised: bool,
 ) -> Result<i32> {
+    if prioritised {
+        return solve_prioritised(input, json, from, weights, threads);
+    }
     if let Some(g) = group_size {
         if !(1..=MAX_GROUP_SIZE).contains(&g) {
             bail!("--group-size {g}: must be 1 to {MAX_GROUP_SIZE}");
@@ -166,6 +171,7 @@ fn solve_table(
         strategies: walks.iter().map(|w| strategy_output(&view, w)).collect(),
         groups: None,
         coordinations: None,
+        prioritised: None,
     };
     if out.strategies.is_empty() {
         eprintln!(
@@ -372,6 +378,7 @@ fn solve_groups(
         strategies: joint.into_iter().collect(),
         groups: Some(answers),
         coordinations,
+        prioritised: None,
     };
     let groups_out = out.groups.as_deref().unwrap_or_default();
     for g in groups_out.iter().filter(|g| g.strategies.is_empty()) {
@@ -497,4 +504,99 @@ fn joint_plan(
             .map(|k| (0..n).map(|r| at(r, k).1).collect())
             .collect(),
     }))
+}
+
+/// `solve --prioritised`: the prioritised-planning baseline on fixed paths,
+/// robots planned by descending weight (ties in scenario order).
+fn solve_prioritised(
+    input: &Path,
+    json: bool,
+    from: Option<&str>,
+    weights: Option<&str>,
+    threads: usize,
+) -> Result<i32> {
+    if from.is_some() {
+        bail!("--from: --prioritised plans from the start only");
+    }
+    if InputKind::of(input)? == InputKind::Table {
+        bail!(
+            "--prioritised: {} is a table; prioritised planning needs the scenario file",
+            input.display()
+        );
+    }
+    let sc = scenario::load(input)?;
+    let weights = match weights {
+        Some(t) => weights_flag(t, sc.robots.len())?,
+        None => sc.weights.clone(),
+    };
+    let progress = progress_for(json);
+    let space = build::space_of(&sc, BuildOptions { threads }, progress.as_ref())
+        .map_err(|e| anyhow::anyhow!("{}: {e}", input.display()))?;
+    drop(progress);
+    let build::Space::FixedPaths(cs) = &space else {
+        bail!(
+            "--prioritised: {}: prioritised planning is built for robots on fixed paths; these move on roadmaps",
+            input.display()
+        );
+    };
+    let mut order: Vec<usize> = (0..sc.robots.len()).collect();
+    order.sort_by(|&a, &b| weights[b].total_cmp(&weights[a]).then(a.cmp(&b)));
+    let names: Vec<String> = sc.robots.iter().map(|r| r.name.clone()).collect();
+    let plans = prioritised::plan(cs, &order)
+        .map_err(|e| anyhow::anyhow!("{}: robots: {}: {e}", input.display(), names[e.robot]))?;
+    let stages = plans.first().map_or(1, Vec::len);
+    let cells: Vec<Vec<u32>> = (0..stages)
+        .map(|k| plans.iter().map(|p| p[k]).collect())
+        .collect();
+    let poses = cells
+        .iter()
+        .map(|c| {
+            c.iter()
+                .enumerate()
+                .map(|(r, &cell)| cs.robots[r].poses[cell as usize].to_array())
+                .collect()
+        })
+        .collect();
+    // Stages before each robot is at its goal for good.
+    let losses: Vec<u32> = plans
+        .iter()
+        .enumerate()
+        .map(|(r, p)| {
+            p.iter()
+                .rposition(|&c| c != cs.robots[r].last)
+                .map_or(0, |k| k as u32 + 1)
+        })
+        .collect();
+    let out = SolveOutput {
+        scenario: sc.name.clone(),
+        robots: names.clone(),
+        dt: sc.dt,
+        collision_model: sc.collision_model,
+        from: vec![0; names.len()],
+        weights: weights.clone(),
+        selected: Some(0),
+        strategies: vec![StrategyOutput { losses, cells, poses }],
+        groups: None,
+        coordinations: None,
+        prioritised: Some(order.iter().map(|&r| names[r].clone()).collect()),
+    };
+    let stdout = std::io::stdout();
+    let mut lock = stdout.lock();
+    if json {
+        serde_json::to_writer_pretty(&mut lock, &out)?;
+        writeln!(lock)?;
+        return Ok(0);
+    }
+    let s = &out.strategies[0];
+    writeln!(
+        lock,
+        "{}: {} robots, prioritised planning in the order {}: losses {:?}  sum {}  stages {}",
+        out.scenario,
+        out.robots.len(),
+        out.prioritised.as_deref().unwrap_or_default().join(", "),
+        s.losses,
+        s.losses.iter().map(|&l| l as u64).sum::<u64>(),
+        s.cells.len().saturating_sub(1)
+    )?;
+    Ok(0)
 }

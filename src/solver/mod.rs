@@ -12,6 +12,7 @@ pub mod fixed_path;
 mod ideal;
 mod joint;
 pub mod navigation;
+pub mod prioritised;
 pub mod roadmap;
 
 /// `next` value of an entry that has no continuation (the goal's halt-all entry).
