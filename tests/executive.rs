@@ -555,6 +555,18 @@ fn selected_walk(
         .collect()
 }
 
+/// Sends `weights` with `set-weights` (no `--at-stage`) and returns the
+/// stage K it says they apply from.
+fn set_weights(fleet: &mut Fleet, weights: &str) -> u64 {
+    let f = fleet.name.clone();
+    let said = fleet.run_ok("set-weights", &["set-weights", "--fleet", &f, weights]);
+    said.split("from stage ")
+        .nth(1)
+        .and_then(|rest| rest.split_whitespace().next())
+        .and_then(|n| n.parse().ok())
+        .unwrap_or_else(|| fleet.fail(&format!("set-weights said: {said}")))
+}
+
 /// Runs `table` with every tracker 2 s late on stage 1 (so the weight change
 /// is made long before the fixture's choice of who yields, at stage
 /// `choice`), sends `weights` with `set-weights` once every robot has its
@@ -575,14 +587,7 @@ fn weights_change_mid_run(
     fleet.wait_for(&mut obs, "the first commands", RUN_WATCHDOG, |o| {
         (0..o.goal.len()).all(|r| !o.stage_commands(r).is_empty())
     });
-    let f = fleet.name.clone();
-    let said = fleet.run_ok("set-weights", &["set-weights", "--fleet", &f, weights]);
-    let k: u64 = said
-        .split("from stage ")
-        .nth(1)
-        .and_then(|rest| rest.split_whitespace().next())
-        .and_then(|n| n.parse().ok())
-        .unwrap_or_else(|| fleet.fail(&format!("set-weights said: {said}")));
+    let k = set_weights(fleet, weights);
     fleet.wait_for(
         &mut obs,
         "every robot at its goal",
@@ -906,14 +911,7 @@ fn a_weight_change_for_the_whole_fleet_reaches_each_group_as_its_robots_weights(
     fleet.wait_for(&mut obs, "the first commands", RUN_WATCHDOG, |o| {
         (0..o.goal.len()).all(|r| !o.stage_commands(r).is_empty())
     });
-    let f = fleet.name.clone();
-    let said = fleet.run_ok("set-weights", &["set-weights", "--fleet", &f, "1,1,1,10,1,1"]);
-    let k: u64 = said
-        .split("from stage ")
-        .nth(1)
-        .and_then(|rest| rest.split_whitespace().next())
-        .and_then(|n| n.parse().ok())
-        .unwrap_or_else(|| fleet.fail(&format!("set-weights said: {said}")));
+    let k = set_weights(&mut fleet, "1,1,1,10,1,1");
     fleet.wait_for(
         &mut obs,
         "every robot at its goal",

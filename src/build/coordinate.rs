@@ -161,22 +161,6 @@ pub fn partition(cs: &CSpace, component: &[usize], size: usize) -> Vec<Vec<usize
 fn super_pair(cs: &CSpace, a: &Member, b: &Member, ia: usize, ib: usize) -> PairTable {
     let (ta, tb) = (a.plan.len(), b.plan.len());
     let mut bits = vec![0u8; ta * tb];
-    // The bits robot r (at cell cr, moving or not) and robot q (at cq,
-    // moving or not) need, from their own pair table.
-    let ok = |r: usize, cr: u32, mr: bool, q: usize, cq: u32, mq: bool| -> bool {
-        let (lo, hi, clo, chi, mlo, mhi) = if r < q {
-            (r, q, cr, cq, mr, mq)
-        } else {
-            (q, r, cq, cr, mq, mr)
-        };
-        let need = match (mlo, mhi) {
-            (false, false) => STATE_FREE,
-            (true, false) => I_MOVES,
-            (false, true) => J_MOVES,
-            (true, true) => BOTH_MOVE,
-        };
-        cs.pair(lo, hi).get(clo as usize, chi as usize) & need != 0
-    };
     for x in 0..ta {
         for y in 0..tb {
             let mut cell = 0u8;
@@ -195,7 +179,7 @@ fn super_pair(cs: &CSpace, a: &Member, b: &Member, ia: usize, ib: usize) -> Pair
                     b.group.robots.iter().enumerate().all(|(kb, &q)| {
                         let cq = b.plan[y][kb];
                         let mq = adv_b && b.plan[y + 1][kb] != cq;
-                        ok(r, cr, mr, q, cq, mq)
+                        cs.clear(r, cr, mr, q, cq, mq)
                     })
                 });
                 if all {

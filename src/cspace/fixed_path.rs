@@ -131,6 +131,24 @@ impl CSpace {
             .fold(1u64, |s, r| s.saturating_mul(r.len() as u64))
     }
 
+    /// Whether robot `r` at cell `cr` (advancing to the next when `mr`) and
+    /// robot `q` at `cq` (advancing when `mq`) are clear of each other for
+    /// that stage, as their pair table records it.
+    pub fn clear(&self, r: usize, cr: u32, mr: bool, q: usize, cq: u32, mq: bool) -> bool {
+        let (lo, hi, clo, chi, mlo, mhi) = if r < q {
+            (r, q, cr, cq, mr, mq)
+        } else {
+            (q, r, cq, cr, mq, mr)
+        };
+        let need = match (mlo, mhi) {
+            (false, false) => STATE_FREE,
+            (true, false) => I_MOVES,
+            (false, true) => J_MOVES,
+            (true, true) => BOTH_MOVE,
+        };
+        self.pair(lo, hi).get(clo as usize, chi as usize) & need != 0
+    }
+
     /// The table of pair (i, j), i < j.
     pub fn pair(&self, i: usize, j: usize) -> &PairTable {
         let n = self.robots.len();

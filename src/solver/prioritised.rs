@@ -10,7 +10,7 @@
 //! Validity is judged with the same pairwise tables as the dynamic program,
 //! so a plan it returns is collision-free in the scenario's collision model.
 
-use crate::cspace::fixed_path::{CSpace, BOTH_MOVE, I_MOVES, J_MOVES, STATE_FREE};
+use crate::cspace::fixed_path::CSpace;
 
 /// Why prioritised planning found no plan.
 #[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
@@ -22,24 +22,6 @@ pub struct Unplanned {
     pub rank: usize,
     /// Stages searched.
     pub horizon: usize,
-}
-
-/// Whether robot `r` going from cell `cr` (moving to the next when `mr`) and
-/// robot `q` going from `cq` (moving when `mq`) are clear of each other in
-/// that stage, by their pair table.
-fn clear(cs: &CSpace, r: usize, cr: u32, mr: bool, q: usize, cq: u32, mq: bool) -> bool {
-    let (lo, hi, clo, chi, mlo, mhi) = if r < q {
-        (r, q, cr, cq, mr, mq)
-    } else {
-        (q, r, cq, cr, mq, mr)
-    };
-    let need = match (mlo, mhi) {
-        (false, false) => STATE_FREE,
-        (true, false) => I_MOVES,
-        (false, true) => J_MOVES,
-        (true, true) => BOTH_MOVE,
-    };
-    cs.pair(lo, hi).get(clo as usize, chi as usize) & need != 0
 }
 
 /// Plans the robots of `cs` in `order` (robot indices, each once); returns
@@ -62,7 +44,7 @@ pub fn plan(cs: &CSpace, order: &[usize]) -> Result<Vec<Vec<u32>>, Unplanned> {
         let step_ok = |c: u32, moves: bool, t: usize| {
             planned.iter().all(|&(q, p)| {
                 let (cq, nq) = (at(p, t), at(p, t + 1));
-                clear(cs, r, c, moves, q, cq, nq != cq)
+                cs.clear(r, c, moves, q, cq, nq != cq)
             })
         };
         // Once every planned robot is home for good, a robot holding its goal stays clear.
@@ -73,7 +55,7 @@ pub fn plan(cs: &CSpace, order: &[usize]) -> Result<Vec<Vec<u32>>, Unplanned> {
         let mut reach = vec![false; cells];
         let start_ok = planned
             .iter()
-            .all(|&(q, p)| clear(cs, r, 0, false, q, at(p, 0), false));
+            .all(|&(q, p)| cs.clear(r, 0, false, q, at(p, 0), false));
         reach[0] = start_ok;
         let mut found = None;
         for t in 0..horizon {
