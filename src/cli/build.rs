@@ -98,9 +98,11 @@ pub(super) fn cmd_build(
             (None, None) => anyhow::bail!("--weights {text}: not whole weights"),
         }
     }
-    if !joint && scenario.objective.is_none() {
+    // A fleet of one group gets the table `build::build` would make, so the
+    // group build's is kept rather than built again.
+    let built = if !joint && scenario.objective.is_none() {
         let progress = progress_for(json);
-        let groups = build::groups::build_groups(&scenario, BuildOptions { threads }, progress.as_ref())
+        let mut groups = build::groups::build_groups(&scenario, BuildOptions { threads }, progress.as_ref())
             .map_err(|e| {
                 // Robots that meet but that one table cannot hold: `solve`
                 // can answer as coordinated groups; no table holds them yet.
@@ -119,9 +121,10 @@ pub(super) fn cmd_build(
         if groups.groups.len() > 1 {
             return write_set(&scenario, &groups, output, json);
         }
-    }
-    let built =
-        build_scenario(&scenario, threads, json).with_context(|| scenario_file.display().to_string())?;
+        groups.groups.remove(0).built
+    } else {
+        build_scenario(&scenario, threads, json).with_context(|| scenario_file.display().to_string())?
+    };
     let t = std::time::Instant::now();
     let bytes = table::write_file(output, built.parts())
         .with_context(|| format!("{}: cannot write the table", output.display()))?;
