@@ -679,28 +679,56 @@ fn crossing_grid() -> Value {
 }
 
 /// The smallest distance between the centres of two robots over a joint
-/// plan on straight lanes, moving each stage from one cell to the next at
-/// the scenario's speed (a shorter last cell is reached early) and halting
-/// otherwise; sampled 40 times per stage.
+/// plan on polyline paths (2-D points), moving each stage from one cell to
+/// the next at the scenario's speed along the polyline (a shorter last cell
+/// is reached early) and halting otherwise; sampled 40 times per stage.
 fn min_centre_distance(v: &Value, plan: &Value) -> f64 {
     let robots = v["robots"].as_array().expect("robots");
-    let per_stage = 0.5;
-    let lane: Vec<([f64; 2], [f64; 2], f64)> = robots
+    let dt = num(&v["dt"]);
+    // Per robot: its polyline's points and its speed.
+    let lines: Vec<(Vec<[f64; 2]>, f64)> = robots
         .iter()
         .map(|r| {
-            let p = &r["path"];
-            let (a, b) = ([num(&p[0][0]), num(&p[0][1])], [num(&p[1][0]), num(&p[1][1])]);
-            let len = ((b[0] - a[0]).powi(2) + (b[1] - a[1]).powi(2)).sqrt();
-            (a, [(b[0] - a[0]) / len, (b[1] - a[1]) / len], len)
+            let points = r["path"]
+                .as_array()
+                .expect("path")
+                .iter()
+                .map(|p| [num(&p[0]), num(&p[1])])
+                .collect();
+            (points, num(&r["speed"]))
         })
         .collect();
+    let length = |r: usize| {
+        let p = &lines[r].0;
+        p.windows(2)
+            .map(|w| ((w[1][0] - w[0][0]).powi(2) + (w[1][1] - w[0][1]).powi(2)).sqrt())
+            .sum::<f64>()
+    };
+    let lengths: Vec<f64> = (0..robots.len()).map(length).collect();
+    // The point at arc length `d` along robot r's polyline.
+    let point = |r: usize, mut d: f64| {
+        let p = &lines[r].0;
+        for w in p.windows(2) {
+            let l = ((w[1][0] - w[0][0]).powi(2) + (w[1][1] - w[0][1]).powi(2)).sqrt();
+            if d <= l || l == 0.0 {
+                let t = if l == 0.0 { 0.0 } else { d / l };
+                return [
+                    w[0][0] + t * (w[1][0] - w[0][0]),
+                    w[0][1] + t * (w[1][1] - w[0][1]),
+                ];
+            }
+            d -= l;
+        }
+        *p.last().expect("a path")
+    };
     let cells: Vec<Vec<u32>> = plan["cells"]
         .as_array()
         .expect("cells")
         .iter()
         .map(u32s)
         .collect();
-    let arc = |r: usize, c: u32| (c as f64 * per_stage).min(lane[r].2);
+    let step = |r: usize| lines[r].1 * dt;
+    let arc = |r: usize, c: u32| (c as f64 * step(r)).min(lengths[r]);
     let mut best = f64::INFINITY;
     for k in 0..cells.len().saturating_sub(1) {
         for s in 0..=40 {
@@ -710,9 +738,7 @@ fn min_centre_distance(v: &Value, plan: &Value) -> f64 {
                     let (c0, c1) = (cells[k][r], cells[k + 1][r]);
                     assert!(c1 == c0 || c1 == c0 + 1, "robot {r} jumps from cell {c0} to {c1}");
                     let (s0, s1) = (arc(r, c0), arc(r, c1));
-                    let d = s0 + (t * per_stage).min(s1 - s0);
-                    let (o, u, _) = lane[r];
-                    [o[0] + u[0] * d, o[1] + u[1] * d]
+                    point(r, s0 + (t * step(r)).min(s1 - s0))
                 })
                 .collect();
             for a in 0..at.len() {
@@ -793,13 +819,46 @@ fn twelve_robots_whose_lanes_all_cross_solve_as_coordinated_groups_without_a_col
     assert_eq!(fours["groups"].as_array().map(|g| g.len()), Some(3), "{fours}");
     let d = min_centre_distance(&grid, &fours["strategies"][0]);
     assert!(d >= 0.6 - 1e-9, "--group-size 4: two discs come {d} m apart");
-    // Groups of 1: twelve super-robots are more than one table holds;
-    // refused naming the component (recursive coordination is not built).
-    let out = run(&["solve", &file, "--group-size", "1"]);
+    // Groups of 1: twelve super-robots are more than one coordination
+    // holds, so they are coordinated over levels (pairs of super-robots
+    // alone, and so on up); still collision-free, each level's super-robots
+    // the unions of the level below's.
+    let ones = solve_json(&file, &["--group-size", "1"]);
+    let levels = ones["coordinations"][0]["levels"]
+        .as_array()
+        .expect("levels")
+        .clone();
+    assert!(levels.len() >= 2, "{}", ones["coordinations"]);
+    assert_eq!(levels[0].as_array().map(|l| l.len()), Some(12));
+    for pair in levels.windows(2) {
+        let below: Vec<Vec<String>> = pair[0]
+            .as_array()
+            .expect("level")
+            .iter()
+            .map(crate::names)
+            .collect();
+        for unit in pair[1].as_array().expect("level") {
+            let unit = crate::names(unit);
+            // Every super-robot is a union of whole super-robots below.
+            for b in &below {
+                let inside = b.iter().filter(|r| unit.contains(r)).count();
+                assert!(inside == 0 || inside == b.len(), "{unit:?} splits {b:?}");
+            }
+        }
+        assert!(pair[1].as_array().map(|l| l.len()) < pair[0].as_array().map(|l| l.len()));
+    }
+    let top = levels.last().and_then(|l| l.as_array()).map(|l| l.len());
+    assert_eq!(
+        ones["coordinations"][0]["losses"][0].as_array().map(|l| l.len()),
+        top,
+        "losses are per super-robot of the last level"
+    );
+    let d = min_centre_distance(&grid, &ones["strategies"][0]);
+    assert!(d >= 0.6 - 1e-9, "--group-size 1: two discs come {d} m apart");
     assert!(
-        out.assert_failure().stderr.contains("12 groups"),
+        u32s(&ones["strategies"][0]["losses"]).iter().all(|&l| l >= 28),
         "{}",
-        out.describe()
+        ones["strategies"][0]
     );
 
     // A group size out of range, and a table, are refused.
@@ -820,6 +879,69 @@ fn twelve_robots_whose_lanes_all_cross_solve_as_coordinated_groups_without_a_col
         "{}",
         out.describe()
     );
+}
+
+#[test]
+fn the_sixteen_robot_warehouse_solves_over_levels_of_coordinated_groups_without_a_collision() {
+    // scenarios/scale/warehouse-sixteen.json: sixteen discs on L-shaped aisle
+    // paths, one component. By default it is cut into groups of 3; the six
+    // groups' coordination space is far past one level's, so they are
+    // coordinated over two levels. Checked from the polylines alone: every
+    // robot reaches the end of its path, never faster than its own shortest
+    // time, and no two discs come closer than 0.6 m.
+    let file = "scenarios/scale/warehouse-sixteen.json";
+    let scenario: Value =
+        serde_json::from_str(&std::fs::read_to_string(root().join(file)).expect("bundled")).expect("json");
+    let out = solve_json(file, &[]);
+    let groups = out["groups"].as_array().expect("groups");
+    assert!(
+        groups.iter().all(|g| g["exact"] == json!(false)),
+        "{}",
+        out["groups"]
+    );
+    assert!(groups.iter().all(|g| names(&g["robots"]).len() <= 3));
+    let c = &out["coordinations"][0];
+    assert!(c["levels"].as_array().expect("levels").len() >= 2, "{c}");
+    let plan = &out["strategies"][0];
+    let cells: Vec<Vec<u32>> = plan["cells"]
+        .as_array()
+        .expect("cells")
+        .iter()
+        .map(u32s)
+        .collect();
+    let losses = u32s(&plan["losses"]);
+    for (r, robot) in scenario["robots"].as_array().expect("robots").iter().enumerate() {
+        let p = robot["path"].as_array().expect("path");
+        let length: f64 = p
+            .windows(2)
+            .map(|w| {
+                ((num(&w[1][0]) - num(&w[0][0])).powi(2) + (num(&w[1][1]) - num(&w[0][1])).powi(2)).sqrt()
+            })
+            .sum();
+        let last = (length / 0.5 - 1e-9).ceil() as u32;
+        let arrives = cells.iter().position(|b| b[r] == last);
+        assert_eq!(
+            arrives.map(|k| k as u32),
+            Some(losses[r]),
+            "robot {r} (last cell {last})"
+        );
+        assert!(
+            losses[r] >= last,
+            "robot {r} arrives in {} stages, faster than its path",
+            losses[r]
+        );
+    }
+    assert!(cells
+        .last()
+        .expect("plan")
+        .iter()
+        .zip(&cells[0])
+        .all(|(a, b)| a >= b));
+    let d = min_centre_distance(&scenario, plan);
+    assert!(d >= 0.6 - 1e-9, "two discs come {d} m apart (radii 0.3)");
+    let prioritised = solve_json(file, &["--prioritised"]);
+    let d = min_centre_distance(&scenario, &prioritised["strategies"][0]);
+    assert!(d >= 0.6 - 1e-9, "prioritised: two discs come {d} m apart");
 }
 
 // ---------------------------------------------------------------------------

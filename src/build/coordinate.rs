@@ -55,15 +55,31 @@ pub struct Schedule {
     pub at: Vec<Vec<u32>>,
 }
 
+/// A super-robot: robots that move as one along a plan, halting together.
+#[derive(Clone, Debug)]
+pub struct Unit {
+    /// Its robots (scenario indices, in the order of the plan's columns).
+    pub robots: Vec<usize>,
+    /// Its robots' cells at every stage boundary of its plan, to its goal.
+    pub plan: Vec<Vec<u32>>,
+}
+
 /// A component solved as coordinated groups.
 #[derive(Debug)]
 pub struct Coordinated {
     /// The groups, ordered by their first robot.
     pub members: Vec<Member>,
-    /// The super-robots' minimal strategies from the start, by ascending
+    /// The super-robots at each level, from the groups up (level 0 is the
+    /// groups, each later level's super-robots are unions of the previous
+    /// level's, coordinated alone with their selected schedule); the last
+    /// level's are the ones `schedules` coordinate.
+    pub levels: Vec<Vec<Vec<usize>>>,
+    /// The last level's super-robots.
+    pub units: Vec<Unit>,
+    /// The last level's minimal strategies from the start, by ascending
     /// loss vector.
     pub schedules: Vec<Schedule>,
-    /// Index of the schedule the weights select (the group's weights summed).
+    /// Index of the schedule the weights select (the super-robots' weights summed).
     pub selected: usize,
 }
 
@@ -76,9 +92,9 @@ impl Coordinated {
         s.at.iter()
             .map(|at| {
                 let mut cells = vec![0u32; robots];
-                for (m, &k) in self.members.iter().zip(at) {
-                    for (local, &r) in m.group.robots.iter().enumerate() {
-                        cells[r] = m.plan[k as usize][local];
+                for (u, &k) in self.units.iter().zip(at) {
+                    for (local, &r) in u.robots.iter().enumerate() {
+                        cells[r] = u.plan[k as usize][local];
                     }
                 }
                 cells
@@ -158,7 +174,7 @@ pub fn partition(cs: &CSpace, component: &[usize], size: usize) -> Vec<Vec<usize
 /// robot pair across the two groups must be free in the state, and in each
 /// move the two plans make from it (one group running a stage while the
 /// other holds, or both).
-fn super_pair(cs: &CSpace, a: &Member, b: &Member, ia: usize, ib: usize) -> PairTable {
+fn super_pair(cs: &CSpace, a: &Unit, b: &Unit, ia: usize, ib: usize) -> PairTable {
     let (ta, tb) = (a.plan.len(), b.plan.len());
     let mut bits = vec![0u8; ta * tb];
     for x in 0..ta {
@@ -173,10 +189,10 @@ fn super_pair(cs: &CSpace, a: &Member, b: &Member, ia: usize, ib: usize) -> Pair
                 if (adv_a && x + 1 >= ta) || (adv_b && y + 1 >= tb) {
                     continue;
                 }
-                let all = a.group.robots.iter().enumerate().all(|(ka, &r)| {
+                let all = a.robots.iter().enumerate().all(|(ka, &r)| {
                     let cr = a.plan[x][ka];
                     let mr = adv_a && a.plan[x + 1][ka] != cr;
-                    b.group.robots.iter().enumerate().all(|(kb, &q)| {
+                    b.robots.iter().enumerate().all(|(kb, &q)| {
                         let cq = b.plan[y][kb];
                         let mq = adv_b && b.plan[y + 1][kb] != cq;
                         cs.clear(r, cr, mr, q, cq, mq)
@@ -198,7 +214,7 @@ fn super_pair(cs: &CSpace, a: &Member, b: &Member, ia: usize, ib: usize) -> Pair
 }
 
 /// The coordination space of the super-robots `members` (in order).
-fn super_space(cs: &CSpace, members: &[&Member]) -> CSpace {
+fn super_space(cs: &CSpace, members: &[&Unit]) -> CSpace {
     let mut pairs = Vec::new();
     for a in 0..members.len() {
         for b in a + 1..members.len() {
@@ -321,49 +337,59 @@ pub fn coordinate(
             plan,
         });
     }
-    let states = members
+    let mut units: Vec<Unit> = members
         .iter()
-        .fold(1u64, |s, m| s.saturating_mul(m.plan.len() as u64));
-    if members.len() > MAX_TABLE_ROBOTS || states > MAX_STATES {
-        return Err(SolveError::CannotCoordinate {
-            robots: names(component),
-            why: format!(
-                "{} groups of at most {size} robots, whose coordination space has {} joint states; one level coordinates at most {MAX_TABLE_ROBOTS} groups and {MAX_STATES} states (coordination over several levels is not built; try a larger --group-size)",
-                members.len(),
-                crate::solver::count(states)
-            ),
-        });
-    }
-    let all: Vec<&Member> = members.iter().collect();
-    let sup = super_space(cs, &all);
-    let sol = fixed_path::solve(&sup, options.threads, progress)?;
-    let start = sol.offsets[0] as usize..sol.offsets[1] as usize;
-    if start.is_empty() {
-        // Name the first two groups that cannot pass each other alone.
-        for a in 0..members.len() {
-            for b in a + 1..members.len() {
-                let two = super_space(cs, &[&members[a], &members[b]]);
-                let s = fixed_path::solve(&two, 1, &crate::progress::Silent)?;
-                if s.offsets[0] == s.offsets[1] {
-                    let mut robots = members[a].group.robots.clone();
-                    robots.extend(&members[b].group.robots);
-                    return Err(SolveError::CannotCoordinate {
-                        robots: names(&robots),
-                        why: format!(
-                            "groups {} and {} cannot pass each other with their selected strategies (e.g. one parks at its goal on the other's path)",
-                            names(&members[a].group.robots).join(", "),
-                            names(&members[b].group.robots).join(", ")
-                        ),
-                    });
-                }
-            }
+        .map(|m| Unit {
+            robots: m.group.robots.clone(),
+            plan: m.plan.clone(),
+        })
+        .collect();
+    let unit_weight = |u: &Unit| u.robots.iter().map(|&r| weights[r]).sum::<f64>();
+    let mut levels = vec![units.iter().map(|u| u.robots.clone()).collect::<Vec<_>>()];
+    // Levels: while one coordination of every super-robot would be too
+    // large, the super-robots are cut into groups of at most `size` (at
+    // least 2, so every level halves or better), each coordinated alone and
+    // its selected schedule made the plan of a super-robot one level up.
+    let level_size = size.max(2);
+    while !fits_one_level(&units) {
+        let all: Vec<&Unit> = units.iter().collect();
+        let everyone: Vec<usize> = (0..units.len()).collect();
+        let parts = partition(&super_space(cs, &all), &everyone, level_size);
+        if parts.len() >= units.len() {
+            break;
         }
-        return Err(SolveError::CannotCoordinate {
-            robots: names(component),
-            why: "the groups' selected strategies cannot all be coordinated".into(),
-        });
+        let mut next = Vec::with_capacity(parts.len());
+        for part in &parts {
+            let chosen: Vec<&Unit> = part.iter().map(|&u| &units[u]).collect();
+            if let [one] = chosen[..] {
+                next.push(one.clone());
+                continue;
+            }
+            let sol = solve_level(cs, &chosen, &names, options.threads, progress)?;
+            let w: Vec<f64> = chosen.iter().map(|u| unit_weight(u)).collect();
+            let entry = select(&sol, &w).unwrap_or(sol.offsets[0] as usize);
+            let plan = walk(&sol, entry)
+                .iter()
+                .map(|at| {
+                    chosen
+                        .iter()
+                        .zip(at)
+                        .flat_map(|(u, &k)| u.plan[k as usize].iter().copied())
+                        .collect()
+                })
+                .collect();
+            next.push(Unit {
+                robots: chosen.iter().flat_map(|u| u.robots.iter().copied()).collect(),
+                plan,
+            });
+        }
+        units = next;
+        levels.push(units.iter().map(|u| sorted(&u.robots)).collect());
     }
-    let k = members.len();
+    let all: Vec<&Unit> = units.iter().collect();
+    let sol = solve_level(cs, &all, &names, options.threads, progress)?;
+    let start = sol.offsets[0] as usize..sol.offsets[1] as usize;
+    let k = units.len();
     let schedules: Vec<Schedule> = start
         .clone()
         .map(|e| Schedule {
@@ -371,15 +397,86 @@ pub fn coordinate(
             at: walk(&sol, e),
         })
         .collect();
-    let group_weights: Vec<f64> = members
-        .iter()
-        .map(|m| m.group.robots.iter().map(|&r| weights[r]).sum())
-        .collect();
-    let selected = select(&sol, &group_weights).map_or(0, |e| e - start.start);
+    let unit_weights: Vec<f64> = units.iter().map(unit_weight).collect();
+    let selected = select(&sol, &unit_weights).map_or(0, |e| e - start.start);
     Ok(Coordinated {
         members,
+        levels,
+        units,
         schedules,
         selected,
+    })
+}
+
+/// Most joint states one level coordinates at once; past it, the level's
+/// super-robots are cut into groups (a fixed-path DP over 2^24 states takes
+/// a few seconds here; 2^31, a table's limit, would take many minutes).
+pub const LEVEL_STATES: u64 = 1 << 24;
+
+/// Whether `units` are few enough, and their coordination space small
+/// enough, to coordinate in one DP.
+fn fits_one_level(units: &[Unit]) -> bool {
+    let states = units
+        .iter()
+        .fold(1u64, |s, u| s.saturating_mul(u.plan.len() as u64));
+    units.len() <= MAX_TABLE_ROBOTS && states <= LEVEL_STATES
+}
+
+fn sorted(robots: &[usize]) -> Vec<usize> {
+    let mut v = robots.to_vec();
+    v.sort_unstable();
+    v
+}
+
+/// The fixed-path DP over the super-robots `units`; refused, naming the
+/// robots, when it is too large or no schedule leaves the start (naming the
+/// first two super-robots that cannot pass each other alone).
+fn solve_level(
+    cs: &CSpace,
+    units: &[&Unit],
+    names: &dyn Fn(&[usize]) -> Vec<String>,
+    threads: usize,
+    progress: &dyn Progress,
+) -> Result<Solution, SolveError> {
+    let everyone: Vec<usize> = units.iter().flat_map(|u| u.robots.iter().copied()).collect();
+    let states = units
+        .iter()
+        .fold(1u64, |s, u| s.saturating_mul(u.plan.len() as u64));
+    if units.len() > MAX_TABLE_ROBOTS || states > MAX_STATES {
+        return Err(SolveError::CannotCoordinate {
+            robots: names(&sorted(&everyone)),
+            why: format!(
+                "{} groups whose coordination space has {} joint states; one coordination holds at most {MAX_TABLE_ROBOTS} groups and {MAX_STATES} states (try a larger --group-size)",
+                units.len(),
+                crate::solver::count(states)
+            ),
+        });
+    }
+    let sol = fixed_path::solve(&super_space(cs, units), threads, progress)?;
+    if sol.offsets[0] != sol.offsets[1] {
+        return Ok(sol);
+    }
+    for a in 0..units.len() {
+        for b in a + 1..units.len() {
+            let two = super_space(cs, &[units[a], units[b]]);
+            let s = fixed_path::solve(&two, 1, &crate::progress::Silent)?;
+            if s.offsets[0] == s.offsets[1] {
+                let mut robots = units[a].robots.clone();
+                robots.extend(&units[b].robots);
+                return Err(SolveError::CannotCoordinate {
+                    robots: names(&sorted(&robots)),
+                    why: format!(
+                        "groups {} and {} cannot pass each other with their selected strategies (e.g. one parks at its goal on the other's path)",
+                        names(&sorted(&units[a].robots)).join(", "),
+                        names(&sorted(&units[b].robots)).join(", ")
+                    ),
+                });
+            }
+        }
+    }
+    Err(SolveError::CannotCoordinate {
+        robots: names(&sorted(&everyone)),
+        why: "the groups' selected strategies cannot all be coordinated".into(),
     })
 }
 

@@ -57,12 +57,18 @@ pub(crate) struct CoordinationOutput {
     /// Its groups' robots, by name, in group order (each also in `groups`,
     /// with `exact: false`).
     pub groups: Vec<Vec<String>>,
-    /// The super-robots' minimal schedules from the start, ascending by
-    /// losses: per schedule, per group, the stages before its selected
-    /// strategy is done.
+    /// The super-robots of each level, by their robots' names: level 0 is
+    /// `groups`; when one coordination of them all would be too large, each
+    /// further level's super-robots are unions of the level below's,
+    /// coordinated alone, their selected schedule becoming their plan.
+    pub levels: Vec<Vec<Vec<String>>>,
+    /// The last level's minimal schedules from the start, ascending by
+    /// losses: per schedule, per super-robot of the last level (per group
+    /// when there is one level), the stages before its plan is done.
     pub losses: Vec<Vec<u32>>,
-    /// Index into `losses` of the schedule the weights select (each group
-    /// weighs the sum of its robots' weights); the top-level joint plan follows it.
+    /// Index into `losses` of the schedule the weights select (each
+    /// super-robot weighs the sum of its robots' weights); the top-level
+    /// joint plan follows it.
     pub selected: usize,
 }
 

@@ -362,6 +362,16 @@ fn solve_groups(
                     .iter()
                     .map(|m| m.group.robots.iter().map(|&r| names[r].clone()).collect())
                     .collect(),
+                levels: c
+                    .levels
+                    .iter()
+                    .map(|level| {
+                        level
+                            .iter()
+                            .map(|u| u.iter().map(|&r| names[r].clone()).collect())
+                            .collect()
+                    })
+                    .collect(),
                 losses: c.schedules.iter().map(|s| s.losses.clone()).collect(),
                 selected: c.selected,
             })
@@ -423,10 +433,24 @@ fn solve_groups(
         list_strategies(&mut lock, "    ", &g.strategies, g.selected, &w)?;
     }
     for c in out.coordinations.iter().flatten() {
-        let listed: Vec<String> = c.groups.iter().map(|g| g.join(", ")).collect();
+        for (k, level) in c.levels.iter().enumerate().skip(1) {
+            let listed: Vec<String> = level.iter().map(|g| g.join(", ")).collect();
+            writeln!(
+                lock,
+                "  level {k}: super-robots {}, each coordinated alone",
+                listed.join(" | ")
+            )?;
+        }
+        let top = c.levels.last().unwrap_or(&c.groups);
+        let listed: Vec<String> = top.iter().map(|g| g.join(", ")).collect();
         writeln!(
             lock,
-            "  coordinated groups {}: {} minimal schedules of their selected strategies",
+            "  coordinated {} {}: {} minimal schedules of their selected strategies",
+            if c.levels.len() > 1 {
+                "super-robots"
+            } else {
+                "groups"
+            },
             listed.join(" | "),
             c.losses.len()
         )?;

@@ -1,5 +1,7 @@
 //! Seeded synthetic scenarios for benchmarks and property tests: robots on
-//! straight paths that all cross a common centre, like the spokes of a star.
+//! straight paths that all cross a common centre, like the spokes of a star
+//! ([`crossing_star`], [`rotating_star`]); and fleets of any size on the
+//! aisles of a warehouse ([`warehouse`], for the scale benchmark).
 //!
 //! Every generator promises:
 //!
@@ -151,6 +153,65 @@ fn star(robots: usize, cells_per_robot: u32, seed: u64, model: CollisionModel, b
     }
 }
 
+/// Spacing of a [`warehouse`]'s aisles and cross aisles, metres.
+pub const AISLE_SPACING: f64 = 2.0;
+
+/// A warehouse of `robots` discs (radius 0.3 m, 1 m/s, dt 0.5 s) on fixed
+/// paths along a grid of K = ⌈robots / 2⌉ aisles (running east, y = 2a m)
+/// and K cross aisles (running north, x = 2c m). Robot `e{a}` enters aisle a
+/// from the west, runs east to cross aisle K−1−a and north out of the grid;
+/// robot `n{c}` enters cross aisle c from the south, runs north to aisle
+/// K−1−c and east out of the grid (robots alternate e0, n0, e1, n1, …).
+/// Every motion runs east or north, so no two robots ever meet head-on; the
+/// paths meet only where they cross (e{a} crosses every cross aisle west of
+/// its turn that an n-robot still runs along, and n{c} every aisle below
+/// its turn), so the robots form one component of interacting robots. No
+/// robot's start or goal lies on another robot's path. Deterministic: no seed.
+pub fn warehouse(robots: usize) -> ScenarioFile {
+    let k = robots.div_ceil(2).max(1);
+    let s = AISLE_SPACING;
+    let far = s * (k - 1) as f64 + 2.0;
+    let robots_out = (0..robots)
+        .map(|i| {
+            let lane = i / 2;
+            let turn = (k - 1 - lane) as f64 * s;
+            let at = lane as f64 * s;
+            let (name, path) = if i % 2 == 0 {
+                (
+                    format!("e{lane}"),
+                    vec![vec![-2.0, at], vec![turn, at], vec![turn, far]],
+                )
+            } else {
+                (
+                    format!("n{lane}"),
+                    vec![vec![at, -2.0], vec![at, turn], vec![far, turn]],
+                )
+            };
+            RobotFile {
+                name,
+                shape: ShapeFile::Disc(DiscFile { radius: 0.3 }),
+                speed: 1.0,
+                path: Some(path),
+                roadmap: None,
+                start: None,
+                goal: None,
+            }
+        })
+        .collect();
+    ScenarioFile {
+        name: format!("warehouse-{robots}"),
+        dt: 0.5,
+        collision_model: CollisionModel::Synchronous,
+        robots: robots_out,
+        weights: None,
+        roadmaps: None,
+        loss: None,
+        workspace: None,
+        lattice: None,
+        objective: None,
+    }
+}
+
 /// Steele, Lea and Flood's splitmix64: tiny, fast, and good enough to perturb
 /// geometry and draw benchmark inputs reproducibly (the same sequence for a
 /// seed on every run and machine). The benchmarks' `Rng` is this type.
@@ -187,7 +248,29 @@ impl SplitMix64 {
 
 #[cfg(test)]
 mod tests {
-    use super::SplitMix64;
+    use super::{warehouse, SplitMix64};
+
+    /// `scenarios/scale/warehouse-sixteen.json` is `warehouse(16)` as written by
+    /// serde (regenerate: `PARACORD_BLESS=1 cargo test --lib bundled_warehouse`).
+    #[test]
+    fn the_bundled_warehouse_is_the_generators_sixteen_robots() {
+        let path =
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/scale/warehouse-sixteen.json");
+        let mut text = serde_json::to_string_pretty(&warehouse(16)).expect("serialises");
+        text.push('\n');
+        if std::env::var_os("PARACORD_BLESS").is_some() {
+            std::fs::write(&path, &text).expect("writes");
+        }
+        let bundled = std::fs::read_to_string(&path).expect("bundled scenario");
+        assert!(
+            bundled == text,
+            "{} differs from warehouse(16); regenerate it with PARACORD_BLESS=1 cargo test --lib bundled_warehouse",
+            path.display()
+        );
+        // It validates, and its robots all meet (one component).
+        let scenario = super::validated(&warehouse(16)).expect("valid");
+        assert_eq!(scenario.robots.len(), 16);
+    }
 
     #[test]
     fn splitmix64_matches_the_reference_sequence_for_seed_zero() {
