@@ -274,7 +274,43 @@ fn quick_bench_runs_every_suite_and_writes_ordered_percentiles() {
         "the report has no free-motion table:\n{stdout}"
     );
 
-    for plot in ["ipc.svg", "lookup.svg", "attach.svg", "solver.svg"] {
+    // Scale: warehouse fleets of 4, 8 and 16 robots; every method's sum of
+    // losses at least the sum of shortest times and at least its makespan;
+    // the exact table for 4 robots only, never worse than the others.
+    let scale = cases(&results, "scale");
+    let sizes: Vec<u64> = scale.iter().map(|c| u(c, "robots", "scale")).collect();
+    assert_eq!(sizes, vec![4, 8, 16], "scale sizes");
+    for c in scale {
+        let runs = c["runs"].as_array().expect("scale.runs");
+        let methods: Vec<&str> = runs
+            .iter()
+            .map(|r| r["method"].as_str().expect("method"))
+            .collect();
+        let want: &[&str] = if u(c, "robots", "scale") <= 4 {
+            &["coordinated", "prioritised", "exact"]
+        } else {
+            &["coordinated", "prioritised"]
+        };
+        assert_eq!(methods, want, "scale methods: {c}");
+        let bound = u(c, "lower_bound", "scale");
+        for r in runs {
+            let sum = u(r, "sum_of_losses", "scale");
+            assert!(sum >= bound && sum >= u(r, "makespan", "scale"), "scale run: {r}");
+        }
+        if let Some(exact) = runs.iter().find(|r| r["method"] == "exact") {
+            let best = u(exact, "sum_of_losses", "scale");
+            assert!(
+                runs.iter().all(|r| u(r, "sum_of_losses", "scale") >= best),
+                "an exact minimal strategy under equal weights is beaten: {c}"
+            );
+        }
+    }
+    assert!(
+        stdout.contains("## Scale"),
+        "the report has no scale table:\n{stdout}"
+    );
+
+    for plot in ["ipc.svg", "lookup.svg", "attach.svg", "solver.svg", "scale.svg"] {
         let s = std::fs::read_to_string(svg.join(plot)).unwrap_or_else(|e| panic!("{plot}: {e}"));
         assert!(
             s.starts_with("<svg") && s.trim_end().ends_with("</svg>"),

@@ -10,6 +10,7 @@
 //! | [`fleet`] | stage boundary to command inside a running four-robot fleet | (the executor's own decision time) |
 //! | [`roadmap`] | whole roadmap table build (3 robots on 8×8, 4 robots on 8×8 with shelves) | single-query joint-space A* per start state |
 //! | [`free`] | free-motion table builds on open lattices (2 robots on 32×32 and 64×64, 3 on 16×16) | the Pareto table and the navigation function on the same lattices |
+//! | [`scale`] | coordinated groups on warehouse fleets of 4 to 32 robots | prioritised planning, the exact table (4 robots) and the sum of shortest times |
 //!
 //! Peers run as separate processes: the bench re-executes its own binary
 //! (`paracord bench`) with [`PEER_ENV`] naming the role and [`SPEC_ENV`]
@@ -24,6 +25,7 @@ pub mod ipc_latency;
 pub mod lookup;
 pub mod report;
 pub mod roadmap;
+pub mod scale;
 pub mod single_query;
 pub mod solver;
 
@@ -59,6 +61,8 @@ pub(crate) enum Suite {
     Roadmap,
     /// Free-motion builds: the Pareto table and the navigation function on open lattices.
     Free,
+    /// Coordinated groups on warehouse fleets of 4 to 32 robots, against prioritised planning and the exact table.
+    Scale,
     /// Every suite.
     All,
 }
@@ -184,6 +188,10 @@ pub(crate) struct BenchResults {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     #[schemars(with = "report::schema::FreeResults")]
     pub free: Option<free::FreeResults>,
+    /// The scale suite.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schemars(with = "report::schema::ScaleResults")]
+    pub scale: Option<scale::ScaleResults>,
 }
 
 /// Runs `paracord bench`: the suites asked for, printing a Markdown report
@@ -248,6 +256,7 @@ pub(crate) fn run(opts: &BenchOptions) -> Result<BenchResults, BenchError> {
         fleet: None,
         roadmap: None,
         free: None,
+        scale: None,
     };
     println!("# `{command}`\n");
     println!(
@@ -295,6 +304,11 @@ pub(crate) fn run(opts: &BenchOptions) -> Result<BenchResults, BenchError> {
         print!("{}", r.to_markdown());
         results.free = Some(r);
     }
+    if want(Suite::Scale) {
+        let r = scale::run(opts.quick)?;
+        print!("{}", r.to_markdown());
+        results.scale = Some(r);
+    }
     Ok(results)
 }
 
@@ -312,6 +326,9 @@ pub(crate) fn plots(results: &BenchResults) -> Vec<(String, String)> {
     }
     if let Some(r) = &results.lookup {
         out.push(("lookup.svg".to_string(), r.svg()));
+    }
+    if let Some(r) = &results.scale {
+        out.push(("scale.svg".to_string(), r.svg()));
     }
     out
 }

@@ -368,7 +368,7 @@ pub(crate) mod schema {
     use schemars::JsonSchema;
 
     use super::{Latency, Stats};
-    use crate::bench::{attach, fleet, free, ipc_latency, lookup, roadmap, solver};
+    use crate::bench::{attach, fleet, free, ipc_latency, lookup, roadmap, scale, solver};
 
     /// How the bytes travel.
     #[derive(JsonSchema)]
@@ -1020,6 +1020,102 @@ pub(crate) mod schema {
         fn from(r: &roadmap::RoadmapResults) -> RoadmapResults {
             let roadmap::RoadmapResults { cases } = r;
             RoadmapResults {
+                cases: cases.iter().map(Into::into).collect(),
+            }
+        }
+    }
+
+    /// How one method did on one fleet of the scale suite.
+    #[derive(JsonSchema)]
+    pub(crate) struct ScaleRun {
+        /// `coordinated`, `prioritised` or `exact`.
+        method: String,
+        /// Seconds from the scenario to the joint plan (pairwise tables included).
+        seconds: f64,
+        /// Peak resident memory of the bench process during it (Linux VmHWM, reset before).
+        peak_rss_bytes: Option<u64>,
+        /// Sum over the robots of the stages before each is at its goal for good.
+        sum_of_losses: u64,
+        /// The largest loss: stages until the last robot arrives.
+        makespan: u32,
+        /// Joint states of every dynamic program run (0 for prioritised planning).
+        dp_states: u64,
+        /// Bytes of the tables the method builds (0 for prioritised planning).
+        table_bytes: u64,
+        /// Levels of coordination (coordinated only).
+        levels: Option<usize>,
+    }
+
+    impl From<&scale::ScaleRun> for ScaleRun {
+        fn from(r: &scale::ScaleRun) -> ScaleRun {
+            let scale::ScaleRun {
+                method,
+                seconds,
+                peak_rss_bytes,
+                sum_of_losses,
+                makespan,
+                dp_states,
+                table_bytes,
+                levels,
+            } = r;
+            ScaleRun {
+                method: method.clone(),
+                seconds: *seconds,
+                peak_rss_bytes: *peak_rss_bytes,
+                sum_of_losses: *sum_of_losses,
+                makespan: *makespan,
+                dp_states: *dp_states,
+                table_bytes: *table_bytes,
+                levels: *levels,
+            }
+        }
+    }
+
+    /// One fleet size of the scale suite.
+    #[derive(JsonSchema)]
+    pub(crate) struct ScaleCase {
+        /// The generated scenario's name.
+        scenario: String,
+        /// Robots.
+        robots: usize,
+        /// Cells of the longest path.
+        max_cells: u32,
+        /// Every robot's own shortest time, summed: a lower bound on the sum of losses.
+        lower_bound: u64,
+        /// The methods, in the order coordinated, prioritised, exact (where run).
+        runs: Vec<ScaleRun>,
+    }
+
+    impl From<&scale::ScaleCase> for ScaleCase {
+        fn from(c: &scale::ScaleCase) -> ScaleCase {
+            let scale::ScaleCase {
+                scenario,
+                robots,
+                max_cells,
+                lower_bound,
+                runs,
+            } = c;
+            ScaleCase {
+                scenario: scenario.clone(),
+                robots: *robots,
+                max_cells: *max_cells,
+                lower_bound: *lower_bound,
+                runs: runs.iter().map(Into::into).collect(),
+            }
+        }
+    }
+
+    /// The scale suite's figures.
+    #[derive(JsonSchema)]
+    pub(crate) struct ScaleResults {
+        /// Every fleet size.
+        cases: Vec<ScaleCase>,
+    }
+
+    impl From<&scale::ScaleResults> for ScaleResults {
+        fn from(r: &scale::ScaleResults) -> ScaleResults {
+            let scale::ScaleResults { cases } = r;
+            ScaleResults {
                 cases: cases.iter().map(Into::into).collect(),
             }
         }

@@ -81,6 +81,8 @@ pub struct Coordinated {
     pub schedules: Vec<Schedule>,
     /// Index of the schedule the weights select (the super-robots' weights summed).
     pub selected: usize,
+    /// Joint states of every coordination solved, at every level.
+    pub level_states: u64,
 }
 
 impl Coordinated {
@@ -351,6 +353,7 @@ pub fn coordinate(
     // least 2, so every level halves or better), each coordinated alone and
     // its selected schedule made the plan of a super-robot one level up.
     let level_size = size.max(2);
+    let mut level_states = 0u64;
     while !fits_one_level(&units) {
         let all: Vec<&Unit> = units.iter().collect();
         let everyone: Vec<usize> = (0..units.len()).collect();
@@ -366,6 +369,7 @@ pub fn coordinate(
                 continue;
             }
             let sol = solve_level(cs, &chosen, &names, options.threads, progress)?;
+            level_states += sol.offsets.len() as u64 - 1;
             let w: Vec<f64> = chosen.iter().map(|u| unit_weight(u)).collect();
             let entry = select(&sol, &w).unwrap_or(sol.offsets[0] as usize);
             let plan = walk(&sol, entry)
@@ -388,6 +392,7 @@ pub fn coordinate(
     }
     let all: Vec<&Unit> = units.iter().collect();
     let sol = solve_level(cs, &all, &names, options.threads, progress)?;
+    level_states += sol.offsets.len() as u64 - 1;
     let start = sol.offsets[0] as usize..sol.offsets[1] as usize;
     let k = units.len();
     let schedules: Vec<Schedule> = start
@@ -405,6 +410,7 @@ pub fn coordinate(
         units,
         schedules,
         selected,
+        level_states,
     })
 }
 
