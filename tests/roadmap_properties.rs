@@ -925,7 +925,8 @@ fn settling_interaction_free_states_first_leaves_every_entry_as_the_label_settin
             case.run(|c| same(c.space(), loss, "random scenario"))
         });
     }
-    run_cases(40, 0x726f_6164_0105, |s| {
+    // 20 grids: each takes about a second of label-setting alone on 4 agents.
+    run_cases(20, 0x726f_6164_0105, |s| {
         let mut rng = Rng::new(s);
         let (w, h) = (rng.int(4, 5), rng.int(4, 5));
         let agents = rng.int(2, 4);
