@@ -789,6 +789,32 @@ fn twelve_robots_whose_lanes_all_cross_solve_as_coordinated_groups_without_a_col
     let c = &out["coordinations"][0];
     assert_eq!(c["groups"].as_array().map(|g| g.len()), Some(groups.len()));
     assert!(!c["losses"].as_array().expect("schedules").is_empty());
+    // Each group's strategies are its Pareto set alone: the same loss
+    // vectors as `solve` of a scenario of just its robots.
+    for g in groups {
+        let robots = crate::names(&g["robots"]);
+        let alone = json!({
+            "name": "alone",
+            "dt": 0.5,
+            "robots": grid["robots"]
+                .as_array()
+                .expect("robots")
+                .iter()
+                .filter(|r| robots.iter().any(|n| r["name"] == json!(n)))
+                .cloned()
+                .collect::<Vec<_>>(),
+        });
+        let alone = solve_json(&write(&dir, "alone.json", &alone), &[]);
+        let of = |v: &Value| -> Vec<Vec<u32>> {
+            v["strategies"]
+                .as_array()
+                .expect("strategies")
+                .iter()
+                .map(|s| u32s(&s["losses"]))
+                .collect()
+        };
+        assert_eq!(of(g), of(&alone), "group {robots:?}: not its Pareto set alone");
+    }
 
     // The joint plan: every robot from its start to its goal, one cell per
     // stage at most, its loss the stage it arrives for good, and no two
@@ -942,6 +968,50 @@ fn the_sixteen_robot_warehouse_solves_over_levels_of_coordinated_groups_without_
     let prioritised = solve_json(file, &["--prioritised"]);
     let d = min_centre_distance(&scenario, &prioritised["strategies"][0]);
     assert!(d >= 0.6 - 1e-9, "prioritised: two discs come {d} m apart");
+}
+
+#[test]
+fn groups_whose_strategies_always_block_each_other_are_refused_naming_them_never_planned_through() {
+    // q runs a lane east; p1 (slow: 0.02 m/s) starts on the lane and leaves
+    // it northwards, taking 60 stages to clear it; p2 comes round and parks
+    // at its goal on the lane at stage 26. Jointly there is a plan (q waits
+    // for p1, p2 waits for q). With groups of 2, p1 and p2 (whose paths
+    // cross, the heaviest pair) are one group whose own best strategy has
+    // one of them on q's lane at every stage, so no schedule of whole
+    // stages lets q pass: refused, naming the groups, and no plan printed.
+    let dir = TestDir::new("groups-parked");
+    let mut slow = disc("p1", json!([[0.0, 0.0], [0.0, 3.0]]));
+    slow["speed"] = json!(0.02);
+    let fleet = json!({
+        "name": "parked-on-a-lane",
+        "dt": 0.5,
+        "robots": [
+            disc("q", json!([[-5.0, 0.0], [15.0, 0.0]])),
+            slow,
+            disc("p2", json!([[-2.0, 1.0], [10.0, 1.0], [10.0, 0.0]])),
+        ]
+    });
+    let file = write(&dir, "parked.json", &fleet);
+    let out = run(&["solve", &file, "--group-size", "2", "--json"]);
+    let failed = out.assert_failure();
+    assert!(
+        failed.stderr.contains(
+            "robots: q, p1, p2: groups q and p1, p2 cannot pass each other with their selected strategies"
+        ),
+        "{}",
+        out.describe()
+    );
+    assert!(
+        failed.stdout.trim().is_empty(),
+        "a plan was printed: {}",
+        out.describe()
+    );
+    // The same fleet as one exact group has a plan, in which q waits for p1
+    // and p2 for q.
+    let exact = solve_json(&file, &[]);
+    let losses = u32s(&exact["strategies"][0]["losses"]);
+    assert!(losses[0] > 40 && losses[2] > 26, "{losses:?}");
+    assert!(min_centre_distance(&fleet, &exact["strategies"][0]) >= 0.6 - 1e-9);
 }
 
 // ---------------------------------------------------------------------------
