@@ -620,11 +620,66 @@ fn build_of_a_fleet_of_groups_writes_a_table_set_or_with_joint_one_table() {
         "{}",
         out.describe()
     );
-    let out = run(&["plot", &set, "--kind", "cspace", "-o", &dir.arg("c.svg")]);
+    // plot and replay draw the whole fleet along the joint plan `solve`
+    // prints for the set: every robot, each trail as long as that plan.
+    let joint = &solve_json(&set, &[])["strategies"][0];
+    let losses = u32s(&joint["losses"]);
+    let boundaries = joint["cells"].as_array().expect("cells").len();
+    let listed = format!(
+        "losses [{}]",
+        losses.iter().map(u32::to_string).collect::<Vec<_>>().join(", ")
+    );
+    let ws = dir.arg("ws.svg");
+    let out = run(&["plot", &set, "--kind", "workspace", "-o", &ws]);
+    assert!(
+        out.assert_success().stdout.contains(&listed),
+        "{listed}: {}",
+        out.describe()
+    );
+    let svg = std::fs::read_to_string(&ws).expect("the figure");
+    assert!(
+        svg.contains(r#"data-robots="4" data-strategies="1" data-chosen="0""#),
+        "{svg}"
+    );
+    assert_eq!(svg.matches(r#"<g class="robot""#).count(), 4);
+    assert_eq!(
+        svg.matches(&format!(
+            r#"class="trail" data-strategy="0" data-poses="{boundaries}""#
+        ))
+        .count(),
+        4,
+        "every robot's trail spans the joint plan's {boundaries} boundaries"
+    );
+    let out = run(&["replay", &set, "-o", &dir.arg("r.html")]);
+    assert!(
+        out.assert_success().stdout.contains(&format!(
+            "{listed}, chosen by weights [1, 1, 1, 1] ({} stages)",
+            boundaries - 1
+        )),
+        "{}",
+        out.describe()
+    );
+    // What is of one table is refused for a set, naming it.
+    let out = run(&["plot", &set, "--kind", "cost-to-go", "-o", &dir.arg("c.svg")]);
     assert!(
         out.assert_failure()
             .stderr
-            .contains("a table set (one table per independent group of robots), not a single table"),
+            .contains("a table set: the cost-to-go figure is of two robots of one table"),
+        "{}",
+        out.describe()
+    );
+    let out = run(&[
+        "plot",
+        &set,
+        "--kind",
+        "timing",
+        "--strategy",
+        "1",
+        "-o",
+        &dir.arg("t.svg"),
+    ]);
+    assert!(
+        out.assert_failure().stderr.contains("--strategy 1:") && out.stderr.contains("is a table set"),
         "{}",
         out.describe()
     );

@@ -24,6 +24,7 @@
 
 pub mod cost_to_go;
 pub mod cspace;
+mod fleet;
 pub mod free;
 pub mod replay;
 pub mod roadmap;
@@ -335,6 +336,18 @@ impl InputKind {
     }
 }
 
+/// Whether `input` starts as a table set does.
+fn is_table_set(input: &Path) -> Result<bool, InputError> {
+    let mut head = Vec::with_capacity(8);
+    std::fs::File::open(input)
+        .and_then(|f| f.take(8).read_to_end(&mut head))
+        .map_err(|error| InputError::Read {
+            file: input.display().to_string(),
+            error,
+        })?;
+    Ok(head == table::SET_MAGIC)
+}
+
 /// Loads a file that may be a scenario or a table ([`InputKind`]).
 pub fn load_input(input: &Path, threads: usize, progress: &dyn Progress) -> Result<Input, InputError> {
     InputKind::of(input)?.load(input, threads, progress)
@@ -516,7 +529,8 @@ impl Scene {
         Scene::load_with(input, strategy, weights, None).map(|(_, scene)| scene)
     }
 
-    /// [`Scene::load`], also returning the loaded table; `scenario` is the
+    /// [`Scene::load`], also returning the loaded table (none for a table
+    /// set, drawn as a whole fleet: [`fleet`]); `scenario` is the
     /// free-motion scenario a table was built from (`--scenario`), whose
     /// workspace and goal regions the figures then draw (a free-motion
     /// scenario given as `input` is read for them itself).
@@ -525,8 +539,11 @@ impl Scene {
         strategy: Option<usize>,
         weights: Option<&str>,
         scenario: Option<&Path>,
-    ) -> Result<(Input, Scene), PlotError> {
+    ) -> Result<(Option<Input>, Scene), PlotError> {
         let file = input.display().to_string();
+        if is_table_set(input)? {
+            return Ok((None, fleet::scene(input, strategy, weights, scenario)?));
+        }
         let kind = InputKind::of(input)?;
         let weights_err = |text: &str| {
             let text = text.to_string();
@@ -579,7 +596,7 @@ impl Scene {
             f.goal_regions = x.goal_regions;
         }
         // The coordination space went into the scene.
-        Ok((Input { table, space: None }, scene))
+        Ok((Some(Input { table, space: None }), scene))
     }
 
     /// Number of robots.
@@ -946,6 +963,12 @@ pub(crate) fn plot_command(input: &Path, req: PlotRequest<'_>, output: &Path) ->
     let (loaded, scene) = Scene::load_with(input, req.strategy, req.weights, req.scenario)?;
     let (text, what) = match kind {
         PlotKind::CostToGo => {
+            let Some(loaded) = loaded else {
+                return Err(PlotError::Unsupported {
+                    file: scene.source.clone(),
+                    what: "a table set: the cost-to-go figure is of two robots of one table; build those robots alone".into(),
+                });
+            };
             cost_to_go::check_robots(&scene)?;
             let fix = cost_to_go::parse_fix(req.fix, &scene)?;
             let costs = cost_to_go::compute(&loaded.table.view(), &scene, fix)?;
