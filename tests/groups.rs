@@ -346,12 +346,7 @@ fn solve_lists_each_cluster_as_alone_selects_per_group_and_joins_the_selected_pl
             for (slot, &i) in index.iter().enumerate() {
                 joint_losses[i] = u32s(&chosen["losses"])[slot];
             }
-            let cells: Vec<Vec<u32>> = chosen["cells"]
-                .as_array()
-                .expect("cells")
-                .iter()
-                .map(u32s)
-                .collect();
+            let cells = plan_cells(chosen);
             plans.push((index, cells));
         }
 
@@ -361,12 +356,7 @@ fn solve_lists_each_cluster_as_alone_selects_per_group_and_joins_the_selected_pl
         assert_eq!(out["selected"], json!(0));
         let joint = &strategies[0];
         assert_eq!(u32s(&joint["losses"]), joint_losses);
-        let cells: Vec<Vec<u32>> = joint["cells"]
-            .as_array()
-            .expect("cells")
-            .iter()
-            .map(u32s)
-            .collect();
+        let cells = plan_cells(joint);
         let longest = plans.iter().map(|(_, c)| c.len()).max().expect("plans");
         assert_eq!(cells.len(), longest);
         for (k, joint_cells) in cells.iter().enumerate() {
@@ -733,6 +723,16 @@ fn crossing_grid() -> Value {
     json!({"name": "crossing-grid", "dt": 0.5, "robots": robots})
 }
 
+/// A joint plan's cells: per stage boundary, each robot's cell.
+fn plan_cells(plan: &Value) -> Vec<Vec<u32>> {
+    plan["cells"]
+        .as_array()
+        .expect("cells")
+        .iter()
+        .map(u32s)
+        .collect()
+}
+
 /// The smallest distance between the centres of two robots over a joint
 /// plan on polyline paths (2-D points), moving each stage from one cell to
 /// the next at the scenario's speed along the polyline (a shorter last cell
@@ -776,12 +776,7 @@ fn min_centre_distance(v: &Value, plan: &Value) -> f64 {
         }
         *p.last().expect("a path")
     };
-    let cells: Vec<Vec<u32>> = plan["cells"]
-        .as_array()
-        .expect("cells")
-        .iter()
-        .map(u32s)
-        .collect();
+    let cells = plan_cells(plan);
     let step = |r: usize| lines[r].1 * dt;
     let arc = |r: usize, c: u32| (c as f64 * step(r)).min(lengths[r]);
     let mut best = f64::INFINITY;
@@ -876,12 +871,7 @@ fn twelve_robots_whose_lanes_all_cross_solve_as_coordinated_groups_without_a_col
     // discs closer than 0.6 m at any time (checked here from the lanes
     // alone, not from paracord's tables).
     let plan = &out["strategies"][0];
-    let cells: Vec<Vec<u32>> = plan["cells"]
-        .as_array()
-        .expect("cells")
-        .iter()
-        .map(u32s)
-        .collect();
+    let cells = plan_cells(plan);
     let first = &cells[0];
     let last = cells.last().expect("a plan");
     assert!(first.iter().all(|&c| c == 0), "from the start: {first:?}");
@@ -984,12 +974,7 @@ fn the_sixteen_robot_warehouse_solves_over_levels_of_coordinated_groups_without_
     let c = &out["coordinations"][0];
     assert!(c["levels"].as_array().expect("levels").len() >= 2, "{c}");
     let plan = &out["strategies"][0];
-    let cells: Vec<Vec<u32>> = plan["cells"]
-        .as_array()
-        .expect("cells")
-        .iter()
-        .map(u32s)
-        .collect();
+    let cells = plan_cells(plan);
     let losses = u32s(&plan["losses"]);
     for (r, robot) in scenario["robots"].as_array().expect("robots").iter().enumerate() {
         let p = robot["path"].as_array().expect("path");
@@ -1090,12 +1075,7 @@ fn prioritised_planning_is_collision_free_and_never_beats_the_pareto_set() {
     assert_eq!(order[0], "h0", "equal weights: scenario order");
     let losses = u32s(&plan["losses"]);
     assert_eq!(losses[0], 28, "the first robot is never held");
-    let cells: Vec<Vec<u32>> = plan["cells"]
-        .as_array()
-        .expect("cells")
-        .iter()
-        .map(u32s)
-        .collect();
+    let cells = plan_cells(plan);
     assert!(
         cells.last().expect("a plan").iter().all(|&c| c == 28),
         "everyone arrives"

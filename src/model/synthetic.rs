@@ -139,18 +139,12 @@ fn star(robots: usize, cells_per_robot: u32, seed: u64, model: CollisionModel, b
         Body::Disc => "crossing-star",
         Body::RotatingBar => "rotating-star",
     };
-    ScenarioFile {
-        name: format!("{kind}-{robots}x{cells}-seed{seed}"),
+    fixed_paths(
+        format!("{kind}-{robots}x{cells}-seed{seed}"),
         dt,
-        collision_model: model,
-        robots: robots_out,
-        weights: None,
-        roadmaps: None,
-        loss: None,
-        workspace: None,
-        lattice: None,
-        objective: None,
-    }
+        model,
+        robots_out,
+    )
 }
 
 /// Spacing of a [`warehouse`]'s aisles and cross aisles, metres.
@@ -198,11 +192,21 @@ pub fn warehouse(robots: usize) -> ScenarioFile {
             }
         })
         .collect();
+    fixed_paths(
+        format!("warehouse-{robots}"),
+        0.5,
+        CollisionModel::Synchronous,
+        robots_out,
+    )
+}
+
+/// A fixed-path scenario file of `robots`, every optional field left out.
+fn fixed_paths(name: String, dt: f64, model: CollisionModel, robots: Vec<RobotFile>) -> ScenarioFile {
     ScenarioFile {
-        name: format!("warehouse-{robots}"),
-        dt: 0.5,
-        collision_model: CollisionModel::Synchronous,
-        robots: robots_out,
+        name,
+        dt,
+        collision_model: model,
+        robots,
         weights: None,
         roadmaps: None,
         loss: None,

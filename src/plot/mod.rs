@@ -285,13 +285,7 @@ pub struct Input {
 impl InputKind {
     /// Reads the first bytes of `input`.
     pub(crate) fn of(input: &Path) -> Result<InputKind, InputError> {
-        let mut head = Vec::with_capacity(8);
-        std::fs::File::open(input)
-            .and_then(|f| f.take(8).read_to_end(&mut head))
-            .map_err(|error| InputError::Read {
-                file: input.display().to_string(),
-                error,
-            })?;
+        let head = head_of(input)?;
         // A table set reads as a table: whatever reads one table names it.
         Ok(if head == table::MAGIC || head == table::SET_MAGIC {
             InputKind::Table
@@ -336,8 +330,8 @@ impl InputKind {
     }
 }
 
-/// Whether `input` starts as a table set does.
-fn is_table_set(input: &Path) -> Result<bool, InputError> {
+/// The first 8 bytes of `input` (fewer when it is shorter).
+fn head_of(input: &Path) -> Result<Vec<u8>, InputError> {
     let mut head = Vec::with_capacity(8);
     std::fs::File::open(input)
         .and_then(|f| f.take(8).read_to_end(&mut head))
@@ -345,7 +339,12 @@ fn is_table_set(input: &Path) -> Result<bool, InputError> {
             file: input.display().to_string(),
             error,
         })?;
-    Ok(head == table::SET_MAGIC)
+    Ok(head)
+}
+
+/// Whether `input` starts as a table set does.
+fn is_table_set(input: &Path) -> Result<bool, InputError> {
+    Ok(head_of(input)? == table::SET_MAGIC)
 }
 
 /// Loads a file that may be a scenario or a table ([`InputKind`]).
