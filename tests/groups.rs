@@ -733,11 +733,11 @@ fn plan_cells(plan: &Value) -> Vec<Vec<u32>> {
         .collect()
 }
 
-/// The smallest distance between the centres of two robots over a joint
-/// plan on polyline paths (2-D points), moving each stage from one cell to
-/// the next at the scenario's speed along the polyline (a shorter last cell
-/// is reached early) and halting otherwise; sampled 40 times per stage.
-fn min_centre_distance(v: &Value, plan: &Value) -> f64 {
+/// Where each robot's centre is over a joint plan on polyline paths (2-D
+/// points), moving each stage from one cell to the next at the scenario's
+/// speed along the polyline (a shorter last cell is reached early) and
+/// halting otherwise: per stage, per robot, 41 points evenly in time.
+fn sampled_centres(v: &Value, plan: &Value) -> Vec<Vec<Vec<[f64; 2]>>> {
     let robots = v["robots"].as_array().expect("robots");
     let dt = num(&v["dt"]);
     // Per robot: its polyline's points and its speed.
@@ -779,21 +779,55 @@ fn min_centre_distance(v: &Value, plan: &Value) -> f64 {
     let cells = plan_cells(plan);
     let step = |r: usize| lines[r].1 * dt;
     let arc = |r: usize, c: u32| (c as f64 * step(r)).min(lengths[r]);
-    let mut best = f64::INFINITY;
-    for k in 0..cells.len().saturating_sub(1) {
-        for s in 0..=40 {
-            let t = s as f64 / 40.0;
-            let at: Vec<[f64; 2]> = (0..robots.len())
+    (0..cells.len().saturating_sub(1))
+        .map(|k| {
+            (0..robots.len())
                 .map(|r| {
                     let (c0, c1) = (cells[k][r], cells[k + 1][r]);
                     assert!(c1 == c0 || c1 == c0 + 1, "robot {r} jumps from cell {c0} to {c1}");
                     let (s0, s1) = (arc(r, c0), arc(r, c1));
-                    point(r, s0 + (t * step(r)).min(s1 - s0))
+                    (0..=40)
+                        .map(|s| point(r, s0 + (s as f64 / 40.0 * step(r)).min(s1 - s0)))
+                        .collect()
                 })
-                .collect();
-            for a in 0..at.len() {
-                for b in a + 1..at.len() {
-                    best = best.min(((at[a][0] - at[b][0]).powi(2) + (at[a][1] - at[b][1]).powi(2)).sqrt());
+                .collect()
+        })
+        .collect()
+}
+
+fn dist(a: [f64; 2], b: [f64; 2]) -> f64 {
+    ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt()
+}
+
+/// The smallest distance between the centres of two robots over a joint
+/// plan ([`sampled_centres`]), the robots keeping the same clock.
+fn min_centre_distance(v: &Value, plan: &Value) -> f64 {
+    let mut best = f64::INFINITY;
+    for stage in sampled_centres(v, plan) {
+        for a in 0..stage.len() {
+            for b in a + 1..stage.len() {
+                for (pa, pb) in stage[a].iter().zip(&stage[b]) {
+                    best = best.min(dist(*pa, *pb));
+                }
+            }
+        }
+    }
+    best
+}
+
+/// The smallest distance between the centres of two robots over a joint
+/// plan whatever their relative timing within each stage: every sampled
+/// point of one robot's stage against every point of the other's (the
+/// regions they sweep, as the delay-robust model judges them).
+fn min_swept_distance(v: &Value, plan: &Value) -> f64 {
+    let mut best = f64::INFINITY;
+    for stage in sampled_centres(v, plan) {
+        for a in 0..stage.len() {
+            for b in a + 1..stage.len() {
+                for pa in &stage[a] {
+                    for pb in &stage[b] {
+                        best = best.min(dist(*pa, *pb));
+                    }
                 }
             }
         }
@@ -950,6 +984,42 @@ fn twelve_robots_whose_lanes_all_cross_solve_as_coordinated_groups_without_a_col
         "{}",
         out.describe()
     );
+}
+
+#[test]
+fn coordinated_groups_of_a_delay_robust_fleet_keep_the_swept_regions_apart() {
+    // The 12-robot grid in the delay-robust model: every stage of the
+    // coordinated plan keeps every two robots' swept regions apart (checked
+    // from the lanes over every pair of times within the stage, so a late
+    // or stopped robot collides with no one); also over levels (groups of
+    // 1). The same check fails on the synchronous plan, whose robots cross
+    // within a stage of each other.
+    let dir = TestDir::new("groups-robust");
+    let mut grid = crossing_grid();
+    let file = write(&dir, "sync.json", &grid);
+    let sync = solve_json(&file, &[]);
+    let d = min_swept_distance(&grid, &sync["strategies"][0]);
+    assert!(
+        d < 0.6,
+        "the synchronous plan is already delay-robust ({d} m): the check shows nothing"
+    );
+    grid["collision_model"] = json!("delay_robust");
+    let file = write(&dir, "robust.json", &grid);
+    for extra in [&[][..], &["--group-size", "1"][..]] {
+        let out = solve_json(&file, extra);
+        assert_eq!(out["collision_model"], json!("delay_robust"));
+        assert!(out["coordinations"][0].is_object(), "{extra:?}: not coordinated");
+        let plan = &out["strategies"][0];
+        let d = min_swept_distance(&grid, plan);
+        assert!(
+            d >= 0.6 - 1e-9,
+            "{extra:?}: two swept regions come {d} m apart (radii 0.3)"
+        );
+        assert!(
+            plan_cells(plan).last().expect("plan").iter().all(|&c| c == 28),
+            "{extra:?}: everyone arrives"
+        );
+    }
 }
 
 #[test]
