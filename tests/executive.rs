@@ -891,6 +891,32 @@ fn a_late_robot_holds_only_the_robots_of_its_own_group() {
 }
 
 #[test]
+fn twenty_four_robots_in_twelve_groups_run_with_real_processes_and_arrive_as_planned() {
+    // tests/data/groups/twelve-crossings.json: twelve copies of the bundled
+    // crossing, 100 m apart, so 24 robots in 12 groups (more than one table
+    // holds): 48 daemons and the publisher share the fleet-wide services.
+    // Every robot arrives at its planned loss with no collision, each group
+    // as the crossing alone ([r0 first, r1 waits] under equal weights).
+    let one = harness::one_fleet_at_a_time();
+    let mut fleet = Fleet::new(&one, "groups24");
+    let (status, report) = fleet.demo("../groups/twelve-crossings.json", &[]);
+    assert_arrived_as_planned(&fleet, status, &report);
+    let robots = robots_of(&report);
+    if robots.len() != 24 {
+        fleet.fail(&format!("24 robots expected in the report:\n{report:#}"));
+    }
+    let alone: Vec<Value> = robots[..2].iter().map(|r| r["planned_loss"].clone()).collect();
+    for pair in robots.chunks(2) {
+        let got: Vec<Value> = pair.iter().map(|r| r["planned_loss"].clone()).collect();
+        if got != alone {
+            fleet.fail(&format!(
+                "every group plans as the crossing alone ({alone:?}):\n{report:#}"
+            ));
+        }
+    }
+}
+
+#[test]
 fn a_weight_change_for_the_whole_fleet_reaches_each_group_as_its_robots_weights() {
     // clusters on its table set. With weights 1 for every robot, group a0, a1
     // lets a0 go first ([12, 14]); a weight of 10 for a1 (robot 3 of the

@@ -41,7 +41,7 @@ fn prelude(tmpfs_bytes: u64) -> String {
         r#"set -u
 B='{bin}'
 mount -t tmpfs -o size={tmpfs_bytes} tmpfs /dev/shm || exit 90
-fits() {{ echo "$1_apparent $(du -sb --apparent-size /dev/shm | cut -f1)"; echo "$1_resident $(du -sb /dev/shm | cut -f1)"; }}
+fits() {{ echo "$1_apparent $(du -sb --apparent-size /dev/shm | cut -f1)"; echo "$1_resident $(du -s -B1 /dev/shm | cut -f1)"; }}
 published() {{ i=0; until grep -q "table version $2" "$1"; do i=$((i+1)); [ $i -gt 200 ] && {{ echo "no table version $2:"; cat "$1"; exit 91; }}; sleep 0.1; done; }}
 "#,
         bin = harness::BIN
@@ -75,10 +75,17 @@ fn figure(out: &Output, key: &str) -> u64 {
 }
 
 /// Small fixed overhead a publisher, an executor and their services may
-/// add to `/dev/shm` beside the table: node files, connection queues, the
-/// small ports' segments (measured about 0.35 MB; the old preallocation
-/// was 74 tables).
+/// add to `/dev/shm` beside the table, in pages written (what a tmpfs
+/// counts against its size): node files, connection queues, the small
+/// ports' segments (measured about 0.35 MB; the old preallocation was 74
+/// tables).
 const OVERHEAD: u64 = 1 << 20;
+
+/// The same in apparent size (sparse segments counted whole): about 3.0 MB
+/// since the fleet-wide services hold ports for fleets of 64 robots (144
+/// processes; the control publisher's segment has room for 16 messages in
+/// each subscriber's buffer), 0.35 MB when they held 24.
+const APPARENT_OVERHEAD: u64 = 4 << 20;
 
 #[test]
 fn a_published_table_takes_about_one_table_of_dev_shm_and_a_replacement_one_more_at_most() {
@@ -111,25 +118,27 @@ wait $E
     );
     let out = in_namespace(&script);
     assert_eq!(out.code(), Some(0), "the script failed:\n{}", out.describe());
-    let published = figure(&out, "published_apparent");
-    assert!(
-        published >= size && published <= size + OVERHEAD,
-        "a published {size}-byte table takes {published} bytes of /dev/shm (apparent), not about one table:\n{}",
-        out.describe()
-    );
-    let attached = figure(&out, "attached_apparent");
-    assert!(
-        attached <= size + OVERHEAD,
-        "with an executor attached /dev/shm holds {attached} bytes for a {size}-byte table:\n{}",
-        out.describe()
-    );
-    for key in ["replaced_apparent", "replaced_again_apparent"] {
-        let v = figure(&out, key);
+    for (how, overhead) in [("apparent", APPARENT_OVERHEAD), ("resident", OVERHEAD)] {
+        let published = figure(&out, &format!("published_{how}"));
         assert!(
-            v <= 2 * size + OVERHEAD,
-            "{key}: {v} bytes of /dev/shm after a replacement of a {size}-byte table (more than two tables):\n{}",
+            published >= size && published <= size + overhead,
+            "a published {size}-byte table takes {published} bytes of /dev/shm ({how}), not about one table:\n{}",
             out.describe()
         );
+        let attached = figure(&out, &format!("attached_{how}"));
+        assert!(
+            attached <= size + overhead,
+            "with an executor attached /dev/shm holds {attached} bytes ({how}) for a {size}-byte table:\n{}",
+            out.describe()
+        );
+        for key in ["replaced", "replaced_again"] {
+            let v = figure(&out, &format!("{key}_{how}"));
+            assert!(
+                v <= 2 * size + overhead,
+                "{key}: {v} bytes ({how}) of /dev/shm after a replacement of a {size}-byte table (more than two tables):\n{}",
+                out.describe()
+            );
+        }
     }
     assert_eq!(figure(&out, "publisher_alive"), 1, "{}", out.describe());
     assert_eq!(figure(&out, "publisher_exit"), 0, "{}", out.describe());

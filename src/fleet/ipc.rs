@@ -410,13 +410,24 @@ fn service_name(fleet: &str, rest: &str) -> Result<ServiceName, IpcError> {
     ServiceName::new(&name).map_err(iox(format!("service name {name:?}")))
 }
 
+/// Processes that may open one of the fleet-wide services (events, table,
+/// control) at once: an executor and a tracker for each robot of the
+/// largest fleet ([`MAX_WEIGHTS`] robots), and room for the publisher, the
+/// demo and the command-line tools beside them.
+pub(crate) const FLEET_PORTS: usize = 2 * MAX_WEIGHTS + 16;
+
+/// Subscribers of one robot's services (command, progress, pose): the
+/// executors of its group ([`MAX_FLEET_ROBOTS`] at most), its tracker, and
+/// monitors.
+const ROBOT_PORTS: usize = 24;
+
 /// The fleet's wake-up service.
 pub(crate) fn events(node: &Node<Svc>, fleet: &str) -> Result<event::PortFactory<Svc>, IpcError> {
     node.service_builder(&service_name(fleet, "events")?)
         .event()
-        .max_listeners(64)
-        .max_notifiers(64)
-        .max_nodes(64)
+        .max_listeners(FLEET_PORTS)
+        .max_notifiers(FLEET_PORTS)
+        .max_nodes(FLEET_PORTS)
         .notifier_dead_event(EV_PEER_DEAD)
         .open_or_create()
         .map_err(iox(format!("opening paracord/{fleet}/events")))
@@ -441,18 +452,20 @@ pub fn table_service(node: &Node<Svc>, fleet: &str) -> Result<TableService, IpcE
         // Each version has its own port, and a swap briefly holds two: room
         // for a publisher daemon and one more (a test's foreign peer).
         .max_publishers(4)
-        .max_subscribers(24)
-        .max_nodes(64)
+        .max_subscribers(FLEET_PORTS)
+        .max_nodes(FLEET_PORTS)
         .open_or_create()
         .map_err(iox(format!("opening paracord/{fleet}/table")))
 }
 
+/// A message service of up to `ports` subscribers and nodes.
 fn message_service<T: Debug + ZeroCopySend + 'static>(
     node: &Node<Svc>,
     fleet: &str,
     rest: &str,
     history: usize,
     buffer: usize,
+    ports: usize,
 ) -> Result<publish_subscribe::PortFactory<Svc, T, ()>, IpcError> {
     node.service_builder(&service_name(fleet, rest)?)
         .publish_subscribe::<T>()
@@ -460,8 +473,8 @@ fn message_service<T: Debug + ZeroCopySend + 'static>(
         .subscriber_max_buffer_size(buffer)
         .subscriber_max_borrowed_samples(2)
         .max_publishers(4)
-        .max_subscribers(24)
-        .max_nodes(64)
+        .max_subscribers(ports)
+        .max_nodes(ports.max(64))
         .open_or_create()
         .map_err(iox(format!("opening paracord/{fleet}/{rest}")))
 }
@@ -471,7 +484,7 @@ pub fn control_service(
     node: &Node<Svc>,
     fleet: &str,
 ) -> Result<publish_subscribe::PortFactory<Svc, Control, ()>, IpcError> {
-    message_service(node, fleet, "control", 8, 16)
+    message_service(node, fleet, "control", 8, 16, FLEET_PORTS)
 }
 
 /// Opens robot `robot`'s command service.
@@ -480,7 +493,7 @@ pub fn command_service(
     fleet: &str,
     robot: &str,
 ) -> Result<publish_subscribe::PortFactory<Svc, Command, ()>, IpcError> {
-    message_service(node, fleet, &format!("robot/{robot}/command"), 1, 16)
+    message_service(node, fleet, &format!("robot/{robot}/command"), 1, 16, ROBOT_PORTS)
 }
 
 /// Opens robot `robot`'s progress service.
@@ -489,7 +502,14 @@ pub fn progress_service(
     fleet: &str,
     robot: &str,
 ) -> Result<publish_subscribe::PortFactory<Svc, Progress, ()>, IpcError> {
-    message_service(node, fleet, &format!("robot/{robot}/progress"), 1, 16)
+    message_service(
+        node,
+        fleet,
+        &format!("robot/{robot}/progress"),
+        1,
+        16,
+        ROBOT_PORTS,
+    )
 }
 
 /// Opens robot `robot`'s pose telemetry service.
@@ -498,7 +518,7 @@ pub fn pose_service(
     fleet: &str,
     robot: &str,
 ) -> Result<publish_subscribe::PortFactory<Svc, PoseReport, ()>, IpcError> {
-    message_service(node, fleet, &format!("robot/{robot}/pose"), 0, 256)
+    message_service(node, fleet, &format!("robot/{robot}/pose"), 0, 256, ROBOT_PORTS)
 }
 
 /// A publisher of one message type with the fleet notifier beside it.
@@ -515,7 +535,7 @@ impl<T: Debug + ZeroCopySend + Copy + 'static> Sender<T> {
         what: &'static str,
     ) -> Result<Self, IpcError> {
         // A port's data segment is sparse: iceoryx2 sizes it for a sample
-        // in every place one can be (each of 24 subscribers' buffers), but
+        // in every place one can be (each subscriber's buffer), but
         // only samples in flight touch pages, well under SHM_SMALL for these
         // messages. Without that room the process would die of SIGBUS at
         // some later send instead of being told now.
