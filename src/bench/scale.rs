@@ -88,17 +88,9 @@ const GROUP_SIZE: usize = 3;
 /// Each robot's losses in `cells` (boundaries × robots): the stages before
 /// it is at its last cell of the plan for good.
 fn losses_of(cells: &[Vec<u32>]) -> Vec<u32> {
-    let Some(last) = cells.last() else {
-        return Vec::new();
-    };
-    (0..last.len())
-        .map(|r| {
-            cells
-                .iter()
-                .rposition(|b| b[r] != last[r])
-                .map_or(0, |k| k as u32 + 1)
-        })
-        .collect()
+    cells
+        .last()
+        .map_or_else(Vec::new, |goals| crate::solver::arrivals(cells, goals))
 }
 
 fn run_of(method: &str, t: Instant, losses: &[u32], dp_states: u64, table_bytes: u64) -> ScaleRun {
@@ -140,34 +132,32 @@ pub(crate) fn run(quick: bool) -> Result<ScaleResults, BenchError> {
         let (groups, coordinated) =
             build::groups::build_fleet(&scenario, options, Some(coordination), &Silent)
                 .map_err(|e| BenchError::input(&name, e))?;
-        let mut cells = vec![vec![0u32; n]];
-        let mut dp_states = 0u64;
-        let mut table_bytes = 0u64;
-        let mut levels = None;
-        for g in &groups.groups {
-            dp_states += g.built.space.states();
-            table_bytes += table::to_bytes(g.built.parts()).len() as u64;
+        // The warehouse is one component, cut into groups: one coordination.
+        let [c] = &coordinated[..] else {
+            return Err(BenchError::input(
+                &name,
+                "not one component of coordinated groups",
+            ));
+        };
+        if !groups.groups.is_empty() {
+            return Err(BenchError::input(
+                &name,
+                "robots outside the coordinated component",
+            ));
         }
-        for c in &coordinated {
-            let joint = c.joint_cells(n);
-            cells.resize(cells.len().max(joint.len()), vec![0; n]);
-            for (k, row) in cells.iter_mut().enumerate() {
-                let b = &joint[k.min(joint.len() - 1)];
-                for u in &c.units {
-                    for &r in &u.robots {
-                        row[r] = b[r];
-                    }
-                }
-            }
-            for m in &c.members {
-                dp_states += m.group.built.space.states();
-                table_bytes += table::to_bytes(m.group.built.parts()).len() as u64;
-            }
-            dp_states += c.level_states;
-            levels = Some(c.levels.len());
-        }
+        let cells = c.joint_cells(n);
+        let dp_states = c.level_states
+            + c.members
+                .iter()
+                .map(|m| m.group.built.space.states())
+                .sum::<u64>();
+        let table_bytes = c
+            .members
+            .iter()
+            .map(|m| table::to_bytes(m.group.built.parts()).len() as u64)
+            .sum();
         let mut coordinated_run = run_of("coordinated", t, &losses_of(&cells), dp_states, table_bytes);
-        coordinated_run.levels = levels;
+        coordinated_run.levels = Some(c.levels.len());
         runs.push(coordinated_run);
 
         // Prioritised planning, in scenario order.
@@ -178,11 +168,7 @@ pub(crate) fn run(quick: bool) -> Result<ScaleResults, BenchError> {
             return Err(BenchError::input(&name, "not a fixed-path scenario"));
         };
         let order: Vec<usize> = (0..n).collect();
-        let plans = crate::solver::prioritised::plan(cs, &order).map_err(|e| BenchError::input(&name, e))?;
-        let stages = plans.first().map_or(1, Vec::len);
-        let cells: Vec<Vec<u32>> = (0..stages)
-            .map(|k| plans.iter().map(|p| p[k]).collect())
-            .collect();
+        let cells = crate::solver::prioritised::plan(cs, &order).map_err(|e| BenchError::input(&name, e))?;
         runs.push(run_of("prioritised", t, &losses_of(&cells), 0, 0));
         let max_cells = cs.robots.iter().map(|r| r.last).max().unwrap_or(0);
         let lower_bound = cs.robots.iter().map(|r| r.last as u64).sum();

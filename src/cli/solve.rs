@@ -180,25 +180,23 @@ fn solve_table(
             from_cells
         );
     }
+    if json {
+        return print_json(&out);
+    }
     let stdout = std::io::stdout();
     let mut lock = stdout.lock();
-    if json {
-        serde_json::to_writer_pretty(&mut lock, &out)?;
-        writeln!(lock)?;
-    } else {
-        writeln!(
-            lock,
-            "{}: {} robots ({}), dt {} s, {}; {} minimal strategies from {:?}",
-            out.scenario,
-            out.robots.len(),
-            out.robots.join(", "),
-            out.dt,
-            out.collision_model,
-            out.strategies.len(),
-            out.from
-        )?;
-        list_strategies(&mut lock, "  ", &out.strategies, selected, &weights)?;
-    }
+    writeln!(
+        lock,
+        "{}: {} robots ({}), dt {} s, {}; {} minimal strategies from {:?}",
+        out.scenario,
+        out.robots.len(),
+        out.robots.join(", "),
+        out.dt,
+        out.collision_model,
+        out.strategies.len(),
+        out.from
+    )?;
+    list_strategies(&mut lock, "  ", &out.strategies, selected, &weights)?;
     Ok(0)
 }
 
@@ -399,13 +397,11 @@ fn solve_groups(
             start
         );
     }
+    if json {
+        return print_json(&out);
+    }
     let stdout = std::io::stdout();
     let mut lock = stdout.lock();
-    if json {
-        serde_json::to_writer_pretty(&mut lock, &out)?;
-        writeln!(lock)?;
-        return Ok(0);
-    }
     writeln!(
         lock,
         "{}: {} robots in {} {}groups, dt {} s, {}; from {:?}",
@@ -499,6 +495,7 @@ fn joint_plan(
     }
     for c in coordinated {
         let cells = c.joint_cells(n);
+        let mut goals = vec![0u32; n];
         for m in &c.members {
             let k = fleet
                 .groups()
@@ -507,14 +504,13 @@ fn joint_plan(
                 .context("a coordinated group is missing from the table set")?;
             let view = fleet.view(set.bytes(), k)?;
             for (i, &r) in m.group.robots.iter().enumerate() {
-                let goal = view.goal_cell(i);
+                goals[r] = view.goal_cell(i);
                 track[r] = cells.iter().map(|b| (b[r], view.pose(i, b[r]))).collect();
-                // Stages before it is at its goal for good.
-                losses[r] = cells
-                    .iter()
-                    .rposition(|b| b[r] != goal)
-                    .map_or(0, |k| k as u32 + 1);
             }
+        }
+        let arrived = crate::solver::arrivals(&cells, &goals);
+        for r in c.members.iter().flat_map(|m| &m.group.robots) {
+            losses[*r] = arrived[*r];
         }
     }
     let stages = track.iter().map(Vec::len).max().unwrap_or(1);
@@ -566,12 +562,8 @@ fn solve_prioritised(
     let mut order: Vec<usize> = (0..sc.robots.len()).collect();
     order.sort_by(|&a, &b| weights[b].total_cmp(&weights[a]).then(a.cmp(&b)));
     let names: Vec<String> = sc.robots.iter().map(|r| r.name.clone()).collect();
-    let plans = prioritised::plan(cs, &order)
+    let cells = prioritised::plan(cs, &order)
         .map_err(|e| anyhow::anyhow!("{}: robots: {}: {e}", input.display(), names[e.robot]))?;
-    let stages = plans.first().map_or(1, Vec::len);
-    let cells: Vec<Vec<u32>> = (0..stages)
-        .map(|k| plans.iter().map(|p| p[k]).collect())
-        .collect();
     let poses = cells
         .iter()
         .map(|c| {
@@ -581,16 +573,8 @@ fn solve_prioritised(
                 .collect()
         })
         .collect();
-    // Stages before each robot is at its goal for good.
-    let losses: Vec<u32> = plans
-        .iter()
-        .enumerate()
-        .map(|(r, p)| {
-            p.iter()
-                .rposition(|&c| c != cs.robots[r].last)
-                .map_or(0, |k| k as u32 + 1)
-        })
-        .collect();
+    let goals: Vec<u32> = cs.robots.iter().map(|r| r.last).collect();
+    let losses = crate::solver::arrivals(&cells, &goals);
     let out = SolveOutput {
         scenario: sc.name.clone(),
         robots: names.clone(),
@@ -604,13 +588,11 @@ fn solve_prioritised(
         coordinations: None,
         prioritised: Some(order.iter().map(|&r| names[r].clone()).collect()),
     };
+    if json {
+        return print_json(&out);
+    }
     let stdout = std::io::stdout();
     let mut lock = stdout.lock();
-    if json {
-        serde_json::to_writer_pretty(&mut lock, &out)?;
-        writeln!(lock)?;
-        return Ok(0);
-    }
     let s = &out.strategies[0];
     writeln!(
         lock,
@@ -622,5 +604,13 @@ fn solve_prioritised(
         s.losses.iter().map(|&l| l as u64).sum::<u64>(),
         s.cells.len().saturating_sub(1)
     )?;
+    Ok(0)
+}
+
+/// Prints `out` as pretty JSON and a newline on stdout; exit code 0.
+fn print_json(out: &SolveOutput) -> Result<i32> {
+    let mut lock = std::io::stdout().lock();
+    serde_json::to_writer_pretty(&mut lock, out)?;
+    writeln!(lock)?;
     Ok(0)
 }

@@ -15,6 +15,22 @@ pub mod navigation;
 pub mod prioritised;
 pub mod roadmap;
 
+/// Each robot's loss in a joint plan under the arrival convention: per
+/// robot, the stages before it is at its goal (`goals[r]`) for good.
+/// `cells` holds every stage boundary, one cell per robot.
+pub fn arrivals(cells: &[Vec<u32>], goals: &[u32]) -> Vec<u32> {
+    goals
+        .iter()
+        .enumerate()
+        .map(|(r, &goal)| {
+            cells
+                .iter()
+                .rposition(|b| b[r] != goal)
+                .map_or(0, |k| k as u32 + 1)
+        })
+        .collect()
+}
+
 /// `next` value of an entry that has no continuation (the goal's halt-all entry).
 pub(crate) const NO_NEXT: u16 = u16::MAX;
 

@@ -25,8 +25,8 @@ pub struct Unplanned {
 }
 
 /// Plans the robots of `cs` in `order` (robot indices, each once); returns
-/// each robot's cell at every stage boundary (indexed by robot), all padded
-/// to the same length with the goal cell.
+/// the joint plan: at every stage boundary, each robot's cell (a robot
+/// whose plan ends first holds its goal).
 pub fn plan(cs: &CSpace, order: &[usize]) -> Result<Vec<Vec<u32>>, Unplanned> {
     let n = cs.robots.len();
     let mut plans: Vec<Option<Vec<u32>>> = vec![None; n];
@@ -101,12 +101,13 @@ pub fn plan(cs: &CSpace, order: &[usize]) -> Result<Vec<Vec<u32>>, Unplanned> {
     }
     let plans: Vec<Vec<u32>> = plans.into_iter().map(|p| p.unwrap_or_default()).collect();
     let stages = plans.iter().map(Vec::len).max().unwrap_or(1);
-    Ok(plans
-        .into_iter()
-        .enumerate()
-        .map(|(r, mut p)| {
-            p.resize(stages, cs.robots[r].last);
-            p
+    Ok((0..stages)
+        .map(|k| {
+            plans
+                .iter()
+                .enumerate()
+                .map(|(r, p)| p.get(k).copied().unwrap_or(cs.robots[r].last))
+                .collect()
         })
         .collect())
 }
