@@ -164,6 +164,7 @@ impl Built {
             poses,
             roadmaps,
             goal_sets,
+            units: None,
         }
     }
 
@@ -296,6 +297,28 @@ pub(crate) fn solve_in(
         Space::Roadmaps(rs) => rs.stats,
     };
     let meta = TableMeta {
+        states,
+        valid_states: solution.valid_states(),
+        entries: solution.entries(),
+        max_entries: solution.max_entries(),
+        collision_checks: stats.collision_checks,
+        build_seconds: (t2 - t0).as_secs_f64(),
+        ..table_meta(scenario, problem, &cells)
+    };
+    Ok(Built {
+        space,
+        solution,
+        meta,
+        cspace_seconds: (t1 - t0).as_secs_f64(),
+        solve_seconds: (t2 - t1).as_secs_f64(),
+    })
+}
+
+/// The self-description of a table of `scenario`'s robots, robot i with
+/// `cells[i]` cells; its counts are left 0 (the writer fills in states and
+/// entries from the arrays it writes).
+pub(crate) fn table_meta(scenario: &Scenario, problem: ProblemKind, cells: &[u32]) -> TableMeta {
+    TableMeta {
         scenario: scenario.name.clone(),
         scenario_hash: scenario.hash,
         problem,
@@ -309,7 +332,7 @@ pub(crate) fn solve_in(
         robots: scenario
             .robots
             .iter()
-            .zip(&cells)
+            .zip(cells)
             .map(|(r, c)| RobotMeta {
                 name: r.name.clone(),
                 cells: *c,
@@ -329,29 +352,22 @@ pub(crate) fn solve_in(
             Some(w) => w.iter().map(|x| *x as f64).collect(),
             None => scenario.weights.clone(),
         },
-        states,
-        valid_states: solution.valid_states(),
-        entries: solution.entries(),
-        max_entries: solution.max_entries(),
-        collision_checks: stats.collision_checks,
-        build_seconds: (t2 - t0).as_secs_f64(),
+        states: 0,
+        valid_states: 0,
+        entries: 0,
+        max_entries: 0,
+        collision_checks: 0,
+        build_seconds: 0.0,
         built_by: format!("paracord {}", env!("CARGO_PKG_VERSION")),
         sections: Vec::new(),
-    };
-    Ok(Built {
-        space,
-        solution,
-        meta,
-        cspace_seconds: (t1 - t0).as_secs_f64(),
-        solve_seconds: (t2 - t1).as_secs_f64(),
-    })
+    }
 }
 
 // The solvers and the table agree on the goal's "no continuation" marker.
 const _: () = assert!(solver::NO_NEXT == crate::table::NO_NEXT);
 
 /// A solution's arrays as the table writer takes them.
-fn table_arrays(s: &Solution) -> TableArrays<'_> {
+pub(crate) fn table_arrays(s: &Solution) -> TableArrays<'_> {
     TableArrays {
         robots: s.robots,
         offsets: &s.offsets,

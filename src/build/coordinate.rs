@@ -28,6 +28,7 @@ use crate::model::pareto::weighted;
 use crate::model::scenario::{Scenario, MAX_STATES, MAX_TABLE_ROBOTS};
 use crate::progress::Progress;
 use crate::solver::{fixed_path, Solution, SolveError, NO_NEXT};
+use crate::table::{ProblemKind, TableBody, TableMeta, TableParts, UnitPlan};
 
 /// Most robots in one coordinated group (`--group-size`).
 pub const MAX_GROUP_SIZE: usize = 4;
@@ -67,6 +68,13 @@ pub struct Unit {
 /// A component solved as coordinated groups.
 #[derive(Debug)]
 pub struct Coordinated {
+    /// The component's robots (scenario indices, ascending).
+    pub robots: Vec<usize>,
+    /// Per robot of the component: its cells along its path, and the pose
+    /// `[x, y, theta]` of each.
+    pub poses: Vec<Vec<[f64; 3]>>,
+    /// Pairwise collision checks the whole fleet's build made.
+    pub collision_checks: u64,
     /// The groups, ordered by their first robot.
     pub members: Vec<Member>,
     /// The super-robots at each level, from the groups up (level 0 is the
@@ -83,9 +91,46 @@ pub struct Coordinated {
     pub selected: usize,
     /// Joint states of every coordination solved, at every level.
     pub level_states: u64,
+    /// The last level's coordination: every minimal strategy of the
+    /// super-robots from every joint state of their plans.
+    pub solution: Solution,
+    /// Seconds the whole coordination took (the groups' and every level's DP).
+    pub seconds: f64,
 }
 
 impl Coordinated {
+    /// The component's coordinated table (docs/design.md, "Coordinated
+    /// groups"): its robots, with their cells and poses along their paths,
+    /// and the last level's strategies over the super-robots, whose plans
+    /// are its "units" section. Weights choose among those strategies while
+    /// the robots run; each group's strategy and every lower level's
+    /// schedule were chosen at build time.
+    pub fn table_parts<'a>(&'a self, scenario: &Scenario) -> TableParts<'a> {
+        let sub = scenario.subset(&self.robots);
+        let cells: Vec<u32> = self.poses.iter().map(|p| p.len() as u32).collect();
+        let local = |r: usize| self.robots.binary_search(&r).map_or(0, |i| i as u32);
+        TableParts {
+            meta: TableMeta {
+                collision_checks: self.collision_checks,
+                build_seconds: self.seconds,
+                ..crate::build::table_meta(&sub, ProblemKind::FixedPaths, &cells)
+            },
+            arrays: TableBody::Strategies(crate::build::table_arrays(&self.solution)),
+            poses: self.poses.clone(),
+            roadmaps: None,
+            goal_sets: None,
+            units: Some(
+                self.units
+                    .iter()
+                    .map(|u| UnitPlan {
+                        robots: u.robots.iter().map(|&r| local(r)).collect(),
+                        plan: u.plan.clone(),
+                    })
+                    .collect(),
+            ),
+        }
+    }
+
     /// The selected joint plan: at every stage boundary, each robot's cell,
     /// for the robots of every group (indexed by scenario robot; robots of
     /// other components are left 0).
@@ -300,6 +345,7 @@ pub fn coordinate(
             .map(|&r| scenario.robots[r].name.clone())
             .collect::<Vec<_>>()
     };
+    let t0 = std::time::Instant::now();
     let Space::FixedPaths(cs) = space else {
         return Err(SolveError::CannotCoordinate {
             robots: names(component),
@@ -317,13 +363,13 @@ pub fn coordinate(
                 states,
             });
         }
-        let t0 = std::time::Instant::now();
+        let t1 = std::time::Instant::now();
         let built = solve_in(
             &scenario.subset(&robots),
             space.restrict(&robots),
             options,
             progress,
-            t0,
+            t1,
         )?;
         let sol = strategies(&built)?;
         let w: Vec<f64> = robots.iter().map(|&r| weights[r]).collect();
@@ -404,13 +450,22 @@ pub fn coordinate(
         .collect();
     let unit_weights: Vec<f64> = units.iter().map(unit_weight).collect();
     let selected = select(&sol, &unit_weights).map_or(0, |e| e - start.start);
+    let robots = sorted(component);
     Ok(Coordinated {
+        poses: robots
+            .iter()
+            .map(|&r| cs.robots[r].poses.iter().map(|p| p.to_array()).collect())
+            .collect(),
+        collision_checks: cs.stats.collision_checks,
+        robots,
         members,
         levels,
         units,
         schedules,
         selected,
         level_states,
+        solution: sol,
+        seconds: t0.elapsed().as_secs_f64(),
     })
 }
 

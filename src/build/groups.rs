@@ -220,6 +220,28 @@ pub fn table_set<'a>(scenario: &Scenario, groups: impl IntoIterator<Item = &'a G
     crate::table::set_to_bytes(&scenario.name, scenario.hash, &names, &tables)
 }
 
+/// The tables of a fleet built by [`build_fleet`]: one per independent
+/// group and one coordinated table per coordinated component, as a table
+/// set ordered by first robot; a fleet that is one of them gets that table
+/// alone.
+pub fn fleet_tables(scenario: &Scenario, groups: &[Group], coordinated: &[Coordinated]) -> Vec<u8> {
+    let mut tables: Vec<(Vec<usize>, Vec<u8>)> = groups
+        .iter()
+        .map(|g| (g.robots.clone(), crate::table::to_bytes(g.built.parts())))
+        .chain(
+            coordinated
+                .iter()
+                .map(|c| (c.robots.clone(), crate::table::to_bytes(c.table_parts(scenario)))),
+        )
+        .collect();
+    tables.sort_by_key(|t| t.0[0]);
+    if tables.len() == 1 {
+        return tables.remove(0).1;
+    }
+    let names: Vec<String> = scenario.robots.iter().map(|r| r.name.clone()).collect();
+    crate::table::set_to_bytes(&scenario.name, scenario.hash, &names, &tables)
+}
+
 /// Refuses a group (the whole fleet when `whole`) with more robots or joint
 /// states than one table holds; the whole fleet is judged by its joint
 /// states first, a group of several by its robots first.

@@ -8,9 +8,10 @@ use anyhow::{bail, Context, Result};
 use serde::Serialize;
 
 use super::{progress_for, weights_flag};
+use crate::build::coordinate::{Coordinated, MAX_GROUP_SIZE};
+use crate::build::groups::Coordination;
 use crate::build::{self, BuildOptions, Built};
 use crate::model::scenario::{self, Scenario};
-use crate::solver::SolveError;
 use crate::table;
 
 fn build_scenario(scenario: &Scenario, threads: usize, quiet: bool) -> Result<Built> {
@@ -56,6 +57,13 @@ struct BuildSummary<'a> {
 #[derive(Serialize)]
 struct GroupTable {
     robots: Vec<String>,
+    /// An independent group solved exactly (else a component of robots
+    /// that meet, cut into coordinated groups).
+    exact: bool,
+    /// For a coordinated component: its super-robots at each level, by
+    /// their robots' names (level 0: the groups solved exactly).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    levels: Option<Vec<Vec<Vec<String>>>>,
     states: u64,
     valid_states: u64,
     entries: u64,
@@ -71,7 +79,13 @@ pub(super) fn cmd_build(
     json: bool,
     weights: Option<&str>,
     joint: bool,
+    group_size: Option<usize>,
 ) -> Result<i32> {
+    if let Some(g) = group_size {
+        if !(1..=MAX_GROUP_SIZE).contains(&g) {
+            bail!("--group-size {g}: must be 1 to {MAX_GROUP_SIZE}");
+        }
+    }
     let mut scenario = scenario::load(scenario_file)?;
     if let Some(text) = weights {
         let w = weights_flag(text, scenario.robots.len())?;
@@ -102,24 +116,23 @@ pub(super) fn cmd_build(
     // group build's is kept rather than built again.
     let built = if !joint && scenario.objective.is_none() {
         let progress = progress_for(json);
-        let mut groups = build::groups::build_groups(&scenario, BuildOptions { threads }, progress.as_ref())
-            .map_err(|e| {
-                // Robots that meet but that one table cannot hold: `solve`
-                // can answer as coordinated groups; no table holds them yet.
-                let large = matches!(
-                    e,
-                    SolveError::TooManyStates { .. } | SolveError::GroupTooLarge { .. } | SolveError::GroupTooManyRobots { .. }
-                );
-                let hint = if large && !scenario.is_roadmap() {
-                    "; `paracord solve` answers such robots as coordinated groups (docs/reference.md, \"Coordinated groups\"), but no table holds coordinated groups yet"
-                } else {
-                    ""
-                };
-                anyhow::anyhow!("{}: {e}{hint}", scenario_file.display())
-            })?;
+        // Robots that meet but that one table cannot hold (or more than
+        // --group-size of them) are cut into coordinated groups.
+        let weights = scenario.weights.clone();
+        let coordination = Coordination {
+            group_size,
+            weights: &weights,
+        };
+        let (mut groups, coordinated) = build::groups::build_fleet(
+            &scenario,
+            BuildOptions { threads },
+            Some(coordination),
+            progress.as_ref(),
+        )
+        .map_err(|e| anyhow::anyhow!("{}: {e}", scenario_file.display()))?;
         drop(progress);
-        if groups.groups.len() > 1 {
-            return write_set(&scenario, &groups, output, json);
+        if groups.groups.len() > 1 || !coordinated.is_empty() {
+            return write_fleet(&scenario, &groups, &coordinated, output, json);
         }
         groups.groups.remove(0).built
     } else {
@@ -188,45 +201,62 @@ pub(super) fn cmd_build(
     Ok(0)
 }
 
-/// Writes the table set of a fleet built group by group and says what it holds.
-fn write_set(scenario: &Scenario, groups: &build::groups::Groups, output: &Path, json: bool) -> Result<i32> {
+/// Writes the tables of a fleet built group by group (a table set, or one
+/// coordinated table when the fleet is one coordinated component) and says
+/// what they hold.
+fn write_fleet(
+    scenario: &Scenario,
+    groups: &build::groups::Groups,
+    coordinated: &[Coordinated],
+    output: &Path,
+    json: bool,
+) -> Result<i32> {
     let t = std::time::Instant::now();
-    let set = build::groups::table_set(scenario, &groups.groups);
-    table::write_bytes_file(output, &set)
+    let bytes = build::groups::fleet_tables(scenario, &groups.groups, coordinated);
+    table::write_bytes_file(output, &bytes)
         .with_context(|| format!("{}: cannot write the table set", output.display()))?;
     let write_seconds = t.elapsed().as_secs_f64();
-    let names = |g: &build::groups::Group| -> Vec<String> {
-        g.robots
-            .iter()
-            .map(|&r| scenario.robots[r].name.clone())
-            .collect()
-    };
-    let layout = table::FleetLayout::parse(&set).context("the table set just built does not parse")?;
-    let group_tables: Vec<GroupTable> = groups
-        .groups
-        .iter()
-        .zip(layout.groups())
-        .map(|(g, written)| {
-            let sol = &g.built.solution;
-            GroupTable {
-                robots: names(g),
-                states: g.built.meta.states,
-                valid_states: sol.valid_states(),
-                entries: sol.entries(),
-                bytes: written.range.len() as u64,
-                dp_seconds: g.built.solve_seconds,
-                start_strategies: sol.strategies_at(g.built.start_state() as usize),
-            }
-        })
-        .collect();
+    let layout = table::FleetLayout::parse(&bytes).context("the tables just built do not parse")?;
+    let mut group_tables = Vec::new();
     let mut cells = vec![0; scenario.robots.len()];
-    for g in &groups.groups {
-        for (local, &r) in g.robots.iter().enumerate() {
-            cells[r] = g.built.solution.cells()[local];
+    let mut max_entries = 0;
+    for (k, written) in layout.groups().iter().enumerate() {
+        let view = layout.view(&bytes, k)?;
+        let meta = view.meta();
+        for (local, &r) in written.robots.iter().enumerate() {
+            cells[r] = meta.robots[local].cells;
         }
+        max_entries = max_entries.max(meta.max_entries);
+        let coordination = coordinated.iter().find(|c| c.robots == written.robots);
+        let names = |robots: &[usize]| -> Vec<String> {
+            robots.iter().map(|&r| scenario.robots[r].name.clone()).collect()
+        };
+        group_tables.push(GroupTable {
+            robots: names(&written.robots),
+            exact: coordination.is_none(),
+            levels: coordination.map(|c| {
+                c.levels
+                    .iter()
+                    .map(|level| level.iter().map(|u| names(u)).collect())
+                    .collect()
+            }),
+            states: meta.states,
+            valid_states: meta.valid_states,
+            entries: meta.entries,
+            bytes: written.range.len() as u64,
+            dp_seconds: match coordination {
+                Some(c) => c.seconds,
+                None => groups
+                    .groups
+                    .iter()
+                    .find(|g| g.robots == written.robots)
+                    .map_or(0.0, |g| g.built.solve_seconds),
+            },
+            start_strategies: view.entry_count(view.start_state())?,
+        });
     }
     let states: u64 = group_tables.iter().map(|g| g.states).sum();
-    let bytes = set.len() as u64;
+    let total = bytes.len() as u64;
     let summary = BuildSummary {
         scenario: &scenario.name,
         table: output.display().to_string(),
@@ -235,14 +265,9 @@ fn write_set(scenario: &Scenario, groups: &build::groups::Groups, output: &Path,
         states,
         valid_states: group_tables.iter().map(|g| g.valid_states).sum(),
         entries: group_tables.iter().map(|g| g.entries).sum(),
-        max_entries_per_state: groups
-            .groups
-            .iter()
-            .map(|g| g.built.solution.max_entries())
-            .max()
-            .unwrap_or(0),
-        bytes,
-        bytes_per_state: bytes as f64 / states as f64,
+        max_entries_per_state: max_entries,
+        bytes: total,
+        bytes_per_state: total as f64 / states as f64,
         collision_checks: groups.cspace_stats.collision_checks,
         distance_queries: groups.cspace_stats.geometry.distance_queries,
         cspace_seconds: groups.cspace_seconds,
@@ -252,7 +277,7 @@ fn write_set(scenario: &Scenario, groups: &build::groups::Groups, output: &Path,
             .iter()
             .fold(1u64, |p, g| p.saturating_mul(g.start_strategies)),
         groups: Some(group_tables.iter().map(|g| g.robots.clone()).collect()),
-        table_set: true,
+        table_set: layout.is_set(),
         group_tables: Some(group_tables),
     };
     if json {
@@ -260,10 +285,18 @@ fn write_set(scenario: &Scenario, groups: &build::groups::Groups, output: &Path,
         return Ok(0);
     }
     let tables = summary.group_tables.as_deref().unwrap_or_default();
+    let coordinated_count = tables.iter().filter(|g| !g.exact).count();
+    let what = match (summary.table_set, coordinated_count) {
+        (true, 0) => format!("a table set of {} independent groups", tables.len()),
+        (true, c) => format!(
+            "a table set of {} independent groups ({c} of them coordinated)",
+            tables.len()
+        ),
+        (false, _) => "one coordinated table".to_string(),
+    };
     println!(
-        "{}: a table set of {} independent groups, {} robots, cells {:?}, {} joint states in all ({} valid), {} entries, {} bytes ({:.1} per state)",
+        "{}: {what}, {} robots, cells {:?}, {} joint states in all ({} valid), {} entries, {} bytes ({:.1} per state)",
         summary.table,
-        tables.len(),
         summary.robots.len(),
         summary.cells,
         summary.states,
@@ -282,8 +315,20 @@ fn write_set(scenario: &Scenario, groups: &build::groups::Groups, output: &Path,
         summary.start_strategies
     );
     for g in tables {
+        let how = match &g.levels {
+            None => String::new(),
+            Some(levels) => format!(
+                " (coordinated: groups {}; the table's strategies are over its {} super-robots, each group's plan fixed at build time)",
+                levels[0]
+                    .iter()
+                    .map(|u| u.join("+"))
+                    .collect::<Vec<_>>()
+                    .join(", "),
+                levels.last().map_or(0, |l| l.len())
+            ),
+        };
         println!(
-            "  group {}: {} joint states ({} valid), {} entries, {} bytes, DP {:.3} s; {} minimal strategies from the start",
+            "  group {}: {} joint states ({} valid), {} entries, {} bytes, DP {:.3} s; {} minimal strategies from the start{how}",
             g.robots.join(", "),
             g.states,
             g.valid_states,

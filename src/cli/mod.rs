@@ -92,8 +92,13 @@ pub(crate) enum Command {
         /// For a fleet of several independent groups: write one table for
         /// the whole fleet (the product of the groups' strategies) instead
         /// of a table set with one table per group.
-        #[arg(long)]
+        #[arg(long, conflicts_with = "group_size")]
         joint: bool,
+        /// Cut every component of more robots than G into coordinated groups
+        /// of at most G (1 to 4; fixed paths), one coordinated table each.
+        /// Default: only a component one table cannot hold, into groups of 3.
+        #[arg(long, value_name = "G")]
+        group_size: Option<usize>,
     },
     /// Print the minimal strategies from the start (or another) joint state.
     Solve {
@@ -264,6 +269,11 @@ pub(crate) enum Command {
         /// DDS domain for --ros (default: 100 + the process id mod 100, so demos do not meet).
         #[arg(long, requires = "ros")]
         ros_domain: Option<u16>,
+        /// Cut every component of more robots than G into coordinated groups
+        /// (as `build --group-size`; 1 to 4). Default: only a component one
+        /// table cannot hold, into groups of 3.
+        #[arg(long, value_name = "G")]
+        group_size: Option<usize>,
     },
     /// Fault-injected fleet runs in virtual time through the real state machines.
     Soak {
@@ -369,7 +379,16 @@ pub(crate) fn run(cli: Cli) -> Result<i32> {
             json,
             weights,
             joint,
-        } => build::cmd_build(&scenario, &output, threads, json, weights.as_deref(), joint),
+            group_size,
+        } => build::cmd_build(
+            &scenario,
+            &output,
+            threads,
+            json,
+            weights.as_deref(),
+            joint,
+            group_size,
+        ),
         Command::Solve {
             input,
             json,
@@ -533,7 +552,16 @@ pub(crate) fn run(cli: Cli) -> Result<i32> {
             trace,
             ros,
             ros_domain,
+            group_size,
         } => {
+            if let Some(g) = group_size {
+                if !(1..=crate::build::coordinate::MAX_GROUP_SIZE).contains(&g) {
+                    bail!(
+                        "--group-size {g}: must be 1 to {}",
+                        crate::build::coordinate::MAX_GROUP_SIZE
+                    );
+                }
+            }
             if ros_domain.is_some_and(|d| d > 232) {
                 bail!(
                     "--ros-domain: a DDS domain is 0..=232, got {}",
@@ -563,6 +591,7 @@ pub(crate) fn run(cli: Cli) -> Result<i32> {
                 verbose: !json,
                 trace,
                 ros_domain,
+                group_size,
             })?;
             if json {
                 println!("{}", serde_json::to_string_pretty(&report)?);

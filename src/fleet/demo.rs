@@ -40,6 +40,10 @@ pub struct DemoOptions {
     /// `ros-tracker` and its robot a `ros-sim`, talking over DDS on loopback
     /// in this domain (the binary must be built with `--features ros2`).
     pub ros_domain: Option<u16>,
+    /// Cut every component of more robots than this into coordinated
+    /// groups (`build --group-size`); `None`: only a component one table
+    /// cannot hold, into groups of 3.
+    pub group_size: Option<usize>,
 }
 
 /// Why a demo could not run.
@@ -278,20 +282,24 @@ pub fn run(opts: &DemoOptions) -> Result<RunReport, DemoError> {
     // A fleet of independent groups runs on a table set: each robot's
     // executor decides from its own group's table, and a group's robots wait
     // only for each other at stage boundaries.
-    let groups = build::groups::build_groups(&scenario, BuildOptions::default(), &Silent)
-        .map_err(|error| DemoError::Solve {
-            file: label.clone(),
-            error,
-        })?
-        .groups;
+    // Robots that meet but that one table cannot hold (or more than
+    // --group-size of them) run on a coordinated table, as `build` writes it.
+    let coordination = build::groups::Coordination {
+        group_size: opts.group_size,
+        weights: &scenario.weights,
+    };
+    let (groups, coordinated) =
+        build::groups::build_fleet(&scenario, BuildOptions::default(), Some(coordination), &Silent).map_err(
+            |error| DemoError::Solve {
+                file: label.clone(),
+                error,
+            },
+        )?;
     // Serialised once: the same bytes go to the file the publisher loads and
     // to the views the planned losses are read from.
-    let bytes = match groups.as_slice() {
-        [one] => table::to_bytes(one.built.parts()),
-        _ => build::groups::table_set(&scenario, &groups),
-    };
+    let bytes = build::groups::fleet_tables(&scenario, &groups.groups, &coordinated);
     std::fs::write(&table_path, &bytes).map_err(io(format!("writing {}", table_path.display())))?;
-    drop(groups);
+    drop((groups, coordinated));
     let fleet_layout = table::FleetLayout::parse(&bytes)?;
     let n = names.len();
     let (mut planned, mut goal, mut goal_sets) = (vec![0u32; n], vec![0u32; n], vec![Vec::new(); n]);

@@ -34,11 +34,12 @@ use iceoryx2::service::port_factory::{event, publish_subscribe};
 /// The iceoryx2 service flavour used by every paracord process.
 pub type Svc = ipc::Service;
 
-/// Most robots one table decides for (the executor's fixed-size arrays hold one entry per robot).
-pub(crate) const MAX_FLEET_ROBOTS: usize = crate::model::scenario::MAX_TABLE_ROBOTS;
+/// Most robots one table decides for (the executor's fixed-size arrays
+/// hold one entry per robot): an exact table holds at most
+/// `MAX_TABLE_ROBOTS`, a coordinated one a whole component of the fleet.
+pub(crate) const MAX_FLEET_ROBOTS: usize = crate::model::scenario::MAX_ROBOTS;
 
-/// Most weights a control message carries: one per robot of the largest
-/// fleet (a table set spans groups of up to [`MAX_FLEET_ROBOTS`] each).
+/// Most weights a control message carries: one per robot of the largest fleet.
 pub(crate) const MAX_WEIGHTS: usize = crate::model::scenario::MAX_ROBOTS;
 
 /// A new table version was published.
@@ -417,9 +418,9 @@ fn service_name(fleet: &str, rest: &str) -> Result<ServiceName, IpcError> {
 pub(crate) const FLEET_PORTS: usize = 2 * MAX_WEIGHTS + 16;
 
 /// Subscribers of one robot's services (command, progress, pose): the
-/// executors of its group ([`MAX_FLEET_ROBOTS`] at most), its tracker, and
-/// monitors.
-const ROBOT_PORTS: usize = 24;
+/// executors of its group ([`MAX_FLEET_ROBOTS`] at most: a coordinated
+/// table's whole component), its tracker, and monitors.
+const ROBOT_PORTS: usize = MAX_FLEET_ROBOTS + 8;
 
 /// The fleet's wake-up service.
 pub(crate) fn events(node: &Node<Svc>, fleet: &str) -> Result<event::PortFactory<Svc>, IpcError> {

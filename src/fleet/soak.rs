@@ -947,11 +947,9 @@ fn check_commands(view: &TableView<'_>, stage_cmds: &BTreeMap<u64, Vec<Option<Co
             view.entry_index(state, e).is_ok_and(|g| {
                 cmds.iter().enumerate().all(|(i, c)| match c {
                     None => true,
-                    Some(c) => view
-                        .step_target(i, view.cell_of(state, i), view.action(g, i))
-                        .is_ok_and(|to| {
-                            to == c.target_cell && (to != c.from_cell) == (c.kind == command_kind::MOVE)
-                        }),
+                    Some(c) => view.robot_step(state, g, i).is_ok_and(|(_, to)| {
+                        to == c.target_cell && (to != c.from_cell) == (c.kind == command_kind::MOVE)
+                    }),
                 })
             })
         });

@@ -84,16 +84,16 @@ pub fn decide(
         return Ok(None);
     };
     let g = view.entry_index(state, entry)?;
-    let action = view.action(g, me);
-    let target = view
-        .step_target(me, cell, action)
+    let (moves, target) = view
+        .robot_step(state, g, me)
         .map_err(|e| TableLookupError::Corrupt {
             state,
             what: format!("entry {entry} {e}"),
         })?;
+    debug_assert_eq!(cell, view.cell_of(state, me), "the state holds the robot's cell");
     Ok(Some(Decision {
         entry,
-        moves: action != 0,
+        moves,
         target,
         pose: view.pose(me, target),
     }))

@@ -75,6 +75,23 @@ pub struct Section {
     pub len: u64,
 }
 
+/// One super-robot of a *coordinated* table (docs/design.md, "Coordinated
+/// groups"): robots that run one fixed plan together, halting together. A
+/// coordinated table's "units" section holds one per super-robot (bincode
+/// of a list of these); its entries' losses and action bytes are per
+/// super-robot (1 = run the next stage of its plan), its joint states the
+/// product of the plans' stage boundaries.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct UnitPlan {
+    /// Its robots, as indices into the table's robots, in the order of the
+    /// plan's columns.
+    pub robots: Vec<u32>,
+    /// Its robots' cells at every stage boundary of its plan: first every
+    /// robot at cell 0, last every robot at its goal; from one boundary to
+    /// the next each robot stays or advances one cell, and some robot advances.
+    pub plan: Vec<Vec<u32>>,
+}
+
 /// The self-description of a table.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct TableMeta {

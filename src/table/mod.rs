@@ -20,7 +20,19 @@
 //!       "roadmap"  (roadmap tables only) bincode of one
 //!                  [`RoadmapGeometry`] per robot: its cell graph, start and goal
 //!       "goal_sets" (free motion, optional) bincode of each robot's sorted goal set
+//!       "units"    (coordinated tables only) bincode of one [`UnitPlan`] per
+//!                  super-robot: its robots and its plan's cells at every boundary
 //! ```
+//!
+//! A *coordinated* table (a component of robots cut into groups, each
+//! group's selected strategy run as one super-robot's plan) lists the
+//! component's robots (up to 64) and poses as any fixed-path table, but its
+//! entry sections are over the super-robots (at most 8): N in "losses" and
+//! "actions" is their count, action 1 runs the next stage of the
+//! super-robot's plan, and a joint state is the stage boundary each plan
+//! stands at (index lexicographic over the super-robots). Its view maps
+//! robots' cells to that state and back through the plans, so every lookup
+//! answers per robot as in any table; loss vectors per robot are walked out.
 //!
 //! A *navigation-function* table (roadmap and free-motion problems only)
 //! replaces the four entry sections by three:
@@ -68,7 +80,7 @@ pub const NO_NEXT: u16 = u16::MAX;
 
 /// A navigation-function table's cost at a joint state with no strategy.
 pub const NAV_UNREACHABLE: u32 = u32::MAX;
-pub use meta::{ProblemKind, RobotMeta, Section, ShapeMeta, ShapeMetaError, TableMeta};
+pub use meta::{ProblemKind, RobotMeta, Section, ShapeMeta, ShapeMetaError, TableMeta, UnitPlan};
 pub use set::{set_to_bytes, FleetBuf, FleetLayout, GroupLayout, SetGroup, SetMeta};
 pub use view::{
     BadAction, TableBuf, TableFileError, TableLayout, TableLoadError, TableLookupError, TableView,

@@ -9,7 +9,6 @@
 //! entry, so an executor that restarts mid-run agrees with the others. Every executor applies the same rule to
 //! the same table, so all agree without talking.
 
-use crate::model::pareto::weighted;
 use crate::table::{TableLookupError, TableView};
 
 /// Why weights were rejected.
@@ -80,7 +79,7 @@ pub fn select(view: &TableView<'_>, state: u64, weights: &[f64]) -> Result<Optio
     }
     let mut best: Option<(f64, u64)> = None;
     for g in range.clone() {
-        let sum = weighted((0..view.robots()).map(|i| view.loss(g, i)), weights);
+        let sum = view.weighted_loss(g, weights);
         if best.is_none_or(|(b, _)| sum < b - 1e-9 * b.abs().max(1.0)) {
             best = Some((sum, g - range.start));
         }

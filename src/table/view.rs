@@ -6,7 +6,7 @@ use std::ops::Range;
 use std::path::Path as FsPath;
 
 use super::header::{decode_meta, frame, u16_at, u32_at, u64_at, MAGIC, MAX_META};
-use super::meta::{ProblemKind, TableMeta};
+use super::meta::{ProblemKind, TableMeta, UnitPlan};
 use super::NAV_UNREACHABLE;
 use crate::model::cells::RoadmapGeometry;
 
@@ -125,6 +125,15 @@ pub enum TableLookupError {
         /// Entries present.
         count: u64,
     },
+    /// Robots of one coordinated group stand where their group's plan
+    /// never has them.
+    #[error("robots {robots} run one plan as a coordinated group, and cells {cells:?} are at no stage boundary of it")]
+    OffPlan {
+        /// The group's robots, by name.
+        robots: String,
+        /// Their cells, in that order.
+        cells: Vec<u32>,
+    },
     /// The table's indices do not hold together.
     #[error("corrupted table at state {state}: {what}")]
     Corrupt {
@@ -143,6 +152,15 @@ pub enum BadAction {
     PastGoal {
         /// Robot index.
         robot: usize,
+    },
+    /// A super-robot of a coordinated table has only action 1 (run the
+    /// next stage of its plan), and not past the plan's end.
+    #[error("has action {action} for super-robot {unit}, past its plan or not 1")]
+    PastPlan {
+        /// Super-robot index.
+        unit: usize,
+        /// The action byte.
+        action: u8,
     },
     /// A fixed-path robot has only action 1 (advance).
     #[error("has action {action} for robot {robot} on a fixed path")]
@@ -188,8 +206,123 @@ pub struct TableLayout {
     goal_sets: Option<Vec<Vec<u32>>>,
     /// For navigation-function tables: where costs and joint actions lie.
     nav: Option<NavLayout>,
+    /// For coordinated tables: the super-robots the entry sections are over.
+    units: Option<Units>,
     start: u64,
     goal: u64,
+}
+
+/// A coordinated table's super-robots, decoded and checked once.
+#[derive(Clone, Debug)]
+struct Units {
+    plans: Vec<UnitPlan>,
+    /// Per robot of the table: its super-robot and its column in that plan.
+    of_robot: Vec<(usize, usize)>,
+    /// Per super-robot, at every boundary of its plan: the sum of its
+    /// robots' cells (strictly increasing, as some robot advances every
+    /// stage), to find a boundary from cells by binary search.
+    sums: Vec<Vec<u64>>,
+}
+
+impl Units {
+    /// Reads and checks the "units" section `s` of a fixed-path table's body.
+    fn read(meta: &TableMeta, body: &[u8], s: &super::meta::Section) -> Result<Units, TableLoadError> {
+        let bad = |s: String| Err(TableLoadError::Inconsistent(s));
+        if meta.problem != ProblemKind::FixedPaths {
+            return bad("a \"units\" section in a table that is not on fixed paths".into());
+        }
+        let range = s
+            .offset
+            .checked_add(s.len)
+            .filter(|e| *e <= body.len() as u64)
+            .map(|e| s.offset as usize..e as usize)
+            .ok_or_else(|| TableLoadError::Inconsistent("the \"units\" section runs past the body".into()))?;
+        if s.len > MAX_META {
+            return bad(format!(
+                "the \"units\" section holds {} bytes, more than the {MAX_META} a table may hold there",
+                s.len
+            ));
+        }
+        let (plans, used): (Vec<UnitPlan>, usize) = bincode::serde::decode_from_slice(
+            &body[range.clone()],
+            bincode::config::standard().with_limit::<{ 16 << 20 }>(),
+        )
+        .map_err(|e| TableLoadError::Inconsistent(format!("units section: {e}")))?;
+        let n = meta.robots.len();
+        if used != range.len() || plans.is_empty() || plans.len() > crate::model::scenario::MAX_TABLE_ROBOTS {
+            return bad(format!(
+                "units section holds {} super-robots in {used} of {} bytes (1 to {} expected)",
+                plans.len(),
+                range.len(),
+                crate::model::scenario::MAX_TABLE_ROBOTS
+            ));
+        }
+        let mut of_robot = vec![None; n];
+        let mut sums = Vec::with_capacity(plans.len());
+        for (k, u) in plans.iter().enumerate() {
+            if u.robots.is_empty() || u.plan.len() < 2 {
+                return bad(format!(
+                    "super-robot {k} has {} robots and {} stage boundaries",
+                    u.robots.len(),
+                    u.plan.len()
+                ));
+            }
+            for (col, &r) in u.robots.iter().enumerate() {
+                let r = r as usize;
+                if r >= n {
+                    return bad(format!("super-robot {k} names robot {r} of {n}"));
+                }
+                if let Some((other, _)) = of_robot[r].replace((k, col)) {
+                    return bad(format!(
+                        "robot {} is in super-robots {other} and {k}",
+                        meta.robots[r].name
+                    ));
+                }
+            }
+            let mut sum = Vec::with_capacity(u.plan.len());
+            for (b, row) in u.plan.iter().enumerate() {
+                if row.len() != u.robots.len() {
+                    return bad(format!(
+                        "super-robot {k}'s plan has {} cells at boundary {b} for {} robots",
+                        row.len(),
+                        u.robots.len()
+                    ));
+                }
+                for (col, (&c, &r)) in row.iter().zip(&u.robots).enumerate() {
+                    let robot = &meta.robots[r as usize];
+                    let expected = match b {
+                        0 => Some(0),
+                        _ if b + 1 == u.plan.len() => Some(robot.cells - 1),
+                        _ => None,
+                    };
+                    let before = if b > 0 { u.plan[b - 1][col] } else { c };
+                    if c >= robot.cells || expected.is_some_and(|e| e != c) || c < before || c > before + 1 {
+                        return bad(format!(
+                            "super-robot {k}'s plan has robot {} at cell {c} at boundary {b} (cells 0..{}, from cell {before})",
+                            robot.name, robot.cells
+                        ));
+                    }
+                }
+                let total: u64 = row.iter().map(|&c| c as u64).sum();
+                if sum.last().is_some_and(|&last| total <= last) {
+                    return bad(format!(
+                        "super-robot {k}'s plan halts every robot at boundary {b}"
+                    ));
+                }
+                sum.push(total);
+            }
+            sums.push(sum);
+        }
+        let of_robot = match of_robot.iter().position(Option::is_none) {
+            Some(r) => return bad(format!("robot {} is in no super-robot", meta.robots[r].name)),
+            None => of_robot.into_iter().flatten().collect(),
+        };
+        Ok(Units {
+            plans,
+            of_robot,
+            sums,
+        })
+    }
 }
 
 /// Where a navigation-function table keeps its per-state arrays, and how
@@ -270,7 +403,14 @@ fn layout_from_parts(
 ) -> Result<TableLayout, TableLoadError> {
     let bad = |s: String| Err(TableLoadError::Inconsistent(s));
     let n = meta.robots.len();
-    if n == 0 || n > crate::model::scenario::MAX_TABLE_ROBOTS {
+    let units_section = meta.sections.iter().find(|s| s.name == "units");
+    // A coordinated table lists a whole component's robots; its entries are
+    // over at most MAX_TABLE_ROBOTS super-robots.
+    let most = match units_section {
+        Some(_) => crate::model::scenario::MAX_ROBOTS,
+        None => crate::model::scenario::MAX_TABLE_ROBOTS,
+    };
+    if n == 0 || n > most {
         return bad(format!("{n} robots"));
     }
     if meta.weights.len() != n {
@@ -279,19 +419,35 @@ fn layout_from_parts(
     if let Some(field) = meta.bad_number() {
         return bad(format!("metadata holds {field}"));
     }
-    let mut states: u64 = 1;
     for r in &meta.robots {
         if r.cells < 2 {
             return bad(format!("robot {} has {} cells", r.name, r.cells));
         }
+    }
+    let units = match units_section {
+        Some(s) => Some(Units::read(&meta, body, s)?),
+        None => None,
+    };
+    // Each axis of the joint state: a robot's cells, or a super-robot's boundaries.
+    let axis_cells: Vec<u64> = match &units {
+        Some(u) => u.plans.iter().map(|p| p.plan.len() as u64).collect(),
+        None => meta.robots.iter().map(|r| r.cells as u64).collect(),
+    };
+    let mut states: u64 = 1;
+    for &c in &axis_cells {
         states = states
-            .checked_mul(r.cells as u64)
+            .checked_mul(c)
             .filter(|s| *s <= crate::model::scenario::MAX_STATES)
             .ok_or_else(|| TableLoadError::Inconsistent("too many joint states".into()))?;
     }
     if states != meta.states {
         return bad(format!(
-            "cell counts give {states} states, metadata says {}",
+            "{} give {states} states, metadata says {}",
+            if units.is_some() {
+                "the plans' boundaries"
+            } else {
+                "cell counts"
+            },
             meta.states
         ));
     }
@@ -327,7 +483,12 @@ fn layout_from_parts(
         Ok(s.offset as usize..end as usize)
     };
     let n64 = n as u64;
+    // Loss and action bytes per entry: one per axis.
+    let axes64 = axis_cells.len() as u64;
     let navigation = meta.sections.iter().any(|s| s.name == "navigation");
+    if navigation && units.is_some() {
+        return bad("a navigation function in a coordinated table".into());
+    }
     // Navigation-function tables hold a cost and a joint action per state
     // instead of entry lists; their ranges of the entry sections stay empty.
     let (offsets, losses, next, actions, nav_parts) = if navigation {
@@ -351,9 +512,9 @@ fn layout_from_parts(
         (0..0, 0..0, 0..0, 0..0, Some((weights, cost, policy)))
     } else {
         let offsets = find("offsets", (states + 1) * 4)?;
-        let losses = find("losses", entries * n64 * 4)?;
+        let losses = find("losses", entries * axes64 * 4)?;
         let next = find("next", entries * 2)?;
-        let actions = find("actions", entries * n64)?;
+        let actions = find("actions", entries * axes64)?;
         let first = u32_at(body, offsets.start) as u64;
         let last = u32_at(body, offsets.end - 4) as u64;
         if first != 0 || last != entries {
@@ -364,9 +525,9 @@ fn layout_from_parts(
         (offsets, losses, next, actions, None)
     };
     let poses = find("poses", cells_total * 24)?;
-    let mut strides = vec![1u64; n];
-    for i in (0..n.saturating_sub(1)).rev() {
-        strides[i] = strides[i + 1] * meta.robots[i + 1].cells as u64;
+    let mut strides = vec![1u64; axis_cells.len()];
+    for i in (0..axis_cells.len().saturating_sub(1)).rev() {
+        strides[i] = strides[i + 1] * axis_cells[i + 1];
     }
     let mut pose_base = Vec::with_capacity(n);
     let mut acc = 0usize;
@@ -506,6 +667,7 @@ fn layout_from_parts(
         roadmaps,
         goal_sets,
         nav,
+        units,
         start,
         goal,
     })
@@ -544,6 +706,34 @@ impl<'a> TableView<'a> {
     /// Number of robots.
     pub(crate) fn robots(&self) -> usize {
         self.layout.meta.robots.len()
+    }
+
+    /// Axes of the joint state, each with one loss and one action byte per
+    /// entry: the robots, or a coordinated table's super-robots.
+    #[inline]
+    fn axes(&self) -> usize {
+        self.layout.strides.len()
+    }
+
+    /// Boundaries (cells) along axis `axis`.
+    #[inline]
+    fn axis_len(&self, axis: usize) -> u64 {
+        match &self.layout.units {
+            Some(u) => u.plans[axis].plan.len() as u64,
+            None => self.layout.meta.robots[axis].cells as u64,
+        }
+    }
+
+    /// Where joint state `state` (in range) stands along axis `axis`.
+    #[inline]
+    fn axis_at(&self, state: u64, axis: usize) -> u64 {
+        (state / self.layout.strides[axis]) % self.axis_len(axis)
+    }
+
+    /// For a coordinated table: its super-robots (each robot's plan, by
+    /// robot index of this table); `None` for any other table.
+    pub fn unit_plans(&self) -> Option<&[UnitPlan]> {
+        self.layout.units.as_ref().map(|u| u.plans.as_slice())
     }
 
     /// Number of joint states.
@@ -621,7 +811,9 @@ impl<'a> TableView<'a> {
         }
     }
 
-    /// Index of the joint state with these cells.
+    /// Index of the joint state with these cells (in a coordinated table,
+    /// every group's robots must stand at a boundary of its plan). Allocates
+    /// nothing unless it fails.
     pub fn state_index(&self, cells: &[u32]) -> Result<u64, TableLookupError> {
         if cells.len() != self.robots() {
             return Err(TableLookupError::WrongArity {
@@ -639,14 +831,69 @@ impl<'a> TableView<'a> {
                     cell: c,
                 });
             }
-            s += c as u64 * self.layout.strides[i];
+            if self.layout.units.is_none() {
+                s += c as u64 * self.layout.strides[i];
+            }
+        }
+        let Some(units) = &self.layout.units else {
+            return Ok(s);
+        };
+        for (k, u) in units.plans.iter().enumerate() {
+            let sum: u64 = u.robots.iter().map(|&r| cells[r as usize] as u64).sum();
+            let at = units.sums[k].binary_search(&sum).ok().filter(|&b| {
+                u.robots
+                    .iter()
+                    .zip(&u.plan[b])
+                    .all(|(&r, &c)| cells[r as usize] == c)
+            });
+            match at {
+                Some(b) => s += b as u64 * self.layout.strides[k],
+                None => {
+                    return Err(TableLookupError::OffPlan {
+                        robots: u
+                            .robots
+                            .iter()
+                            .map(|&r| self.layout.meta.robots[r as usize].name.as_str())
+                            .collect::<Vec<_>>()
+                            .join(", "),
+                        cells: u.robots.iter().map(|&r| cells[r as usize]).collect(),
+                    })
+                }
+            }
         }
         Ok(s)
     }
 
     /// Cell of robot `robot` in state `state` (state must be in range).
     pub fn cell_of(&self, state: u64, robot: usize) -> u32 {
-        ((state / self.layout.strides[robot]) % self.layout.meta.robots[robot].cells as u64) as u32
+        match &self.layout.units {
+            Some(u) => {
+                let (k, col) = u.of_robot[robot];
+                u.plans[k].plan[self.axis_at(state, k) as usize][col]
+            }
+            None => self.axis_at(state, robot) as u32,
+        }
+    }
+
+    /// What robot `robot` does in global entry `g` of joint state `state`:
+    /// whether it moves, and the cell it ends the stage at. In a
+    /// coordinated table its super-robot runs a stage of its plan or holds,
+    /// and the robot moves when that stage advances it.
+    pub(crate) fn robot_step(&self, state: u64, g: u64, robot: usize) -> Result<(bool, u32), BadAction> {
+        let cell = self.cell_of(state, robot);
+        let Some(units) = &self.layout.units else {
+            let action = self.action(g, robot);
+            return self.step_target(robot, cell, action).map(|to| (action != 0, to));
+        };
+        let (k, col) = units.of_robot[robot];
+        let plan = &units.plans[k].plan;
+        let b = self.axis_at(state, k) as usize;
+        match self.action(g, k) {
+            0 => Ok((false, cell)),
+            1 if b + 1 < plan.len() => Ok((plan[b + 1][col] != cell, plan[b + 1][col])),
+            1 => Err(BadAction::PastGoal { robot }),
+            action => Err(BadAction::FixedPath { robot, action }),
+        }
     }
 
     /// Writes the cells of `state` into `out` (one per robot).
@@ -723,22 +970,42 @@ impl<'a> TableView<'a> {
         Ok(r.start + entry)
     }
 
-    /// Loss of robot `robot` in global entry `g` (from [`entry_range`](Self::entry_range)).
+    /// Loss along axis `axis` (a robot, or a coordinated table's
+    /// super-robot) in global entry `g` (from [`entry_range`](Self::entry_range)).
     #[inline]
-    pub(crate) fn loss(&self, g: u64, robot: usize) -> u32 {
+    fn loss(&self, g: u64, axis: usize) -> u32 {
         u32_at(
             self.body,
-            self.layout.losses.start + (g as usize * self.robots() + robot) * 4,
+            self.layout.losses.start + (g as usize * self.axes() + axis) * 4,
         )
+    }
+
+    /// Σ βᵢ·Lᵢ of global entry `g` of a Pareto table for `weights` (one
+    /// per robot). In a coordinated table each super-robot's loss counts
+    /// with the sum of its robots' weights. Allocates nothing.
+    #[inline]
+    pub(crate) fn weighted_loss(&self, g: u64, weights: &[f64]) -> f64 {
+        match &self.layout.units {
+            None => crate::model::pareto::weighted((0..self.robots()).map(|i| self.loss(g, i)), weights),
+            Some(u) => {
+                let mut sum = 0.0;
+                for (k, p) in u.plans.iter().enumerate() {
+                    let w: f64 = p.robots.iter().map(|&r| weights[r as usize]).sum();
+                    sum += self.loss(g, k) as f64 * w;
+                }
+                sum
+            }
+        }
     }
 
     /// The loss vector of global entry `g`. A navigation-function table
     /// stores no loss vectors: its strategy is walked out to the goal (and
     /// checked against the stored costs on the way).
     pub fn entry_losses(&self, g: u64) -> Result<Vec<u32>, TableLookupError> {
-        match &self.layout.nav {
-            Some(_) => self.nav_losses(g),
-            None => Ok((0..self.robots()).map(|i| self.loss(g, i)).collect()),
+        match (&self.layout.nav, &self.layout.units) {
+            (Some(_), _) => self.nav_losses(g),
+            (None, Some(_)) => self.walked_losses(g),
+            (None, None) => Ok((0..self.robots()).map(|i| self.loss(g, i)).collect()),
         }
     }
 
@@ -815,16 +1082,60 @@ impl<'a> TableView<'a> {
         Ok(losses)
     }
 
-    /// Action byte of robot `robot` in global entry `g`: 0 halt, k > 0 the
-    /// k-th move (fixed paths: 1 = advance; see [`step_target`](Self::step_target)).
+    /// A coordinated table's loss vector of global entry `g`, per robot:
+    /// its strategy walked to the goal, each robot's loss the stages until
+    /// it stands at its goal for good.
+    fn walked_losses(&self, g: u64) -> Result<Vec<u32>, TableLookupError> {
+        // The state owning entry g: the first whose entries end past it.
+        let states = self.layout.meta.states;
+        let end_of = |s: u64| u32_at(self.body, self.layout.offsets.start + (s as usize + 1) * 4) as u64;
+        let (mut lo, mut hi) = (0u64, states);
+        while lo < hi {
+            let mid = lo + (hi - lo) / 2;
+            if end_of(mid) > g {
+                hi = mid;
+            } else {
+                lo = mid + 1;
+            }
+        }
+        let state = lo;
+        let start = self.entry_range(state)?.start;
+        let n = self.robots();
+        let mut losses = vec![0u32; n];
+        let (mut s, mut e, mut stage) = (state, g - start, 0u32);
+        // Every stage runs some super-robot one boundary on: a walk is no
+        // longer than their plans.
+        let most: u64 = (0..self.axes()).map(|k| self.axis_len(k)).sum();
+        loop {
+            for (r, l) in losses.iter_mut().enumerate() {
+                if self.cell_of(s, r) != self.goal_cell(r) {
+                    *l = stage + 1;
+                }
+            }
+            match self.follow(s, e)? {
+                None => return Ok(losses),
+                Some(_) if stage as u64 > most => {
+                    return Err(TableLookupError::Corrupt {
+                        state,
+                        what: format!("entry {} runs past the end of every plan", g - start),
+                    })
+                }
+                Some((s2, e2)) => (s, e, stage) = (s2, e2, stage + 1),
+            }
+        }
+    }
+
+    /// Action byte along axis `axis` (a robot, or a coordinated table's
+    /// super-robot) in global entry `g`: 0 halt, k > 0 the k-th move (fixed
+    /// paths: 1 = advance; see [`step_target`](Self::step_target)).
     #[inline]
-    pub(crate) fn action(&self, g: u64, robot: usize) -> u8 {
+    fn action(&self, g: u64, robot: usize) -> u8 {
         if let Some(nav) = &self.layout.nav {
             let packed = u16_at(self.body, nav.policy.start + g as usize * 2) as u32;
             // Cannot exceed 255: the radix is one more than a cell's step count (a u8).
             return ((packed / nav.place[robot]) % nav.radix[robot]) as u8;
         }
-        self.body[self.layout.actions.start + g as usize * self.robots() + robot]
+        self.body[self.layout.actions.start + g as usize * self.axes() + robot]
     }
 
     /// Raw continuation index of global entry `g` ([`super::NO_NEXT`] at the goal).
@@ -847,18 +1158,21 @@ impl<'a> TableView<'a> {
         let next = self.next_raw(g);
         let mut succ = state;
         let mut moves = false;
-        for i in 0..self.robots() {
+        for i in 0..self.axes() {
             let a = self.action(g, i);
             if a == 0 {
                 continue;
             }
-            let c = self.cell_of(state, i);
-            let to = self
-                .step_target(i, c, a)
-                .map_err(|what| TableLookupError::Corrupt {
-                    state,
-                    what: format!("entry {entry} {what}"),
-                })?;
+            let c = self.axis_at(state, i) as u32;
+            let to = match &self.layout.units {
+                None => self.step_target(i, c, a),
+                Some(_) if a == 1 && (c as u64) + 1 < self.axis_len(i) => Ok(c + 1),
+                Some(_) => Err(BadAction::PastPlan { unit: i, action: a }),
+            }
+            .map_err(|what| TableLookupError::Corrupt {
+                state,
+                what: format!("entry {entry} {what}"),
+            })?;
             // Cells of one robot are below its cell count, so this stays inside the table.
             succ = succ - c as u64 * self.layout.strides[i] + to as u64 * self.layout.strides[i];
             moves = true;

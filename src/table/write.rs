@@ -5,7 +5,7 @@ use std::io::{Seek, SeekFrom, Write};
 use std::path::Path as FsPath;
 
 use super::header::{pad8, Header, HEADER_LEN, MAX_META};
-use super::meta::{Section, TableMeta};
+use super::meta::{Section, TableMeta, UnitPlan};
 use crate::model::cells::RoadmapGeometry;
 
 /// The solved arrays a table stores, as plain slices (the solvers produce
@@ -68,6 +68,9 @@ pub struct TableParts<'s> {
     /// Per robot, for roadmap tables with goal sets (free motion): its goal
     /// set, sorted (written as the "goal_sets" section).
     pub goal_sets: Option<Vec<Vec<u32>>>,
+    /// For a coordinated table: its super-robots (the "units" section; the
+    /// arrays' robots are then these super-robots).
+    pub units: Option<Vec<UnitPlan>>,
 }
 
 trait ToLe {
@@ -195,6 +198,18 @@ pub fn write<W: Write + Seek>(mut out: W, parts: TableParts<'_>) -> std::io::Res
         ),
         _ => None,
     };
+    let units_bytes = match &parts.units {
+        Some(u) => Some(
+            bincode::serde::encode_to_vec(u, bincode::config::standard())
+                .map_err(|e| std::io::Error::other(format!("cannot encode the units section: {e}")))?,
+        ),
+        None => None,
+    };
+    if units_bytes.as_ref().is_some_and(|b| b.len() as u64 > MAX_META) {
+        return Err(std::io::Error::other(format!(
+            "the units section (the coordinated groups' plans) would hold more than the {MAX_META} bytes a table holds there"
+        )));
+    }
     let mut list: Vec<(&str, Payload<'_>)> = match parts.arrays {
         TableBody::Strategies(sol) => {
             meta.states = sol.offsets.len() as u64 - 1;
@@ -231,6 +246,9 @@ pub fn write<W: Write + Seek>(mut out: W, parts: TableParts<'_>) -> std::io::Res
     }
     if let Some(g) = &goal_bytes {
         list.push(("goal_sets", Payload::Bytes(g)));
+    }
+    if let Some(u) = &units_bytes {
+        list.push(("units", Payload::Bytes(u)));
     }
     let mut at = 0u64;
     let mut sections = Vec::new();
@@ -389,6 +407,7 @@ mod tests {
             poses: vec![vec![[0.0; 3]; 2]],
             roadmaps: Some(vec![graph]),
             goal_sets: None,
+            units: None,
         };
         let err = write(std::io::Cursor::new(Vec::new()), parts).expect_err("refused");
         assert!(err.to_string().contains("roadmap section would hold"), "{err}");
