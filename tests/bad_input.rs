@@ -314,18 +314,30 @@ fn sixty_five_robots_are_rejected_naming_the_limit_and_the_count() {
 }
 
 #[test]
-fn nine_robots_that_meet_are_rejected_by_build_naming_the_group_and_the_table_limit() {
-    // Eight lanes and one robot crossing them all: one group of nine, which
-    // no table holds (`solve` answers it as coordinated groups).
+fn nine_robots_that_meet_build_as_coordinated_groups_and_one_joint_table_of_them_is_refused() {
+    // Eight lanes and one robot crossing them all: one group of nine, more
+    // than one exact table holds. `build` cuts it into coordinated groups
+    // (one coordinated table); `--joint` asks for one exact table and is
+    // refused with the limit, writing nothing.
     let dir = TestDir::new("nine-robots-meet");
     let table = dir.arg("nine.table");
-    let out = run(&["build", "bad/nine-robots-meet.json", "-o", &table]);
+    let out = run(&["build", "groups/nine-robots-meet.json", "-o", &table, "--json"]);
+    let summary = out.assert_success().stdout_json();
+    assert_eq!(
+        summary["group_tables"][0]["exact"],
+        serde_json::json!(false),
+        "{summary}"
+    );
+    let joint = dir.arg("joint.table");
+    let out = run(&["build", "groups/nine-robots-meet.json", "-o", &joint, "--joint"]);
     out.assert_rejected(&[
-        "bad/nine-robots-meet.json: robots: ",
-        "r0, r1, r2, r3, r4, r5, r6, r7, r8 meet, so they form one group of 9 robots",
-        "one table holds at most 8",
-        "`paracord solve` answers such robots as coordinated groups",
+        "groups/nine-robots-meet.json: ",
+        "the solvers handle 1 to 8 robots, got 9",
     ]);
+    assert!(
+        !std::path::Path::new(&joint).exists(),
+        "a refused build wrote {joint}"
+    );
 }
 
 #[test]

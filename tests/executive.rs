@@ -916,6 +916,84 @@ fn twenty_four_robots_in_twelve_groups_run_with_real_processes_and_arrive_as_pla
     }
 }
 
+/// The planned losses of `report`'s robots, in its order.
+fn planned_of(report: &Value) -> Vec<Value> {
+    robots_of(report)
+        .iter()
+        .map(|r| r["planned_loss"].clone())
+        .collect()
+}
+
+#[test]
+fn twelve_robots_whose_lanes_all_cross_run_on_one_coordinated_table_and_arrive_as_planned() {
+    // tests/data/groups/crossing-grid.json: six east lanes crossing six
+    // north lanes, one component of 12 robots, more than an exact table
+    // holds. The demo builds one coordinated table (four groups of 3 run as
+    // super-robots) and runs 24 daemons on it with real processes: every
+    // robot arrives at its planned loss with no collision, and the plan is
+    // the one `solve` selects for the scenario.
+    let one = harness::one_fleet_at_a_time();
+    let mut fleet = Fleet::new(&one, "coord12");
+    let (status, report) = fleet.demo("../groups/crossing-grid.json", &[]);
+    assert_arrived_as_planned(&fleet, status, &report);
+    if robots_of(&report).len() != 12 {
+        fleet.fail(&format!("12 robots expected in the report:\n{report:#}"));
+    }
+    let grid = fixture("../groups/crossing-grid.json").display().to_string();
+    let solved: Value =
+        serde_json::from_str(&fleet.run_ok("solve", &["solve", &grid, "--json"])).expect("json");
+    let expected: Vec<Value> = solved["strategies"][0]["losses"]
+        .as_array()
+        .cloned()
+        .unwrap_or_default();
+    if planned_of(&report) != expected {
+        fleet.fail(&format!(
+            "planned losses are not solve's selected plan {expected:?}:\n{report:#}"
+        ));
+    }
+}
+
+#[test]
+fn a_delay_robust_coordinated_fleet_with_late_robots_holds_them_and_arrives_as_planned() {
+    // The same grid in the delay-robust model (crossing-grid-robust.json,
+    // whose robots are crossing-grid.json's), three trackers late by 0.7 to
+    // 2 s on stages 1, 5 and 12: the robots of the component hold at the
+    // barrier for them, none collides, and every robot arrives at its
+    // planned loss.
+    let read = |f: &str| -> Value {
+        serde_json::from_str(&fs::read_to_string(fixture(f)).expect("fixture")).expect("json")
+    };
+    assert_eq!(
+        read("../groups/crossing-grid-robust.json")["robots"],
+        read("../groups/crossing-grid.json")["robots"],
+        "the robust fixture's robots are the grid's"
+    );
+    let one = harness::one_fleet_at_a_time();
+    let mut fleet = Fleet::new(&one, "coord12r");
+    let (status, report) = fleet.demo(
+        "../groups/crossing-grid-robust.json",
+        &[
+            "--delay",
+            "h0:1:700",
+            "--delay",
+            "h2:5:1500",
+            "--delay",
+            "v3:12:2000",
+        ],
+    );
+    assert_arrived_as_planned(&fleet, status, &report);
+    if report["collision_model"] != "delay_robust" {
+        fleet.fail(&format!("a delay-robust table expected:\n{report:#}"));
+    }
+    let held = robots_of(&report)
+        .iter()
+        .filter(|r| r["stages_held"].as_u64().unwrap_or(0) > 0)
+        .count();
+    if held == 0 {
+        fleet.fail(&format!("the late robots held no one:\n{report:#}"));
+    }
+}
+
 #[test]
 fn a_weight_change_for_the_whole_fleet_reaches_each_group_as_its_robots_weights() {
     // clusters on its table set. With weights 1 for every robot, group a0, a1

@@ -975,14 +975,30 @@ fn twelve_robots_whose_lanes_all_cross_solve_as_coordinated_groups_without_a_col
         "{}",
         out.describe()
     );
-    // `build` cannot write coordinated groups: refused, saying so.
-    let out = run(&["build", &file, "-o", &dir.arg("grid.table")]);
-    assert!(
-        out.assert_failure()
-            .stderr
-            .contains("`paracord solve` answers such robots as coordinated groups"),
+    // `build` writes one coordinated table for the component (its groups
+    // those of `solve`), and solved from that table the selected plan is
+    // the one above, with the same losses.
+    let table = dir.arg("grid.table");
+    let built = run(&["build", &file, "-o", &table, "--json"]);
+    let summary = built.assert_success().stdout_json();
+    assert_eq!(summary["table_set"], json!(false), "{summary}");
+    let g = &summary["group_tables"][0];
+    assert_eq!(g["exact"], json!(false), "{summary}");
+    assert_eq!(g["levels"][0], c["groups"], "{summary}");
+    let from_table = solve_json(&table, &[]);
+    let selected = from_table["selected"].as_u64().expect("selected") as usize;
+    let chosen = &from_table["strategies"][selected];
+    assert_eq!(plan_cells(chosen), cells, "the table's selected plan");
+    assert_eq!(u32s(&chosen["losses"]), losses);
+    // `inspect` reads it.
+    let inspected = run(&["inspect", &table, "--json"]);
+    assert_eq!(
+        inspected.assert_success().stdout_json()["robots"]
+            .as_array()
+            .map(|r| r.len()),
+        Some(12),
         "{}",
-        out.describe()
+        inspected.describe()
     );
 }
 

@@ -48,9 +48,9 @@ pub(crate) struct ScaleRun {
     /// Joint states of every dynamic program run (each group's table, each
     /// level's coordination; 0 for prioritised planning).
     pub dp_states: u64,
-    /// Bytes of the tables the method builds (each group's, or the exact
-    /// one; 0 for prioritised planning, which builds none; the levels'
-    /// coordinations are solved in memory and not counted).
+    /// Bytes of the table the method's fleet runs on (the coordinated
+    /// table `build` writes, or the exact one; 0 for prioritised planning,
+    /// which builds none).
     pub table_bytes: u64,
     /// Levels of coordination (coordinated only: 1 when one coordination held every group).
     #[serde(default)]
@@ -151,12 +151,9 @@ pub(crate) fn run(quick: bool) -> Result<ScaleResults, BenchError> {
                 .iter()
                 .map(|m| m.group.built.space.states())
                 .sum::<u64>();
-        let table_bytes = c
-            .members
-            .iter()
-            .map(|m| table::to_bytes(m.group.built.parts()).len() as u64)
-            .sum();
-        let mut coordinated_run = run_of("coordinated", t, &losses_of(&cells), dp_states, table_bytes);
+        let mut coordinated_run = run_of("coordinated", t, &losses_of(&cells), dp_states, 0);
+        // The coordinated table `build` writes (not timed: the plan is done).
+        coordinated_run.table_bytes = table::to_bytes(c.table_parts(&scenario)).len() as u64;
         coordinated_run.levels = Some(c.levels.len());
         runs.push(coordinated_run);
 
@@ -225,10 +222,10 @@ impl ScaleResults {
              Time = scenario to joint plan (pairwise tables included), one run each in the same process; \
              peak = this process's resident high-water mark during it (reset before). Sum of losses and \
              makespan under equal weights, against the sum of every robot's own shortest time (a lower \
-             bound). DP states = joint states of every DP run (groups and levels); tables = the bytes of \
-             the group tables (or the exact table).\n\n",
+             bound). DP states = joint states of every DP run (groups and levels); table = the bytes of \
+             the coordinated table `build` writes (or the exact table).\n\n",
         );
-        s.push_str("| fleet | robots | longest path (cells) | method | time | peak memory | sum of losses (bound) | makespan | DP states | tables | levels |\n");
+        s.push_str("| fleet | robots | longest path (cells) | method | time | peak memory | sum of losses (bound) | makespan | DP states | table | levels |\n");
         s.push_str("|---|---|---|---|---|---|---|---|---|---|---|\n");
         for c in &self.cases {
             for r in &c.runs {

@@ -550,3 +550,146 @@ fn strategies(built: &Built) -> Result<&Solution, SolveError> {
         )),
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::build::groups::{build_fleet, Coordination};
+    use crate::progress::Silent;
+    use crate::table::{TableLoadError, TableLookupError, TableView};
+
+    /// The twelve-robot crossing grid (tests/data/groups/crossing-grid.json),
+    /// one component, coordinated in groups of `size`.
+    fn grid(size: Option<usize>) -> (Scenario, Coordinated) {
+        let text = include_str!("../../tests/data/groups/crossing-grid.json");
+        let sc = crate::model::scenario::parse("crossing-grid.json", text).expect("scenario");
+        let weights = sc.weights.clone();
+        let coordination = Coordination {
+            group_size: size,
+            weights: &weights,
+        };
+        let (groups, mut coordinated) =
+            build_fleet(&sc, BuildOptions::default(), Some(coordination), &Silent).expect("coordinated");
+        assert!(groups.groups.is_empty(), "one component");
+        (sc, coordinated.remove(0))
+    }
+
+    /// The selected strategy of `view` from its start under `weights`
+    /// walked to the goal: the joint states at every boundary, and the entry
+    /// at the start.
+    fn walk_view(view: &TableView<'_>, weights: &[f64]) -> (Vec<u64>, u64) {
+        let start = view.start_state();
+        let entry = crate::table::select::select(view, start, weights)
+            .expect("lookup")
+            .expect("a strategy");
+        let (mut s, mut e, mut states) = (start, entry, vec![start]);
+        while let Some((s2, e2)) = view.follow(s, e).expect("follow") {
+            // Re-selecting at the successor continues the same strategy.
+            assert_eq!(
+                crate::table::select::select(view, s2, weights).expect("lookup"),
+                Some(e2)
+            );
+            (s, e) = (s2, e2);
+            states.push(s);
+        }
+        (states, entry)
+    }
+
+    #[test]
+    fn a_coordinated_table_walks_the_selected_plan_with_each_robots_loss() {
+        for size in [None, Some(1)] {
+            let (sc, c) = grid(size);
+            let bytes = crate::table::to_bytes(c.table_parts(&sc));
+            let view = TableView::parse(&bytes).expect("parses");
+            view.verify_body().expect("checksum");
+            assert_eq!(view.robots(), 12);
+            assert_eq!(view.unit_plans().map(|u| u.len()), Some(c.units.len()));
+            let (states, entry) = walk_view(&view, &sc.weights);
+            let cells: Vec<Vec<u32>> = states.iter().map(|&s| view.cells(s)).collect();
+            // The plan `solve` selects for the scenario, boundary by boundary.
+            assert_eq!(cells, c.joint_cells(12), "{size:?}");
+            assert!(view.is_goal_state(*states.last().expect("a walk")));
+            let goals: Vec<u32> = (0..12).map(|r| view.goal_cell(r)).collect();
+            let g = view.entry_index(view.start_state(), entry).expect("entry");
+            assert_eq!(
+                view.entry_losses(g).expect("losses"),
+                crate::solver::arrivals(&cells, &goals)
+            );
+            // Cells and states map to each other on the plan.
+            for (s, at) in states.iter().zip(&cells) {
+                assert_eq!(view.state_index(at), Ok(*s));
+            }
+            // Every robot's decision along the walk is its next cell on the plan.
+            for (k, s) in states.iter().enumerate().take(states.len() - 1) {
+                for r in 0..12 {
+                    let d = crate::fleet::stage::decide(&view, *s, r, cells[k][r], &sc.weights)
+                        .expect("lookup")
+                        .expect("a plan");
+                    assert_eq!(d.target, cells[k + 1][r], "stage {} robot {r}", k + 1);
+                    assert_eq!(d.moves, cells[k + 1][r] != cells[k][r]);
+                    assert_eq!(d.pose, view.pose(r, d.target));
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn cells_off_every_groups_plan_are_refused_naming_the_groups_robots() {
+        let (sc, c) = grid(None);
+        let bytes = crate::table::to_bytes(c.table_parts(&sc));
+        let view = TableView::parse(&bytes).expect("parses");
+        // One robot of the first group two cells ahead at the start: no
+        // boundary of its group's plan has that.
+        let mut cells = vec![0u32; 12];
+        let first = c.units[0].robots[0];
+        cells[first] = 2;
+        let names: Vec<&str> = c.units[0]
+            .robots
+            .iter()
+            .map(|&r| sc.robots[r].name.as_str())
+            .collect();
+        match view.state_index(&cells) {
+            Err(TableLookupError::OffPlan { robots, cells: at }) => {
+                assert_eq!(robots, names.join(", "));
+                assert_eq!(at[0], 2);
+            }
+            other => panic!("expected OffPlan, got {other:?}"),
+        }
+    }
+
+    #[test]
+    fn a_units_section_that_does_not_hold_together_is_refused() {
+        let (sc, c) = grid(None);
+        let refused = |edit: &dyn Fn(&mut Vec<UnitPlan>), needle: &str| {
+            let mut parts = c.table_parts(&sc);
+            edit(parts.units.as_mut().expect("units"));
+            let bytes = crate::table::to_bytes(parts);
+            match TableView::parse(&bytes) {
+                Err(TableLoadError::Inconsistent(msg)) => assert!(msg.contains(needle), "{msg}"),
+                other => panic!("{needle:?}: expected a refusal, got {:?}", other.map(|_| ())),
+            }
+        };
+        // A robot jumping two cells in one stage.
+        refused(&|u| u[0].plan[1][0] = u[0].plan[0][0] + 2, "at boundary 1");
+        // A robot in two super-robots (and so another in none).
+        refused(&|u| u[1].robots[0] = u[0].robots[0], "is in super-robots 0 and 1");
+        // A plan that ends before every robot is at its goal.
+        refused(
+            &|u| {
+                let last = u[0].plan.len() - 1;
+                u[0].plan[last][0] -= 1;
+            },
+            "at boundary",
+        );
+        // A stage where every robot of a plan halts.
+        refused(
+            &|u| {
+                let row = u[0].plan[1].clone();
+                u[0].plan.insert(1, row);
+            },
+            "halts every robot at boundary 2",
+        );
+        // A robot index past the table's robots.
+        refused(&|u| u[0].robots[0] = 12, "names robot 12 of 12");
+    }
+}

@@ -306,13 +306,14 @@ fn write_fleet(
         summary.bytes_per_state
     );
     println!(
-        "  {} collision checks ({} distance queries) in {:.3} s, DP {:.3} s, write {:.3} s; {} minimal strategies from the start (the product of the groups')",
+        "  {} collision checks ({} distance queries) in {:.3} s, DP {:.3} s, write {:.3} s; {} minimal strategies from the start{}",
         summary.collision_checks,
         summary.distance_queries,
         summary.cspace_seconds,
         summary.dp_seconds,
         summary.write_seconds,
-        summary.start_strategies
+        summary.start_strategies,
+        if summary.table_set { " (the product of the groups')" } else { "" }
     );
     for g in tables {
         let how = match &g.levels {

@@ -739,8 +739,20 @@ fn cmd_inspect(file: &Path, json: bool) -> Result<i32> {
             entries: gm.entries,
             bytes: g.range.len() as u64,
             start_strategies: count,
+            super_robots: view.unit_plans().map(|units| {
+                units
+                    .iter()
+                    .map(|u| {
+                        u.robots
+                            .iter()
+                            .map(|&r| gm.robots[r as usize].name.clone())
+                            .collect()
+                    })
+                    .collect()
+            }),
         });
     }
+    let coordinated = groups.iter().any(|g| g.super_robots.is_some());
     let out = InspectOutput {
         file: file.display().to_string(),
         format_version: table::FORMAT_VERSION,
@@ -779,12 +791,18 @@ fn cmd_inspect(file: &Path, json: bool) -> Result<i32> {
         built_by: m.built_by.clone(),
         start_strategies,
         navigation_weights: views[0].navigation().map(|w| w.to_vec()),
-        groups: fleet.is_set().then_some(groups),
+        groups: (fleet.is_set() || coordinated).then_some(groups),
     };
     if json {
         println!("{}", serde_json::to_string_pretty(&out)?);
     } else {
         match &out.groups {
+            Some(g) if !fleet.is_set() => println!(
+                "{}: paracord coordinated table of {} super-robots, format version {}",
+                out.file,
+                g[0].super_robots.as_ref().map_or(0, |u| u.len()),
+                out.format_version
+            ),
             Some(g) => println!(
                 "{}: paracord table set of {} independent groups, format version {}",
                 out.file,
@@ -840,6 +858,12 @@ fn cmd_inspect(file: &Path, json: bool) -> Result<i32> {
                 g.bytes,
                 g.start_strategies
             );
+            if let Some(units) = &g.super_robots {
+                println!(
+                    "              coordinated: super-robots {} (each group's plan fixed at build time; weights choose among the super-robots' strategies)",
+                    units.iter().map(|u| u.join("+")).collect::<Vec<_>>().join(", ")
+                );
+            }
         }
     }
     Ok(0)

@@ -206,6 +206,11 @@ pub(crate) struct InspectGroup {
     pub bytes: u64,
     /// Minimal strategies from its start state.
     pub start_strategies: u64,
+    /// For a coordinated table (a component cut into coordinated groups):
+    /// its super-robots, each by its robots' names; its strategies are over
+    /// these, each robot running its super-robot's plan.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub super_robots: Option<Vec<Vec<String>>>,
 }
 
 /// One robot of an `inspect --json` report.

@@ -1082,15 +1082,15 @@ mod tests {
         let g = view.entry_index(state, e).expect("entry");
         let given: Vec<Option<Command>> = (0..2)
             .map(|i| {
-                let a = view.action(g, i);
+                let (moves, to) = view.robot_step(state, g, i).expect("a step");
                 Some(cmd(
                     i as u32,
-                    if a == 0 {
-                        command_kind::HALT
-                    } else {
+                    if moves {
                         command_kind::MOVE
+                    } else {
+                        command_kind::HALT
                     },
-                    u32::from(a != 0),
+                    to,
                 ))
             })
             .collect();
