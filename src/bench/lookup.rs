@@ -143,8 +143,9 @@ pub(crate) fn run(quick: bool) -> Result<LookupResults, BenchError> {
     let mut cases = vec![measure(3, 25, samples, false, quick)?];
     let large = if quick { 100 } else { 200 };
     cases.push(measure(3, large, samples, true, quick)?);
+    cases.push(measure_coordinated(samples, quick)?);
     Ok(LookupResults {
-        target: "decision p99 < 1 µs".into(),
+        target: "decision p99 < 1 µs (coordinated table: < 2 µs)".into(),
         timer_overhead,
         cases,
     })
@@ -227,6 +228,84 @@ fn measure(
         bytes: bytes.len() as u64,
         access,
         target_met: decision.p99_ns < 1_000,
+        decision,
+        skipped_no_strategy: skipped,
+    })
+}
+
+/// Times `samples` decisions on the coordinated table of
+/// [`crate::model::synthetic::crossing_grid`] (12 robots in one component,
+/// cut into groups of 3): distinct random joint states of the super-robots'
+/// plans, given as the robots' cells, after flushing the caches. The
+/// decision there adds finding each super-robot's boundary from its robots'
+/// cells (a binary search) to an exact table's.
+fn measure_coordinated(samples: usize, quick: bool) -> Result<LookupCase, BenchError> {
+    let file = crate::model::synthetic::crossing_grid(6);
+    let label = "coordinated grid".to_string();
+    let scenario = crate::model::synthetic::validated(&file).map_err(|e| BenchError::input(&label, e))?;
+    let weights = scenario.weights.clone();
+    let coordination = build::groups::Coordination {
+        group_size: None,
+        weights: &weights,
+    };
+    let (groups, coordinated) =
+        build::groups::build_fleet(&scenario, BuildOptions::default(), Some(coordination), &Silent)
+            .map_err(|e| BenchError::input(&label, e))?;
+    let bytes = build::groups::fleet_tables(&scenario, &groups.groups, &coordinated);
+    drop((groups, coordinated));
+    let layout = TableLayout::parse(&bytes).map_err(|e| BenchError::input(&label, e))?;
+    let view = layout.view(&bytes).map_err(|e| BenchError::input(&label, e))?;
+    let robots = view.meta().robots.len();
+    let units = view.unit_plans().map_or(0, |u| u.len());
+    let label = format!("{label} ({robots} robots, {units} super-robots)");
+    let states_n = view.states();
+    let mut rng = SplitMix64::new(0xC00D);
+    let mut seen = std::collections::HashSet::with_capacity(samples);
+    let mut cells: Vec<u32> = Vec::with_capacity(samples.min(states_n as usize) * robots);
+    while seen.len() < samples.min(states_n as usize / 2) {
+        let s = rng.below(states_n);
+        if seen.insert(s) {
+            cells.extend(view.cells(s));
+        }
+    }
+    drop(seen);
+    let scratch = if quick { 64 << 20 } else { 1 << 30 };
+    flush_caches(scratch);
+    let mut h = report::histogram();
+    let mut skipped = 0;
+    for (k, c) in cells.chunks_exact(robots).enumerate() {
+        let t = Instant::now();
+        let r = black_box(decide(
+            black_box(&layout),
+            black_box(&bytes),
+            black_box(c),
+            &weights,
+            k % robots,
+        ));
+        let d = t.elapsed();
+        match r {
+            Ok(Some(_)) => h.saturating_record((d.as_nanos() as u64).max(1)),
+            Ok(None) => skipped += 1,
+            Err(e) => return Err(BenchError::input(format!("table {label}, cells {c:?}"), e)),
+        }
+    }
+    let decision = Latency::from_histogram(&h)
+        .ok_or_else(|| BenchError::input(&label, "no sampled state had a strategy"))?;
+    eprintln!(
+        "paracord bench lookup: {label} (cold): p50 {} p99 {}",
+        fmt_ns(decision.p50_ns as f64),
+        fmt_ns(decision.p99_ns as f64)
+    );
+    Ok(LookupCase {
+        table: label,
+        states: states_n,
+        bytes: bytes.len() as u64,
+        access: format!(
+            "{} distinct random states of the plans, caches flushed first ({} scratch)",
+            decision.count + skipped,
+            fmt_bytes(scratch as u64)
+        ),
+        target_met: decision.p99_ns < 2_000,
         decision,
         skipped_no_strategy: skipped,
     })

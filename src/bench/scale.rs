@@ -156,6 +156,8 @@ pub(crate) fn run(quick: bool) -> Result<ScaleResults, BenchError> {
         coordinated_run.table_bytes = table::to_bytes(c.table_parts(&scenario)).len() as u64;
         coordinated_run.levels = Some(c.levels.len());
         runs.push(coordinated_run);
+        // Freed before the next method's peak is measured.
+        drop((groups, coordinated));
 
         // Prioritised planning, in scenario order.
         reset_peak_rss();

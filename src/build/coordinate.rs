@@ -620,17 +620,64 @@ mod tests {
                 assert_eq!(view.state_index(at), Ok(*s));
             }
             // Every robot's decision along the walk is its next cell on the plan.
-            for (k, s) in states.iter().enumerate().take(states.len() - 1) {
-                for r in 0..12 {
-                    let d = crate::fleet::stage::decide(&view, *s, r, cells[k][r], &sc.weights)
+            for (k, (s, pair)) in states.iter().zip(cells.windows(2)).enumerate() {
+                for (r, (&now, &next)) in pair[0].iter().zip(&pair[1]).enumerate() {
+                    let d = crate::fleet::stage::decide(&view, *s, r, now, &sc.weights)
                         .expect("lookup")
                         .expect("a plan");
-                    assert_eq!(d.target, cells[k + 1][r], "stage {} robot {r}", k + 1);
-                    assert_eq!(d.moves, cells[k + 1][r] != cells[k][r]);
+                    assert_eq!(d.target, next, "stage {} robot {r}", k + 1);
+                    assert_eq!(d.moves, next != now);
                     assert_eq!(d.pose, view.pose(r, d.target));
                 }
             }
         }
+    }
+
+    #[test]
+    fn run_time_weights_choose_among_the_super_robots_strategies_by_their_robots_summed_weights() {
+        let (sc, c) = grid(None);
+        let bytes = crate::table::to_bytes(c.table_parts(&sc));
+        let view = TableView::parse(&bytes).expect("parses");
+        let plans = view.unit_plans().expect("coordinated").to_vec();
+        let start = view.start_state();
+        let range = view.entry_range(start).expect("start");
+        assert!(range.end - range.start > 1, "several schedules to choose from");
+        // Per start entry, each super-robot's stages to the end of its plan
+        // (the last stage any of its robots moves), from the walked losses.
+        let unit_losses = |e: u64| -> Vec<u32> {
+            let l = view.entry_losses(range.start + e).expect("losses");
+            plans
+                .iter()
+                .map(|p| p.robots.iter().map(|&r| l[r as usize]).max().unwrap_or(0))
+                .collect()
+        };
+        for (k, p) in plans.iter().enumerate() {
+            // Its robots weigh 100, the others 1: the selected schedule
+            // finishes this super-robot as early as any schedule does.
+            let mut w = vec![1.0; 12];
+            for &r in &p.robots {
+                w[r as usize] = 100.0;
+            }
+            let e = crate::table::select::select(&view, start, &w)
+                .expect("lookup")
+                .expect("a strategy");
+            let best = (0..range.end - range.start).map(|e| unit_losses(e)[k]).min();
+            assert_eq!(Some(unit_losses(e)[k]), best, "super-robot {k}");
+        }
+        // And some two weightings select different schedules.
+        let chosen: std::collections::BTreeSet<u64> = plans
+            .iter()
+            .map(|p| {
+                let mut w = vec![1.0; 12];
+                for &r in &p.robots {
+                    w[r as usize] = 100.0;
+                }
+                crate::table::select::select(&view, start, &w)
+                    .expect("lookup")
+                    .expect("a strategy")
+            })
+            .collect();
+        assert!(chosen.len() > 1, "weights change nothing: {chosen:?}");
     }
 
     #[test]

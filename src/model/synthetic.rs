@@ -200,6 +200,39 @@ pub fn warehouse(robots: usize) -> ScenarioFile {
     )
 }
 
+/// `2k` discs (r 0.3, 1 m/s, dt 0.5) on a grid of straight lanes 2 m
+/// apart: k run east (`h0`..) and k north (`v0`..), each 2 m past the grid
+/// at both ends, so every east lane crosses every north lane and the robots
+/// form one component; starts and goals lie clear of the other lanes. With
+/// k = 6 it is `tests/data/groups/crossing-grid.json`.
+pub fn crossing_grid(k: usize) -> ScenarioFile {
+    let far = 2.0 * k.saturating_sub(1) as f64 + 2.0;
+    let lane = |name: String, path: Vec<Vec<f64>>| RobotFile {
+        name,
+        shape: ShapeFile::Disc(DiscFile { radius: 0.3 }),
+        speed: 1.0,
+        path: Some(path),
+        roadmap: None,
+        start: None,
+        goal: None,
+    };
+    let robots = (0..k)
+        .map(|i| {
+            lane(
+                format!("h{i}"),
+                vec![vec![-2.0, 2.0 * i as f64], vec![far, 2.0 * i as f64]],
+            )
+        })
+        .chain((0..k).map(|i| {
+            lane(
+                format!("v{i}"),
+                vec![vec![2.0 * i as f64, -2.0], vec![2.0 * i as f64, far]],
+            )
+        }))
+        .collect();
+    fixed_paths("crossing-grid".into(), 0.5, CollisionModel::Synchronous, robots)
+}
+
 /// A fixed-path scenario file of `robots`, every optional field left out.
 fn fixed_paths(name: String, dt: f64, model: CollisionModel, robots: Vec<RobotFile>) -> ScenarioFile {
     ScenarioFile {
@@ -274,6 +307,18 @@ mod tests {
         // It validates, and its robots all meet (one component).
         let scenario = super::validated(&warehouse(16)).expect("valid");
         assert_eq!(scenario.robots.len(), 16);
+    }
+
+    #[test]
+    fn the_crossing_grid_of_six_is_the_test_fixtures_twelve_robots() {
+        let text = include_str!("../../tests/data/groups/crossing-grid.json");
+        let fixture = crate::model::scenario::parse("crossing-grid.json", text).expect("fixture");
+        let made = super::validated(&super::crossing_grid(6)).expect("valid");
+        assert_eq!(format!("{:?}", made.robots), format!("{:?}", fixture.robots));
+        assert_eq!(
+            (made.dt, made.collision_model),
+            (fixture.dt, fixture.collision_model)
+        );
     }
 
     #[test]
