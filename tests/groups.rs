@@ -1003,6 +1003,34 @@ fn twelve_robots_whose_lanes_all_cross_solve_as_coordinated_groups_without_a_col
 }
 
 #[test]
+fn plot_and_replay_of_one_coordinated_component_draw_its_coordinated_table_plan() {
+    // The grid as a scenario is one component no exact table holds: plot
+    // and replay draw it from its coordinated table (they refused it).
+    let dir = TestDir::new("groups-grid-plot");
+    let file = write(&dir, "grid.json", &crossing_grid());
+    let solved = solve_json(&file, &[]);
+    let losses = u32s(&solved["strategies"][0]["losses"]);
+    let page = dir.arg("grid.html");
+    let out = run(&["replay", &file, "-o", &page]);
+    let said = out.assert_success().stdout.clone() + &out.stderr;
+    assert!(
+        said.contains(&format!("losses {losses:?}")),
+        "replay draws solve's selected plan {losses:?}:\n{}",
+        out.describe()
+    );
+    let html = std::fs::read_to_string(&page).expect("replay page");
+    for r in names(&solved["robots"]) {
+        assert!(
+            html.contains(&format!("\"{r}\"")),
+            "robot {r} missing from the page"
+        );
+    }
+    let svg = dir.arg("grid.svg");
+    run(&["plot", &file, "--kind", "workspace", "-o", &svg]).assert_success();
+    assert!(std::fs::read_to_string(&svg).expect("svg").starts_with("<svg"));
+}
+
+#[test]
 fn coordinated_groups_of_a_delay_robust_fleet_keep_the_swept_regions_apart() {
     // The 12-robot grid in the delay-robust model: every stage of the
     // coordinated plan keeps every two robots' swept regions apart (checked

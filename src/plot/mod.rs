@@ -309,12 +309,39 @@ impl InputKind {
             }),
             InputKind::Scenario => {
                 let sc = scenario::load(input)?;
-                let built = build::build(&sc, BuildOptions { threads }, progress).map_err(|error| {
-                    InputError::Solve {
-                        file: input.display().to_string(),
-                        error,
+                let solve_err = |error| InputError::Solve {
+                    file: input.display().to_string(),
+                    error,
+                };
+                let built = match build::build(&sc, BuildOptions { threads }, progress) {
+                    Ok(built) => built,
+                    // One component of robots that meet, too large for one
+                    // exact table: drawn from its coordinated table, as
+                    // `build` writes it.
+                    Err(error @ (SolveError::TooManyStates { .. } | SolveError::TooManyRobots { .. })) => {
+                        let coordination = build::groups::Coordination {
+                            group_size: None,
+                            weights: &sc.weights,
+                        };
+                        let (groups, coordinated) = build::groups::build_fleet(
+                            &sc,
+                            BuildOptions { threads },
+                            Some(coordination),
+                            progress,
+                        )
+                        .map_err(solve_err)?;
+                        if !(groups.groups.is_empty() && coordinated.len() == 1) {
+                            return Err(solve_err(error));
+                        }
+                        let bytes = build::groups::fleet_tables(&sc, &groups.groups, &coordinated);
+                        let table = TableBuf::from_bytes(bytes).map_err(|error| TableFileError::Invalid {
+                            file: input.display().to_string(),
+                            error,
+                        })?;
+                        return Ok(Input { table, space: None });
                     }
-                })?;
+                    Err(error) => return Err(solve_err(error)),
+                };
                 let table = TableBuf::from_bytes(table::to_bytes(built.parts())).map_err(|error| {
                     TableFileError::Invalid {
                         file: input.display().to_string(),
