@@ -186,28 +186,7 @@ fn measure(
             let _ = black_box(decide(&layout, &bytes, c, &weights, k % robots));
         }
     }
-    let mut h = report::histogram();
-    let mut skipped = 0;
-    for (k, c) in states.chunks_exact(robots).enumerate() {
-        let t = Instant::now();
-        let r = black_box(decide(
-            black_box(&layout),
-            black_box(&bytes),
-            black_box(c),
-            &weights,
-            k % robots,
-        ));
-        let d = t.elapsed();
-        match r {
-            Ok(Some(_)) => {
-                h.saturating_record((d.as_nanos() as u64).max(1));
-            }
-            Ok(None) => skipped += 1,
-            Err(e) => return Err(BenchError::input(format!("table {label}, cells {c:?}"), e)),
-        }
-    }
-    let decision = Latency::from_histogram(&h)
-        .ok_or_else(|| BenchError::input(&label, "no sampled state had a strategy"))?;
+    let (decision, skipped) = time_decisions(&layout, &bytes, &states, &weights, &label)?;
     let access = if cold {
         format!(
             "{samples} distinct random states, caches flushed first ({} scratch)",
@@ -231,6 +210,40 @@ fn measure(
         decision,
         skipped_no_strategy: skipped,
     })
+}
+
+/// Times one decision per joint state of `states` (the robots' cells, one
+/// state after another; robot k mod N decides the k-th): the latencies of
+/// those with a strategy, and how many had none.
+fn time_decisions(
+    layout: &TableLayout,
+    bytes: &[u8],
+    states: &[u32],
+    weights: &[f64],
+    label: &str,
+) -> Result<(Latency, u64), BenchError> {
+    let robots = layout.meta().robots.len();
+    let mut h = report::histogram();
+    let mut skipped = 0;
+    for (k, c) in states.chunks_exact(robots).enumerate() {
+        let t = Instant::now();
+        let r = black_box(decide(
+            black_box(layout),
+            black_box(bytes),
+            black_box(c),
+            weights,
+            k % robots,
+        ));
+        let d = t.elapsed();
+        match r {
+            Ok(Some(_)) => h.saturating_record((d.as_nanos() as u64).max(1)),
+            Ok(None) => skipped += 1,
+            Err(e) => return Err(BenchError::input(format!("table {label}, cells {c:?}"), e)),
+        }
+    }
+    let decision = Latency::from_histogram(&h)
+        .ok_or_else(|| BenchError::input(label, "no sampled state had a strategy"))?;
+    Ok((decision, skipped))
 }
 
 /// Times `samples` decisions on the coordinated table of
@@ -271,26 +284,7 @@ fn measure_coordinated(samples: usize, quick: bool) -> Result<LookupCase, BenchE
     drop(seen);
     let scratch = if quick { 64 << 20 } else { 1 << 30 };
     flush_caches(scratch);
-    let mut h = report::histogram();
-    let mut skipped = 0;
-    for (k, c) in cells.chunks_exact(robots).enumerate() {
-        let t = Instant::now();
-        let r = black_box(decide(
-            black_box(&layout),
-            black_box(&bytes),
-            black_box(c),
-            &weights,
-            k % robots,
-        ));
-        let d = t.elapsed();
-        match r {
-            Ok(Some(_)) => h.saturating_record((d.as_nanos() as u64).max(1)),
-            Ok(None) => skipped += 1,
-            Err(e) => return Err(BenchError::input(format!("table {label}, cells {c:?}"), e)),
-        }
-    }
-    let decision = Latency::from_histogram(&h)
-        .ok_or_else(|| BenchError::input(&label, "no sampled state had a strategy"))?;
+    let (decision, skipped) = time_decisions(&layout, &bytes, &cells, &weights, &label)?;
     eprintln!(
         "paracord bench lookup: {label} (cold): p50 {} p99 {}",
         fmt_ns(decision.p50_ns as f64),

@@ -181,15 +181,7 @@ pub fn warehouse(robots: usize) -> ScenarioFile {
                     vec![vec![at, -2.0], vec![at, turn], vec![far, turn]],
                 )
             };
-            RobotFile {
-                name,
-                shape: ShapeFile::Disc(DiscFile { radius: 0.3 }),
-                speed: 1.0,
-                path: Some(path),
-                roadmap: None,
-                start: None,
-                goal: None,
-            }
+            disc(name, path)
         })
         .collect();
     fixed_paths(
@@ -207,15 +199,7 @@ pub fn warehouse(robots: usize) -> ScenarioFile {
 /// k = 6 it is `tests/data/groups/crossing-grid.json`.
 pub fn crossing_grid(k: usize) -> ScenarioFile {
     let far = 2.0 * k.saturating_sub(1) as f64 + 2.0;
-    let lane = |name: String, path: Vec<Vec<f64>>| RobotFile {
-        name,
-        shape: ShapeFile::Disc(DiscFile { radius: 0.3 }),
-        speed: 1.0,
-        path: Some(path),
-        roadmap: None,
-        start: None,
-        goal: None,
-    };
+    let lane = disc;
     let robots = (0..k)
         .map(|i| {
             lane(
@@ -231,6 +215,19 @@ pub fn crossing_grid(k: usize) -> ScenarioFile {
         }))
         .collect();
     fixed_paths("crossing-grid".into(), 0.5, CollisionModel::Synchronous, robots)
+}
+
+/// A disc robot (r 0.3, 1 m/s) on the polyline `path`.
+fn disc(name: String, path: Vec<Vec<f64>>) -> RobotFile {
+    RobotFile {
+        name,
+        shape: ShapeFile::Disc(DiscFile { radius: 0.3 }),
+        speed: 1.0,
+        path: Some(path),
+        roadmap: None,
+        start: None,
+        goal: None,
+    }
 }
 
 /// A fixed-path scenario file of `robots`, every optional field left out.

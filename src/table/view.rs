@@ -231,29 +231,13 @@ impl Units {
         if meta.problem != ProblemKind::FixedPaths {
             return bad("a \"units\" section in a table that is not on fixed paths".into());
         }
-        let range = s
-            .offset
-            .checked_add(s.len)
-            .filter(|e| *e <= body.len() as u64)
-            .map(|e| s.offset as usize..e as usize)
-            .ok_or_else(|| TableLoadError::Inconsistent("the \"units\" section runs past the body".into()))?;
-        if s.len > MAX_META {
-            return bad(format!(
-                "the \"units\" section holds {} bytes, more than the {MAX_META} a table may hold there",
-                s.len
-            ));
-        }
-        let (plans, used): (Vec<UnitPlan>, usize) = bincode::serde::decode_from_slice(
-            &body[range.clone()],
-            bincode::config::standard().with_limit::<{ 16 << 20 }>(),
-        )
-        .map_err(|e| TableLoadError::Inconsistent(format!("units section: {e}")))?;
+        let (plans, used, len): (Vec<UnitPlan>, usize, usize) = decode_section(body, s)?;
         let n = meta.robots.len();
-        if used != range.len() || plans.is_empty() || plans.len() > crate::model::scenario::MAX_TABLE_ROBOTS {
+        if used != len || plans.is_empty() || plans.len() > crate::model::scenario::MAX_TABLE_ROBOTS {
             return bad(format!(
                 "units section holds {} super-robots in {used} of {} bytes (1 to {} expected)",
                 plans.len(),
-                range.len(),
+                len,
                 crate::model::scenario::MAX_TABLE_ROBOTS
             ));
         }
@@ -386,6 +370,34 @@ impl TableLayout {
     pub fn navigation(&self) -> Option<&[u32]> {
         self.nav.as_ref().map(|n| n.weights.as_slice())
     }
+}
+
+/// Decodes the small bincode section `s` of a table's `body` (at most
+/// [`MAX_META`] bytes, inside the body): the value, the bytes it used and
+/// the section's length.
+fn decode_section<T: serde::de::DeserializeOwned>(
+    body: &[u8],
+    s: &super::meta::Section,
+) -> Result<(T, usize, usize), TableLoadError> {
+    let name = &s.name;
+    let range = s
+        .offset
+        .checked_add(s.len)
+        .filter(|e| *e <= body.len() as u64)
+        .map(|e| s.offset as usize..e as usize)
+        .ok_or_else(|| TableLoadError::Inconsistent(format!("the {name:?} section runs past the body")))?;
+    if s.len > MAX_META {
+        return Err(TableLoadError::Inconsistent(format!(
+            "the {name:?} section holds {} bytes, more than the {MAX_META} a table may hold there",
+            s.len
+        )));
+    }
+    let (value, used) = bincode::serde::decode_from_slice(
+        &body[range.clone()],
+        bincode::config::standard().with_limit::<{ 16 << 20 }>(),
+    )
+    .map_err(|e| TableLoadError::Inconsistent(format!("{name} section: {e}")))?;
+    Ok((value, used, range.len()))
 }
 
 fn parse_layout(bytes: &[u8]) -> Result<TableLayout, TableLoadError> {
@@ -545,30 +557,12 @@ fn layout_from_parts(
                 .ok_or_else(|| {
                     TableLoadError::Inconsistent("roadmap table without a \"roadmap\" section".into())
                 })?;
-            let range = s
-                .offset
-                .checked_add(s.len)
-                .filter(|e| *e <= body.len() as u64)
-                .map(|e| s.offset as usize..e as usize)
-                .ok_or_else(|| {
-                    TableLoadError::Inconsistent("the \"roadmap\" section runs past the body".into())
-                })?;
-            if s.len > MAX_META {
-                return bad(format!(
-                    "the \"roadmap\" section holds {} bytes, more than the {MAX_META} a table may hold there",
-                    s.len
-                ));
-            }
-            let (graphs, used): (Vec<RoadmapGeometry>, usize) = bincode::serde::decode_from_slice(
-                &body[range.clone()],
-                bincode::config::standard().with_limit::<{ 16 << 20 }>(),
-            )
-            .map_err(|e| TableLoadError::Inconsistent(format!("roadmap section: {e}")))?;
-            if used != range.len() || graphs.len() != n {
+            let (graphs, used, len): (Vec<RoadmapGeometry>, usize, usize) = decode_section(body, s)?;
+            if used != len || graphs.len() != n {
                 return bad(format!(
                     "roadmap section holds {} robots in {used} of {} bytes",
                     graphs.len(),
-                    range.len()
+                    len
                 ));
             }
             let (mut start, mut goal) = (0u64, 0u64);
@@ -587,30 +581,12 @@ fn layout_from_parts(
             let Some(graphs) = &roadmaps else {
                 return bad("a \"goal_sets\" section in a table without cell graphs".into());
             };
-            let range = s
-                .offset
-                .checked_add(s.len)
-                .filter(|e| *e <= body.len() as u64)
-                .map(|e| s.offset as usize..e as usize)
-                .ok_or_else(|| {
-                    TableLoadError::Inconsistent("the \"goal_sets\" section runs past the body".into())
-                })?;
-            if s.len > MAX_META {
-                return bad(format!(
-                    "the \"goal_sets\" section holds {} bytes, more than the {MAX_META} a table may hold there",
-                    s.len
-                ));
-            }
-            let (sets, used): (Vec<Vec<u32>>, usize) = bincode::serde::decode_from_slice(
-                &body[range.clone()],
-                bincode::config::standard().with_limit::<{ 16 << 20 }>(),
-            )
-            .map_err(|e| TableLoadError::Inconsistent(format!("goal_sets section: {e}")))?;
-            if used != range.len() || sets.len() != n {
+            let (sets, used, len): (Vec<Vec<u32>>, usize, usize) = decode_section(body, s)?;
+            if used != len || sets.len() != n {
                 return bad(format!(
                     "goal_sets section holds {} robots in {used} of {} bytes",
                     sets.len(),
-                    range.len()
+                    len
                 ));
             }
             for (i, (set, g)) in sets.iter().zip(graphs).enumerate() {
