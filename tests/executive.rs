@@ -925,35 +925,6 @@ fn planned_of(report: &Value) -> Vec<Value> {
 }
 
 #[test]
-fn twelve_robots_whose_lanes_all_cross_run_on_one_coordinated_table_and_arrive_as_planned() {
-    // tests/data/groups/crossing-grid.json: six east lanes crossing six
-    // north lanes, one component of 12 robots, more than an exact table
-    // holds. The demo builds one coordinated table (four groups of 3 run as
-    // super-robots) and runs 24 daemons on it with real processes: every
-    // robot arrives at its planned loss with no collision, and the plan is
-    // the one `solve` selects for the scenario.
-    let one = harness::one_fleet_at_a_time();
-    let mut fleet = Fleet::new(&one, "coord12");
-    let (status, report) = fleet.demo("../groups/crossing-grid.json", &[]);
-    assert_arrived_as_planned(&fleet, status, &report);
-    if robots_of(&report).len() != 12 {
-        fleet.fail(&format!("12 robots expected in the report:\n{report:#}"));
-    }
-    let grid = fixture("../groups/crossing-grid.json").display().to_string();
-    let solved: Value =
-        serde_json::from_str(&fleet.run_ok("solve", &["solve", &grid, "--json"])).expect("json");
-    let expected: Vec<Value> = solved["strategies"][0]["losses"]
-        .as_array()
-        .cloned()
-        .unwrap_or_default();
-    if planned_of(&report) != expected {
-        fleet.fail(&format!(
-            "planned losses are not solve's selected plan {expected:?}:\n{report:#}"
-        ));
-    }
-}
-
-#[test]
 fn a_delay_robust_coordinated_fleet_with_late_robots_holds_them_and_arrives_as_planned() {
     // The same grid in the delay-robust model (crossing-grid-robust.json,
     // whose robots are crossing-grid.json's), three trackers late by 0.7 to
@@ -991,6 +962,55 @@ fn a_delay_robust_coordinated_fleet_with_late_robots_holds_them_and_arrives_as_p
         .count();
     if held == 0 {
         fleet.fail(&format!("the late robots held no one:\n{report:#}"));
+    }
+}
+
+#[test]
+fn a_coordinated_component_beside_an_exact_group_runs_from_one_table_set_and_arrives_as_planned() {
+    // tests/data/groups/grid-and-crossing.json: the crossing grid (six east
+    // lanes crossing six north lanes: one component of 12 robots, more
+    // than an exact table holds, so one coordinated table of four groups of
+    // 3 run as super-robots) and the bundled crossing 1000 m away (an exact
+    // table), published as one table set: 28 daemons with real processes,
+    // every robot at its planned loss, no collision; the plan is the one
+    // `solve` selects for the scenario, the crossing's as alone.
+    let one = harness::one_fleet_at_a_time();
+    let mut fleet = Fleet::new(&one, "coordmix");
+    let (status, report) = fleet.demo("../groups/grid-and-crossing.json", &[]);
+    assert_arrived_as_planned(&fleet, status, &report);
+    let names = names_of(&report);
+    if names.len() != 14 {
+        fleet.fail(&format!("14 robots expected in the report:\n{report:#}"));
+    }
+    let mixed = fixture("../groups/grid-and-crossing.json").display().to_string();
+    let solved: Value =
+        serde_json::from_str(&fleet.run_ok("solve", &["solve", &mixed, "--json"])).expect("json");
+    let joint = solved["strategies"][0]["losses"]
+        .as_array()
+        .cloned()
+        .unwrap_or_default();
+    if planned_of(&report) != joint {
+        fleet.fail(&format!(
+            "planned losses are not solve's selected joint plan {joint:?}:\n{report:#}"
+        ));
+    }
+    let crossing = fixture("../../../scenarios/crossing.json").display().to_string();
+    let alone: Value =
+        serde_json::from_str(&fleet.run_ok("solve", &["solve", &crossing, "--json"])).expect("json");
+    let far: Vec<Value> = robots_of(&report)
+        .iter()
+        .filter(|r| r["name"].as_str().is_some_and(|n| n.ends_with("-far")))
+        .map(|r| r["planned_loss"].clone())
+        .collect();
+    let selected = alone["selected"].as_u64().unwrap_or(0) as usize;
+    let expected = alone["strategies"][selected]["losses"]
+        .as_array()
+        .cloned()
+        .unwrap_or_default();
+    if far != expected {
+        fleet.fail(&format!(
+            "the far crossing plans as alone ({expected:?}), got {far:?}:\n{report:#}"
+        ));
     }
 }
 

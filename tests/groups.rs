@@ -1031,6 +1031,48 @@ fn plot_and_replay_of_one_coordinated_component_draw_its_coordinated_table_plan(
 }
 
 #[test]
+fn a_coordinated_component_and_an_exact_group_build_one_table_set_whose_plan_is_solves() {
+    // The grid beside a far copy of the bundled crossing: two components,
+    // the grid cut into coordinated groups, the crossing exact. `build`
+    // writes a table set of one coordinated table and one exact table, and
+    // solved from it the joint plan is the scenario's.
+    let dir = TestDir::new("groups-mixed");
+    let mut fleet = crossing_grid();
+    let far = shifted_robots(&bundled("crossing.json"), 1000.0, "-far");
+    fleet["robots"].as_array_mut().expect("robots").extend(far);
+    fleet["name"] = json!("grid-and-crossing");
+    // The fixture tests/executive.rs runs is this fleet.
+    let fixture: Value = serde_json::from_str(
+        &std::fs::read_to_string(root().join("tests/data/groups/grid-and-crossing.json")).expect("fixture"),
+    )
+    .expect("json");
+    assert_eq!(fixture, fleet, "tests/data/groups/grid-and-crossing.json differs");
+    let file = write(&dir, "mixed.json", &fleet);
+    let table = dir.arg("mixed.table");
+    let built = run(&["build", &file, "-o", &table, "--json"]);
+    let summary = built.assert_success().stdout_json();
+    assert_eq!(summary["table_set"], json!(true), "{summary}");
+    let kinds: Vec<(usize, Value)> = summary["group_tables"]
+        .as_array()
+        .expect("group_tables")
+        .iter()
+        .map(|g| (g["robots"].as_array().map_or(0, |r| r.len()), g["exact"].clone()))
+        .collect();
+    assert_eq!(kinds, [(12, json!(false)), (2, json!(true))], "{summary}");
+    let from_set = solve_json(&table, &[]);
+    let from_scenario = solve_json(&file, &[]);
+    assert_eq!(
+        plan_cells(&from_set["strategies"][0]),
+        plan_cells(&from_scenario["strategies"][0]),
+        "the set's joint plan"
+    );
+    assert_eq!(
+        from_set["strategies"][0]["losses"],
+        from_scenario["strategies"][0]["losses"]
+    );
+}
+
+#[test]
 fn coordinated_groups_of_a_delay_robust_fleet_keep_the_swept_regions_apart() {
     // The 12-robot grid in the delay-robust model: every stage of the
     // coordinated plan keeps every two robots' swept regions apart (checked
