@@ -257,15 +257,8 @@ fn measure_coordinated(samples: usize, quick: bool) -> Result<LookupCase, BenchE
     let label = "coordinated grid".to_string();
     let scenario = crate::model::synthetic::validated(&file).map_err(|e| BenchError::input(&label, e))?;
     let weights = scenario.weights.clone();
-    let coordination = build::groups::Coordination {
-        group_size: None,
-        weights: &weights,
-    };
-    let (groups, coordinated) =
-        build::groups::build_fleet(&scenario, BuildOptions::default(), Some(coordination), &Silent)
-            .map_err(|e| BenchError::input(&label, e))?;
-    let bytes = build::groups::fleet_tables(&scenario, &groups.groups, &coordinated);
-    drop((groups, coordinated));
+    let bytes = build::groups::fleet_bytes(&scenario, BuildOptions::default(), None, &Silent)
+        .map_err(|e| BenchError::input(&label, e))?;
     let layout = TableLayout::parse(&bytes).map_err(|e| BenchError::input(&label, e))?;
     let view = layout.view(&bytes).map_err(|e| BenchError::input(&label, e))?;
     let robots = view.meta().robots.len();

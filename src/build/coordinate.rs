@@ -615,20 +615,10 @@ mod tests {
                 view.entry_losses(g).expect("losses"),
                 crate::solver::arrivals(&cells, &goals)
             );
-            // Cells and states map to each other on the plan.
+            // Cells and states map to each other on the plan (the
+            // executor's decisions along it: `fleet::stage` tests).
             for (s, at) in states.iter().zip(&cells) {
                 assert_eq!(view.state_index(at), Ok(*s));
-            }
-            // Every robot's decision along the walk is its next cell on the plan.
-            for (k, (s, pair)) in states.iter().zip(cells.windows(2)).enumerate() {
-                for (r, (&now, &next)) in pair[0].iter().zip(&pair[1]).enumerate() {
-                    let d = crate::fleet::stage::decide(&view, *s, r, now, &sc.weights)
-                        .expect("lookup")
-                        .expect("a plan");
-                    assert_eq!(d.target, next, "stage {} robot {r}", k + 1);
-                    assert_eq!(d.moves, next != now);
-                    assert_eq!(d.pose, view.pose(r, d.target));
-                }
             }
         }
     }

@@ -242,6 +242,24 @@ pub fn fleet_tables(scenario: &Scenario, groups: &[Group], coordinated: &[Coordi
     crate::table::set_to_bytes(&scenario.name, scenario.hash, &names, &tables)
 }
 
+/// The bytes of the tables `build` writes for `scenario` ([`fleet_tables`]):
+/// [`build_fleet`] with the scenario's weights, components cut into
+/// coordinated groups as `group_size` says (`None`: only those one exact
+/// table cannot hold).
+pub fn fleet_bytes(
+    scenario: &Scenario,
+    options: BuildOptions,
+    group_size: Option<usize>,
+    progress: &dyn Progress,
+) -> Result<Vec<u8>, SolveError> {
+    let coordination = Coordination {
+        group_size,
+        weights: &scenario.weights,
+    };
+    let (groups, coordinated) = build_fleet(scenario, options, Some(coordination), progress)?;
+    Ok(fleet_tables(scenario, &groups.groups, &coordinated))
+}
+
 /// Refuses a group (the whole fleet when `whole`) with more robots or joint
 /// states than one table holds; the whole fleet is judged by its joint
 /// states first, a group of several by its robots first.

@@ -220,6 +220,9 @@ fn write_fleet(
     let mut group_tables = Vec::new();
     let mut cells = vec![0; scenario.robots.len()];
     let mut max_entries = 0;
+    let names = |robots: &[usize]| -> Vec<String> {
+        robots.iter().map(|&r| scenario.robots[r].name.clone()).collect()
+    };
     for (k, written) in layout.groups().iter().enumerate() {
         let view = layout.view(&bytes, k)?;
         let meta = view.meta();
@@ -228,9 +231,6 @@ fn write_fleet(
         }
         max_entries = max_entries.max(meta.max_entries);
         let coordination = coordinated.iter().find(|c| c.robots == written.robots);
-        let names = |robots: &[usize]| -> Vec<String> {
-            robots.iter().map(|&r| scenario.robots[r].name.clone()).collect()
-        };
         group_tables.push(GroupTable {
             robots: names(&written.robots),
             exact: coordination.is_none(),

@@ -284,22 +284,14 @@ pub fn run(opts: &DemoOptions) -> Result<RunReport, DemoError> {
     // only for each other at stage boundaries.
     // Robots that meet but that one table cannot hold (or more than
     // --group-size of them) run on a coordinated table, as `build` writes it.
-    let coordination = build::groups::Coordination {
-        group_size: opts.group_size,
-        weights: &scenario.weights,
-    };
-    let (groups, coordinated) =
-        build::groups::build_fleet(&scenario, BuildOptions::default(), Some(coordination), &Silent).map_err(
-            |error| DemoError::Solve {
-                file: label.clone(),
-                error,
-            },
-        )?;
     // Serialised once: the same bytes go to the file the publisher loads and
     // to the views the planned losses are read from.
-    let bytes = build::groups::fleet_tables(&scenario, &groups.groups, &coordinated);
+    let bytes = build::groups::fleet_bytes(&scenario, BuildOptions::default(), opts.group_size, &Silent)
+        .map_err(|error| DemoError::Solve {
+            file: label.clone(),
+            error,
+        })?;
     std::fs::write(&table_path, &bytes).map_err(io(format!("writing {}", table_path.display())))?;
-    drop((groups, coordinated));
     let fleet_layout = table::FleetLayout::parse(&bytes)?;
     let n = names.len();
     let (mut planned, mut goal, mut goal_sets) = (vec![0u32; n], vec![0u32; n], vec![Vec::new(); n]);

@@ -866,6 +866,51 @@ pub(crate) mod tests {
     }
 
     #[test]
+    fn on_a_coordinated_table_every_robots_decision_is_its_next_cell_on_its_groups_plan() {
+        // The 12-robot crossing grid, one component cut into groups of 3
+        // (one level) and of 1 (over levels): along the selected schedule,
+        // each robot's decision moves it to its next cell of the plan, or
+        // holds it where the plan does.
+        let scenario = "tests/data/groups/crossing-grid.json";
+        let text = std::fs::read_to_string(format!("{}/{scenario}", env!("CARGO_MANIFEST_DIR")))
+            .expect("scenario file");
+        let sc = crate::model::scenario::parse(scenario, &text).expect("valid scenario");
+        for size in [None, Some(1)] {
+            let bytes =
+                crate::build::groups::fleet_bytes(&sc, Default::default(), size, &crate::progress::Silent)
+                    .expect("builds");
+            let view = TableView::parse(&bytes).expect("parses");
+            assert!(view.unit_plans().is_some(), "{size:?}: a coordinated table");
+            let mut state = view.start_state();
+            let mut stages = 0;
+            while !view.is_goal_state(state) {
+                let entry = crate::table::select::select(&view, state, &sc.weights)
+                    .expect("lookup")
+                    .expect("a plan");
+                let (next, _) = view
+                    .follow(state, entry)
+                    .expect("follow")
+                    .expect("not at the goal");
+                for r in 0..view.meta().robots.len() {
+                    let (now, then) = (view.cell_of(state, r), view.cell_of(next, r));
+                    let d = decide(&view, state, r, now, &sc.weights)
+                        .expect("lookup")
+                        .expect("a plan");
+                    assert_eq!(d.target, then, "{size:?} stage {} robot {r}", stages + 1);
+                    assert_eq!(d.moves, then != now);
+                    assert_eq!(d.pose, view.pose(r, d.target));
+                }
+                state = next;
+                stages += 1;
+            }
+            assert!(
+                stages >= 28,
+                "{size:?}: every lane has 29 cells, got {stages} stages"
+            );
+        }
+    }
+
+    #[test]
     fn the_fleet_runs_to_the_planned_losses() {
         let bytes = table_bytes("scenarios/crossing.json");
         let mut f = Fleet::new(&bytes);

@@ -319,21 +319,12 @@ impl InputKind {
                     // exact table: drawn from its coordinated table, as
                     // `build` writes it.
                     Err(error @ (SolveError::TooManyStates { .. } | SolveError::TooManyRobots { .. })) => {
-                        let coordination = build::groups::Coordination {
-                            group_size: None,
-                            weights: &sc.weights,
-                        };
-                        let (groups, coordinated) = build::groups::build_fleet(
-                            &sc,
-                            BuildOptions { threads },
-                            Some(coordination),
-                            progress,
-                        )
-                        .map_err(solve_err)?;
-                        if !(groups.groups.is_empty() && coordinated.len() == 1) {
+                        let bytes = build::groups::fleet_bytes(&sc, BuildOptions { threads }, None, progress)
+                            .map_err(solve_err)?;
+                        // Several groups (a table set) are not drawn from a scenario.
+                        if bytes.starts_with(&table::SET_MAGIC) {
                             return Err(solve_err(error));
                         }
-                        let bytes = build::groups::fleet_tables(&sc, &groups.groups, &coordinated);
                         let table = TableBuf::from_bytes(bytes).map_err(|error| TableFileError::Invalid {
                             file: input.display().to_string(),
                             error,
