@@ -1,6 +1,6 @@
 //! The bodies of paracord's fuzz targets, one `pub fn NAME(data: &[u8])` per
 //! target in `fuzz/fuzz_targets/NAME.rs`. The same file is included by the
-//! main crate's `tests/fuzz_corpus.rs`, which replays every file of
+//! main crate's `tests/offline/fuzz_corpus.rs`, which replays every file of
 //! `fuzz/corpus/NAME/` through these functions on stable Rust; so a crash
 //! found by the fuzzer and checked in stays a test.
 //!

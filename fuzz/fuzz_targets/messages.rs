@@ -1,5 +1,5 @@
 //! Fuzz target `messages`: the body is `bodies::messages` (fuzz/bodies.rs), which
-//! tests/fuzz_corpus.rs also replays over fuzz/corpus/messages/ on stable Rust.
+//! tests/offline/fuzz_corpus.rs also replays over fuzz/corpus/messages/ on stable Rust.
 #![no_main]
 
 #[path = "../bodies.rs"]

@@ -1,5 +1,5 @@
 //! Fuzz target `movingai`: the body is `bodies::movingai` (fuzz/bodies.rs), which
-//! tests/fuzz_corpus.rs also replays over fuzz/corpus/movingai/ on stable Rust.
+//! tests/offline/fuzz_corpus.rs also replays over fuzz/corpus/movingai/ on stable Rust.
 #![no_main]
 
 #[path = "../bodies.rs"]

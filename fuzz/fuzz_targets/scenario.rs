@@ -1,5 +1,5 @@
 //! Fuzz target `scenario`: the body is `bodies::scenario` (fuzz/bodies.rs), which
-//! tests/fuzz_corpus.rs also replays over fuzz/corpus/scenario/ on stable Rust.
+//! tests/offline/fuzz_corpus.rs also replays over fuzz/corpus/scenario/ on stable Rust.
 #![no_main]
 
 #[path = "../bodies.rs"]

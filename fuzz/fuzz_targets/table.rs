@@ -1,5 +1,5 @@
 //! Fuzz target `table`: the body is `bodies::table` (fuzz/bodies.rs), which
-//! tests/fuzz_corpus.rs also replays over fuzz/corpus/table/ on stable Rust.
+//! tests/offline/fuzz_corpus.rs also replays over fuzz/corpus/table/ on stable Rust.
 #![no_main]
 
 #[path = "../bodies.rs"]

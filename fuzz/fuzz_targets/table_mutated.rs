@@ -1,5 +1,5 @@
 //! Fuzz target `table_mutated`: the body is `bodies::table_mutated` (fuzz/bodies.rs), which
-//! tests/fuzz_corpus.rs also replays over fuzz/corpus/table_mutated/ on stable Rust.
+//! tests/offline/fuzz_corpus.rs also replays over fuzz/corpus/table_mutated/ on stable Rust.
 #![no_main]
 
 #[path = "../bodies.rs"]

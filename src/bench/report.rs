@@ -360,7 +360,7 @@ pub(crate) fn bars_svg(title: &str, y_label: &str, groups: &[(String, Vec<(Strin
 /// [`super::super::BenchResults`] takes its schema from them. Every mirror is
 /// built from the real type by an exhaustive destructuring (the `From`
 /// impls), so a field added, removed, renamed or retyped in a suite fails to
-/// compile here until the mirror follows; `tests/schema.rs` checks a real
+/// compile here until the mirror follows; `tests/offline/schema.rs` checks a real
 /// `bench --quick --json` file against the generated schema. (Once the suite
 /// types derive `JsonSchema` themselves, their mirrors can go.)
 #[allow(dead_code)] // the mirrors' fields are described, never read

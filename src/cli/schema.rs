@@ -1,7 +1,7 @@
 //! The JSON Schemas of what paracord prints, generated from the Rust types
 //! that print it: `paracord schema --output solve|inspect|report|bench`,
 //! kept in `schemas/` beside the scenario schema and checked by
-//! `tests/schema.rs` (the checked-in files must be the generated text, and
+//! `tests/offline/schema.rs` (the checked-in files must be the generated text, and
 //! real outputs must validate against them).
 //!
 //! The schemas describe what is written, not what would be accepted: a field

@@ -1,5 +1,5 @@
 //! A fleet of real processes for the tests that run the executive
-//! (`tests/executive.rs`, `tests/chaos.rs`): the daemons of one fleet under
+//! (`tests/fleet/executive.rs`, `tests/fleet/chaos.rs`): the daemons of one fleet under
 //! the harness's watchdogs, an observer of its progress and commands in the
 //! test process, and the checks on what it saw.
 
@@ -9,8 +9,8 @@ use std::path::{Path, PathBuf};
 use std::process::ExitStatus;
 use std::time::{Duration, Instant};
 
-use crate::harness::json::u32s;
-use crate::harness::{self, Daemon, FleetLock, Output, TestCommand, TestDir};
+use super::harness::json::u32s;
+use super::harness::{self, Daemon, FleetLock, Output, TestCommand, TestDir};
 use iceoryx2::node::NodeView;
 use iceoryx2::prelude::*;
 use paracord::fleet::ipc::{self, command_kind, progress_status, Command, Progress, Receiver, Wakeup};

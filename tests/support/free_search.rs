@@ -1,4 +1,4 @@
-//! Test support for `tests/free_motion.rs`: a seeded generator of small
+//! Test support for `tests/offline/free_motion.rs`: a seeded generator of small
 //! free-motion scenarios (disc and translating convex polygon robots in a
 //! workspace with convex obstacles), an own reading of the scenario JSON, an
 //! own lattice per robot (docs/reference.md, "Free motion"), own exact
@@ -17,10 +17,7 @@
 
 use serde_json::{json, Value};
 
-#[path = "planar.rs"]
-mod planar;
-#[path = "rng.rs"]
-mod rng;
+use super::{planar, rng};
 
 use planar::{point_polygon_sd, point_segment_distance};
 

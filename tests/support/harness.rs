@@ -1,5 +1,5 @@
 //! The one way the tests start processes: the `paracord` binary (and the
-//! browser of `tests/replay_browser.rs`), alone or as a fleet of daemons.
+//! browser of `tests/fleet/replay_browser.rs`), alone or as a fleet of daemons.
 //!
 //! - [`TestCommand`] runs a program to its end under a deadline (a watchdog
 //!   against hangs, never a performance assertion): on expiry it kills the
@@ -26,13 +26,11 @@
 //! Every child leads its own process group, so killing the group also stops
 //! what it started (a `paracord demo`'s fleet, chromium's helpers).
 //!
-//! Each test includes this file as `#[path = "support/harness.rs"] mod harness;`
-//! and uses what it needs.
+//! Each test module uses it as `use crate::support::harness;` (tests/support/mod.rs).
 
 #![allow(dead_code)]
 
-#[path = "json.rs"]
-pub mod json;
+pub use super::json;
 
 use std::collections::BTreeSet;
 use std::ffi::{OsStr, OsString};

@@ -5,7 +5,7 @@
 
 use serde_json::Value;
 
-use super::root;
+use super::harness::root;
 
 /// `text` parsed as JSON, or a failure showing it.
 pub fn parse(text: &str) -> Value {
@@ -53,7 +53,7 @@ pub fn is_free_motion(rel: &str) -> bool {
 
 /// The bundled scenarios (`scenarios/*.json`, as paths relative to the crate
 /// root, sorted) on roadmaps (`roadmap`) or on fixed paths (`!roadmap`);
-/// free-motion scenarios are in neither list (`tests/free_motion.rs`).
+/// free-motion scenarios are in neither list (`tests/offline/free_motion.rs`).
 pub fn bundled_scenarios(roadmap: bool) -> Vec<String> {
     let mut v: Vec<String> = std::fs::read_dir(root().join("scenarios"))
         .expect("scenarios/ exists")

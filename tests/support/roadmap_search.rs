@@ -1,4 +1,4 @@
-//! Test support for `tests/roadmap_properties.rs`: a seeded generator of small
+//! Test support for `tests/offline/roadmap_properties.rs`: a seeded generator of small
 //! roadmap scenarios, an own reading of roadmap scenario JSON, an own cell
 //! layout and stage motion of each robot (docs/reference.md, "Roadmap scenarios"),
 //! own signed distances, a forward multi-objective search over joint states
@@ -27,10 +27,7 @@ pub const PEN_TOL: f64 = 1e-7;
 // Random numbers
 // ---------------------------------------------------------------------------
 
-#[path = "planar.rs"]
-mod planar;
-#[path = "rng.rs"]
-mod rng;
+use super::{planar, rng};
 
 use planar::{point_polygon_sd, polygon_polygon_sd};
 

@@ -20,10 +20,8 @@
 //!
 //! A failure prints the map and the scenario files.
 
-#[path = "support/harness.rs"]
-mod harness;
-#[path = "support/rng.rs"]
-mod rng;
+use crate::support::harness;
+use crate::support::rng;
 
 use std::collections::{BTreeSet, HashMap};
 

@@ -1,7 +1,7 @@
 //! The weighted navigation function (docs/reference.md, "The navigation
 //! function"; paper §V eqs. 20–22), judged against the Pareto table of the
 //! same scenario, itself checked against an independent forward search in
-//! `tests/free_motion.rs` and `tests/roadmap_properties.rs`:
+//! `tests/offline/free_motion.rs` and `tests/offline/roadmap_properties.rs`:
 //!
 //! - on random free-motion workspaces (both lattices, both collision models,
 //!   obstacles, goal sets of one and of several cells, disc and polygon
@@ -16,10 +16,8 @@
 //!
 //! Cases come from fixed seeds; a failure prints the scenario JSON.
 
-#[path = "support/free_search.rs"]
-mod free_search;
-#[path = "support/harness.rs"]
-mod harness;
+use crate::support::free_search;
+use crate::support::harness;
 
 use free_search::{random_scenario, Rng};
 use paracord::build::{build, BuildOptions};

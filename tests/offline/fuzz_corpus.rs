@@ -4,7 +4,7 @@
 //! here on every `cargo test`. The fuzzing itself is `cargo +nightly fuzz
 //! run <target>` in `fuzz/` (fuzz/README.md).
 
-#[path = "../fuzz/bodies.rs"]
+#[path = "../../fuzz/bodies.rs"]
 mod bodies;
 
 use std::panic::{catch_unwind, AssertUnwindSafe};

@@ -10,10 +10,8 @@
 //! Processes start through the test harness under its watchdogs and fleet
 //! lock (`tests/support/harness.rs`, `tests/support/fleet.rs`).
 
-#[path = "support/fleet.rs"]
-mod fleet;
-#[path = "support/harness.rs"]
-mod harness;
+use crate::support::fleet;
+use crate::support::harness;
 
 use std::process::ExitStatus;
 

@@ -3,8 +3,7 @@
 //! `--from` and `--weights`, `build` + `inspect --json`, solving from a table,
 //! and a scenario with no plan.
 
-#[path = "support/harness.rs"]
-mod harness;
+use crate::support::harness;
 
 use std::path::Path;
 use std::time::Duration;
@@ -39,7 +38,7 @@ fn run(args: &[&str]) -> Output {
 }
 
 /// The bundled fixed-path scenarios, as paths relative to the crate root
-/// (roadmap scenarios have their own contract tests in `tests/roadmaps.rs`).
+/// (roadmap scenarios have their own contract tests in `tests/offline/roadmaps.rs`).
 fn scenarios() -> Vec<String> {
     let files = harness::json::bundled_scenarios(false);
     assert!(!files.is_empty(), "no bundled scenarios");

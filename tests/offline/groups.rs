@@ -19,8 +19,7 @@
 //!   plan and is named; `build` of a fleet that fits one table lists its
 //!   groups.
 
-#[path = "support/harness.rs"]
-mod harness;
+use crate::support::harness;
 
 use std::time::Duration;
 
@@ -876,7 +875,7 @@ fn twelve_robots_whose_lanes_all_cross_solve_as_coordinated_groups_without_a_col
     // Each group's strategies are its Pareto set alone: the same loss
     // vectors as `solve` of a scenario of just its robots.
     for g in groups {
-        let robots = crate::names(&g["robots"]);
+        let robots = self::names(&g["robots"]);
         let alone = json!({
             "name": "alone",
             "dt": 0.5,
@@ -940,10 +939,10 @@ fn twelve_robots_whose_lanes_all_cross_solve_as_coordinated_groups_without_a_col
             .as_array()
             .expect("level")
             .iter()
-            .map(crate::names)
+            .map(self::names)
             .collect();
         for unit in pair[1].as_array().expect("level") {
-            let unit = crate::names(unit);
+            let unit = self::names(unit);
             // Every super-robot is a union of whole super-robots below.
             for b in &below {
                 let inside = b.iter().filter(|r| unit.contains(r)).count();
@@ -1041,7 +1040,7 @@ fn a_coordinated_component_and_an_exact_group_build_one_table_set_whose_plan_is_
     let far = shifted_robots(&bundled("crossing.json"), 1000.0, "-far");
     fleet["robots"].as_array_mut().expect("robots").extend(far);
     fleet["name"] = json!("grid-and-crossing");
-    // The fixture tests/executive.rs runs is this fleet.
+    // The fixture tests/fleet/executive.rs runs is this fleet.
     let fixture: Value = serde_json::from_str(
         &std::fs::read_to_string(root().join("tests/data/groups/grid-and-crossing.json")).expect("fixture"),
     )

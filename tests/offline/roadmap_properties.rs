@@ -26,8 +26,7 @@
 //! explore, `PROPTEST_CASES` to change the count). A failure prints the
 //! scenario JSON, which reproduces it with `paracord::model::scenario::parse`.
 
-#[path = "support/roadmap_search.rs"]
-mod roadmap_search;
+use crate::support::roadmap_search;
 
 use std::cell::Cell;
 
@@ -201,7 +200,7 @@ fn check_layout(case: &Case) -> Result<(), String> {
 }
 
 /// Property 1c: every pair's motion bits against the own geometry, sampled
-/// densely along the own cell graphs (as `tests/properties.rs` checks the
+/// densely along the own cell graphs (as `tests/offline/properties.rs` checks the
 /// fixed-path tables): a set bit (the two motions may share a stage) has no
 /// sample overlapping deeper than [`PEN_TOL`] (soundness); a cleared bit
 /// does not have every sample clear of the Lipschitz margin (completeness:
@@ -796,7 +795,7 @@ fn own_checks_hold_paracord_to_its_1e7_overlap_promise() {
 /// both collision-free.
 #[test]
 fn h_map_has_two_symmetric_minimal_strategies() {
-    let case = Case::new(include_str!("../scenarios/h-map.json")).expect("h-map parses");
+    let case = Case::new(include_str!("../../scenarios/h-map.json")).expect("h-map parses");
     let r = case.run(|c| {
         check_layout(c)?;
         let view = c.view();

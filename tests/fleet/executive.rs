@@ -27,10 +27,8 @@
 //! - `step-aside.json`: r0 starts at its goal, a junction r1 must cross, so
 //!   it steps into a pocket and comes back: losses [4, 6] over 7 stages.
 
-#[path = "support/fleet.rs"]
-mod fleet;
-#[path = "support/harness.rs"]
-mod harness;
+use crate::support::fleet;
+use crate::support::harness;
 
 use std::fs;
 use std::path::PathBuf;

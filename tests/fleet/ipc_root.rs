@@ -9,10 +9,8 @@
 //! - each root gets its own node and shared-memory files (a prefix of its
 //!   own), and none of them appears under the default root.
 
-#[path = "support/fleet.rs"]
-mod fleet;
-#[path = "support/harness.rs"]
-mod harness;
+use crate::support::fleet;
+use crate::support::harness;
 
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};

@@ -16,12 +16,9 @@
 //! The fixture is `tests/data/fleet/three-robust.json` (three discs of
 //! radius 0.3 crossing, delay_robust, dt 0.15 s, 18 stages selected).
 
-#[path = "support/fleet.rs"]
-mod fleet;
-#[path = "support/harness.rs"]
-mod harness;
-#[path = "support/rng.rs"]
-mod rng;
+use crate::support::fleet;
+use crate::support::harness;
+use crate::support::rng;
 
 use std::time::{Duration, Instant};
 

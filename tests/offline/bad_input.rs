@@ -7,8 +7,7 @@
 //! `bad/<fixture>.json`. Tables are built at test time into a private
 //! temporary directory and then damaged.
 
-#[path = "support/harness.rs"]
-mod harness;
+use crate::support::harness;
 
 use std::path::{Path, PathBuf};
 use std::time::Duration;

@@ -21,7 +21,7 @@
 //! explore, `PROPTEST_CASES` to change the count). A failure prints the
 //! scenario JSON, which reproduces it with `paracord::model::scenario::parse`.
 
-mod support;
+use crate::support::instances as support;
 
 use paracord::build::{build, BuildOptions, Built};
 use paracord::cspace::fixed_path::{BOTH_MOVE, I_MOVES, J_MOVES, STATE_FREE};

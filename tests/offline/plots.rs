@@ -4,8 +4,7 @@
 //! 4 robots on fixed paths and on roadmaps, from scenarios and from tables;
 //! bad flags and traces are rejected with messages that name them.
 
-#[path = "support/harness.rs"]
-mod harness;
+use crate::support::harness;
 
 use std::path::Path;
 

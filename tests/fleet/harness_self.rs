@@ -3,8 +3,7 @@
 //! with its process group when dropped or when its deadline passes, output
 //! assertions show the command's output, fleet names never repeat.
 
-#[path = "support/harness.rs"]
-mod harness;
+use crate::support::harness;
 
 use std::path::Path;
 use std::time::Duration;

@@ -19,10 +19,8 @@
 //!
 //! Cases come from fixed seeds; a failure prints the scenario JSON.
 
-#[path = "support/free_search.rs"]
-mod free_search;
-#[path = "support/harness.rs"]
-mod harness;
+use crate::support::free_search;
+use crate::support::harness;
 
 use free_search::{random_scenario, Own, Rng, Spec};
 use paracord::build::{build, BuildOptions};

@@ -27,8 +27,7 @@
 //! dt 0.2 s, losses [8, 11]) and `cross-weights.json` (who yields is decided
 //! at stage 9: [14, 17] with weights 1,1, [17, 14] with 1,10).
 
-#[path = "support/harness.rs"]
-mod harness;
+use crate::support::harness;
 
 use std::fs;
 use std::ops::RangeInclusive;

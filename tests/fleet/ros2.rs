@@ -24,12 +24,8 @@
 //! makes (`tests/peers/ros2/setup.sh`); `PARACORD_TEST_PYTHON` names
 //! another interpreter that has them.
 
-#![cfg(feature = "ros2")]
-
-#[path = "support/fleet.rs"]
-mod fleet;
-#[path = "support/harness.rs"]
-mod harness;
+use crate::support::fleet;
+use crate::support::harness;
 
 use std::path::PathBuf;
 use std::time::{Duration, Instant};

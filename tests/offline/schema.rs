@@ -4,16 +4,21 @@
 //! structural mistakes. The schemas of what paracord prints
 //! (`solve.schema.json`, `inspect.schema.json`, `report.schema.json`,
 //! `bench.schema.json`) accept real outputs of the binary (`solve --json` on
-//! every bundled scenario, `inspect --json`, `demo --json` runs,
-//! `bench --quick --json`), and reject those outputs once a value has the
-//! wrong type or an object holds a field its type does not declare.
+//! every bundled scenario, `inspect --json`, `demo --json` runs; the one
+//! `bench --quick --json` run of the suite is checked against
+//! `bench.schema.json` in `tests/fleet/bench_quick.rs`), and reject those
+//! outputs once a value has the wrong type or an object holds a field its
+//! type does not declare.
 
-#[path = "support/harness.rs"]
-mod harness;
+use crate::support::harness;
 
 use std::path::{Path, PathBuf};
 use std::time::Duration;
 
+use crate::support::output_schema::{
+    assert_rejects_mutations, assert_valid, errors, output_schema, output_schema_file, output_validator,
+    read_json,
+};
 use harness::{one_fleet_at_a_time, root, TestCommand, TestDir};
 use paracord::cli::schema::Output;
 use serde_json::Value;
@@ -33,12 +38,6 @@ fn validator() -> jsonschema::Validator {
         .unwrap_or_else(|e| panic!("{} is not a valid JSON Schema: {e}", schema_file().display()))
 }
 
-fn read_json(file: &Path) -> Value {
-    let text =
-        std::fs::read_to_string(file).unwrap_or_else(|e| panic!("cannot read {}: {e}", file.display()));
-    serde_json::from_str(&text).unwrap_or_else(|e| panic!("{} is not JSON: {e}", file.display()))
-}
-
 /// The `.json` files of a directory, sorted.
 fn json_files(dir: &Path) -> Vec<PathBuf> {
     let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
@@ -48,13 +47,6 @@ fn json_files(dir: &Path) -> Vec<PathBuf> {
         .collect();
     files.sort();
     files
-}
-
-fn errors(validator: &jsonschema::Validator, instance: &Value) -> Vec<String> {
-    validator
-        .iter_errors(instance)
-        .map(|e| format!("{}: {e}", e.instance_path))
-        .collect()
 }
 
 #[test]
@@ -158,117 +150,11 @@ fn schema_is_never_stricter_than_the_loader() {
 
 /// A `paracord demo` run on a short fixture (a few seconds); against hangs.
 const DEMO_DEADLINE: Duration = Duration::from_secs(120);
-/// `paracord bench --quick` (well under a minute in release builds).
-const BENCH_DEADLINE: Duration = Duration::from_secs(900);
-
-fn output_schema_file(output: Output) -> PathBuf {
-    root().join("schemas").join(output.file_name())
-}
-
-fn output_schema(output: Output) -> Value {
-    read_json(&output_schema_file(output))
-}
-
-fn output_validator(output: Output) -> jsonschema::Validator {
-    let file = output_schema_file(output);
-    jsonschema::validator_for(&output_schema(output))
-        .unwrap_or_else(|e| panic!("{} is not a valid JSON Schema: {e}", file.display()))
-}
 
 /// `paracord ARGS` in the crate root under the harness's default deadline
 /// (a watchdog that kills it and fails the test).
 fn paracord(args: &[&str]) -> harness::Output {
     harness::paracord(args)
-}
-
-/// Fails unless `instance` validates against the schema of `output`.
-fn assert_valid(validator: &jsonschema::Validator, output: Output, instance: &Value, what: &str) {
-    let errs = errors(validator, instance);
-    assert!(
-        errs.is_empty(),
-        "{what} fails {}:\n{}",
-        output.file_name(),
-        errs.join("\n")
-    );
-}
-
-/// RFC 6901 pointer of an object key.
-fn pointer_key(k: &str) -> String {
-    k.replace('~', "~0").replace('/', "~1")
-}
-
-/// Every leaf (number, string, boolean) and every object of `v`, by pointer.
-fn walk(v: &Value, at: String, leaves: &mut Vec<(String, Value)>, objects: &mut Vec<String>) {
-    match v {
-        Value::Object(m) => {
-            objects.push(at.clone());
-            for (k, x) in m {
-                walk(x, format!("{at}/{}", pointer_key(k)), leaves, objects);
-            }
-        }
-        Value::Array(a) => {
-            for (i, x) in a.iter().enumerate() {
-                walk(x, format!("{at}/{i}"), leaves, objects);
-            }
-        }
-        Value::Null => {}
-        leaf => leaves.push((at, leaf.clone())),
-    }
-}
-
-/// A value of the wrong type for `leaf`: a string for a number, a number for
-/// a string, a string for a boolean.
-fn wrong_type(leaf: &Value) -> Value {
-    match leaf {
-        Value::Number(n) => Value::String(n.to_string()),
-        Value::String(_) => Value::from(7),
-        _ => Value::String("true".into()),
-    }
-}
-
-/// The schema is strict on `instance`, a real output it accepts: every value
-/// (up to `limit` of them, spread over the whole output) given the wrong
-/// type fails validation at that value, and so does every object given a
-/// field its type does not declare.
-fn assert_rejects_mutations(
-    validator: &jsonschema::Validator,
-    output: Output,
-    instance: &Value,
-    limit: usize,
-) {
-    let (mut leaves, mut objects) = (Vec::new(), Vec::new());
-    walk(instance, String::new(), &mut leaves, &mut objects);
-    assert!(
-        !leaves.is_empty(),
-        "{}: nothing to mutate in {instance}",
-        output.name()
-    );
-    let stride = leaves.len().div_ceil(limit).max(1);
-    for (at, leaf) in leaves.iter().step_by(stride) {
-        let mut bad = instance.clone();
-        *bad.pointer_mut(at).expect("a leaf found by walk") = wrong_type(leaf);
-        let errs = errors(validator, &bad);
-        assert!(
-            errs.iter().any(|e| e.starts_with(&format!("{at}:"))),
-            "{}: {at} = {} (a {} replaced) passes, or fails elsewhere:\n{}",
-            output.file_name(),
-            wrong_type(leaf),
-            if leaf.is_number() { "number" } else { "value" },
-            errs.join("\n")
-        );
-    }
-    for at in &objects {
-        let mut bad = instance.clone();
-        bad.pointer_mut(at)
-            .and_then(Value::as_object_mut)
-            .expect("an object found by walk")
-            .insert("not_a_field".into(), Value::from(1));
-        assert!(
-            !validator.is_valid(&bad),
-            "{}: an unknown field at {at:?} passes",
-            output.file_name()
-        );
-    }
 }
 
 #[test]
@@ -528,27 +414,4 @@ fn demo_json_run_reports_validate_against_the_report_schema() {
         bad["outcome"] = "perhaps".into();
         assert!(!validator.is_valid(&bad), "an unknown outcome passes");
     }
-}
-
-#[test]
-fn bench_quick_json_validates_against_the_bench_schema() {
-    let _fleet = one_fleet_at_a_time();
-    let dir = TestDir::new("bench");
-    let validator = output_validator(Output::Bench);
-    let path = dir.arg("bench.json");
-    TestCommand::paracord()
-        .args(["bench", "--quick", "--json", &path])
-        .current_dir(root())
-        .deadline(BENCH_DEADLINE)
-        .run()
-        .assert_success();
-    let json = read_json(Path::new(&path));
-    for suite in ["ipc", "lookup", "attach", "solver", "fleet", "roadmap"] {
-        assert!(json[suite].is_object(), "suite {suite} missing from {json}");
-    }
-    assert_valid(&validator, Output::Bench, &json, &path);
-    assert_rejects_mutations(&validator, Output::Bench, &json, 600);
-    let mut bad = json;
-    bad["ipc"]["cases"][0]["rate"] = "10Hz".into();
-    assert!(!validator.is_valid(&bad), "an unknown IPC rate passes");
 }

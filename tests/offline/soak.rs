@@ -2,8 +2,7 @@
 //! virtual time, their JSON report, the synchronous negative control and bad flags.
 
 #![allow(dead_code)]
-#[path = "support/harness.rs"]
-mod harness;
+use crate::support::harness;
 
 use std::time::Duration;
 

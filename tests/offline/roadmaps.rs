@@ -5,10 +5,9 @@
 //! losses are what the scenario's loss convention says of the walk; tables
 //! built from them answer the same; `import movingai` writes scenarios that
 //! solve. Property tests against an independent search are in
-//! `tests/roadmap_properties.rs`.
+//! `tests/offline/roadmap_properties.rs`.
 
-#[path = "support/harness.rs"]
-mod harness;
+use crate::support::harness;
 
 use harness::json::{num, u32s};
 use harness::{paracord as run, paracord_ok as run_ok, root, TestDir};

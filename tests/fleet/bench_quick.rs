@@ -1,14 +1,17 @@
-//! `paracord bench --quick` through the real binary: every suite runs and
-//! its JSON holds together. Speed is never asserted here; the figures
+//! `paracord bench --quick` through the real binary: every suite runs, its
+//! JSON holds together and validates against `schemas/bench.schema.json`
+//! (strictly: wrong types and unknown fields fail). The suite's one quick
+//! bench run, since it takes half a minute. Speed is never asserted here; the figures
 //! belong to the benchmark report, and this only keeps the suites from
 //! rotting.
 
-#[path = "support/harness.rs"]
-mod harness;
+use crate::support::harness;
+use crate::support::output_schema::{assert_rejects_mutations, assert_valid, output_validator};
 
 use std::time::Duration;
 
 use harness::{TestCommand, TestDir};
+use paracord::cli::schema::Output;
 use serde_json::Value;
 
 /// A watchdog against a hung peer, not a speed limit: quick mode takes well
@@ -75,6 +78,12 @@ fn quick_bench_runs_every_suite_and_writes_ordered_percentiles() {
 
     let text = std::fs::read_to_string(&json).expect("reading the --json file");
     let results: Value = serde_json::from_str(&text).expect("the --json file is JSON");
+    let validator = output_validator(Output::Bench);
+    assert_valid(&validator, Output::Bench, &results, &output.command);
+    assert_rejects_mutations(&validator, Output::Bench, &results, 600);
+    let mut bad = results.clone();
+    bad["ipc"]["cases"][0]["rate"] = "10Hz".into();
+    assert!(!validator.is_valid(&bad), "an unknown IPC rate passes");
     // Fleet: a real four-robot run, every stage decided, percentiles ordered.
     let fleet = &results["fleet"];
     assert_eq!(
@@ -98,7 +107,7 @@ fn quick_bench_runs_every_suite_and_writes_ordered_percentiles() {
     assert!(results["command"]
         .as_str()
         .is_some_and(|c| c.starts_with("paracord bench")));
-    for suite in ["ipc", "lookup", "attach", "solver", "fleet"] {
+    for suite in ["ipc", "lookup", "attach", "solver", "fleet", "roadmap"] {
         assert!(results[suite].is_object(), "suite {suite} missing from {text}");
         assert!(
             stdout.contains("| "),

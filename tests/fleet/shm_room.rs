@@ -12,8 +12,7 @@
 //! `KEY VALUE` lines for the test to check. Each test takes the fleet lock
 //! (one fleet at a time on two cores) and runs under a watchdog.
 
-#[path = "support/harness.rs"]
-mod harness;
+use crate::support::harness;
 
 use std::collections::BTreeMap;
 use std::time::Duration;

@@ -5,8 +5,7 @@
 //! its own input handler), for fixed paths and roadmaps, strategies and
 //! recorded runs. Without chromium these tests fail, saying so.
 
-#[path = "support/harness.rs"]
-mod harness;
+use crate::support::harness;
 
 use std::path::{Path, PathBuf};
 use std::time::Duration;
