@@ -1,5 +1,5 @@
-//! Whole fleets: a table set (`build` of a fleet of independent groups)
-//! drawn as one scene with every robot, in scenario order, and one
+//! Whole fleets: a table set (`build` of a fleet of independent groups, or
+//! such a scenario built on the spot) drawn as one scene with every robot, in scenario order, and one
 //! strategy: the joint plan of each group's strategy that the weights
 //! select (a robot's weight applies in its group), as `solve` of the set
 //! prints it. A robot whose group's plan ends first holds at its goal.
@@ -10,31 +10,34 @@ use super::{free, Choice, PlotError, Scene, Strategy};
 use crate::table::select;
 use crate::table::{FleetBuf, ProblemKind, TableFileError, TableLookupError};
 
-/// The scene of the table set `input`; `weights` (text, one per robot of
-/// the fleet) or the set's default weights select each group's strategy.
-/// `--strategy` and `--scenario` do not apply to a fleet of several tables.
+/// The scene of the table set `set`, read from `file` (a table set file, or
+/// a scenario built here into several groups); `weights` (text, one per
+/// robot of the fleet) or the set's default weights select each group's
+/// strategy. `--strategy` and `--scenario` do not apply to a fleet of
+/// several tables; their errors say the file `is` what it is.
 pub(super) fn scene(
-    input: &Path,
+    set: &FleetBuf,
+    file: &str,
+    is: &str,
     strategy: Option<usize>,
     weights: Option<&str>,
     scenario: Option<&Path>,
 ) -> Result<Scene, PlotError> {
-    let file = input.display().to_string();
+    let file = file.to_string();
     if let Some(k) = strategy {
         return Err(PlotError::Flag {
             flag: format!("--strategy {k}"),
             what: format!(
-                "{file} is a table set: each group has its own strategies, so the fleet is drawn along the joint plan the weights select (give --weights instead)"
+                "{file} {is}: each group has its own strategies, so the fleet is drawn along the joint plan the weights select (give --weights instead)"
             ),
         });
     }
     if let Some(s) = scenario {
         return Err(PlotError::Flag {
             flag: format!("--scenario {}", s.display()),
-            what: format!("{file} is a table set; --scenario goes with a free-motion table file"),
+            what: format!("{file} {is}; --scenario goes with a free-motion table file"),
         });
     }
-    let set = FleetBuf::load(input).map_err(PlotError::TableFile)?;
     let fleet = set.layout();
     let meta = fleet.fleet_meta();
     let n = meta.robots.len();

@@ -45,7 +45,9 @@ use crate::model::scenario::{self, LossConvention, ScenarioError};
 use crate::progress::{Progress, Silent};
 use crate::solver::SolveError;
 use crate::table::select::{self, WeightsError};
-use crate::table::{self, ProblemKind, TableBuf, TableFileError, TableLookupError, TableMeta, TableView};
+use crate::table::{
+    self, FleetBuf, ProblemKind, TableBuf, TableFileError, TableLookupError, TableMeta, TableView,
+};
 
 pub(crate) use crate::fleet::trace::{Trace, TraceError};
 
@@ -282,6 +284,17 @@ pub struct Input {
     pub space: Option<Space>,
 }
 
+/// What a scenario or table file loads as: one table, or a table set (a
+/// table set file, or a scenario of several groups too large for one table).
+#[derive(Debug)]
+pub(crate) enum Loaded {
+    /// One table (an exact or a coordinated one); boxed, it holds the
+    /// coordination space.
+    One(Box<Input>),
+    /// One table per group.
+    Set(FleetBuf),
+}
+
 impl InputKind {
     /// Reads the first bytes of `input`.
     pub(crate) fn of(input: &Path) -> Result<InputKind, InputError> {
@@ -294,19 +307,26 @@ impl InputKind {
         })
     }
 
-    /// Loads `input` as this kind: a table as it is, a scenario built on the
-    /// spot with `threads` threads for the pairwise tables (0 = all cores).
+    /// Loads `input` as this kind: a table or table set as it is, a scenario
+    /// built on the spot with `threads` threads for the pairwise tables
+    /// (0 = all cores): one table when one table holds it, else the tables
+    /// `build` writes for it (a coordinated table, or a table set).
     pub(crate) fn load(
         self,
         input: &Path,
         threads: usize,
         progress: &dyn Progress,
-    ) -> Result<Input, InputError> {
+    ) -> Result<Loaded, InputError> {
+        let invalid = |error| TableFileError::Invalid {
+            file: input.display().to_string(),
+            error,
+        };
         match self {
-            InputKind::Table => Ok(Input {
+            InputKind::Table if is_table_set(input)? => Ok(Loaded::Set(FleetBuf::load(input)?)),
+            InputKind::Table => Ok(Loaded::One(Box::new(Input {
                 table: TableBuf::load(input)?,
                 space: None,
-            }),
+            }))),
             InputKind::Scenario => {
                 let sc = scenario::load(input)?;
                 let solve_err = |error| InputError::Solve {
@@ -315,34 +335,29 @@ impl InputKind {
                 };
                 let built = match build::build(&sc, BuildOptions { threads }, progress) {
                     Ok(built) => built,
-                    // One component of robots that meet, too large for one
-                    // exact table: drawn from its coordinated table, as
-                    // `build` writes it.
-                    Err(error @ (SolveError::TooManyStates { .. } | SolveError::TooManyRobots { .. })) => {
+                    // Too large for one exact table: drawn from the tables
+                    // `build` writes, one coordinated table for one
+                    // component, a table set for several groups.
+                    Err(
+                        SolveError::TooManyStates { .. }
+                        | SolveError::TooManyRobots { .. }
+                        | SolveError::SplitsIntoGroups { .. },
+                    ) => {
                         let bytes = build::groups::fleet_bytes(&sc, BuildOptions { threads }, None, progress)
                             .map_err(solve_err)?;
-                        // Several groups (a table set) are not drawn from a scenario.
                         if bytes.starts_with(&table::SET_MAGIC) {
-                            return Err(solve_err(error));
+                            return Ok(Loaded::Set(FleetBuf::from_bytes(bytes).map_err(invalid)?));
                         }
-                        let table = TableBuf::from_bytes(bytes).map_err(|error| TableFileError::Invalid {
-                            file: input.display().to_string(),
-                            error,
-                        })?;
-                        return Ok(Input { table, space: None });
+                        let table = TableBuf::from_bytes(bytes).map_err(invalid)?;
+                        return Ok(Loaded::One(Box::new(Input { table, space: None })));
                     }
                     Err(error) => return Err(solve_err(error)),
                 };
-                let table = TableBuf::from_bytes(table::to_bytes(built.parts())).map_err(|error| {
-                    TableFileError::Invalid {
-                        file: input.display().to_string(),
-                        error,
-                    }
-                })?;
-                Ok(Input {
+                let table = TableBuf::from_bytes(table::to_bytes(built.parts())).map_err(invalid)?;
+                Ok(Loaded::One(Box::new(Input {
                     table,
                     space: Some(built.space),
-                })
+                })))
             }
         }
     }
@@ -363,11 +378,6 @@ fn head_of(input: &Path) -> Result<Vec<u8>, InputError> {
 /// Whether `input` starts as a table set does.
 fn is_table_set(input: &Path) -> Result<bool, InputError> {
     Ok(head_of(input)? == table::SET_MAGIC)
-}
-
-/// Loads a file that may be a scenario or a table ([`InputKind`]).
-pub fn load_input(input: &Path, threads: usize, progress: &dyn Progress) -> Result<Input, InputError> {
-    InputKind::of(input)?.load(input, threads, progress)
 }
 
 /// One minimal strategy from the start, walked out.
@@ -558,9 +568,6 @@ impl Scene {
         scenario: Option<&Path>,
     ) -> Result<(Option<Input>, Scene), PlotError> {
         let file = input.display().to_string();
-        if is_table_set(input)? {
-            return Ok((None, fleet::scene(input, strategy, weights, scenario)?));
-        }
         let kind = InputKind::of(input)?;
         let weights_err = |text: &str| {
             let text = text.to_string();
@@ -577,7 +584,21 @@ impl Scene {
                 what: format!("{file} is a scenario itself; --scenario goes with a table file"),
             });
         }
-        let Input { table, space } = kind.load(input, 0, &Silent)?;
+        let Input { table, space } = match kind.load(input, 0, &Silent)? {
+            Loaded::One(input) => *input,
+            // A table set file, or a scenario of several groups no one
+            // table holds: drawn as a whole fleet.
+            Loaded::Set(set) => {
+                let is = match kind {
+                    InputKind::Table => "is a table set".to_string(),
+                    InputKind::Scenario => format!(
+                        "builds as a table set of {} groups (too large for one table)",
+                        set.layout().groups().len()
+                    ),
+                };
+                return Ok((None, fleet::scene(&set, &file, &is, strategy, weights, scenario)?));
+            }
+        };
         let view = table.view();
         let meta = view.meta();
         let choice = match (strategy, parsed_weights, weights) {

@@ -1030,7 +1030,7 @@ fn plot_and_replay_of_one_coordinated_component_draw_its_coordinated_table_plan(
 }
 
 #[test]
-fn a_coordinated_component_and_an_exact_group_build_one_table_set_whose_plan_is_solves() {
+fn a_coordinated_component_and_an_exact_group_build_one_table_set_whose_plan_is_solves_and_plot_draws() {
     // The grid beside a far copy of the bundled crossing: two components,
     // the grid cut into coordinated groups, the crossing exact. `build`
     // writes a table set of one coordinated table and one exact table, and
@@ -1068,6 +1068,52 @@ fn a_coordinated_component_and_an_exact_group_build_one_table_set_whose_plan_is_
     assert_eq!(
         from_set["strategies"][0]["losses"],
         from_scenario["strategies"][0]["losses"]
+    );
+    // plot and replay of the scenario draw the set `build` writes for it:
+    // the same figure and page as of the set file, every robot along the
+    // joint plan; what is of one table is refused naming the set it builds.
+    for (kind, out) in [("workspace", "svg"), ("timing", "svg"), ("replay", "html")] {
+        let draw = |input: &str, name: &str| {
+            let file = dir.arg(&format!("{name}-{kind}.{out}"));
+            let args: Vec<&str> = match kind {
+                "replay" => vec!["replay", input, "-o", &file],
+                _ => vec!["plot", input, "--kind", kind, "-o", &file],
+            };
+            let said = run(&args).assert_success().stdout.clone();
+            let text = std::fs::read_to_string(&file).expect("the drawing");
+            // What is said names the files; the rest must be the same.
+            let plain = |t: &str| t.replace(&file, "OUTPUT").replace(input, "INPUT");
+            (plain(&said), plain(&text))
+        };
+        let (said_set, from_set) = draw(&table, "set");
+        let (said_scenario, from_scenario) = draw(&file, "scenario");
+        assert_eq!(said_scenario, said_set, "{kind}: what plot/replay say");
+        assert!(
+            from_scenario == from_set,
+            "{kind} of the scenario differs from the set's"
+        );
+        if out == "svg" {
+            assert!(
+                from_set.contains(r#"data-robots="14""#),
+                "{kind}: not every robot drawn"
+            );
+        }
+    }
+    let out = run(&[
+        "plot",
+        &file,
+        "--kind",
+        "timing",
+        "--strategy",
+        "0",
+        "-o",
+        &dir.arg("s.svg"),
+    ]);
+    assert!(
+        out.assert_failure().stderr.contains("--strategy 0: ")
+            && out.stderr.contains("builds as a table set of 2 groups"),
+        "{}",
+        out.describe()
     );
 }
 
