@@ -1247,6 +1247,20 @@ fn groups_whose_strategies_always_block_each_other_are_refused_naming_them_never
         "a plan was printed: {}",
         out.describe()
     );
+    // `build` refuses it the same way at build time, and writes no table.
+    let table = dir.arg("parked.table");
+    let out = run(&["build", &file, "--group-size", "2", "-o", &table]);
+    assert!(
+        out.assert_failure().stderr.contains(
+            "robots: q, p1, p2: groups q and p1, p2 cannot pass each other with their selected strategies"
+        ),
+        "{}",
+        out.describe()
+    );
+    assert!(
+        !std::path::Path::new(&table).exists(),
+        "a refused build wrote {table}"
+    );
     // The same fleet as one exact group has a plan, in which q waits for p1
     // and p2 for q.
     let exact = solve_json(&file, &[]);
