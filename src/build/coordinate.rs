@@ -17,14 +17,21 @@
 //! those strategies. Not globally optimal: robots of two groups never
 //! interleave finer than whole stages of their groups' plans.
 //!
-//! Fixed paths only (roadmap components are refused when they need this).
+//! Robots on fixed paths or on roadmaps: a super-robot's plan is its
+//! robots' cells at every boundary either way, and two robots' motions over
+//! a stage are checked by their own pairwise table ([`Pairs`]). A
+//! coordinated *table* holds fixed-path robots only (its state lookup needs
+//! cells that only grow along a plan); roadmap components are solved here,
+//! and `build` refuses them ([`Coordinated::table_refusal`]).
 
 use super::groups::Group;
 use super::{solve_in, BuildOptions, Built, Space};
 use crate::cspace::fixed_path::{
     clear_bits, CSpace, PairTable, RobotCells, BOTH_MOVE, I_MOVES, J_MOVES, STATE_FREE,
 };
+use crate::cspace::roadmap::RoadmapSpace;
 use crate::model::pareto::weighted;
+use crate::model::scenario::CollisionModel;
 use crate::model::scenario::{Scenario, MAX_STATES, MAX_TABLE_ROBOTS};
 use crate::progress::Progress;
 use crate::solver::{fixed_path, Solution, SolveError, NO_NEXT};
@@ -70,11 +77,13 @@ pub struct Unit {
 pub struct Coordinated {
     /// The component's robots (scenario indices, ascending).
     pub robots: Vec<usize>,
-    /// Per robot of the component: its cells along its path, and the pose
-    /// `[x, y, theta]` of each.
+    /// Per robot of the component: its cells (along its path, or of its
+    /// roadmap), and the pose `[x, y, theta]` of each.
     pub poses: Vec<Vec<[f64; 3]>>,
     /// Pairwise collision checks the whole fleet's build made.
     pub collision_checks: u64,
+    /// Whether its robots are on fixed paths or roadmaps.
+    pub problem: ProblemKind,
     /// The groups, ordered by their first robot.
     pub members: Vec<Member>,
     /// The super-robots at each level, from the groups up (level 0 is the
@@ -131,6 +140,17 @@ impl Coordinated {
         }
     }
 
+    /// Why this component has no coordinated table, if it has none: a
+    /// coordinated table holds robots on fixed paths (its state lookup
+    /// finds each super-robot's boundary from its robots' cells, which only
+    /// grow along a fixed path).
+    pub fn table_refusal(&self, scenario: &Scenario) -> Option<SolveError> {
+        (self.problem != ProblemKind::FixedPaths).then(|| SolveError::CannotCoordinate {
+            robots: self.robots.iter().map(|&r| scenario.robots[r].name.clone()).collect(),
+            why: "they move on roadmaps and are solved as coordinated groups (`paracord solve` plans them), but a coordinated table holds robots on fixed paths only".into(),
+        })
+    }
+
     /// The selected joint plan: at every stage boundary, each robot's cell,
     /// for the robots of every group (indexed by scenario robot; robots of
     /// other components are left 0).
@@ -150,8 +170,8 @@ impl Coordinated {
     }
 }
 
-/// The pairwise interaction weight of two robots: how many of their cell
-/// pairs are blocked or have a blocked move.
+/// The pairwise interaction weight of two fixed-path robots: how many of
+/// their cell pairs are blocked or have a blocked move.
 fn weight(cs: &CSpace, i: usize, j: usize) -> u64 {
     let p = cs.pair(i.min(j), i.max(j));
     let (li, lj) = (cs.robots[p.i].last as usize, cs.robots[p.j].last as usize);
@@ -166,16 +186,129 @@ fn weight(cs: &CSpace, i: usize, j: usize) -> u64 {
     w
 }
 
+/// The robots' own pairwise tables, as coordination reads them: fixed
+/// paths (cell pairs) or roadmaps (motion pairs).
+#[derive(Clone, Copy)]
+enum Pairs<'a> {
+    Paths(&'a CSpace),
+    Roadmaps(&'a RoadmapSpace),
+}
+
+impl Pairs<'_> {
+    /// Whether robot `r` moving from cell `from_r` to `to_r` in one stage
+    /// (the same cell: it halts) and robot `q` moving from `from_q` to
+    /// `to_q` are clear of each other, as their pair table records it. On a
+    /// roadmap with two steps between the same cells, both must be clear.
+    fn clear(&self, r: usize, (from_r, to_r): (u32, u32), q: usize, (from_q, to_q): (u32, u32)) -> bool {
+        match self {
+            Pairs::Paths(cs) => cs.clear(r, from_r, to_r != from_r, q, from_q, to_q != from_q),
+            Pairs::Roadmaps(rs) => {
+                let ((lo, lo_move), (hi, hi_move)) = match r < q {
+                    true => ((r, (from_r, to_r)), (q, (from_q, to_q))),
+                    false => ((q, (from_q, to_q)), (r, (from_r, to_r))),
+                };
+                let (ms_lo, ms_hi) = (motions(rs, lo, lo_move), motions(rs, hi, hi_move));
+                let pair = rs.pair(lo, hi);
+                !ms_lo.is_empty()
+                    && !ms_hi.is_empty()
+                    && ms_lo.iter().all(|&mi| ms_hi.iter().all(|&mj| pair.ok(mi, mj)))
+            }
+        }
+    }
+
+    /// How much robots `i` and `j` interact: their blocked cell pairs on
+    /// fixed paths, their colliding motion pairs on roadmaps.
+    fn weight(&self, i: usize, j: usize) -> u64 {
+        match self {
+            Pairs::Paths(cs) => weight(cs, i, j),
+            Pairs::Roadmaps(rs) => {
+                let (lo, hi) = (i.min(j), i.max(j));
+                let pair = rs.pair(lo, hi);
+                let count = |r: usize| rs.robots[r].cells() as usize + rs.robots[r].geometry.steps.len();
+                let (rows, cols) = (count(lo), count(hi));
+                (0..rows)
+                    .map(|mi| (0..cols).filter(|&mj| !pair.ok(mi, mj)).count() as u64)
+                    .sum()
+            }
+        }
+    }
+
+    fn cells(&self, r: usize) -> u64 {
+        match self {
+            Pairs::Paths(cs) => cs.robots[r].len() as u64,
+            Pairs::Roadmaps(rs) => rs.robots[r].cells() as u64,
+        }
+    }
+
+    fn model(&self) -> CollisionModel {
+        match self {
+            Pairs::Paths(cs) => cs.model,
+            Pairs::Roadmaps(rs) => rs.model,
+        }
+    }
+
+    /// Robot `r`'s pose `[x, y, theta]` at each of its cells.
+    fn poses(&self, r: usize) -> Vec<[f64; 3]> {
+        match self {
+            Pairs::Paths(cs) => cs.robots[r].poses.iter().map(|p| p.to_array()).collect(),
+            Pairs::Roadmaps(rs) => rs.robots[r].poses.iter().map(|p| p.to_array()).collect(),
+        }
+    }
+
+    fn collision_checks(&self) -> u64 {
+        match self {
+            Pairs::Paths(cs) => cs.stats.collision_checks,
+            Pairs::Roadmaps(rs) => rs.stats.collision_checks,
+        }
+    }
+
+    /// The cell robot `r` reaches from `cell` with `action` (as the
+    /// solvers number actions: 0 halts; on a fixed path 1 advances, on a
+    /// roadmap k ≥ 1 takes the k-th step out of the cell).
+    fn target(&self, r: usize, cell: u32, action: u8) -> u32 {
+        match (self, action) {
+            (_, 0) => cell,
+            (Pairs::Paths(_), a) => cell + a as u32,
+            (Pairs::Roadmaps(rs), a) => rs.robots[r]
+                .geometry
+                .steps_from(cell)
+                .get(a as usize - 1)
+                .map_or(cell, |step| step.to),
+        }
+    }
+}
+
+/// Robot `r`'s motions (roadmap numbering: motion `c` holds at cell `c`,
+/// motion `cells + k` is step `k`) that take it from cell `from` to `to`.
+fn motions(rs: &RoadmapSpace, r: usize, (from, to): (u32, u32)) -> Vec<usize> {
+    if from == to {
+        return vec![from as usize];
+    }
+    let g = &rs.robots[r].geometry;
+    let first = g.step_offsets.get(from as usize).map_or(0, |&o| o as usize);
+    g.steps_from(from)
+        .iter()
+        .enumerate()
+        .filter(|(_, step)| step.to == to)
+        .map(|(k, _)| g.cells() as usize + first + k)
+        .collect()
+}
+
 /// Cuts `component` into groups of at most `size` robots, cutting as little
 /// interaction as a greedy merge finds: pairs are joined heaviest first
 /// (ties by robot index) while the joined group stays within `size`; then
 /// the smallest groups are joined while they fit. Groups are ordered by
 /// their first robot.
 pub fn partition(cs: &CSpace, component: &[usize], size: usize) -> Vec<Vec<usize>> {
+    partition_by(&|i, j| weight(cs, i, j), component, size)
+}
+
+/// [`partition`] by any interaction weight of two robots.
+fn partition_by(weight: &dyn Fn(usize, usize) -> u64, component: &[usize], size: usize) -> Vec<Vec<usize>> {
     let mut edges = Vec::new();
     for (a, &i) in component.iter().enumerate() {
         for &j in &component[a + 1..] {
-            let w = weight(cs, i, j);
+            let w = weight(i, j);
             if w > 0 {
                 edges.push((w, i, j));
             }
@@ -221,7 +354,7 @@ pub fn partition(cs: &CSpace, component: &[usize], size: usize) -> Vec<Vec<usize
 /// robot pair across the two groups must be free in the state, and in each
 /// move the two plans make from it (one group running a stage while the
 /// other holds, or both).
-fn super_pair(cs: &CSpace, a: &Unit, b: &Unit, ia: usize, ib: usize) -> PairTable {
+fn super_pair(pairs: Pairs<'_>, a: &Unit, b: &Unit, ia: usize, ib: usize) -> PairTable {
     let (ta, tb) = (a.plan.len(), b.plan.len());
     let mut bits = vec![0u8; ta * tb];
     for x in 0..ta {
@@ -238,11 +371,11 @@ fn super_pair(cs: &CSpace, a: &Unit, b: &Unit, ia: usize, ib: usize) -> PairTabl
                 }
                 let all = a.robots.iter().enumerate().all(|(ka, &r)| {
                     let cr = a.plan[x][ka];
-                    let mr = adv_a && a.plan[x + 1][ka] != cr;
+                    let nr = if adv_a { a.plan[x + 1][ka] } else { cr };
                     b.robots.iter().enumerate().all(|(kb, &q)| {
                         let cq = b.plan[y][kb];
-                        let mq = adv_b && b.plan[y + 1][kb] != cq;
-                        cs.clear(r, cr, mr, q, cq, mq)
+                        let nq = if adv_b { b.plan[y + 1][kb] } else { cq };
+                        pairs.clear(r, (cr, nr), q, (cq, nq))
                     })
                 });
                 if all {
@@ -261,15 +394,15 @@ fn super_pair(cs: &CSpace, a: &Unit, b: &Unit, ia: usize, ib: usize) -> PairTabl
 }
 
 /// The coordination space of the super-robots `members` (in order).
-fn super_space(cs: &CSpace, members: &[&Unit]) -> CSpace {
+fn super_space(robots: Pairs<'_>, members: &[&Unit]) -> CSpace {
     let mut pairs = Vec::new();
     for a in 0..members.len() {
         for b in a + 1..members.len() {
-            pairs.push(super_pair(cs, members[a], members[b], a, b));
+            pairs.push(super_pair(robots, members[a], members[b], a, b));
         }
     }
     CSpace {
-        model: cs.model,
+        model: robots.model(),
         robots: members
             .iter()
             .map(|m| RobotCells {
@@ -284,9 +417,21 @@ fn super_space(cs: &CSpace, members: &[&Unit]) -> CSpace {
     }
 }
 
-/// The strategy `entry` of `sol` from state 0 walked to the goal: the cells
-/// at every boundary.
+/// The strategy `entry` of `sol` (a fixed-path solution) from state 0
+/// walked to the goal: the cells at every boundary.
 fn walk(sol: &Solution, entry: usize) -> Vec<Vec<u32>> {
+    walk_from(sol, 0, entry, &|_, cell, action| cell + action as u32)
+}
+
+/// The strategy `entry` of `sol` from state `start` walked to the goal,
+/// each robot's action taking it to `target(robot, cell, action)`: the
+/// cells at every boundary.
+fn walk_from(
+    sol: &Solution,
+    start: usize,
+    entry: usize,
+    target: &dyn Fn(usize, u32, u8) -> u32,
+) -> Vec<Vec<u32>> {
     let n = sol.robots;
     let mut strides = vec![1usize; n];
     for i in (0..n.saturating_sub(1)).rev() {
@@ -297,18 +442,22 @@ fn walk(sol: &Solution, entry: usize) -> Vec<Vec<u32>> {
             .map(|i| ((s / strides[i]) % sol.cells[i] as usize) as u32)
             .collect()
     };
-    let (mut s, mut e) = (0usize, entry);
-    let mut out = vec![cells_of(0)];
+    let (mut s, mut e) = (start, entry);
+    let mut out = vec![cells_of(s)];
     // A walk never visits a state twice (every stage advances some robot);
     // the bound only guards against a corrupted solution.
     for _ in 0..=sol.offsets.len() {
         if sol.next[e] == NO_NEXT {
             break;
         }
-        let step: usize = (0..n).map(|i| sol.actions[e * n + i] as usize * strides[i]).sum();
-        s += step;
+        let cells: Vec<u32> = cells_of(s)
+            .iter()
+            .enumerate()
+            .map(|(i, &c)| target(i, c, sol.actions[e * n + i]))
+            .collect();
+        s = cells.iter().zip(&strides).map(|(&c, &k)| c as usize * k).sum();
         e = sol.offsets[s] as usize + sol.next[e] as usize;
-        out.push(cells_of(s));
+        out.push(cells);
     }
     out
 }
@@ -316,8 +465,13 @@ fn walk(sol: &Solution, entry: usize) -> Vec<Vec<u32>> {
 /// The entry at state 0 minimising Σ wᵢ·Lᵢ (the first of equal sums, i.e.
 /// the smallest loss vector: the rule of [`crate::table::select`]).
 fn select(sol: &Solution, weights: &[f64]) -> Option<usize> {
+    select_at(sol, 0, weights)
+}
+
+/// [`select`] at state `state`.
+fn select_at(sol: &Solution, state: usize, weights: &[f64]) -> Option<usize> {
     let n = sol.robots;
-    let (lo, hi) = (sol.offsets[0] as usize, sol.offsets[1] as usize);
+    let (lo, hi) = (sol.offsets[state] as usize, sol.offsets[state + 1] as usize);
     let mut best: Option<(usize, f64)> = None;
     for e in lo..hi {
         let h = weighted(&sol.losses[e * n..(e + 1) * n], weights);
@@ -346,17 +500,13 @@ pub fn coordinate(
             .collect::<Vec<_>>()
     };
     let t0 = std::time::Instant::now();
-    let Space::FixedPaths(cs) = space else {
-        return Err(SolveError::CannotCoordinate {
-            robots: names(component),
-            why: "coordinating groups needs robots on fixed paths; these move on roadmaps".into(),
-        });
+    let pairs = match space {
+        Space::FixedPaths(cs) => Pairs::Paths(cs),
+        Space::Roadmaps(rs) => Pairs::Roadmaps(rs),
     };
     let mut members = Vec::new();
-    for robots in partition(cs, component, size) {
-        let states = robots
-            .iter()
-            .fold(1u64, |s, &r| s.saturating_mul(cs.robots[r].len() as u64));
+    for robots in partition_by(&|i, j| pairs.weight(i, j), component, size) {
+        let states = robots.iter().fold(1u64, |s, &r| s.saturating_mul(pairs.cells(r)));
         if states > MAX_STATES {
             return Err(SolveError::GroupTooLarge {
                 robots: names(&robots),
@@ -373,13 +523,18 @@ pub fn coordinate(
         )?;
         let sol = strategies(&built)?;
         let w: Vec<f64> = robots.iter().map(|&r| weights[r]).collect();
-        let Some(entry) = select(sol, &w) else {
+        // The group's own start state (state 0 on fixed paths).
+        let start = built.start_state() as usize;
+        let Some(entry) = select_at(sol, start, &w) else {
             return Err(SolveError::CannotCoordinate {
                 robots: names(&robots),
                 why: "this group has no collision-free plan even alone".into(),
             });
         };
-        let plan = walk(sol, entry);
+        // The group's robot k is the component's `robots[k]`.
+        let plan = walk_from(sol, start, entry, &|k, cell, action| {
+            pairs.target(robots[k], cell, action)
+        });
         members.push(Member {
             group: Group { robots, built },
             plan,
@@ -403,7 +558,8 @@ pub fn coordinate(
     while !fits_one_level(&units) {
         let all: Vec<&Unit> = units.iter().collect();
         let everyone: Vec<usize> = (0..units.len()).collect();
-        let parts = partition(&super_space(cs, &all), &everyone, level_size);
+        let level = super_space(pairs, &all);
+        let parts = partition(&level, &everyone, level_size);
         if parts.len() >= units.len() {
             break;
         }
@@ -414,7 +570,7 @@ pub fn coordinate(
                 next.push(one.clone());
                 continue;
             }
-            let sol = solve_level(cs, &chosen, &names, options.threads, progress)?;
+            let sol = solve_level(pairs, &chosen, &names, options.threads, progress)?;
             level_states += sol.offsets.len() as u64 - 1;
             let w: Vec<f64> = chosen.iter().map(|u| unit_weight(u)).collect();
             let entry = select(&sol, &w).unwrap_or(sol.offsets[0] as usize);
@@ -437,7 +593,7 @@ pub fn coordinate(
         levels.push(units.iter().map(|u| sorted(&u.robots)).collect());
     }
     let all: Vec<&Unit> = units.iter().collect();
-    let sol = solve_level(cs, &all, &names, options.threads, progress)?;
+    let sol = solve_level(pairs, &all, &names, options.threads, progress)?;
     level_states += sol.offsets.len() as u64 - 1;
     let start = sol.offsets[0] as usize..sol.offsets[1] as usize;
     let k = units.len();
@@ -452,11 +608,12 @@ pub fn coordinate(
     let selected = select(&sol, &unit_weights).map_or(0, |e| e - start.start);
     let robots = sorted(component);
     Ok(Coordinated {
-        poses: robots
-            .iter()
-            .map(|&r| cs.robots[r].poses.iter().map(|p| p.to_array()).collect())
-            .collect(),
-        collision_checks: cs.stats.collision_checks,
+        poses: robots.iter().map(|&r| pairs.poses(r)).collect(),
+        collision_checks: pairs.collision_checks(),
+        problem: match pairs {
+            Pairs::Paths(_) => ProblemKind::FixedPaths,
+            Pairs::Roadmaps(_) => ProblemKind::Roadmaps,
+        },
         robots,
         members,
         levels,
@@ -493,7 +650,7 @@ fn sorted(robots: &[usize]) -> Vec<usize> {
 /// robots, when it is too large or no schedule leaves the start (naming the
 /// first two super-robots that cannot pass each other alone).
 fn solve_level(
-    cs: &CSpace,
+    pairs: Pairs<'_>,
     units: &[&Unit],
     names: &dyn Fn(&[usize]) -> Vec<String>,
     threads: usize,
@@ -513,13 +670,13 @@ fn solve_level(
             ),
         });
     }
-    let sol = fixed_path::solve(&super_space(cs, units), threads, progress)?;
+    let sol = fixed_path::solve(&super_space(pairs, units), threads, progress)?;
     if sol.offsets[0] != sol.offsets[1] {
         return Ok(sol);
     }
     for a in 0..units.len() {
         for b in a + 1..units.len() {
-            let two = super_space(cs, &[units[a], units[b]]);
+            let two = super_space(pairs, &[units[a], units[b]]);
             let s = fixed_path::solve(&two, 1, &crate::progress::Silent)?;
             if s.offsets[0] == s.offsets[1] {
                 let mut robots = units[a].robots.clone();

@@ -162,7 +162,9 @@ pub fn build_fleet(
         // Cut only what cutting makes smaller: a component of more robots
         // than the group size, asked for or one table cannot hold.
         let size = match coordination {
-            Some(c) if scenario.objective.is_none() && matches!(space, Space::FixedPaths(_)) => {
+            // Fixed paths and roadmaps; not free motion with goal regions
+            // (a plan's end is not one goal cell per robot).
+            Some(c) if scenario.objective.is_none() && one_goal_cell_each(&space) => {
                 let size = c.group_size.unwrap_or(DEFAULT_GROUP_SIZE);
                 (g.len() > size && (c.group_size.is_some() || fits.is_err())).then_some(size)
             }
@@ -207,6 +209,15 @@ pub fn build_fleet(
         },
         coordinated,
     ))
+}
+
+/// Whether every robot's goal is one cell (on fixed paths and roadmaps;
+/// not a free-motion goal region of several).
+fn one_goal_cell_each(space: &Space) -> bool {
+    match space {
+        Space::FixedPaths(_) => true,
+        Space::Roadmaps(rs) => rs.goal_sets.iter().all(|g| g.len() == 1),
+    }
 }
 
 /// The table set of a fleet built group by group: each group's table (as
@@ -257,6 +268,9 @@ pub fn fleet_bytes(
         weights: &scenario.weights,
     };
     let (groups, coordinated) = build_fleet(scenario, options, Some(coordination), progress)?;
+    if let Some(refused) = coordinated.iter().find_map(|c| c.table_refusal(scenario)) {
+        return Err(refused);
+    }
     Ok(fleet_tables(scenario, &groups.groups, &coordinated))
 }
 

@@ -131,6 +131,9 @@ pub(super) fn cmd_build(
         )
         .map_err(|e| anyhow::anyhow!("{}: {e}", scenario_file.display()))?;
         drop(progress);
+        if let Some(refused) = coordinated.iter().find_map(|c| c.table_refusal(&scenario)) {
+            bail!("{}: {refused}", scenario_file.display());
+        }
         if groups.groups.len() > 1 || !coordinated.is_empty() {
             return write_fleet(&scenario, &groups, &coordinated, output, json);
         }

@@ -975,3 +975,250 @@ fn settling_interaction_free_states_first_leaves_the_four_robot_room_table_as_it
     assert_eq!(fast.offsets, plain.offsets, "entry offsets differ");
     assert!(fast == plain, "solutions differ");
 }
+
+// ---------------------------------------------------------------------------
+// 6. Coordinated groups on roadmaps
+// ---------------------------------------------------------------------------
+
+/// What one coordinated roadmap fleet showed.
+#[derive(Default)]
+struct Coordinations {
+    /// Fleets planned as coordinated groups and checked.
+    planned: usize,
+    /// Of those, where the plan's loss sum is above the exact optimum.
+    above_optimum: usize,
+    /// Fleets refused (groups that cannot pass each other, or no schedule
+    /// of their selected strategies).
+    refused: usize,
+}
+
+/// A roadmap fleet that is one component, cut into coordinated groups of
+/// at most `size`: its selected joint plan starts at the starts, ends at the
+/// goals and passes the own geometric check at every stage; each group's
+/// minimal loss vectors from its start are exactly those of the group built
+/// alone; the plan's loss sum is never below the exact table's optimum;
+/// and `build` has no coordinated table for it (refused, naming why).
+/// `Ok(false)`: not one component of every robot, nothing to check.
+fn check_coordinated_roadmap(
+    case_json: &str,
+    size: usize,
+    exact: bool,
+    tally: &mut Coordinations,
+) -> Result<bool, String> {
+    use paracord::build::groups::{build_fleet, fleet_bytes, Coordination};
+    let scen = scenario::parse("roadmap-coordinated", case_json).map_err(|e| e.to_string())?;
+    let spec = Spec::from_json(case_json);
+    let n = scen.robots.len();
+    let coordination = Coordination {
+        group_size: Some(size),
+        weights: &scen.weights,
+    };
+    let (_, coordinated) = match build_fleet(&scen, BuildOptions { threads: 1 }, Some(coordination), &Silent)
+    {
+        Ok(built) => built,
+        // A refusal naming the robots (no plan, never one that collides).
+        Err(paracord::solver::SolveError::CannotCoordinate { .. }) => {
+            tally.refused += 1;
+            return Ok(true);
+        }
+        Err(e) => return Err(format!("coordinating failed: {e}")),
+    };
+    let [c] = &coordinated[..] else {
+        return Ok(false);
+    };
+    if c.robots.len() != n {
+        return Ok(false);
+    }
+    let own = OwnGeo::new(&spec);
+    let cells = c.joint_cells(n);
+    ensure!(
+        cells.first() == Some(&own.starts()),
+        "the plan starts at {:?}, the starts are {:?}",
+        cells.first(),
+        own.starts()
+    );
+    ensure!(
+        cells.last() == Some(&own.goals()),
+        "the plan ends at {:?}, the goals are {:?}",
+        cells.last(),
+        own.goals()
+    );
+    for w in cells.windows(2) {
+        own.check_stage(&w[0], &w[1], 32, 8)
+            .map_err(|e| format!("coordinated plan {cells:?}: {e}"))?;
+    }
+    for m in &c.members {
+        ensure!(
+            m.group.robots.len() <= size,
+            "a group of {} robots",
+            m.group.robots.len()
+        );
+        let alone = build(
+            &scen.subset(&m.group.robots),
+            BuildOptions { threads: 1 },
+            &Silent,
+        )
+        .map_err(|e| format!("group {:?} alone: {e}", m.group.robots))?;
+        let bytes = [
+            table::to_bytes(m.group.built.parts()),
+            table::to_bytes(alone.parts()),
+        ];
+        let [in_fleet, by_itself] = bytes
+            .each_ref()
+            .map(|b| TableView::parse(b).expect("table parses"));
+        ensure!(
+            dp_losses(&in_fleet, in_fleet.start_state())? == dp_losses(&by_itself, by_itself.start_state())?,
+            "group {:?}: its minimal loss vectors differ from the group built alone",
+            m.group.robots
+        );
+    }
+    let losses = schedule_losses(&cells, &own.goals(), spec.loss());
+    let sum: u32 = losses.iter().sum();
+    if exact {
+        let whole = Case::new(case_json)?;
+        let view = whole.view();
+        let best = dp_losses(&view, view.start_state())?
+            .iter()
+            .map(|l| l.iter().sum::<u32>())
+            .min()
+            .ok_or("the exact table has no plan, the coordinated groups one")?;
+        ensure!(
+            sum >= best,
+            "coordinated groups' loss sum {sum} beats the exact optimum {best}"
+        );
+        tally.above_optimum += (sum > best) as usize;
+    }
+    match fleet_bytes(&scen, BuildOptions { threads: 1 }, Some(size), &Silent) {
+        Err(e)
+            if e.to_string()
+                .contains("a coordinated table holds robots on fixed paths only") => {}
+        Err(e) => return Err(format!("build refused it otherwise: {e}")),
+        Ok(_) => return Err("build wrote a coordinated roadmap table".into()),
+    }
+    tally.planned += 1;
+    Ok(true)
+}
+
+/// Property 6: roadmap components as coordinated groups, on random MAPF
+/// grids of 4 agents in groups of 2 (against the exact table) and on random
+/// roadmap scenarios of 3 robots (both collision models, polygons and
+/// polylines) in groups of 1.
+#[test]
+fn roadmap_components_cut_into_coordinated_groups_plan_collision_free_from_each_groups_pareto_set() {
+    let grids = std::cell::RefCell::new(Coordinations::default());
+    run_cases(40, 0x726f_6164_0600, |s| {
+        let mut rng = Rng::new(s);
+        let (grid, starts, goals) = random_mapf(&mut rng, 4, 4, 4);
+        let json = grid.scenario_json(&starts, &goals);
+        check_coordinated_roadmap(&json, 2, true, &mut grids.borrow_mut())
+            .map(|_| ())
+            .map_err(|e| format!("{e}\nscenario: {json}"))
+    });
+    let roadmaps = std::cell::RefCell::new(Coordinations::default());
+    run_cases(100, 0x726f_6164_0601, |s| {
+        let mut rng = Rng::new(s);
+        let (spec, _) = random_spec(&mut rng, 3);
+        let json = spec.json();
+        if scenario::parse("roadmap-coordinated", &json).is_err() {
+            return Ok(());
+        }
+        check_coordinated_roadmap(&json, 1, false, &mut roadmaps.borrow_mut())
+            .map(|_| ())
+            .map_err(|e| format!("{e}\nscenario: {json}"))
+    });
+    let (g, r) = (grids.borrow(), roadmaps.borrow());
+    eprintln!(
+        "coordinated roadmap fleets: MAPF grids (groups of 2): {} planned and checked ({} above the exact optimum), {} refused; \
+         random roadmaps (groups of 1): {} planned and checked, {} refused",
+        g.planned, g.above_optimum, g.refused, r.planned, r.refused
+    );
+    if std::env::var_os("PROPTEST_CASES").is_none() {
+        assert!(
+            g.planned >= 15,
+            "only {} MAPF grids planned as coordinated groups",
+            g.planned
+        );
+        assert!(
+            r.planned >= 15,
+            "only {} random roadmap fleets planned as coordinated groups",
+            r.planned
+        );
+    }
+}
+
+/// The bundled three-roadmaps scenario in groups of one through the real
+/// binary: `solve --json` lists three coordinated groups and a joint plan
+/// that passes the own geometric check at every stage, with the losses the
+/// plan gives, valid against the solve schema; `build` and `demo` refuse it
+/// (a coordinated table holds fixed-path robots only) and write nothing.
+#[test]
+fn solve_plans_a_roadmap_fleet_as_coordinated_groups_and_build_refuses_its_table() {
+    use crate::support::harness::{self, root, TestDir};
+    use crate::support::output_schema::{assert_valid, output_validator};
+    use paracord::cli::schema::Output;
+    let file = root().join("scenarios/three-roadmaps.json");
+    let file = file.to_str().expect("a UTF-8 path");
+    let out = harness::paracord(&["solve", file, "--group-size", "1", "--json"]);
+    let json = out.assert_success().stdout_json();
+    assert_valid(
+        &output_validator(Output::Solve),
+        Output::Solve,
+        &json,
+        &out.command,
+    );
+    let groups = json["groups"].as_array().expect("groups");
+    assert_eq!(groups.len(), 3, "{json}");
+    assert!(groups.iter().all(|g| g["exact"] == false), "{json}");
+    assert_eq!(
+        json["coordinations"][0]["groups"],
+        serde_json::json!([["r0"], ["r1"], ["r2"]])
+    );
+    let plan = &json["strategies"][0];
+    let cells: Vec<Vec<u32>> = plan["cells"]
+        .as_array()
+        .expect("cells")
+        .iter()
+        .map(|b| {
+            b.as_array()
+                .expect("a boundary")
+                .iter()
+                .map(|c| c.as_u64().expect("a cell") as u32)
+                .collect()
+        })
+        .collect();
+    let text = std::fs::read_to_string(file).expect("the scenario");
+    let spec = Spec::from_json(&text);
+    let own = OwnGeo::new(&spec);
+    assert_eq!(cells.first(), Some(&own.starts()));
+    assert_eq!(cells.last(), Some(&own.goals()));
+    for w in cells.windows(2) {
+        own.check_stage(&w[0], &w[1], 32, 8)
+            .unwrap_or_else(|e| panic!("{e}"));
+    }
+    let losses: Vec<u32> = plan["losses"]
+        .as_array()
+        .expect("losses")
+        .iter()
+        .map(|l| l.as_u64().expect("a loss") as u32)
+        .collect();
+    assert_eq!(losses, schedule_losses(&cells, &own.goals(), spec.loss()));
+    let dir = TestDir::new("roadmap-coordinated");
+    let table = dir.arg("t.table");
+    for args in [
+        vec!["build", file, "--group-size", "1", "-o", &table],
+        vec!["demo", file, "--group-size", "1"],
+    ] {
+        let out = harness::paracord(&args);
+        assert!(
+            out.assert_failure()
+                .stderr
+                .contains("robots: r0, r1, r2: they move on roadmaps and are solved as coordinated groups"),
+            "{}",
+            out.describe()
+        );
+    }
+    assert!(
+        !std::path::Path::new(&table).exists(),
+        "a refused build wrote {table}"
+    );
+}
