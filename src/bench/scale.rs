@@ -128,6 +128,7 @@ pub(crate) fn run(quick: bool) -> Result<ScaleResults, BenchError> {
         let coordination = Coordination {
             group_size: Some(GROUP_SIZE),
             weights: &weights,
+            tables: true,
         };
         let (groups, coordinated) =
             build::groups::build_fleet(&scenario, options, Some(coordination), &Silent)

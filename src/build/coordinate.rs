@@ -22,7 +22,7 @@
 //! a stage are checked by their own pairwise table ([`Pairs`]). A
 //! coordinated *table* holds fixed-path robots only (its state lookup needs
 //! cells that only grow along a plan); roadmap components are solved here,
-//! and `build` refuses them ([`Coordinated::table_refusal`]).
+//! and `build` refuses them before solving ([`no_roadmap_table`]).
 
 use super::groups::Group;
 use super::{solve_in, BuildOptions, Built, Space};
@@ -138,17 +138,6 @@ impl Coordinated {
                     .collect(),
             ),
         }
-    }
-
-    /// Why this component has no coordinated table, if it has none: a
-    /// coordinated table holds robots on fixed paths (its state lookup
-    /// finds each super-robot's boundary from its robots' cells, which only
-    /// grow along a fixed path).
-    pub fn table_refusal(&self, scenario: &Scenario) -> Option<SolveError> {
-        (self.problem != ProblemKind::FixedPaths).then(|| SolveError::CannotCoordinate {
-            robots: self.robots.iter().map(|&r| scenario.robots[r].name.clone()).collect(),
-            why: "they move on roadmaps and are solved as coordinated groups (`paracord solve` plans them), but a coordinated table holds robots on fixed paths only".into(),
-        })
     }
 
     /// The selected joint plan: at every stage boundary, each robot's cell,
@@ -626,6 +615,17 @@ pub fn coordinate(
     })
 }
 
+/// Why a component of robots on roadmaps gets no coordinated table: it is
+/// solved as coordinated groups, but a coordinated table's state lookup
+/// finds each super-robot's boundary from its robots' cells, which only grow
+/// along a fixed path.
+pub fn no_roadmap_table(scenario: &Scenario, robots: &[usize]) -> SolveError {
+    SolveError::CannotCoordinate {
+        robots: robots.iter().map(|&r| scenario.robots[r].name.clone()).collect(),
+        why: "they move on roadmaps and are solved as coordinated groups (`paracord solve` plans them), but a coordinated table holds robots on fixed paths only".into(),
+    }
+}
+
 /// Most joint states one level coordinates at once; past it, the level's
 /// super-robots are cut into groups (a fixed-path DP over 2^24 states takes
 /// a few seconds here; 2^31, a table's limit, would take many minutes).
@@ -724,6 +724,7 @@ mod tests {
         let coordination = Coordination {
             group_size: size,
             weights: &weights,
+            tables: true,
         };
         let (groups, mut coordinated) =
             build_fleet(&sc, BuildOptions::default(), Some(coordination), &Silent).expect("coordinated");

@@ -8,7 +8,7 @@
 
 use std::time::Instant;
 
-use super::coordinate::{coordinate, Coordinated, DEFAULT_GROUP_SIZE};
+use super::coordinate::{coordinate, no_roadmap_table, Coordinated, DEFAULT_GROUP_SIZE};
 use super::{solve_in, space_of, BuildOptions, Built, Space};
 use crate::cspace::fixed_path::{clear_bits, CSpace, CspaceStats};
 use crate::cspace::roadmap::RoadmapSpace;
@@ -131,6 +131,10 @@ pub struct Coordination<'w> {
     /// One weight per scenario robot: they select each coordinated group's
     /// strategy and the super-robots' schedule.
     pub weights: &'w [f64],
+    /// The caller writes tables (`build`, `demo`): a component that would be
+    /// coordinated but can have no coordinated table (robots on roadmaps)
+    /// is refused before it is solved ([`no_roadmap_table`]).
+    pub tables: bool,
 }
 
 /// [`build_groups`], and with `coordination` the components that one table
@@ -172,6 +176,9 @@ pub fn build_fleet(
         };
         if size.is_none() {
             fits?;
+        }
+        if size.is_some() && coordination.is_some_and(|c| c.tables) && matches!(space, Space::Roadmaps(_)) {
+            return Err(no_roadmap_table(scenario, g));
         }
         cut.push(size);
     }
@@ -266,11 +273,9 @@ pub fn fleet_bytes(
     let coordination = Coordination {
         group_size,
         weights: &scenario.weights,
+        tables: true,
     };
     let (groups, coordinated) = build_fleet(scenario, options, Some(coordination), progress)?;
-    if let Some(refused) = coordinated.iter().find_map(|c| c.table_refusal(scenario)) {
-        return Err(refused);
-    }
     Ok(fleet_tables(scenario, &groups.groups, &coordinated))
 }
 

@@ -122,6 +122,7 @@ pub(super) fn cmd_build(
         let coordination = Coordination {
             group_size,
             weights: &weights,
+            tables: true,
         };
         let (mut groups, coordinated) = build::groups::build_fleet(
             &scenario,
@@ -131,9 +132,6 @@ pub(super) fn cmd_build(
         )
         .map_err(|e| anyhow::anyhow!("{}: {e}", scenario_file.display()))?;
         drop(progress);
-        if let Some(refused) = coordinated.iter().find_map(|c| c.table_refusal(&scenario)) {
-            bail!("{}: {refused}", scenario_file.display());
-        }
         if groups.groups.len() > 1 || !coordinated.is_empty() {
             return write_fleet(&scenario, &groups, &coordinated, output, json);
         }

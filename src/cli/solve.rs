@@ -70,6 +70,7 @@ pub(super) fn cmd_solve(
             let coordination = Coordination {
                 group_size,
                 weights: &chosen,
+                tables: false,
             };
             let (groups, coordinated) = build_fleet(
                 &sc,

@@ -1012,6 +1012,7 @@ fn check_coordinated_roadmap(
     let coordination = Coordination {
         group_size: Some(size),
         weights: &scen.weights,
+        tables: false,
     };
     let (_, coordinated) = match build_fleet(&scen, BuildOptions { threads: 1 }, Some(coordination), &Silent)
     {
