@@ -22,7 +22,8 @@
 //! a stage are checked by their own pairwise table ([`Pairs`]). A
 //! coordinated *table* holds fixed-path robots only (its state lookup needs
 //! cells that only grow along a plan); roadmap components are solved here,
-//! and `build` refuses them before solving ([`no_roadmap_table`]).
+//! and `build` refuses them before solving (`groups::build_fleet`, with
+//! `Coordination::tables`).
 
 use super::groups::Group;
 use super::{solve_in, BuildOptions, Built, Space};
@@ -82,8 +83,6 @@ pub struct Coordinated {
     pub poses: Vec<Vec<[f64; 3]>>,
     /// Pairwise collision checks the whole fleet's build made.
     pub collision_checks: u64,
-    /// Whether its robots are on fixed paths or roadmaps.
-    pub problem: ProblemKind,
     /// The groups, ordered by their first robot.
     pub members: Vec<Member>,
     /// The super-robots at each level, from the groups up (level 0 is the
@@ -599,10 +598,6 @@ pub fn coordinate(
     Ok(Coordinated {
         poses: robots.iter().map(|&r| pairs.poses(r)).collect(),
         collision_checks: pairs.collision_checks(),
-        problem: match pairs {
-            Pairs::Paths(_) => ProblemKind::FixedPaths,
-            Pairs::Roadmaps(_) => ProblemKind::Roadmaps,
-        },
         robots,
         members,
         levels,
@@ -613,17 +608,6 @@ pub fn coordinate(
         solution: sol,
         seconds: t0.elapsed().as_secs_f64(),
     })
-}
-
-/// Why a component of robots on roadmaps gets no coordinated table: it is
-/// solved as coordinated groups, but a coordinated table's state lookup
-/// finds each super-robot's boundary from its robots' cells, which only grow
-/// along a fixed path.
-pub fn no_roadmap_table(scenario: &Scenario, robots: &[usize]) -> SolveError {
-    SolveError::CannotCoordinate {
-        robots: robots.iter().map(|&r| scenario.robots[r].name.clone()).collect(),
-        why: "they move on roadmaps and are solved as coordinated groups (`paracord solve` plans them), but a coordinated table holds robots on fixed paths only".into(),
-    }
 }
 
 /// Most joint states one level coordinates at once; past it, the level's

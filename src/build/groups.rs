@@ -8,7 +8,7 @@
 
 use std::time::Instant;
 
-use super::coordinate::{coordinate, no_roadmap_table, Coordinated, DEFAULT_GROUP_SIZE};
+use super::coordinate::{coordinate, Coordinated, DEFAULT_GROUP_SIZE};
 use super::{solve_in, space_of, BuildOptions, Built, Space};
 use crate::cspace::fixed_path::{clear_bits, CSpace, CspaceStats};
 use crate::cspace::roadmap::RoadmapSpace;
@@ -216,6 +216,17 @@ pub fn build_fleet(
         },
         coordinated,
     ))
+}
+
+/// Why a component of robots on roadmaps gets no coordinated table: it is
+/// solved as coordinated groups, but a coordinated table's state lookup
+/// finds each super-robot's boundary from its robots' cells, which only grow
+/// along a fixed path.
+fn no_roadmap_table(scenario: &Scenario, robots: &[usize]) -> SolveError {
+    SolveError::CannotCoordinate {
+        robots: names_of(scenario, robots),
+        why: "they move on roadmaps and are solved as coordinated groups (`paracord solve` plans them), but a coordinated table holds robots on fixed paths only".into(),
+    }
 }
 
 /// Whether every robot's goal is one cell (on fixed paths and roadmaps;

@@ -1155,38 +1155,28 @@ fn roadmap_components_cut_into_coordinated_groups_plan_collision_free_from_each_
 #[test]
 fn solve_plans_a_roadmap_fleet_as_coordinated_groups_and_build_refuses_its_table() {
     use crate::support::harness::{self, root, TestDir};
+    use crate::support::json;
     use crate::support::output_schema::{assert_valid, output_validator};
     use paracord::cli::schema::Output;
     let file = root().join("scenarios/three-roadmaps.json");
     let file = file.to_str().expect("a UTF-8 path");
     let out = harness::paracord(&["solve", file, "--group-size", "1", "--json"]);
-    let json = out.assert_success().stdout_json();
+    let solved = out.assert_success().stdout_json();
     assert_valid(
         &output_validator(Output::Solve),
         Output::Solve,
-        &json,
+        &solved,
         &out.command,
     );
-    let groups = json["groups"].as_array().expect("groups");
-    assert_eq!(groups.len(), 3, "{json}");
-    assert!(groups.iter().all(|g| g["exact"] == false), "{json}");
+    let groups = solved["groups"].as_array().expect("groups");
+    assert_eq!(groups.len(), 3, "{solved}");
+    assert!(groups.iter().all(|g| g["exact"] == false), "{solved}");
     assert_eq!(
-        json["coordinations"][0]["groups"],
+        solved["coordinations"][0]["groups"],
         serde_json::json!([["r0"], ["r1"], ["r2"]])
     );
-    let plan = &json["strategies"][0];
-    let cells: Vec<Vec<u32>> = plan["cells"]
-        .as_array()
-        .expect("cells")
-        .iter()
-        .map(|b| {
-            b.as_array()
-                .expect("a boundary")
-                .iter()
-                .map(|c| c.as_u64().expect("a cell") as u32)
-                .collect()
-        })
-        .collect();
+    let plan = &solved["strategies"][0];
+    let cells = json::cells(plan);
     let text = std::fs::read_to_string(file).expect("the scenario");
     let spec = Spec::from_json(&text);
     let own = OwnGeo::new(&spec);
@@ -1196,12 +1186,7 @@ fn solve_plans_a_roadmap_fleet_as_coordinated_groups_and_build_refuses_its_table
         own.check_stage(&w[0], &w[1], 32, 8)
             .unwrap_or_else(|e| panic!("{e}"));
     }
-    let losses: Vec<u32> = plan["losses"]
-        .as_array()
-        .expect("losses")
-        .iter()
-        .map(|l| l.as_u64().expect("a loss") as u32)
-        .collect();
+    let losses = json::u32s(&plan["losses"]);
     assert_eq!(losses, schedule_losses(&cells, &own.goals(), spec.loss()));
     let dir = TestDir::new("roadmap-coordinated");
     let table = dir.arg("t.table");
