@@ -4,7 +4,7 @@
 //! The library follows one scenario through its layers (docs/design.md, "Layout of the source"), each
 //! folder one layer, imports pointing down only:
 //! [`model`] → [`cspace`] → [`solver`] → [`table`] → [`build`] →
-//! [`fleet`] → [`plot`]; [`ros`] sits on [`fleet`] and drives ROS 2 robots, [`import`] reads foreign formats into scenarios,
+//! [`fleet`] → [`plot`]; [`ros`] sits on [`fleet`] and drives ROS 2 robots, [`bridge`] joins the hosts of a fleet over Zenoh, [`import`] reads foreign formats into scenarios,
 //! [`bench`](mod@bench) holds the benchmark suites and [`cli`] is the command line.
 //!
 //! From a scenario to its minimal strategies, in memory:
@@ -32,6 +32,7 @@
 #![deny(missing_docs)]
 
 pub mod bench;
+pub mod bridge;
 pub mod build;
 pub mod cli;
 pub mod cspace;

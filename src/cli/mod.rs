@@ -224,6 +224,31 @@ pub(crate) enum Command {
     RosTracker(ros::RosTrackerArgs),
     /// A simulated ROS 2 robot: reads goal and hold, publishes odometry (daemon; `--features ros2`).
     RosSim(ros::RosSimArgs),
+    /// Join this host's part of a fleet to the other hosts' over Zenoh (daemon; `--features zenoh`).
+    Bridge {
+        /// Fleet name.
+        #[arg(long)]
+        fleet: String,
+        /// This host's name, as the other hosts see it (default: the machine's host name).
+        #[arg(long)]
+        host: Option<String>,
+        /// Listen for other hosts' bridges here (repeatable), e.g. tcp/0.0.0.0:7447.
+        #[arg(long = "listen", value_name = "tcp/IP:PORT")]
+        listen: Vec<String>,
+        /// Connect to another host's bridge (repeatable), e.g. tcp/10.0.0.2:7447.
+        #[arg(long = "connect", value_name = "tcp/IP:PORT")]
+        connect: Vec<String>,
+        /// Start from this Zenoh configuration file (JSON5; the flags above still apply).
+        #[arg(long, value_name = "FILE")]
+        zenoh_config: Option<PathBuf>,
+        /// Write the bridge's message counts here as JSON when it exits.
+        #[arg(long, value_name = "FILE")]
+        report: Option<PathBuf>,
+        /// Fault injection: once a robot of this host has finished STAGE,
+        /// drop everything sent and received for MS milliseconds.
+        #[arg(long, value_name = "STAGE:MS")]
+        cut_link: Option<String>,
+    },
     /// Change the priorities of a running fleet.
     SetWeights {
         /// Fleet name.
@@ -274,6 +299,15 @@ pub(crate) enum Command {
         /// table cannot hold, into groups of 3.
         #[arg(long, value_name = "G")]
         group_size: Option<usize>,
+        /// Spread the fleet over K simulated hosts (robots round-robin), each
+        /// with its own iceoryx2 root, publisher and bridge over Zenoh on
+        /// loopback (`--features zenoh`).
+        #[arg(long, value_name = "K")]
+        hosts: Option<usize>,
+        /// `HOST:STAGE:MS`: cut host HOST (1 to K) off for MS ms once one of
+        /// its robots has finished STAGE (repeatable, one per host).
+        #[arg(long = "partition", value_name = "HOST:STAGE:MS", requires = "hosts")]
+        partitions: Vec<String>,
     },
     /// Fault-injected fleet runs in virtual time through the real state machines.
     Soak {
@@ -538,6 +572,39 @@ pub(crate) fn run(cli: Cli) -> Result<i32> {
             );
             Ok(0)
         }
+        Command::Bridge {
+            fleet,
+            host,
+            listen,
+            connect,
+            zenoh_config,
+            report,
+            cut_link,
+        } => {
+            let cut = match cut_link {
+                Some(text) => {
+                    let (s, ms) = crate::fleet::demo::parse_stage_ms("--cut-link", &text)?;
+                    Some((s, ms))
+                }
+                None => None,
+            };
+            let host = match host {
+                Some(h) => h,
+                None => std::fs::read_to_string("/proc/sys/kernel/hostname")
+                    .map(|h| h.trim().to_string())
+                    .unwrap_or_else(|_| "host".into()),
+            };
+            crate::bridge::run(&crate::bridge::BridgeOptions {
+                fleet,
+                host,
+                listen,
+                connect,
+                zenoh_config,
+                report,
+                cut,
+            })?;
+            Ok(0)
+        }
         Command::Stop { fleet } => {
             crate::fleet::control::stop(&fleet)?;
             Ok(0)
@@ -553,7 +620,16 @@ pub(crate) fn run(cli: Cli) -> Result<i32> {
             ros,
             ros_domain,
             group_size,
+            hosts,
+            partitions,
         } => {
+            if hosts == Some(0) {
+                bail!("--hosts 0: give 1 or more hosts");
+            }
+            let partitions = partitions
+                .iter()
+                .map(|p| crate::fleet::demo::parse_partition(p).map_err(anyhow::Error::msg))
+                .collect::<Result<Vec<_>>>()?;
             if let Some(g) = group_size {
                 if !(1..=crate::build::coordinate::MAX_GROUP_SIZE).contains(&g) {
                     bail!(
@@ -592,6 +668,8 @@ pub(crate) fn run(cli: Cli) -> Result<i32> {
                 trace,
                 ros_domain,
                 group_size,
+                hosts: hosts.unwrap_or(1),
+                partitions,
             })?;
             if json {
                 println!("{}", serde_json::to_string_pretty(&report)?);

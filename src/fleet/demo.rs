@@ -8,6 +8,7 @@ use std::process::{Child, Command as Process, Stdio};
 use std::time::{Duration, Instant};
 
 use crate::build::{self, BuildOptions};
+use crate::fleet::hosts::{BridgeReport, HostReport};
 use crate::fleet::ipc::{self, control_kind, Control, IpcError, Receiver, Sender, Wakeup};
 use crate::fleet::report::{self, Recording, RunReport};
 use crate::model::scenario::{self, ScenarioError};
@@ -44,6 +45,15 @@ pub struct DemoOptions {
     /// groups (`build --group-size`); `None`: only a component one table
     /// cannot hold, into groups of 3.
     pub group_size: Option<usize>,
+    /// Spread the fleet over this many simulated hosts (robots round-robin),
+    /// each with its own iceoryx2 root, publisher and bridge, the bridges
+    /// joined over Zenoh on loopback (`--features zenoh`). 0 or 1: one host,
+    /// no bridge.
+    pub hosts: usize,
+    /// `(host, stage, ms)`: that host's bridge (1-based) drops everything it
+    /// sends and receives for `ms` milliseconds once one of its robots has
+    /// finished `stage`.
+    pub partitions: Vec<(usize, u64, u64)>,
 }
 
 /// Why a demo could not run.
@@ -86,6 +96,19 @@ pub enum DemoError {
     /// `--ros` asked of a binary built without ROS 2.
     #[error("--ros: this paracord was built without ROS 2 support; run `cargo run --release --features ros2 -- demo --ros`")]
     RosNotBuilt,
+    /// `--hosts` asked of a binary built without Zenoh.
+    #[error("--hosts: this paracord was built without Zenoh; run `cargo run --release --features zenoh -- demo --hosts K`")]
+    ZenohNotBuilt,
+    /// A `--hosts`/`--partition` value that cannot be used.
+    #[error("{flag} {value}: {why}")]
+    Hosts {
+        /// The flag.
+        flag: &'static str,
+        /// Its value.
+        value: String,
+        /// What is wrong.
+        why: String,
+    },
     /// `--delay`/`--stall` with `--ros`: those faults are the simulated tracker's.
     #[error("{0} acts on paracord's simulated tracker, which --ros replaces with ros-tracker and ros-sim; drop one of them")]
     RosFaults(&'static str),
@@ -135,7 +158,7 @@ pub enum FaultFlagError {
         flag: &'static str,
         /// The value given.
         text: String,
-        /// Which part: `stage` or `milliseconds`.
+        /// Which part: `host`, `stage` or `milliseconds`.
         part: &'static str,
         /// That part as given.
         value: String,
@@ -152,10 +175,23 @@ struct Fleet {
 }
 
 impl Fleet {
-    fn spawn(&mut self, exe: &Path, dir: &Path, role: &str, args: &[String]) -> Result<(), DemoError> {
+    /// Starts `exe args` as `role`, logging to `dir/ROLE.log`, under iceoryx2
+    /// root `root` (`None`: this process's).
+    fn spawn_on(
+        &mut self,
+        root: Option<&str>,
+        exe: &Path,
+        dir: &Path,
+        role: &str,
+        args: &[String],
+    ) -> Result<(), DemoError> {
         let log = dir.join(format!("{role}.log"));
         let file = File::create(&log).map_err(io(format!("creating {}", log.display())))?;
-        let child = Process::new(exe)
+        let mut process = Process::new(exe);
+        if let Some(root) = root {
+            process.env(ipc::IPC_ROOT_ENV, root);
+        }
+        let child = process
             .args(args)
             .stdin(Stdio::null())
             .stdout(Stdio::null())
@@ -164,6 +200,10 @@ impl Fleet {
             .map_err(io(format!("starting {role}")))?;
         self.children.push((role.to_string(), child, log));
         Ok(())
+    }
+
+    fn spawn(&mut self, exe: &Path, dir: &Path, role: &str, args: &[String]) -> Result<(), DemoError> {
+        self.spawn_on(None, exe, dir, role, args)
     }
 
     fn check(&mut self) -> Result<(), DemoError> {
@@ -328,36 +368,86 @@ pub fn run(opts: &DemoOptions) -> Result<RunReport, DemoError> {
     let mut fleet = Fleet { children: Vec::new() };
     let f = fleet_name.clone();
     let table_arg = table_path.display().to_string();
+    // The hosts: one (this process's iceoryx2 root), or --hosts K, each
+    // with a root of its own so that no shared memory crosses between them.
+    let hosts = plan_hosts(opts, &fleet_name, &names)?;
+    let host_of: Vec<usize> = (0..n).map(|r| r % hosts.len()).collect();
     // Record the run: the recorder subscribes before any process starts,
     // so it holds every robot's report from stage 0 on (a subscriber that
     // joins later gets only the newest sample of each, and a gap would
-    // count as a stage away from the goal in the report).
-    let node = ipc::node(&fleet_name, "demo")?;
-    let wake = Wakeup::new(&node, &fleet_name)?;
+    // count as a stage away from the goal in the report). With several
+    // hosts it watches each robot on the robot's own host.
+    let mut nodes = Vec::with_capacity(hosts.len());
+    for h in &hosts {
+        nodes.push(match &h.root {
+            Some(root) => ipc::node_with(&fleet_name, "demo", &ipc::config_for(Some(root)))?,
+            None => ipc::node(&fleet_name, "demo")?,
+        });
+    }
+    let wakes = nodes
+        .iter()
+        .map(|node| Wakeup::new(node, &fleet_name))
+        .collect::<Result<Vec<_>, _>>()?;
+    let wake = &wakes[0];
     let mut progress = Vec::new();
     let mut poses = Vec::new();
     let mut commands = Vec::new();
-    for name in &names {
+    for (r, name) in names.iter().enumerate() {
+        let node = &nodes[host_of[r]];
         progress.push(Receiver::new(
-            ipc::progress_service(&node, &fleet_name, name)?,
+            ipc::progress_service(node, &fleet_name, name)?,
             "progress",
         )?);
         poses.push(Receiver::new(
-            ipc::pose_service(&node, &fleet_name, name)?,
+            ipc::pose_service(node, &fleet_name, name)?,
             "pose",
         )?);
         commands.push(Receiver::new(
-            ipc::command_service(&node, &fleet_name, name)?,
+            ipc::command_service(node, &fleet_name, name)?,
             "command",
         )?);
     }
-    let control = Sender::new(ipc::control_service(&node, &fleet_name)?, "control")?;
-    fleet.spawn(
-        &exe,
-        &dir,
-        "publisher",
-        &["publish".into(), table_arg, "--fleet".into(), f.clone()],
-    )?;
+    let controls = nodes
+        .iter()
+        .map(|node| Sender::new(ipc::control_service(node, &fleet_name)?, "control"))
+        .collect::<Result<Vec<_>, _>>()?;
+    for (i, h) in hosts.iter().enumerate() {
+        let root = h.root.as_deref();
+        let suffix = if hosts.len() > 1 {
+            format!("-{}", h.name)
+        } else {
+            String::new()
+        };
+        fleet.spawn_on(
+            root,
+            &exe,
+            &dir,
+            &format!("publisher{suffix}"),
+            &["publish".into(), table_arg.clone(), "--fleet".into(), f.clone()],
+        )?;
+        if hosts.len() > 1 {
+            let mut args = vec![
+                "bridge".to_string(),
+                "--fleet".into(),
+                f.clone(),
+                "--host".into(),
+                h.name.clone(),
+                "--listen".into(),
+                format!("tcp/127.0.0.1:{}", h.port),
+                "--report".into(),
+                dir.join(format!("bridge-{}.json", h.name)).display().to_string(),
+            ];
+            for earlier in &hosts[..i] {
+                args.push("--connect".into());
+                args.push(format!("tcp/127.0.0.1:{}", earlier.port));
+            }
+            if let Some((_, stage, ms)) = opts.partitions.iter().find(|p| p.0 == i + 1) {
+                args.push("--cut-link".into());
+                args.push(format!("{stage}:{ms}"));
+            }
+            fleet.spawn_on(root, &exe, &dir, &format!("bridge-{}", h.name), &args)?;
+        }
+    }
     for name in names.iter().filter(|_| opts.ros_domain.is_some()) {
         let domain = opts.ros_domain.unwrap_or_default().to_string();
         let dds = [
@@ -385,7 +475,7 @@ pub fn run(opts: &DemoOptions) -> Result<RunReport, DemoError> {
         tracker.extend(dds.iter().cloned());
         fleet.spawn(&exe, &dir, &format!("track-{name}"), &tracker)?;
     }
-    for name in names.iter().filter(|_| opts.ros_domain.is_none()) {
+    for (r, name) in names.iter().enumerate().filter(|_| opts.ros_domain.is_none()) {
         let mut args = vec![
             "track-sim".to_string(),
             "--fleet".into(),
@@ -393,22 +483,24 @@ pub fn run(opts: &DemoOptions) -> Result<RunReport, DemoError> {
             "--robot".into(),
             name.clone(),
         ];
-        for (r, stage, ms) in &opts.delays {
-            if r == name {
+        for (robot, stage, ms) in &opts.delays {
+            if robot == name {
                 args.push("--delay".into());
                 args.push(format!("{stage}:{ms}"));
             }
         }
-        for (r, stage) in &opts.stalls {
-            if r == name {
+        for (robot, stage) in &opts.stalls {
+            if robot == name {
                 args.push("--stall".into());
                 args.push(stage.to_string());
             }
         }
-        fleet.spawn(&exe, &dir, &format!("track-{name}"), &args)?;
+        let root = hosts[host_of[r]].root.as_deref();
+        fleet.spawn_on(root, &exe, &dir, &format!("track-{name}"), &args)?;
     }
-    for name in &names {
-        fleet.spawn(
+    for (r, name) in names.iter().enumerate() {
+        fleet.spawn_on(
+            hosts[host_of[r]].root.as_deref(),
             &exe,
             &dir,
             &format!("exec-{name}"),
@@ -422,11 +514,14 @@ pub fn run(opts: &DemoOptions) -> Result<RunReport, DemoError> {
         )?;
     }
 
-    wake.notify(ipc::EV_HELLO)?;
+    for w in &wakes {
+        w.notify(ipc::EV_HELLO)?;
+    }
 
     // A plan takes at most sum(losses) stages (max on fixed paths).
     let max_planned = (2 * planned.iter().copied().max().unwrap_or(0)).max(planned.iter().sum()) as f64 / 2.0;
-    let injected: f64 = opts.delays.iter().map(|d| d.2 as f64 / 1000.0).sum();
+    let injected: f64 = opts.delays.iter().map(|d| d.2 as f64 / 1000.0).sum::<f64>()
+        + opts.partitions.iter().map(|p| p.2 as f64 / 1000.0).sum::<f64>();
     let deadline_s = opts
         .deadline
         .unwrap_or(2.0 * max_planned * scenario.dt + injected + 5.0);
@@ -438,8 +533,12 @@ pub fn run(opts: &DemoOptions) -> Result<RunReport, DemoError> {
     let mut latest_cells: Vec<Option<(u32, u32)>> = vec![None; names.len()];
     let mut last_line = Instant::now();
     let mut interrupted = false;
+    // With several hosts the first host's events stand for all (its bridge
+    // wakes it with every other host's progress); a short timeout covers
+    // the rest.
+    let tick = Duration::from_millis(if hosts.len() > 1 { 20 } else { 100 });
     loop {
-        if wake.wait(Duration::from_millis(100))?.signal {
+        if wake.wait(tick)?.signal {
             interrupted = true;
             break;
         }
@@ -477,20 +576,24 @@ pub fn run(opts: &DemoOptions) -> Result<RunReport, DemoError> {
     }
     rec.end_ns = ipc::now_ns();
 
-    // Stop everything: a STOP for the fleet, then wait for every process.
-    control.send(Control {
-        seq: ipc::now_ns(),
-        kind: control_kind::STOP,
-        ..Control::default()
-    })?;
-    wake.notify(ipc::EV_CONTROL)?;
+    // Stop everything: a STOP for the fleet on every host, then wait for every process.
+    for (control, w) in controls.iter().zip(&wakes) {
+        control.send(Control {
+            seq: ipc::now_ns(),
+            kind: control_kind::STOP,
+            ..Control::default()
+        })?;
+        w.notify(ipc::EV_CONTROL)?;
+    }
     let killed = fleet.reap(Duration::from_secs(5));
     if !killed.is_empty() {
         eprintln!(
             "paracord demo: had to kill {} (did not stop in 5 s)",
             killed.join(", ")
         );
-        ipc::clean_dead_nodes(&node);
+        for node in &nodes {
+            ipc::clean_dead_nodes(node);
+        }
     }
     for (i, rx) in poses.iter().enumerate() {
         drain_renumbered(rx, in_fleet[i], i, |p| rec.poses.push(p))?;
@@ -507,8 +610,116 @@ pub fn run(opts: &DemoOptions) -> Result<RunReport, DemoError> {
     if let Some(d) = opts.ros_domain {
         report.trackers = format!("ros2 (DDS domain {d})");
     }
+    if hosts.len() > 1 {
+        report.hosts = Some(host_reports(&hosts, &names, &host_of, &dir));
+        for (r, robot) in report.robots.iter_mut().enumerate() {
+            robot.host = Some(hosts[host_of[r]].name.clone());
+        }
+    }
     let _ = std::fs::remove_file(&table_path);
     Ok(report)
+}
+
+/// One simulated host of a demo.
+struct Host {
+    name: String,
+    /// Its iceoryx2 root (`None`: this process's; the one-host demo).
+    root: Option<String>,
+    /// Its bridge's loopback port.
+    port: u16,
+}
+
+/// The hosts of `opts` (`--hosts`, `--partition` checked against the robots).
+fn plan_hosts(opts: &DemoOptions, fleet: &str, names: &[String]) -> Result<Vec<Host>, DemoError> {
+    let k = opts.hosts.max(1);
+    let bad = |flag: &'static str, value: String, why: String| DemoError::Hosts { flag, value, why };
+    if k > names.len() {
+        return Err(bad(
+            "--hosts",
+            k.to_string(),
+            format!(
+                "the scenario has {} robots; give each host at least one (at most {} hosts)",
+                names.len(),
+                names.len()
+            ),
+        ));
+    }
+    for &(h, stage, ms) in &opts.partitions {
+        if h == 0 || h > k || k == 1 {
+            return Err(bad(
+                "--partition",
+                format!("{h}:{stage}:{ms}"),
+                format!("host {h} is not one of the {k} hosts (--hosts K numbers them 1 to K; a partition needs K >= 2)"),
+            ));
+        }
+    }
+    if k == 1 {
+        return Ok(vec![Host {
+            name: "h1".into(),
+            root: None,
+            port: 0,
+        }]);
+    }
+    if !cfg!(feature = "zenoh") {
+        return Err(DemoError::ZenohNotBuilt);
+    }
+    if opts.ros_domain.is_some() {
+        return Err(bad(
+            "--hosts",
+            k.to_string(),
+            "runs paracord's simulated trackers; drop --ros (a ROS 2 robot on its own host runs ros-tracker beside that host's bridge)".into(),
+        ));
+    }
+    let mut hosts = Vec::with_capacity(k);
+    for i in 1..=k {
+        let dir = PathBuf::from(format!("{}/paracord-{fleet}-h{i}", ipc::SHM_DIR));
+        let root = ipc::prepare_ipc_root("--hosts", &dir)
+            .map_err(|e| bad("--hosts", k.to_string(), e.to_string()))?;
+        // A free loopback port, asked of the kernel; the bridge listens on it.
+        let port = std::net::TcpListener::bind("127.0.0.1:0")
+            .and_then(|l| l.local_addr())
+            .map(|a| a.port())
+            .map_err(io("finding a free loopback port for a bridge"))?;
+        hosts.push(Host {
+            name: format!("h{i}"),
+            root: Some(root),
+            port,
+        });
+    }
+    Ok(hosts)
+}
+
+/// Each host's robots and its bridge's counts (zero when its report is missing).
+fn host_reports(hosts: &[Host], names: &[String], host_of: &[usize], dir: &Path) -> Vec<HostReport> {
+    hosts
+        .iter()
+        .enumerate()
+        .map(|(i, h)| {
+            let file = dir.join(format!("bridge-{}.json", h.name));
+            let bridge: BridgeReport = std::fs::read_to_string(&file)
+                .ok()
+                .and_then(|t| serde_json::from_str(&t).ok())
+                .unwrap_or_else(|| {
+                    eprintln!(
+                        "paracord demo: no report from the bridge of host {} ({}); its counts show as 0",
+                        h.name,
+                        file.display()
+                    );
+                    BridgeReport::default()
+                });
+            let _ = std::fs::remove_file(&file);
+            HostReport {
+                name: h.name.clone(),
+                robots: (0..names.len())
+                    .filter(|&r| host_of[r] == i)
+                    .map(|r| names[r].clone())
+                    .collect(),
+                sent: bridge.sent,
+                received: bridge.received,
+                dropped: bridge.dropped,
+            }
+        })
+        .collect()
 }
 
 /// A message numbering its robot within its table.
@@ -574,6 +785,40 @@ pub(crate) fn parse_delay(text: &str) -> Result<(String, u64, u64), FaultFlagErr
             text: text.to_string(),
             form: "ROBOT:STAGE:MS",
             example: "r0:3:400",
+        }),
+    }
+}
+
+/// Parses `STAGE:MS` of flag `flag`.
+pub(crate) fn parse_stage_ms(flag: &'static str, text: &str) -> Result<(u64, u64), FaultFlagError> {
+    match text.split_once(':') {
+        Some((s, ms)) => Ok((
+            whole(flag, text, "stage", s)?,
+            whole(flag, text, "milliseconds", ms)?,
+        )),
+        None => Err(FaultFlagError::Form {
+            flag,
+            text: text.to_string(),
+            form: "STAGE:MS",
+            example: "4:1500",
+        }),
+    }
+}
+
+/// Parses `HOST:STAGE:MS` (`--partition`; HOST counts from 1).
+pub(crate) fn parse_partition(text: &str) -> Result<(usize, u64, u64), FaultFlagError> {
+    let parts: Vec<&str> = text.split(':').collect();
+    match parts.as_slice() {
+        [h, s, ms] => Ok((
+            whole("--partition", text, "host", h)? as usize,
+            whole("--partition", text, "stage", s)?,
+            whole("--partition", text, "milliseconds", ms)?,
+        )),
+        _ => Err(FaultFlagError::Form {
+            flag: "--partition",
+            text: text.to_string(),
+            form: "HOST:STAGE:MS",
+            example: "2:4:1500",
         }),
     }
 }

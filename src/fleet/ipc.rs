@@ -109,7 +109,7 @@ pub mod command_kind {
 }
 
 /// What an executor tells its robot's tracker to do in one stage.
-#[derive(Debug, Default, Clone, Copy, ZeroCopySend)]
+#[derive(Debug, Default, Clone, Copy, PartialEq, ZeroCopySend)]
 #[repr(C)]
 #[type_name("paracord::Command")]
 pub struct Command {
@@ -156,7 +156,7 @@ pub mod progress_status {
 }
 
 /// What a tracker reports when a stage ends (and when it starts up).
-#[derive(Debug, Default, Clone, Copy, ZeroCopySend)]
+#[derive(Debug, Default, Clone, Copy, PartialEq, ZeroCopySend)]
 #[repr(C)]
 #[type_name("paracord::Progress")]
 pub struct Progress {
@@ -183,7 +183,7 @@ pub struct Progress {
 }
 
 /// A tracker's pose telemetry, sent while it moves.
-#[derive(Debug, Default, Clone, Copy, ZeroCopySend)]
+#[derive(Debug, Default, Clone, Copy, PartialEq, ZeroCopySend)]
 #[repr(C)]
 #[type_name("paracord::PoseReport")]
 pub struct PoseReport {
@@ -225,7 +225,7 @@ pub const MAX_STAGE: u64 = 1 << 48;
 pub const MAX_PATH: usize = 512;
 
 /// A fleet-wide control message.
-#[derive(Debug, Clone, Copy, ZeroCopySend)]
+#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
 #[repr(C)]
 #[type_name("paracord::Control")]
 pub struct Control {
@@ -375,9 +375,17 @@ pub fn prepare_ipc_root(given: &str, dir: &std::path::Path) -> Result<String, Ip
 /// share a segment even for services of the same name: each root is a
 /// separate "host".
 pub fn config() -> Config {
+    config_for(std::env::var(IPC_ROOT_ENV).ok().as_deref())
+}
+
+/// The configuration of the processes under root `own` (as
+/// [`prepare_ipc_root`] returns it; `None` or empty: the default root). A
+/// process that watches several "hosts" on one machine (`demo --hosts`)
+/// opens a node under each.
+pub(crate) fn config_for(own: Option<&str>) -> Config {
     let mut config = Config::default();
-    let own = std::env::var(IPC_ROOT_ENV).ok().filter(|r| !r.is_empty());
-    let root = own.as_deref().map_or(ROOT_PATH, str::as_bytes);
+    let own = own.filter(|r| !r.is_empty());
+    let root = own.map_or(ROOT_PATH, str::as_bytes);
     if let Ok(path) = iceoryx2::prelude::Path::new(root) {
         config.global.set_root_path(&path);
     }
@@ -393,10 +401,15 @@ pub fn config() -> Config {
 /// Creates this process's node, named `paracord.FLEET.ROLE`, with
 /// termination signals handled from the start.
 pub(crate) fn node(fleet: &str, role: &str) -> Result<Node<Svc>, IpcError> {
+    node_with(fleet, role, &config())
+}
+
+/// Like [`node`], under the root of `config` ([`config_for`]).
+pub(crate) fn node_with(fleet: &str, role: &str, config: &Config) -> Result<Node<Svc>, IpcError> {
     let name = format!("paracord.{fleet}.{role}");
     let node = NodeBuilder::new()
         .name(&NodeName::new(&name).map_err(iox(format!("node name {name:?}")))?)
-        .config(&config())
+        .config(config)
         .create::<Svc>()
         .map_err(iox(format!("creating node {name}")))?;
     // iceoryx2 installs its SIGINT/SIGTERM handler on the first wait; a zero
@@ -560,6 +573,12 @@ impl<T: Debug + ZeroCopySend + Copy + 'static> Sender<T> {
             .map_err(iox2("sending", self.what))
     }
 
+    /// The publisher's id, as [`Receiver::drain_with_origin`] reports it.
+    #[cfg_attr(not(feature = "zenoh"), allow(dead_code))]
+    pub(crate) fn id(&self) -> iceoryx2::identifiers::UniquePublisherId {
+        self.publisher.id()
+    }
+
     /// Delivers history to subscribers that joined since the last send.
     pub fn update_connections(&self) -> Result<(), IpcError> {
         use iceoryx2::port::update_connections::UpdateConnections;
@@ -598,6 +617,22 @@ impl<T: Debug + ZeroCopySend + Copy + 'static> Receiver<T> {
         loop {
             match self.subscriber.receive() {
                 Ok(Some(s)) => f(*s.payload()),
+                Ok(None) => return Ok(()),
+                Err(e) => return Err(iox2("receiving", self.what)(e)),
+            }
+        }
+    }
+
+    /// Like [`drain`](Self::drain), with the id of the publisher each
+    /// message came from (a bridge tells its own messages from others' so).
+    #[cfg_attr(not(feature = "zenoh"), allow(dead_code))]
+    pub(crate) fn drain_with_origin(
+        &self,
+        mut f: impl FnMut(iceoryx2::identifiers::UniquePublisherId, T),
+    ) -> Result<(), IpcError> {
+        loop {
+            match self.subscriber.receive() {
+                Ok(Some(s)) => f(s.origin(), *s.payload()),
                 Ok(None) => return Ok(()),
                 Err(e) => return Err(iox2("receiving", self.what)(e)),
             }

@@ -9,6 +9,7 @@
 pub mod control;
 pub mod demo;
 pub mod executor;
+pub mod hosts;
 pub mod ipc;
 pub mod journal;
 pub mod motion;

@@ -55,6 +55,9 @@ pub struct RobotReport {
     pub lost: bool,
     /// Whether it went silent: it was commanded a stage it never reported on.
     pub silent: bool,
+    /// The host it ran on (`demo --hosts`; absent on one host).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub host: Option<String>,
 }
 
 /// Percentiles of a latency in microseconds.
@@ -140,6 +143,10 @@ pub struct RunReport {
     /// 0 arrived, 3 lost without collision, 1 collision.
     #[schemars(range(min = 0, max = 3))]
     pub exit_code: i32,
+    /// The simulated hosts of `demo --hosts`, with what their bridges
+    /// carried (absent on one host).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub hosts: Option<Vec<crate::fleet::hosts::HostReport>>,
 }
 
 struct Track {
@@ -298,6 +305,7 @@ pub(crate) fn build(
                 let done = last.map(|p| p.stage_done).unwrap_or(0);
                 cmds.iter().any(|c| c.stage > done)
             },
+            host: None,
         });
     }
 
@@ -467,6 +475,7 @@ pub(crate) fn build(
         wall_seconds: rec.end_ns.saturating_sub(rec.start_ns) as f64 * 1e-9,
         outcome: outcome.as_str().to_string(),
         exit_code: outcome.exit_code(),
+        hosts: None,
     }
 }
 
@@ -558,6 +567,18 @@ impl RunReport {
             "  stage boundary (last report sent) -> command sent: p50 {:.0} us, p99 {:.0} us, max {:.0} us",
             self.boundary_latency.p50_us, self.boundary_latency.p99_us, self.boundary_latency.max_us
         );
+        for h in self.hosts.iter().flatten() {
+            let _ = writeln!(
+                s,
+                "  host {} ({}): bridge sent {} messages, received {} ({} repeats and {} while cut dropped)",
+                h.name,
+                h.robots.join(", "),
+                h.sent.total(),
+                h.received.total(),
+                h.dropped.repeats,
+                h.dropped.cut
+            );
+        }
         let _ = writeln!(
             s,
             "  result: {} in {:.1} s (exit {})",
