@@ -204,7 +204,9 @@ pub(super) fn run(opts: &BridgeOptions) -> Result<BridgeReport, BridgeError> {
         format_args!("this host runs {ours} ({} robots)", names.len()),
     );
 
-    // 2. Zenoh.
+    // 2. Zenoh (its own log lines on stderr when RUST_LOG asks for them,
+    // e.g. RUST_LOG=zenoh=info).
+    zenoh::try_init_log_from_env();
     let session = zenoh::open(zenoh_config(opts)?)
         .wait()
         .map_err(zerr("opening the Zenoh session"))?;

@@ -153,7 +153,9 @@ pub fn stop(fleet: &str) -> Result<(), ControlError> {
         ..Control::default()
     })?;
     wake.notify(ipc::EV_CONTROL)?;
-    let daemon = |r: &String| r == "publisher" || r.starts_with("exec.") || r.starts_with("track.");
+    let daemon = |r: &String| {
+        r == "publisher" || r.starts_with("exec.") || r.starts_with("track.") || r.starts_with("bridge.")
+    };
     let deadline = Instant::now() + STOP_PATIENCE;
     let mut running: Vec<String>;
     loop {

@@ -370,7 +370,7 @@ pub fn run(opts: &DemoOptions) -> Result<RunReport, DemoError> {
     let table_arg = table_path.display().to_string();
     // The hosts: one (this process's iceoryx2 root), or --hosts K, each
     // with a root of its own so that no shared memory crosses between them.
-    let hosts = plan_hosts(opts, &fleet_name, &names)?;
+    let hosts = plan_hosts(opts, &names)?;
     let host_of: Vec<usize> = (0..n).map(|r| r % hosts.len()).collect();
     // Record the run: the recorder subscribes before any process starts,
     // so it holds every robot's report from stage 0 on (a subscriber that
@@ -630,7 +630,7 @@ struct Host {
 }
 
 /// The hosts of `opts` (`--hosts`, `--partition` checked against the robots).
-fn plan_hosts(opts: &DemoOptions, fleet: &str, names: &[String]) -> Result<Vec<Host>, DemoError> {
+fn plan_hosts(opts: &DemoOptions, names: &[String]) -> Result<Vec<Host>, DemoError> {
     let k = opts.hosts.max(1);
     let bad = |flag: &'static str, value: String, why: String| DemoError::Hosts { flag, value, why };
     if k > names.len() {
@@ -672,7 +672,9 @@ fn plan_hosts(opts: &DemoOptions, fleet: &str, names: &[String]) -> Result<Vec<H
     }
     let mut hosts = Vec::with_capacity(k);
     for i in 1..=k {
-        let dir = PathBuf::from(format!("{}/paracord-{fleet}-h{i}", ipc::SHM_DIR));
+        // The same roots for every demo (fleet names keep concurrent demos
+        // apart): iceoryx2 leaves a small file per root in /dev/shm.
+        let dir = PathBuf::from(format!("{}/paracord-hosts/h{i}", ipc::SHM_DIR));
         let root = ipc::prepare_ipc_root("--hosts", &dir)
             .map_err(|e| bad("--hosts", k.to_string(), e.to_string()))?;
         // A free loopback port, asked of the kernel; the bridge listens on it.

@@ -382,7 +382,7 @@ pub fn config() -> Config {
 /// [`prepare_ipc_root`] returns it; `None` or empty: the default root). A
 /// process that watches several "hosts" on one machine (`demo --hosts`)
 /// opens a node under each.
-pub(crate) fn config_for(own: Option<&str>) -> Config {
+pub fn config_for(own: Option<&str>) -> Config {
     let mut config = Config::default();
     let own = own.filter(|r| !r.is_empty());
     let root = own.map_or(ROOT_PATH, str::as_bytes);

@@ -6,7 +6,7 @@
 //! same control history again, so executors that start later still learn
 //! every weight change.
 //!
-//! One small JSON file per fleet under [`STATE_DIR`] (tmpfs, like the
+//! One small JSON file per fleet under [`state_dir`] (tmpfs, like the
 //! shared memory it complements), replaced atomically (written beside,
 //! then renamed) whenever the version or the history changes, and removed
 //! when the publisher exits cleanly (STOP, SIGTERM) or `paracord stop`
@@ -25,8 +25,19 @@ use serde::{Deserialize, Serialize};
 
 use crate::fleet::ipc::{control_kind, Control, MAX_WEIGHTS};
 
-/// Where publisher journals live.
+/// Where publisher journals live under the default iceoryx2 root.
 pub const STATE_DIR: &str = "/dev/shm/paracord-state";
+
+/// Where the journals of this process's host live: [`STATE_DIR`], or
+/// `paracord-state/` inside another iceoryx2 root (`--ipc-root`), so two
+/// "hosts" on one machine keep their journals apart as they keep their
+/// shared memory apart.
+pub fn state_dir() -> PathBuf {
+    match std::env::var(crate::fleet::ipc::IPC_ROOT_ENV) {
+        Ok(root) if !root.is_empty() => Path::new(&root).join("paracord-state"),
+        _ => PathBuf::from(STATE_DIR),
+    }
+}
 
 /// A weight change as relayed.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -135,9 +146,9 @@ pub struct Journal {
 }
 
 impl Journal {
-    /// The journal of `fleet` (a checked fleet name) under [`STATE_DIR`].
+    /// The journal of `fleet` (a checked fleet name) under [`state_dir`].
     pub fn of_fleet(fleet: &str) -> Journal {
-        Journal::at(Path::new(STATE_DIR).join(format!("{fleet}.publisher.json")))
+        Journal::at(state_dir().join(format!("{fleet}.publisher.json")))
     }
 
     /// A journal at `path`.
@@ -155,7 +166,7 @@ impl Journal {
     /// where the killed one left it (as a real robot's tracker finds its
     /// robot where it is).
     pub fn of_tracker(fleet: &str, robot: &str) -> Journal {
-        Journal::at(Path::new(STATE_DIR).join(format!("{fleet}.track.{robot}.json")))
+        Journal::at(state_dir().join(format!("{fleet}.track.{robot}.json")))
     }
 
     /// The journaled state, or None when there is none.
@@ -210,10 +221,10 @@ impl Journal {
     }
 }
 
-/// The journals of `fleet` present under [`STATE_DIR`], each with the role
+/// The journals of `fleet` present under [`state_dir`], each with the role
 /// of the process that keeps it (`publisher`, `track.ROBOT`).
 pub fn journals_of(fleet: &str) -> Vec<(String, Journal)> {
-    let Ok(dir) = std::fs::read_dir(STATE_DIR) else {
+    let Ok(dir) = std::fs::read_dir(state_dir()) else {
         return Vec::new();
     };
     let prefix = format!("{fleet}.");

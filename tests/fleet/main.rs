@@ -16,6 +16,8 @@ mod chaos;
 mod executive;
 mod free_motion_executive;
 mod harness_self;
+#[cfg(feature = "zenoh")]
+mod hosts;
 mod ipc_root;
 mod peers;
 mod replay_browser;

@@ -337,6 +337,7 @@ pub fn json(text: &str) -> Value {
 }
 
 /// A table built for a test.
+#[derive(Clone)]
 pub struct Table {
     pub path: PathBuf,
     pub robots: Vec<String>,
@@ -384,11 +385,20 @@ pub struct Observer {
 
 impl Observer {
     pub fn new(fleet: &str, table: &Table) -> Observer {
+        Observer::under(fleet, table, None)
+    }
+
+    /// An observer under iceoryx2 root `root` (one "host" of several; `None`:
+    /// the test process's root).
+    pub fn under(fleet: &str, table: &Table, root: Option<&str>) -> Observer {
         let name = format!("paracord.{fleet}.observer");
         // Signal handling off: this is the test harness's process.
         let node = NodeBuilder::new()
             .name(&NodeName::new(&name).expect("node name"))
-            .config(&ipc::config())
+            .config(&match root {
+                Some(r) => ipc::config_for(Some(r)),
+                None => ipc::config(),
+            })
             .signal_handling_mode(SignalHandlingMode::Disabled)
             .create::<ipc::Svc>()
             .expect("creating the observer node");
