@@ -58,7 +58,12 @@ struct Stats {
     invalid: AtomicU64,
     malformed: AtomicU64,
     cut: AtomicU64,
+    /// Send → publication here of first-time progress reports, ns (bounded).
+    latency_ns: Mutex<Vec<u64>>,
 }
+
+/// Latency samples kept (a day of a 20-robot fleet at 10 stages a second is more; the first ones are kept).
+const LATENCY_SAMPLES: usize = 1 << 20;
 
 fn slot(kind: u8) -> usize {
     (kind as usize).saturating_sub(1).min(3)
@@ -435,6 +440,8 @@ pub(super) fn run(opts: &BridgeOptions) -> Result<BridgeReport, BridgeError> {
         malformed: g(&stats.malformed),
         cut: g(&stats.cut),
     };
+    report.progress_latency =
+        crate::fleet::report::latency_of(stats.latency_ns.lock().map(|v| v.clone()).unwrap_or_default());
     if let Ok(p) = peers.lock() {
         report.peers = p
             .hosts()
@@ -645,9 +652,17 @@ fn inbound(
             Verdict::Publish => {
                 let i = robot.unwrap_or(0);
                 let sent = match e.body {
-                    Body::Progress(p) => local.progress[i]
-                        .send(p)
-                        .and_then(|()| local.wake.notify(ipc::EV_PROGRESS)),
+                    Body::Progress(p) => {
+                        let r = local.progress[i]
+                            .send(p)
+                            .and_then(|()| local.wake.notify(ipc::EV_PROGRESS));
+                        if let Ok(mut v) = stats.latency_ns.lock() {
+                            if v.len() < LATENCY_SAMPLES {
+                                v.push(ipc::now_ns().saturating_sub(p.sent_ns));
+                            }
+                        }
+                        r
+                    }
                     Body::Pose(p) => local.poses[i].send(p),
                     Body::Control(c) => local
                         .control

@@ -719,6 +719,7 @@ fn host_reports(hosts: &[Host], names: &[String], host_of: &[usize], dir: &Path)
                 sent: bridge.sent,
                 received: bridge.received,
                 dropped: bridge.dropped,
+                progress_latency: bridge.progress_latency,
             }
         })
         .collect()

@@ -6,6 +6,8 @@
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
+pub use crate::fleet::report::Latency;
+
 /// Messages of each kind.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
 pub struct Counts {
@@ -53,7 +55,7 @@ pub struct PeerReport {
 }
 
 /// What a bridge did, written by `--report` when it exits.
-#[derive(Clone, Debug, Default, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct BridgeReport {
     /// This host.
     pub host: String,
@@ -67,10 +69,16 @@ pub struct BridgeReport {
     pub dropped: Dropped,
     /// Hosts heard.
     pub peers: Vec<PeerReport>,
+    /// A robot's progress report from its tracker's send (the report's
+    /// `sent_ns`, on the sending host's clock) to its publication on this
+    /// host (this host's clock): the one-way latency through both bridges
+    /// when the hosts' clocks agree (one machine), meaningless otherwise.
+    /// Re-sent reports are not counted.
+    pub progress_latency: Latency,
 }
 
 /// One simulated host of `demo --hosts`, in the run report.
-#[derive(Clone, Debug, Default, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct HostReport {
     /// Its name (`h1`, `h2`, ...).
     pub name: String,
@@ -82,4 +90,7 @@ pub struct HostReport {
     pub received: Counts,
     /// Messages its bridge received and did not publish.
     pub dropped: Dropped,
+    /// Tracker's send → published on this host, for the other hosts' progress
+    /// reports (all hosts share the machine's clock in a demo).
+    pub progress_latency: Latency,
 }

@@ -61,7 +61,7 @@ pub struct RobotReport {
 }
 
 /// Percentiles of a latency in microseconds.
-#[derive(Clone, Debug, Default, Serialize, serde::Deserialize, JsonSchema)]
+#[derive(Clone, Debug, Default, PartialEq, Serialize, serde::Deserialize, JsonSchema)]
 #[schemars(rename = "LatencyUs")]
 pub struct Latency {
     /// Decisions measured.
@@ -570,13 +570,16 @@ impl RunReport {
         for h in self.hosts.iter().flatten() {
             let _ = writeln!(
                 s,
-                "  host {} ({}): bridge sent {} messages, received {} ({} repeats and {} while cut dropped)",
+                "  host {} ({}): bridge sent {} messages, received {} ({} repeats and {} while cut dropped); \
+                 others' progress sent -> published here p50 {:.0} us, p99 {:.0} us",
                 h.name,
                 h.robots.join(", "),
                 h.sent.total(),
                 h.received.total(),
                 h.dropped.repeats,
-                h.dropped.cut
+                h.dropped.cut,
+                h.progress_latency.p50_us,
+                h.progress_latency.p99_us
             );
         }
         let _ = writeln!(

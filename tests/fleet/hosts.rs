@@ -15,12 +15,14 @@
 
 use crate::support::fleet;
 use crate::support::harness;
+use crate::support::output_schema::{assert_rejects_mutations, assert_valid, output_validator};
 
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
 use fleet::*;
 use harness::{one_fleet_at_a_time, TestCommand, TestDir};
+use paracord::cli::schema::Output;
 use paracord::fleet::ipc;
 use serde_json::Value;
 
@@ -168,6 +170,10 @@ fn three_hosts_run_a_delay_robust_fleet_to_the_planned_losses() {
     let lock = one_fleet_at_a_time();
     let mut fleet = Fleet::new(&lock, "hosts3");
     let report = demo_on_hosts(&mut fleet, "three-robust.json", &["--hosts", "3"]);
+    // The report with hosts is one the report schema describes, strictly.
+    let validator = output_validator(Output::Report);
+    assert_valid(&validator, Output::Report, &report, "demo --hosts 3 --json");
+    assert_rejects_mutations(&validator, Output::Report, &report, 200);
     let robots = report["robots"].as_array().expect("robots");
     let placed: Vec<(&str, &str)> = robots
         .iter()
