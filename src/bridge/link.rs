@@ -271,6 +271,18 @@ pub(super) fn run(opts: &BridgeOptions) -> Result<BridgeReport, BridgeError> {
         }
     };
 
+    // The table, to hosts that lack its file (`publish --fetch`).
+    let server = {
+        let (session, fleet, host, quit) = (session.clone(), fleet.clone(), host.clone(), quit.clone());
+        std::thread::Builder::new()
+            .name("bridge-table".into())
+            .spawn(move || super::table_share::serve(session, fleet, host, &quit))
+            .map_err(|e| BridgeError::Zenoh {
+                what: "starting the table server thread".into(),
+                detail: e.to_string(),
+            })?
+    };
+
     // 4. The out loop.
     let mut progress = Vec::with_capacity(names.len());
     let mut poses = Vec::with_capacity(names.len());
@@ -426,6 +438,9 @@ pub(super) fn run(opts: &BridgeOptions) -> Result<BridgeReport, BridgeError> {
     std::thread::sleep(Duration::from_millis(200));
     quit.store(true, Ordering::Relaxed);
     let inbound_result = inbound.join();
+    if let Ok(Err(e)) = server.join() {
+        say(&host, format_args!("serving the table: {e}"));
+    }
     let _ = session.close().wait();
     if let Ok(Err(e)) = inbound_result {
         return Err(e);

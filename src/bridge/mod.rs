@@ -19,6 +19,8 @@
 #[cfg(feature = "zenoh")]
 mod link;
 pub mod peers;
+#[cfg(feature = "zenoh")]
+pub mod table_share;
 pub mod wire;
 
 use std::path::PathBuf;
@@ -82,6 +84,14 @@ pub enum BridgeError {
         /// Zenoh's error.
         detail: String,
     },
+    /// A file could not be read or written.
+    #[error("{file}: {error}")]
+    File {
+        /// The file.
+        file: String,
+        /// Why.
+        error: std::io::Error,
+    },
     /// The report file could not be written.
     #[error("writing the bridge report {file}: {error}")]
     Report {
@@ -144,6 +154,34 @@ pub fn run(opts: &BridgeOptions) -> Result<BridgeReport, BridgeError> {
         })?;
     }
     Ok(report)
+}
+
+/// How `publish --fetch` fetches a table.
+#[derive(Clone, Debug)]
+pub struct FetchOptions {
+    /// Fleet name.
+    pub fleet: String,
+    /// Where the table goes (`FILE.part` while it is fetched).
+    pub file: PathBuf,
+    /// Bridges to ask (`tcp/IP:PORT`).
+    pub connect: Vec<String>,
+    /// Give up after this long without a host that offers the table.
+    pub patience: std::time::Duration,
+}
+
+/// Fetches the fleet's table over Zenoh from a host whose bridge serves it
+/// (chunked, CRC-checked, resumable from `FILE.part`).
+#[cfg(feature = "zenoh")]
+pub fn fetch(opts: &FetchOptions) -> Result<(), BridgeError> {
+    table_share::fetch(opts).map(|_| ())
+}
+
+/// Without the `zenoh` feature: says how to get it.
+#[cfg(not(feature = "zenoh"))]
+pub fn fetch(_opts: &FetchOptions) -> Result<(), BridgeError> {
+    Err(BridgeError::NotBuilt {
+        command: "publish --fetch",
+    })
 }
 
 /// Without the `zenoh` feature: says how to get it.

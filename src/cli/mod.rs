@@ -189,6 +189,13 @@ pub(crate) enum Command {
         /// Hand the table to the fleet's running publisher as a new version.
         #[arg(long)]
         replace: bool,
+        /// TABLE is missing here: fetch it over Zenoh from a host whose
+        /// bridge serves it (`--connect`; `--features zenoh`), then publish it.
+        #[arg(long, requires = "connect", conflicts_with = "replace")]
+        fetch: bool,
+        /// With --fetch: the bridge of a host that has the table (repeatable), e.g. tcp/10.0.0.11:7447.
+        #[arg(long = "connect", value_name = "tcp/IP:PORT", requires = "fetch")]
+        connect: Vec<String>,
     },
     /// The executor daemon of one robot.
     Exec {
@@ -487,7 +494,25 @@ pub(crate) fn run(cli: Cli) -> Result<i32> {
             table,
             fleet,
             replace,
+            fetch,
+            connect,
         } => {
+            if fetch {
+                crate::fleet::ipc::check_fleet_name(&fleet)?;
+                if table.exists() {
+                    eprintln!(
+                        "paracord publish --fetch: {} is here already; publishing it (remove it to fetch again)",
+                        table.display()
+                    );
+                } else {
+                    crate::bridge::fetch(&crate::bridge::FetchOptions {
+                        fleet: fleet.clone(),
+                        file: table.clone(),
+                        connect,
+                        patience: std::time::Duration::from_secs(60),
+                    })?;
+                }
+            }
             if replace {
                 let v = crate::fleet::publisher::replace(&table, &fleet)?;
                 println!(

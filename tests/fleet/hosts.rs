@@ -11,7 +11,8 @@
 //!   rejoins and the run completes as planned;
 //! - a host with another table is refused, named with both tables, and no
 //!   robot moves;
-//! - a host that joins late gets the weights set before it came.
+//! - a host that joins late fetches the table over Zenoh (resuming a part
+//!   left by an earlier attempt) and gets the weights set before it came.
 
 use crate::support::fleet;
 use crate::support::harness;
@@ -338,7 +339,7 @@ fn a_host_with_another_table_is_refused_naming_both_and_no_robot_moves() {
 }
 
 #[test]
-fn a_host_that_joins_late_gets_the_weights_in_force() {
+fn a_host_that_joins_late_fetches_the_table_and_gets_the_weights_in_force() {
     let lock = one_fleet_at_a_time();
     let mut fleet = Fleet::new(&lock, "latejoin");
     let table = fleet.build("three-robust.json", "t.table");
@@ -371,7 +372,20 @@ fn a_host_that_joins_late_gets_the_weights_in_force() {
         &["set-weights", "--fleet", &f, w, "--at-stage", "1"],
     );
     std::thread::sleep(Duration::from_millis(1500));
-    c.publisher(&mut fleet, &table.path);
+    // Host c lacks the table file: its publisher fetches it from host a's
+    // bridge over Zenoh, resuming a part left by an earlier attempt (the
+    // first 1000 bytes, with the CRC-32 of the table they belong to).
+    let fetched = fleet.dir.join("c.table");
+    let bytes = std::fs::read(&table.path).unwrap();
+    std::fs::write(fleet.dir.join("c.table.part"), &bytes[..1000]).unwrap();
+    let crc = format!("{:08x}\n", crc32fast::hash(&bytes));
+    std::fs::write(fleet.dir.join("c.table.part.crc"), &crc).unwrap();
+    let (t, at) = (fetched.display().to_string(), format!("tcp/127.0.0.1:{}", a.port));
+    c.spawn(
+        &mut fleet,
+        "publisher",
+        &["publish", &t, "--fleet", &f, "--fetch", "--connect", &at],
+    );
     c.bridge(&mut fleet, &[a, b]);
     c.robot(&mut fleet, "c");
     let planned = Table {
@@ -386,5 +400,11 @@ fn a_host_that_joins_late_gets_the_weights_in_force() {
         |o| o.all_at_goal(),
     );
     assert_arrivals_as_planned(&fleet, &obs, &planned);
+    assert_eq!(std::fs::read(&fetched).unwrap(), bytes, "host c's fetched table");
+    let fetch_log = log(&fleet, "publisher-c");
+    assert!(
+        fetch_log.contains("resuming at byte 1000 of") && fetch_log.contains("from host a into"),
+        "host c's publisher did not resume and fetch from host a:\n{fetch_log}"
+    );
     stop_hosts(&mut fleet, &[a, b, c], &["bridge-a", "bridge-b", "bridge-c"]);
 }
