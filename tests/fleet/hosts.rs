@@ -372,8 +372,8 @@ fn a_host_that_joins_late_fetches_the_table_and_gets_the_weights_in_force() {
         &["set-weights", "--fleet", &f, w, "--at-stage", "1"],
     );
     std::thread::sleep(Duration::from_millis(1500));
-    // Host c lacks the table file: its publisher fetches it from host a's
-    // bridge over Zenoh, resuming a part left by an earlier attempt (the
+    // Host c lacks the table file: its publisher fetches it over Zenoh from
+    // a host's bridge (a's or b's: both serve it), resuming a part left by an earlier attempt (the
     // first 1000 bytes, with the CRC-32 of the table they belong to).
     let fetched = fleet.dir.join("c.table");
     let bytes = std::fs::read(&table.path).unwrap();
@@ -403,8 +403,9 @@ fn a_host_that_joins_late_fetches_the_table_and_gets_the_weights_in_force() {
     assert_eq!(std::fs::read(&fetched).unwrap(), bytes, "host c's fetched table");
     let fetch_log = log(&fleet, "publisher-c");
     assert!(
-        fetch_log.contains("resuming at byte 1000 of") && fetch_log.contains("from host a into"),
-        "host c's publisher did not resume and fetch from host a:\n{fetch_log}"
+        fetch_log.contains("resuming at byte 1000 of")
+            && fetch_log.contains(&format!("fetched {} bytes from host", bytes.len())),
+        "host c's publisher did not resume and fetch the table from host a or b:\n{fetch_log}"
     );
     stop_hosts(&mut fleet, &[a, b, c], &["bridge-a", "bridge-b", "bridge-c"]);
 }
