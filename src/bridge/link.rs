@@ -316,6 +316,11 @@ pub(super) fn run(opts: &BridgeOptions) -> Result<BridgeReport, BridgeError> {
         if woke.signal {
             break;
         }
+        // The receiving thread ends only on quit or on an error: without it
+        // this host would hear no other, so the bridge stops and says why.
+        if inbound.is_finished() {
+            break;
+        }
         let id = peers.lock().map(|p| p.ours().clone()).ok();
         let Some(id) = id else { break };
         control.drain_with_origin(|origin, c| {
@@ -442,8 +447,15 @@ pub(super) fn run(opts: &BridgeOptions) -> Result<BridgeReport, BridgeError> {
         say(&host, format_args!("serving the table: {e}"));
     }
     let _ = session.close().wait();
-    if let Ok(Err(e)) = inbound_result {
-        return Err(e);
+    match inbound_result {
+        Ok(Err(e)) => return Err(e),
+        Err(_) => {
+            return Err(BridgeError::Zenoh {
+                what: "receiving from the other hosts".into(),
+                detail: "the receiving thread panicked".into(),
+            })
+        }
+        Ok(Ok(())) => {}
     }
     report.sent = counts(&stats.sent);
     report.received = counts(&stats.received);

@@ -30,7 +30,7 @@ use crate::support::harness;
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
-use fleet::{assert_arrivals_as_planned, Fleet, Observer, Table};
+use fleet::{assert_arrivals_as_planned, Fleet, Observer, Table, EXIT_WATCHDOG};
 use harness::{Daemon, TestCommand};
 use paracord::ros::msg::{Bool, NavPath, Odometry, PoseStamped};
 use serde::de::DeserializeOwned;
@@ -339,6 +339,22 @@ impl RosFleet {
     fn stop(&mut self) {
         for p in self.fleet.procs.iter().filter(|p| p.role().starts_with("robot-")) {
             p.signal("TERM");
+        }
+        // The simulated robots are not the fleet's processes: one still
+        // starting (Python importing Cyclone DDS) when told to stop dies of
+        // the signal before it has a handler, and that is no fault of the
+        // fleet's. Every other daemon must exit 0 after `paracord stop`.
+        let robots: Vec<String> = (self.fleet.procs.iter())
+            .filter(|p| p.role().starts_with("robot-") && p.exited().is_none())
+            .map(|p| p.role().to_string())
+            .collect();
+        for role in robots {
+            use std::os::unix::process::ExitStatusExt;
+            let s = self.fleet.wait_exit(&role, EXIT_WATCHDOG);
+            assert!(
+                s.success() || s.signal() == Some(15),
+                "{role} exited with {s} after SIGTERM"
+            );
         }
         self.fleet.stop();
     }
