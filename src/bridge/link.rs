@@ -35,7 +35,7 @@ fn say(host: &str, msg: std::fmt::Arguments<'_>) {
     eprintln!("paracord bridge {host}: {msg}");
 }
 
-fn zerr<E: std::fmt::Display>(what: impl Into<String>) -> impl FnOnce(E) -> BridgeError {
+pub(super) fn zerr<E: std::fmt::Display>(what: impl Into<String>) -> impl FnOnce(E) -> BridgeError {
     move |e| BridgeError::Zenoh {
         what: what.into(),
         detail: e.to_string(),
@@ -79,27 +79,39 @@ fn counts(a: &[AtomicU64; 4]) -> Counts {
     }
 }
 
-/// The `--cut-link` window, shared by both threads.
-struct Cut {
-    plan: Option<(u64, Duration)>,
-    window: Mutex<Option<(Instant, Instant)>>,
+/// What the bridge's threads share.
+pub(super) struct Shared {
+    /// Who the other hosts are, and this host's table (set by the out thread only).
+    pub(super) peers: Mutex<Peers>,
+    stats: Stats,
+    /// Set when the bridge exits: the other threads end.
+    pub(super) quit: AtomicBool,
+    /// The `--cut-link` plan: (stage, length).
+    cut_plan: Option<(u64, Duration)>,
+    /// The cut, once it has begun.
+    cut_window: Mutex<Option<(Instant, Instant)>>,
     /// Set by the in thread when a host joins (or comes back): the out
     /// thread then re-sends this host's state at once instead of within
     /// [`RESEND`].
     resend_now: AtomicBool,
+    /// The one time origin of the peers' bookkeeping (heard, silent).
+    started: Instant,
 }
 
-impl Cut {
-    fn active(&self) -> bool {
+impl Shared {
+    fn cut_active(&self) -> bool {
         let now = Instant::now();
-        self.window
+        self.cut_window
             .lock()
             .map(|w| w.is_some_and(|(a, b)| a <= now && now < b))
             .unwrap_or(false)
     }
 }
 
-fn zenoh_config(opts: &BridgeOptions) -> Result<zenoh::Config, BridgeError> {
+/// The Zenoh configuration of a bridge (and of `publish --fetch`): peer
+/// mode, the given endpoints (listening on none when none are given), and
+/// without a file no multicast scouting.
+pub(super) fn zenoh_config(opts: &BridgeOptions) -> Result<zenoh::Config, BridgeError> {
     let mut config = match &opts.zenoh_config {
         Some(p) => zenoh::Config::from_file(p).map_err(|e| BridgeError::Flag {
             flag: "--zenoh-config",
@@ -230,27 +242,28 @@ pub(super) fn run(opts: &BridgeOptions) -> Result<BridgeReport, BridgeError> {
         ),
     );
 
-    let peers = Arc::new(Mutex::new(Peers::new(ours, names.clone())));
-    let stats = Arc::new(Stats::default());
-    let quit = Arc::new(AtomicBool::new(false));
-    let cut = Arc::new(Cut {
-        plan: opts.cut.map(|(s, ms)| (s, Duration::from_millis(ms))),
-        window: Mutex::new(None),
+    // The out thread keeps its own copy of this host's table id (it alone
+    // changes it) and hands each new one to the peers.
+    let mut id = ours.clone();
+    let shared = Arc::new(Shared {
+        peers: Mutex::new(Peers::new(ours, names.clone())),
+        stats: Stats::default(),
+        quit: AtomicBool::new(false),
+        cut_plan: opts.cut.map(|(s, ms)| (s, Duration::from_millis(ms))),
+        cut_window: Mutex::new(None),
         resend_now: AtomicBool::new(false),
+        started: Instant::now(),
     });
+    let (peers, stats) = (&shared.peers, &shared.stats);
 
     // 3. The in thread, with its own node and publishers.
     let (ids_tx, ids_rx) = mpsc::channel();
     let inbound = {
-        let (peers, stats, quit, cut) = (peers.clone(), stats.clone(), quit.clone(), cut.clone());
+        let shared = shared.clone();
         let (host, fleet, names) = (host.clone(), fleet.clone(), names.clone());
         std::thread::Builder::new()
             .name("bridge-in".into())
-            .spawn(move || {
-                inbound(
-                    &host, &fleet, &names, subscriber, &peers, &stats, &quit, &cut, ids_tx,
-                )
-            })
+            .spawn(move || inbound(&host, &fleet, &names, subscriber, &shared, ids_tx))
             .map_err(|e| BridgeError::Zenoh {
                 what: "starting the receiving thread".into(),
                 detail: e.to_string(),
@@ -273,10 +286,10 @@ pub(super) fn run(opts: &BridgeOptions) -> Result<BridgeReport, BridgeError> {
 
     // The table, to hosts that lack its file (`publish --fetch`).
     let server = {
-        let (session, fleet, host, quit) = (session.clone(), fleet.clone(), host.clone(), quit.clone());
+        let (session, fleet, host, shared) = (session.clone(), fleet.clone(), host.clone(), shared.clone());
         std::thread::Builder::new()
             .name("bridge-table".into())
-            .spawn(move || super::table_share::serve(session, fleet, host, &quit))
+            .spawn(move || super::table_share::serve(session, fleet, host, &shared))
             .map_err(|e| BridgeError::Zenoh {
                 what: "starting the table server thread".into(),
                 detail: e.to_string(),
@@ -301,10 +314,8 @@ pub(super) fn run(opts: &BridgeOptions) -> Result<BridgeReport, BridgeError> {
         session: &session,
         host: &host,
         fleet: &fleet,
-        stats: &stats,
-        cut: &cut,
+        shared: &shared,
     };
-    let started = Instant::now();
     let mut latest: Vec<Option<Progress>> = vec![None; names.len()];
     let mut weights: Vec<Control> = Vec::new();
     let mut last_resend: Option<Instant> = None;
@@ -321,8 +332,6 @@ pub(super) fn run(opts: &BridgeOptions) -> Result<BridgeReport, BridgeError> {
         if inbound.is_finished() {
             break;
         }
-        let id = peers.lock().map(|p| p.ours().clone()).ok();
-        let Some(id) = id else { break };
         control.drain_with_origin(|origin, c| {
             stop |= c.kind == control_kind::STOP;
             if c.kind == control_kind::WEIGHTS && !weights.contains(&c) {
@@ -347,9 +356,9 @@ pub(super) fn run(opts: &BridgeOptions) -> Result<BridgeReport, BridgeError> {
                 if let Ok(mut peers) = peers.lock() {
                     peers.seen_here(i, &p);
                 }
-                if let Some((stage, ms)) = cut.plan {
+                if let Some((stage, ms)) = shared.cut_plan {
                     if p.stage_done >= stage {
-                        if let Ok(mut w) = cut.window.lock() {
+                        if let Ok(mut w) = shared.cut_window.lock() {
                             if w.is_none() {
                                 let now = Instant::now();
                                 *w = Some((now, now + ms));
@@ -382,13 +391,13 @@ pub(super) fn run(opts: &BridgeOptions) -> Result<BridgeReport, BridgeError> {
                 Ok(t) if t.version() > table.version() => {
                     let mut check = t.body_check();
                     if let Some(Ok(_)) = t.check_body(&mut check, usize::MAX) {
-                        let id = table_id(&t);
+                        id = table_id(&t);
                         say(
                             &host,
                             format_args!("this host now runs table version {}: {id}", id.version),
                         );
                         if let Ok(mut p) = peers.lock() {
-                            p.set_ours(id);
+                            p.set_ours(id.clone());
                         }
                         table = t;
                     }
@@ -402,8 +411,8 @@ pub(super) fn run(opts: &BridgeOptions) -> Result<BridgeReport, BridgeError> {
         }
         // A link back from a cut, or a host new or back: they need this
         // host's state now.
-        let is_cut = cut.active();
-        if (was_cut && !is_cut) || cut.resend_now.swap(false, Ordering::Relaxed) {
+        let is_cut = shared.cut_active();
+        if (was_cut && !is_cut) || shared.resend_now.swap(false, Ordering::Relaxed) {
             last_resend = None;
         }
         was_cut = is_cut;
@@ -429,7 +438,7 @@ pub(super) fn run(opts: &BridgeOptions) -> Result<BridgeReport, BridgeError> {
                 out.put("control", None, &id, Body::Control(Box::new(*w)), &mut failed);
             }
             if let Ok(mut p) = peers.lock() {
-                p.tick(started.elapsed(), &mut |n| say(&host, format_args!("{n}")));
+                p.tick(shared.started.elapsed(), &mut |n| say(&host, format_args!("{n}")));
             }
         }
         if let Some(e) = failed.take() {
@@ -441,7 +450,7 @@ pub(super) fn run(opts: &BridgeOptions) -> Result<BridgeReport, BridgeError> {
     }
     // Let the last puts (a STOP among them) leave before the session closes.
     std::thread::sleep(Duration::from_millis(200));
-    quit.store(true, Ordering::Relaxed);
+    shared.quit.store(true, Ordering::Relaxed);
     let inbound_result = inbound.join();
     if let Ok(Err(e)) = server.join() {
         say(&host, format_args!("serving the table: {e}"));
@@ -501,8 +510,7 @@ struct Out<'a> {
     session: &'a zenoh::Session,
     host: &'a str,
     fleet: &'a str,
-    stats: &'a Stats,
-    cut: &'a Cut,
+    shared: &'a Shared,
 }
 
 impl Out<'_> {
@@ -514,8 +522,9 @@ impl Out<'_> {
         body: Body,
         failed: &mut Option<BridgeError>,
     ) {
-        if self.cut.active() {
-            self.stats.cut.fetch_add(1, Ordering::Relaxed);
+        let stats = &self.shared.stats;
+        if self.shared.cut_active() {
+            stats.cut.fetch_add(1, Ordering::Relaxed);
             return;
         }
         let k = body.kind().0;
@@ -544,7 +553,7 @@ impl Out<'_> {
             });
         match put.wait() {
             Ok(()) => {
-                self.stats.sent[slot(k)].fetch_add(1, Ordering::Relaxed);
+                stats.sent[slot(k)].fetch_add(1, Ordering::Relaxed);
             }
             Err(e) => {
                 failed.get_or_insert(BridgeError::Zenoh {
@@ -589,37 +598,31 @@ fn open_local(
     ))
 }
 
-#[allow(clippy::too_many_arguments)]
+/// The in thread: hands the out thread its publisher ids (or why it could
+/// not open its services, and ends), then publishes what other hosts send.
 fn inbound(
     host: &str,
     fleet: &str,
     names: &[String],
     subscriber: zenoh::pubsub::Subscriber<zenoh::handlers::FifoChannelHandler<zenoh::sample::Sample>>,
-    peers: &Mutex<Peers>,
-    stats: &Stats,
-    quit: &AtomicBool,
-    cut: &Cut,
+    shared: &Shared,
     ids: mpsc::Sender<Result<Vec<UniquePublisherId>, BridgeError>>,
 ) -> Result<(), BridgeError> {
+    let (peers, stats) = (&shared.peers, &shared.stats);
     let (_node, local) = match open_local(fleet, host, names) {
         Ok(l) => l,
         Err(e) => {
-            let text = e.to_string();
             let _ = ids.send(Err(e));
-            return Err(BridgeError::Zenoh {
-                what: "opening this host's services".into(),
-                detail: text,
-            });
+            return Ok(());
         }
     };
     let mut own: Vec<UniquePublisherId> = local.progress.iter().map(Sender::id).collect();
     own.extend(local.poses.iter().map(Sender::id));
     own.push(local.control.id());
     let _ = ids.send(Ok(own));
-    let started = Instant::now();
     let mut last_update = Instant::now();
     let mut complained = 0u64;
-    while !quit.load(Ordering::Relaxed) {
+    while !shared.quit.load(Ordering::Relaxed) {
         let sample = match subscriber.recv_timeout(Duration::from_millis(100)) {
             Ok(Some(s)) => s,
             Ok(None) => {
@@ -628,7 +631,7 @@ fn inbound(
             }
             Err(_) => break,
         };
-        if cut.active() {
+        if shared.cut_active() {
             stats.cut.fetch_add(1, Ordering::Relaxed);
             continue;
         }
@@ -666,9 +669,9 @@ fn inbound(
         };
         let name = robot.and_then(|i| names.get(i)).map(String::as_str);
         let verdict = match peers.lock() {
-            Ok(mut p) => p.judge(&e, name, started.elapsed(), &mut |n| {
+            Ok(mut p) => p.judge(&e, name, shared.started.elapsed(), &mut |n| {
                 if matches!(n, PeerNote::Joined { .. }) {
-                    cut.resend_now.store(true, Ordering::Relaxed);
+                    shared.resend_now.store(true, Ordering::Relaxed);
                 }
                 say(host, format_args!("{n}"))
             }),

@@ -108,17 +108,10 @@ pub fn check_options(opts: &BridgeOptions) -> Result<(), BridgeError> {
     wire::check_host_name(&opts.host).map_err(|why| BridgeError::Flag {
         flag: "--host",
         value: opts.host.clone(),
-        why,
+        why: why.to_string(),
     })?;
-    for (flag, list) in [("--listen", &opts.listen), ("--connect", &opts.connect)] {
-        for e in list {
-            check_endpoint(e).map_err(|why| BridgeError::Flag {
-                flag,
-                value: e.clone(),
-                why,
-            })?;
-        }
-    }
+    check_endpoints("--listen", &opts.listen)?;
+    check_endpoints("--connect", &opts.connect)?;
     if opts.listen.is_empty() && opts.connect.is_empty() && opts.zenoh_config.is_none() {
         return Err(BridgeError::Flag {
             flag: "--listen/--connect",
@@ -130,15 +123,36 @@ pub fn check_options(opts: &BridgeOptions) -> Result<(), BridgeError> {
 }
 
 /// Checks a `tcp/IP:PORT` endpoint (the one transport built in).
-pub fn check_endpoint(e: &str) -> Result<(), String> {
+pub fn check_endpoint(e: &str) -> Result<(), EndpointError> {
     let Some(addr) = e.strip_prefix("tcp/") else {
-        return Err(
-            "expected tcp/IP:PORT (the TCP transport is the one built in), e.g. tcp/127.0.0.1:7447".into(),
-        );
+        return Err(EndpointError::NotTcp);
     };
     addr.parse::<std::net::SocketAddr>()
         .map(|_| ())
-        .map_err(|_| format!("{addr:?} is not IP:PORT, e.g. tcp/127.0.0.1:7447 or tcp/[::1]:7447"))
+        .map_err(|_| EndpointError::NotIpPort(addr.to_string()))
+}
+
+/// Checks the endpoints given with `flag`; the error names the first bad one.
+pub fn check_endpoints(flag: &'static str, list: &[String]) -> Result<(), BridgeError> {
+    for e in list {
+        check_endpoint(e).map_err(|why| BridgeError::Flag {
+            flag,
+            value: e.clone(),
+            why: why.to_string(),
+        })?;
+    }
+    Ok(())
+}
+
+/// Why an endpoint is unusable.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum EndpointError {
+    /// Another transport than TCP.
+    #[error("expected tcp/IP:PORT (the TCP transport is the one built in), e.g. tcp/127.0.0.1:7447")]
+    NotTcp,
+    /// After `tcp/`, not an IP address and port.
+    #[error("{0:?} is not IP:PORT, e.g. tcp/127.0.0.1:7447 or tcp/[::1]:7447")]
+    NotIpPort(String),
 }
 
 /// Runs the bridge until STOP or a termination signal; returns its counts.
@@ -201,9 +215,11 @@ mod tests {
         assert!(check_endpoint("tcp/[::1]:7447").is_ok());
         assert!(check_endpoint("udp/127.0.0.1:7447")
             .unwrap_err()
+            .to_string()
             .contains("tcp/IP:PORT"));
         assert!(check_endpoint("tcp/localhost:7447")
             .unwrap_err()
+            .to_string()
             .contains("not IP:PORT"));
         let none = BridgeOptions {
             fleet: "f".into(),

@@ -15,14 +15,15 @@
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::Ordering;
 use std::time::{Duration, Instant};
 
 use serde::{Deserialize, Serialize};
 use zenoh::query::QueryTarget;
 use zenoh::Wait;
 
-use super::{BridgeError, FetchOptions};
+use super::link::{zenoh_config, zerr, Shared};
+use super::{BridgeError, BridgeOptions, FetchOptions};
 use crate::fleet::ipc::{self, TableReceiver, Wakeup};
 
 /// Bytes per chunk.
@@ -43,19 +44,12 @@ pub struct TableInfo {
     pub version: u64,
 }
 
-fn zerr<E: std::fmt::Display>(what: impl Into<String>) -> impl FnOnce(E) -> BridgeError {
-    move |e| BridgeError::Zenoh {
-        what: what.into(),
-        detail: e.to_string(),
-    }
-}
-
-/// Serves this host's table until `quit` (run on its own thread).
+/// Serves this host's table until the bridge quits (run on its own thread).
 pub(super) fn serve(
     session: zenoh::Session,
     fleet: String,
     host: String,
-    quit: &AtomicBool,
+    shared: &Shared,
 ) -> Result<(), BridgeError> {
     let node = ipc::node(&fleet, &format!("bridge.{host}.table"))?;
     let wake = Wakeup::new(&node, &fleet)?;
@@ -65,18 +59,11 @@ pub(super) fn serve(
         .wait()
         .map_err(zerr("offering the table"))?;
     wake.notify(ipc::EV_HELLO)?;
-    let mut table: Option<(ipc::AttachedTable, TableInfo)> = None;
-    while !quit.load(Ordering::Relaxed) {
+    let mut table: Option<ipc::AttachedTable> = None;
+    while !shared.quit.load(Ordering::Relaxed) {
         if let Some(Ok(t)) = tables.poll()? {
-            if table.as_ref().is_none_or(|(old, _)| t.version() > old.version()) {
-                let info = TableInfo {
-                    host: host.clone(),
-                    crc: crc32fast::hash(t.bytes()),
-                    len: t.bytes().len() as u64,
-                    scenario: t.fleet().fleet_meta().scenario.clone(),
-                    version: t.version(),
-                };
-                table = Some((t, info));
+            if table.as_ref().is_none_or(|old| t.version() > old.version()) {
+                table = Some(t);
             }
         }
         let query = match queryable.recv_timeout(Duration::from_millis(200)) {
@@ -84,7 +71,21 @@ pub(super) fn serve(
             Ok(None) => continue,
             Err(_) => break,
         };
-        let Some((t, info)) = &table else { continue };
+        let Some(t) = &table else { continue };
+        // The out thread computed the table's id (the CRC-32 of all its
+        // bytes) when it attached this version; until it has, the query
+        // goes unanswered and the fetcher asks again.
+        let ours = shared.peers.lock().ok().map(|p| p.ours().clone());
+        let Some(ours) = ours.filter(|o| o.version == t.version()) else {
+            continue;
+        };
+        let info = &TableInfo {
+            host: host.clone(),
+            crc: ours.crc,
+            len: ours.len,
+            scenario: ours.scenario,
+            version: ours.version,
+        };
         let key = query.key_expr().as_str().to_string();
         let parts: Vec<&str> = key.split('/').collect();
         let reply: Option<Vec<u8>> = match parts.as_slice() {
@@ -131,13 +132,7 @@ fn part_paths(file: &Path) -> (PathBuf, PathBuf) {
 /// returns where it came from. A fetch cut short resumes from `FILE.part`
 /// when it is restarted (for the same table).
 pub fn fetch(opts: &FetchOptions) -> Result<TableInfo, BridgeError> {
-    for e in &opts.connect {
-        super::check_endpoint(e).map_err(|why| BridgeError::Flag {
-            flag: "--connect",
-            value: e.clone(),
-            why,
-        })?;
-    }
+    super::check_endpoints("--connect", &opts.connect)?;
     if opts.connect.is_empty() {
         return Err(BridgeError::Flag {
             flag: "--fetch",
@@ -145,17 +140,11 @@ pub fn fetch(opts: &FetchOptions) -> Result<TableInfo, BridgeError> {
             why: "needs --connect tcp/IP:PORT, the bridge of a host that has the table".into(),
         });
     }
-    let mut config = zenoh::Config::default();
-    let set =
-        |c: &mut zenoh::Config, k: &str, v: &str| c.insert_json5(k, v).map_err(zerr("configuring Zenoh"));
-    set(&mut config, "mode", "\"peer\"")?;
-    set(&mut config, "scouting/multicast/enabled", "false")?;
-    set(&mut config, "listen/endpoints", "[]")?;
-    set(
-        &mut config,
-        "connect/endpoints",
-        &serde_json::to_string(&opts.connect).unwrap_or_default(),
-    )?;
+    // A bridge's configuration, listening nowhere.
+    let config = zenoh_config(&BridgeOptions {
+        connect: opts.connect.clone(),
+        ..BridgeOptions::default()
+    })?;
     zenoh::try_init_log_from_env();
     let session = zenoh::open(config)
         .wait()

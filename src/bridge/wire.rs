@@ -117,19 +117,36 @@ pub enum WireError {
 }
 
 /// Checks a host name: 1 to [`MAX_HOST`] of `A-Z a-z 0-9 _ - .`.
-pub fn check_host_name(host: &str) -> Result<(), String> {
+pub fn check_host_name(host: &str) -> Result<(), HostNameError> {
     if host.is_empty() || host.len() > MAX_HOST {
-        return Err(format!("must be 1 to {MAX_HOST} characters, got {host:?}"));
+        return Err(HostNameError::Length(host.to_string()));
     }
     if let Some(c) = host
         .chars()
         .find(|c| !(c.is_ascii_alphanumeric() || matches!(c, '_' | '-' | '.')))
     {
-        return Err(format!(
-            "{host:?} has {c:?}; use letters, digits, '_', '-' and '.'"
-        ));
+        return Err(HostNameError::Character {
+            host: host.to_string(),
+            c,
+        });
     }
     Ok(())
+}
+
+/// Why a host name is unusable.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum HostNameError {
+    /// Empty, or longer than [`MAX_HOST`].
+    #[error("must be 1 to {MAX_HOST} characters, got {0:?}")]
+    Length(String),
+    /// A character outside `A-Z a-z 0-9 _ - .`.
+    #[error("{host:?} has {c:?}; use letters, digits, '_', '-' and '.'")]
+    Character {
+        /// The name given.
+        host: String,
+        /// The first character not allowed.
+        c: char,
+    },
 }
 
 struct Out(Vec<u8>);
@@ -482,8 +499,8 @@ mod tests {
     #[test]
     fn host_names_are_checked() {
         assert!(check_host_name("robot-7.lan_2").is_ok());
-        assert!(check_host_name("").unwrap_err().contains("1 to 48"));
-        assert!(check_host_name("a b").unwrap_err().contains("' '"));
+        assert!(check_host_name("").unwrap_err().to_string().contains("1 to 48"));
+        assert!(check_host_name("a b").unwrap_err().to_string().contains("' '"));
         assert!(check_host_name(&"h".repeat(49)).is_err());
     }
 }

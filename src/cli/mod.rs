@@ -606,13 +606,9 @@ pub(crate) fn run(cli: Cli) -> Result<i32> {
             report,
             cut_link,
         } => {
-            let cut = match cut_link {
-                Some(text) => {
-                    let (s, ms) = crate::fleet::demo::parse_stage_ms("--cut-link", &text)?;
-                    Some((s, ms))
-                }
-                None => None,
-            };
+            let cut = cut_link
+                .map(|text| crate::fleet::demo::parse_stage_ms("--cut-link", &text))
+                .transpose()?;
             let host = match host {
                 Some(h) => h,
                 None => std::fs::read_to_string("/proc/sys/kernel/hostname")
